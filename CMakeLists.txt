@@ -1,0 +1,86 @@
+# parzsweep: tiled RZSweep volume rendering with pluggable tile-scheduling policies.
+# One library target per module (parz::sweep, parz::scheduling, parz::policies, parz::analysis),
+# an INTERFACE target for warnings, options for tests/bench/sanitizers, and an installed
+# CMake package so that find_package(parzsweep CONFIG) works from another project.
+cmake_minimum_required(VERSION 3.25)
+project(parzsweep VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Tiled RZSweep volume rendering with pluggable scheduling policies")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(PARZ_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(PARZ_BUILD_BENCH "Build the benchmarks in bench/" OFF)
+option(PARZ_WERROR "Treat warnings as errors (on under CI)" OFF)
+set(PARZ_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(TBB CONFIG REQUIRED)
+# Debian 12's OpenImageIOConfig.cmake references tools and OpenCV headers that the -dev
+# package does not pull in; its pkg-config file is complete, so use that.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET GLOBAL OpenImageIO)
+pkg_check_modules(CERF REQUIRED IMPORTED_TARGET GLOBAL libcerf)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+# --- warnings: an INTERFACE target every project target links ---------------------------
+add_library(parz_warnings INTERFACE)
+add_library(parz::warnings ALIAS parz_warnings)
+set_target_properties(parz_warnings PROPERTIES EXPORT_NAME warnings)
+target_compile_options(parz_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${PARZ_WERROR}>:-Werror>)
+
+# --- sanitizers: applied globally so every target and test agrees ------------------------
+if(PARZ_SANITIZE)
+  set(_san "")
+  foreach(s IN LISTS PARZ_SANITIZE)
+    if(NOT s MATCHES "^(address|undefined|thread)$")
+      message(FATAL_ERROR "PARZ_SANITIZE: unknown sanitizer '${s}' (valid: address, undefined, thread)")
+    endif()
+    list(APPEND _san ${s})
+  endforeach()
+  if("thread" IN_LIST _san AND ("address" IN_LIST _san))
+    message(FATAL_ERROR "PARZ_SANITIZE: 'thread' cannot be combined with 'address'")
+  endif()
+  list(JOIN _san "," _san_flags)
+  add_compile_options(-fsanitize=${_san_flags} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${_san_flags})
+endif()
+
+set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
+set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
+
+add_subdirectory(sweep)
+add_subdirectory(apps)
+
+if(PARZ_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PARZ_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# --- install: headers, libraries, package config + version -------------------------------
+install(TARGETS parz_warnings EXPORT ${PARZ_EXPORT_SCHEDULING})
+install(EXPORT ${PARZ_EXPORT_SCHEDULING} NAMESPACE parz::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
+install(EXPORT ${PARZ_EXPORT_SWEEP} NAMESPACE parz::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
+configure_package_config_file(cmake/parzsweepConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)

@@ -1,0 +1,22 @@
+# Included by CTest (TEST_INCLUDE_FILES) after catch_discover_tests has added the tests of
+# PARZ_LABEL_EXE: labels each test "<PARZ_LABEL_PREFIX><case name>" with its Catch tags.
+execute_process(COMMAND "${PARZ_LABEL_EXE}" --list-tags OUTPUT_VARIABLE _tags_out)  # Catch exits with the tag count
+string(REGEX MATCHALL "\\[[A-Za-z0-9_.-]+\\]" _tags "${_tags_out}")
+set(_all "")
+foreach(_tag IN LISTS _tags)
+  string(REGEX REPLACE "^\\[(.*)\\]$" "\\1" _label "${_tag}")
+  execute_process(COMMAND "${PARZ_LABEL_EXE}" --list-test-names-only "${_tag}" OUTPUT_VARIABLE _names_out)
+  string(REPLACE "\n" ";" _names "${_names_out}")
+  foreach(_n IN LISTS _names)
+    if(NOT "${_n}" STREQUAL "")
+      string(MD5 _key "${_n}")
+      list(APPEND "_labels_${_key}" "${_label}")
+      list(APPEND _all "${_n}")
+    endif()
+  endforeach()
+endforeach()
+list(REMOVE_DUPLICATES _all)
+foreach(_n IN LISTS _all)
+  string(MD5 _key "${_n}")
+  set_tests_properties("${PARZ_LABEL_PREFIX}${_n}" PROPERTIES LABELS "${_labels_${_key}}")
+endforeach()

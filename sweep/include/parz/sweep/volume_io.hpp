@@ -1,0 +1,50 @@
+// Readers for volumes on disk: headerless raw (`name_XxYxZ_type.raw`, or explicit layout)
+// and NRRD (attached or detached header, raw or gzip encoding, either endian).
+// All readers are reentrant (no global state) and throw InputError naming the file and what is
+// wrong; they never read past a buffer and never allocate more than LoadOptions::max_bytes.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include "parz/sweep/volume.hpp"
+
+namespace parz::sweep {
+
+enum class Endian { little, big };
+
+struct LoadOptions {
+  NonFinitePolicy non_finite = NonFinitePolicy::reject;
+  /// Upper bound on the in-memory sample storage (bytes of float). Default 8 GiB.
+  std::uint64_t max_bytes = std::uint64_t{8} << 30;
+};
+
+/// Explicit layout for a headerless raw file; fields left empty come from the file name.
+struct RawLayout {
+  std::optional<std::array<std::int64_t, 3>> dims;
+  std::optional<VoxelType> type;
+  Endian endian = Endian::little;
+  std::array<double, 3> spacing{1.0, 1.0, 1.0};
+};
+
+/// Parse a voxel type name: uint8/uchar, uint16/ushort, int16/short, float32/float (NRRD spellings too).
+std::optional<VoxelType> parse_voxel_type(std::string_view name);
+
+Volume read_raw(const std::filesystem::path& path, const RawLayout& layout = {},
+                const LoadOptions& options = {});
+Volume read_nrrd(const std::filesystem::path& path, const LoadOptions& options = {});
+/// Dispatch on the extension: .nrrd/.nhdr as NRRD, anything else as raw by name.
+Volume read_volume(const std::filesystem::path& path, const LoadOptions& options = {});
+
+/// Decode a sample buffer (file bytes) into a volume, with the same checks as the readers.
+/// `what` names the source in error messages.
+Volume decode_samples(const std::string& what, const unsigned char* data, std::size_t size,
+                      std::array<std::int64_t, 3> dims, VoxelType type, Endian endian,
+                      std::array<double, 3> spacing, const LoadOptions& options);
+
+/// Checked nx*ny*nz and its float storage against options.max_bytes; throws InputError.
+std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims,
+                                  const LoadOptions& options);
+
+}  // namespace parz::sweep

@@ -1,0 +1,127 @@
+#include "parz/sweep/image.hpp"
+
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "parz/sweep/error.hpp"
+
+namespace parz::sweep {
+namespace fs = std::filesystem;
+
+Image::Image(int w, int h) : width(w), height(h) {
+  if (w < 0 || h < 0) throw InputError("image: negative size " + std::to_string(w) + "x" + std::to_string(h));
+  rgba.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4, 0.0f);
+}
+
+unsigned char quantize8(float v) {
+  if (!(v > 0.0f)) return 0;  // also maps NaN to 0
+  if (v >= 1.0f) return 255;
+  return static_cast<unsigned char>(std::lround(static_cast<double>(v) * 255.0));
+}
+
+void write_image(const Image& image, const fs::path& path) {
+  const std::string ext = path.extension().string();
+  const bool png = ext == ".png";
+  if (!png && ext != ".exr")
+    throw OutputError(path.string() + ": unsupported image extension '" + ext + "' (valid: .png, .exr)");
+  if (image.width <= 0 || image.height <= 0)
+    throw OutputError(path.string() + ": cannot write an empty " + std::to_string(image.width) + "x" +
+                      std::to_string(image.height) + " image");
+  // Temporary name in the same directory keeps the extension (OpenImageIO picks the format by it)
+  // and makes the final rename atomic.
+  static std::atomic<unsigned> counter{0};
+  const fs::path tmp = path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
+                                             "_" + std::to_string(counter++) + ext);
+  auto out = OIIO::ImageOutput::create(tmp.string());
+  if (!out) throw OutputError(path.string() + ": no image writer for '" + ext + "': " + OIIO::geterror());
+  OIIO::ImageSpec spec(image.width, image.height, 4, png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+  spec.alpha_channel = 3;
+  // Our buffer is premultiplied and must reach the PNG verbatim (design §3.8): telling OIIO the
+  // data is "unassociated" stops it from dividing by alpha on the way out.
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  if (!png) spec.attribute("compression", "zip");
+  if (!out->open(tmp.string(), spec)) {
+    const std::string err = out->geterror();
+    throw OutputError(path.string() + ": cannot open for writing: " + err);
+  }
+  bool ok = true;
+  if (png) {
+    std::vector<unsigned char> q(image.rgba.size());
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = quantize8(image.rgba[i]);
+    ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
+  } else {
+    ok = out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
+  }
+  const std::string err = ok ? std::string() : out->geterror();
+  ok = out->close() && ok;
+  std::error_code ec;
+  if (!ok) {
+    fs::remove(tmp, ec);
+    throw OutputError(path.string() + ": write failed: " + err);
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw OutputError(path.string() + ": cannot move the finished image into place: " + ec.message());
+  }
+}
+
+Image read_image(const fs::path& path) {
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // return stored values; no premultiplication on read
+  auto in = OIIO::ImageInput::open(path.string(), &config);
+  if (!in) throw InputError(path.string() + ": cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  const int nc = spec.nchannels;
+  std::vector<float> buf(static_cast<std::size_t>(spec.width) * spec.height * nc);
+  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, buf.data())) {
+    const std::string err = in->geterror();
+    throw InputError(path.string() + ": cannot decode image: " + err);
+  }
+  Image img(spec.width, spec.height);
+  for (std::size_t p = 0; p < static_cast<std::size_t>(spec.width) * spec.height; ++p) {
+    const float* s = &buf[p * nc];
+    float* d = &img.rgba[p * 4];
+    if (nc >= 3) { d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; }
+    else { d[0] = d[1] = d[2] = s[0]; }
+    d[3] = nc == 4 ? s[3] : (nc == 2 ? s[1] : 1.0f);
+  }
+  return img;
+}
+
+ImageDiff compare(const Image& a, const Image& b) {
+  ImageDiff d;
+  d.same_size = a.width == b.width && a.height == b.height;
+  if (!d.same_size) {
+    d.max_abs = d.rmse = std::numeric_limits<double>::infinity();
+    d.psnr = 0;
+    d.differing_pixels = static_cast<std::size_t>(std::max(a.width * a.height, b.width * b.height));
+    return d;
+  }
+  d.bitwise_equal = a.rgba.size() == 0 ||
+                    std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+  double se = 0;
+  for (std::size_t p = 0; p < a.rgba.size() / 4; ++p) {
+    bool differs = false;
+    for (int c = 0; c < 4; ++c) {
+      const float x = a.rgba[p * 4 + c], y = b.rgba[p * 4 + c];
+      if (std::memcmp(&x, &y, sizeof x) != 0) differs = true;
+      const double e = static_cast<double>(x) - static_cast<double>(y);
+      d.max_abs = std::max(d.max_abs, std::abs(e));
+      se += e * e;
+    }
+    d.differing_pixels += differs;
+  }
+  const double mse = a.rgba.empty() ? 0.0 : se / static_cast<double>(a.rgba.size());
+  d.rmse = std::sqrt(mse);
+  d.psnr = mse == 0 ? std::numeric_limits<double>::infinity() : 10 * std::log10(1.0 / mse);
+  return d;
+}
+
+}  // namespace parz::sweep

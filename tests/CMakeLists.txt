@@ -1,0 +1,33 @@
+# Catch2 v2 tests, registered in CTest one test case each (catch_discover_tests) and
+# labelled with their Catch tags, so `ctest -L invariant` or `ctest -R volume` both work.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+set(PARZ_DATA_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
+get_filename_component(PARZ_DATA_DIR_DEFAULT "${PARZ_DATA_DIR_DEFAULT}" ABSOLUTE)
+
+add_library(parz_test_support STATIC support/support.cpp test_main.cpp)
+target_include_directories(parz_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(parz_test_support PUBLIC PARZ_DEFAULT_DATA_DIR="${PARZ_DATA_DIR_DEFAULT}")
+target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB PRIVATE parz::warnings)
+
+# parz_add_tests(NAME src... LIBS libs...): one executable, its cases discovered and labelled.
+function(parz_add_tests name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE parz_test_support parz::warnings ${ARG_LIBS})
+  catch_discover_tests(${name} TEST_PREFIX "${name}."
+    PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600)
+  # Label each discovered test with its Catch tags (runs at ctest time, after discovery).
+  set(label_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(GENERATE OUTPUT "${label_script}" CONTENT
+"set(PARZ_LABEL_EXE \"$<TARGET_FILE:${name}>\")
+set(PARZ_LABEL_PREFIX \"${name}.\")
+include(\"${PROJECT_SOURCE_DIR}/cmake/CatchTagLabels.cmake\")
+")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_script}")
+endfunction()
+
+parz_add_tests(sweep_tests
+  SOURCES test_volume_io.cpp test_generators.cpp test_image.cpp
+  LIBS parz::sweep nlohmann_json::nlohmann_json)
