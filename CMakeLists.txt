@@ -38,6 +38,11 @@ add_library(parz::warnings ALIAS parz_warnings)
 set_target_properties(parz_warnings PROPERTIES EXPORT_NAME warnings)
 target_compile_options(parz_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${PARZ_WERROR}>:-Werror>)
+# GCC 12 at -O3 reports -Wrestrict inside libstdc++'s std::string operator+ (GCC PR 105329,
+# a false positive fixed in GCC 13); it fires on ordinary string concatenation.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(parz_warnings INTERFACE -Wno-restrict)
+endif()
 
 # --- sanitizers: applied globally so every target and test agrees ------------------------
 if(PARZ_SANITIZE)
@@ -59,8 +64,14 @@ endif()
 set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
 set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
 
+add_subdirectory(scheduling)
+add_subdirectory(policies)
 add_subdirectory(sweep)
+add_subdirectory(analysis)
 add_subdirectory(apps)
+if(PARZ_BUILD_TESTS OR PARZ_BUILD_BENCH)
+  add_subdirectory(tests/support)  # synthetic renderers shared by tests and benchmarks
+endif()
 
 if(PARZ_BUILD_TESTS)
   enable_testing()

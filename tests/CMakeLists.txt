@@ -6,10 +6,19 @@ include(Catch)
 set(PARZ_DATA_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
 get_filename_component(PARZ_DATA_DIR_DEFAULT "${PARZ_DATA_DIR_DEFAULT}" ABSOLUTE)
 
-add_library(parz_test_support STATIC support/support.cpp test_main.cpp)
+add_library(parz_test_support STATIC support/support.cpp support/trace_check.cpp test_main.cpp)
 target_include_directories(parz_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(parz_test_support PUBLIC PARZ_DEFAULT_DATA_DIR="${PARZ_DATA_DIR_DEFAULT}")
-target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB PRIVATE parz::warnings)
+target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB parz::scheduling parz_synthetic PRIVATE parz::warnings)
+
+# Sanitizer run-time options travel with the tests, so plain `ctest` in a sanitizer build
+# checks what CI checks. TSan: see tsan.supp for why two TBB frames are suppressed.
+set(PARZ_TEST_ENV "")
+if("thread" IN_LIST PARZ_SANITIZE)
+  set(PARZ_TEST_ENV "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp:history_size=7:halt_on_error=1")
+elseif("address" IN_LIST PARZ_SANITIZE OR "undefined" IN_LIST PARZ_SANITIZE)
+  set(PARZ_TEST_ENV "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()
 
 # parz_add_tests(NAME src... LIBS libs...): one executable, its cases discovered and labelled.
 function(parz_add_tests name)
@@ -17,7 +26,7 @@ function(parz_add_tests name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE parz_test_support parz::warnings ${ARG_LIBS})
   catch_discover_tests(${name} TEST_PREFIX "${name}."
-    PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600)
+    PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 900 ENVIRONMENT "${PARZ_TEST_ENV}")
   # Label each discovered test with its Catch tags (runs at ctest time, after discovery).
   set(label_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
   file(GENERATE OUTPUT "${label_script}" CONTENT
@@ -31,3 +40,7 @@ endfunction()
 parz_add_tests(sweep_tests
   SOURCES test_volume_io.cpp test_generators.cpp test_image.cpp
   LIBS parz::sweep nlohmann_json::nlohmann_json)
+
+parz_add_tests(scheduling_tests
+  SOURCES test_scheduling.cpp
+  LIBS parz::scheduling parz::policies)

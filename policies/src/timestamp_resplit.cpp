@@ -1,0 +1,97 @@
+// timestamp-resplit (Corrie & Mackerras): one shared queue of tasks, initially the tiles. A
+// task that is still running when its time stamp (quantum_ms after it started) has passed
+// stops at the next band boundary; the unrendered rows are split into two halves of at least
+// min_rows each and put back at the front of the queue. Idle workers wait while split-able
+// work is still running, so the requeued halves find takers.
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+
+#include "infos.hpp"
+
+namespace parz::policies {
+namespace {
+
+using sched::Rect;
+
+class TimestampResplitPolicy final : public sched::Policy {
+ public:
+  TimestampResplitPolicy(double quantum_ms, int min_rows, int band_rows)
+      : quantum_s_(quantum_ms / 1000.0), min_rows_(min_rows), band_(band_rows) {}
+  std::string name() const override { return "timestamp-resplit"; }
+  std::string params() const override {
+    return "band_rows=" + std::to_string(band_) + ",min_rows=" + std::to_string(min_rows_) +
+           ",quantum_ms=" + std::to_string(quantum_s_ * 1000.0);
+  }
+
+  void run(sched::FrameContext& ctx) override {
+    std::mutex mu;  // guards queue, in_flight and waiting
+    std::condition_variable cv;
+    std::deque<Rect> queue(ctx.tiles().begin(), ctx.tiles().end());
+    int in_flight = 0;
+    int waiting = 0;  // workers blocked in cv.wait: notify only when someone listens
+    ctx.on_cancel([&] {
+      std::lock_guard l(mu);
+      cv.notify_all();
+    });
+    ctx.run_workers([&](int w) {
+      while (true) {
+        Rect r;
+        {
+          std::unique_lock l(mu);
+          ++waiting;
+          cv.wait(l, [&] { return !queue.empty() || in_flight == 0 || ctx.cancelled(); });
+          --waiting;
+          if (ctx.cancelled() || queue.empty()) return;
+          r = queue.front();
+          queue.pop_front();
+          ++in_flight;
+        }
+        const auto res = ctx.run_task(w, r, [&](int y, double elapsed) {
+          if (y > r.y0 && elapsed > quantum_s_ && r.y1 - y >= 2 * min_rows_) return y;  // time stamp passed
+          return y + band_;
+        });
+        bool wake = false;
+        {
+          std::lock_guard l(mu);
+          if (!res.failed && !ctx.cancelled() && res.stopped_at < r.y1) {
+            const int mid = res.stopped_at + (r.y1 - res.stopped_at) / 2;
+            const Rect top = r.rows(res.stopped_at, mid), bottom = r.rows(mid, r.y1);
+            queue.push_front(bottom);
+            queue.push_front(top);
+            ctx.record_split(w, top);
+            ctx.record_split(w, bottom);
+          }
+          --in_flight;
+          wake = waiting > 0 && (!queue.empty() || in_flight == 0);
+        }
+        if (wake) cv.notify_all();
+      }
+    });
+  }
+
+ private:
+  double quantum_s_;
+  int min_rows_, band_;
+};
+
+}  // namespace
+
+sched::PolicyInfo detail::timestamp_resplit_info() {
+  return {"timestamp-resplit",
+          "shared queue; a task past its time stamp stops at a band boundary and its remainder is "
+          "split in two and requeued",
+          {{"quantum_ms", sched::ParamType::real, 2, 0.001, 1e6, "time stamp: a task may run this long before it is split"},
+           {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
+           {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"}},
+          "min_rows rows of one tile",
+          "no: splits depend on timing (recorded as split events)",
+          "one mutex and condition variable around the queue and the in-flight count, never held while rendering",
+          "Corrie & Mackerras (1993), parallel volume rendering on the Fujitsu AP1000",
+          [](const sched::ParamValues& p) {
+            return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),
+                                                            static_cast<int>(p.integer("band_rows")));
+          }};
+}
+
+}  // namespace parz::policies

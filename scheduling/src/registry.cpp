@@ -1,0 +1,137 @@
+#include "parz/scheduling/registry.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+namespace parz::sched {
+namespace {
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+std::string fmt(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+std::string type_name(ParamType t) {
+  switch (t) {
+    case ParamType::integer: return "integer";
+    case ParamType::real: return "real";
+    case ParamType::boolean: return "boolean";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string ParamSpec::describe() const {
+  return name + "=" + fmt(default_value) + " (" + type_name(type) + ", " + fmt(min) + ".." + fmt(max) + "): " + help;
+}
+
+double ParamValues::real(const std::string& key) const {
+  const auto it = values_.find(key);
+  if (it == values_.end()) throw PolicyError("no parameter '" + key + "'");
+  return it->second;
+}
+long long ParamValues::integer(const std::string& key) const { return std::llround(real(key)); }
+bool ParamValues::boolean(const std::string& key) const { return real(key) != 0; }
+std::string ParamValues::str() const {
+  std::string s;
+  for (const auto& [k, v] : values_) s += (s.empty() ? "" : ",") + k + "=" + fmt(v);
+  return s;
+}
+
+void Registry::add(PolicyInfo info) {
+  for (const auto& e : entries_)
+    if (e.name == info.name) throw PolicyError("policy '" + info.name + "' registered twice");
+  for (const auto& p : info.params)
+    if (!(p.default_value >= p.min && p.default_value <= p.max))
+      throw PolicyError("policy '" + info.name + "': default of '" + p.name + "' outside its range");
+  if (!info.make) throw PolicyError("policy '" + info.name + "' has no factory");
+  entries_.push_back(std::move(info));
+}
+
+std::vector<std::string> Registry::names() const {
+  std::vector<std::string> n;
+  for (const auto& e : entries_) n.push_back(e.name);
+  return n;
+}
+
+const PolicyInfo& Registry::find(std::string_view name) const {
+  for (const auto& e : entries_)
+    if (e.name == name) return e;
+  throw PolicyError("unknown policy '" + std::string(name) + "' (valid: " + join(names()) + ")");
+}
+
+ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text) const {
+  ParamValues out;
+  for (const auto& p : info.params) out.set(p.name, p.default_value);
+  std::vector<std::string> valid;
+  for (const auto& p : info.params) valid.push_back(p.name);
+  const std::string valid_list = valid.empty() ? "it takes no parameters" : "valid: " + join(valid);
+  std::vector<std::string> seen;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    auto comma = text.find(',', pos);
+    if (comma == std::string_view::npos) comma = text.size();
+    const std::string item(text.substr(pos, comma - pos));
+    pos = comma + 1;
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw PolicyError("policy '" + info.name + "': parameter '" + item + "' is not key=value (" + valid_list + ")");
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    const ParamSpec* spec = nullptr;
+    for (const auto& p : info.params)
+      if (p.name == key) spec = &p;
+    if (!spec) throw PolicyError("policy '" + info.name + "': unknown parameter '" + key + "' (" + valid_list + ")");
+    for (const auto& s : seen)
+      if (s == key) throw PolicyError("policy '" + info.name + "': parameter '" + key + "' given twice");
+    seen.push_back(key);
+    double v = 0;
+    if (spec->type == ParamType::boolean) {
+      if (value == "true" || value == "1") v = 1;
+      else if (value == "false" || value == "0") v = 0;
+      else throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' is not a boolean (true/false)");
+    } else {
+      char* end = nullptr;
+      v = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(v))
+        throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' is not a number");
+      if (spec->type == ParamType::integer && v != std::floor(v))
+        throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' must be an integer");
+      if (v < spec->min || v > spec->max)
+        throw PolicyError("policy '" + info.name + "': " + key + "=" + value + " is out of range " + fmt(spec->min) +
+                          ".." + fmt(spec->max));
+    }
+    out.set(key, v);
+  }
+  return out;
+}
+
+std::unique_ptr<Policy> Registry::create(std::string_view spec) const {
+  const auto colon = spec.find(':');
+  const std::string_view name = spec.substr(0, colon);
+  const PolicyInfo& info = find(name);
+  const std::string_view params = colon == std::string_view::npos ? std::string_view{} : spec.substr(colon + 1);
+  return info.make(parse_params(info, params));
+}
+
+std::string Registry::help() const {
+  std::ostringstream o;
+  for (const auto& e : entries_) {
+    o << e.name << (e.name == default_policy ? "  (default)" : "") << "\n  " << e.description << "\n";
+    if (e.params.empty()) o << "  parameters: none\n";
+    for (const auto& p : e.params) o << "  " << p.describe() << "\n";
+    o << "  granularity: " << e.granularity << "\n  deterministic: " << e.determinism << "\n";
+  }
+  o << "Give parameters as NAME:key=value,key=value (e.g. timestamp-resplit:quantum_ms=5,min_rows=4).\n";
+  return o.str();
+}
+
+}  // namespace parz::sched
