@@ -58,6 +58,9 @@ if(PARZ_SANITIZE)
   endif()
   list(JOIN _san "," _san_flags)
   add_compile_options(-fsanitize=${_san_flags} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  if("thread" IN_LIST _san)
+    add_compile_options(-O1)  # TSan's advice: keeps runs fast; frames stay usable with -g
+  endif()
   add_link_options(-fsanitize=${_san_flags})
 endif()
 

@@ -35,11 +35,7 @@ class WorkStealingPolicy final : public sched::Policy {
       while (hi - lo > grain_) {
         const std::size_t mid = lo + (hi - lo) / 2;
         sched::tsan::release();
-        tg.run([&range, mid, hi, me] {
-          sched::tsan::acquire();
-          range(mid, hi, me);
-          sched::tsan::release();
-        });
+        tg.run(sched::tsan::Handoff([&range, mid, hi, me] { range(mid, hi, me); }));
         hi = mid;
       }
       for (std::size_t i = lo; i < hi && !ctx.cancelled(); ++i) ctx.run_task(me, tiles[i]);

@@ -120,11 +120,7 @@ void FrameContext::run_workers(const std::function<void(int)>& loop) {
   tbb::task_group tg;
   for (int w = 1; w < s_.threads; ++w) {
     tsan::release();
-    tg.run([&guarded, w] {
-      tsan::acquire();
-      guarded(w);
-      tsan::release();
-    });
+    tg.run(tsan::Handoff([&guarded, w] { guarded(w); }));
   }
   guarded(0);
   tg.wait();

@@ -1,0 +1,50 @@
+// Transfer function: piecewise-linear RGB and opacity over the scalar (design §3.2, §3.8).
+// Opacity control points are converted once to extinction per world unit,
+// tau = -log1p(-alpha) / unit_distance (alpha clamped to 1 - 2^-40), and tau, not alpha, is
+// interpolated linearly between control points; beyond the end points values are constant.
+// Immutable after prepare(); safe to share across threads.
+#pragma once
+#include <array>
+#include <vector>
+
+namespace parz::sweep {
+
+class TransferFunction {
+ public:
+  struct ColorPoint { double s, r, g, b; };
+  struct OpacityPoint { double s, alpha; };
+
+  TransferFunction() = default;
+  /// Validates (finite values, alpha in [0,1], colours >= 0, unit_distance > 0, at least one
+  /// point each) and derives the tau table; throws InputError naming the bad entry.
+  TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity, double unit_distance = 1.0);
+
+  /// The thesis's scalar range: opacity 0 below `threshold`, rising (tau linear) to
+  /// max_opacity at data_max; grey colour (s - data_min) / (data_max - data_min).
+  static TransferFunction threshold(double threshold, double max_opacity, double data_min, double data_max,
+                                    double unit_distance = 1.0);
+
+  /// Extinction per world unit at s (0 outside the opacity support).
+  double tau(double s) const;
+  std::array<double, 3> rgb(double s) const;
+  /// True when some s in [min(lo,hi), max(lo,hi)] has tau(s) > 0: exact for this
+  /// piecewise-linear function, so cells it calls inactive contribute exactly nothing.
+  bool any_opacity(double lo, double hi) const;
+  /// Sorted, de-duplicated scalars of all control points (where segments are split).
+  const std::vector<double>& control_scalars() const { return splits_; }
+
+  const std::vector<ColorPoint>& color_points() const { return color_; }
+  const std::vector<OpacityPoint>& opacity_points() const { return opacity_; }
+  double unit_distance() const { return unit_; }
+
+  static constexpr double kMaxAlpha = 1.0 - 0x1p-40;
+
+ private:
+  std::vector<ColorPoint> color_;
+  std::vector<OpacityPoint> opacity_;
+  std::vector<double> tau_s_, tau_v_;  // opacity control points as (s, tau)
+  std::vector<double> splits_;
+  double unit_ = 1.0;
+};
+
+}  // namespace parz::sweep

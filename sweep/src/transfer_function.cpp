@@ -1,0 +1,101 @@
+#include "parz/sweep/transfer_function.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "parz/sweep/error.hpp"
+
+namespace parz::sweep {
+namespace {
+
+[[noreturn]] void bad(const std::string& where, const std::string& what) {
+  throw InputError("transfer_function." + where + ": " + what);
+}
+
+/// Linear interpolation in a sorted table with constant extension; exact at the points.
+double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
+  if (x <= xs.front()) return ys.front();
+  if (x >= xs.back()) return ys.back();
+  const auto it = std::upper_bound(xs.begin(), xs.end(), x);  // xs[i-1] <= x < xs[i]
+  const auto i = static_cast<std::size_t>(it - xs.begin());
+  const double x0 = xs[i - 1], x1 = xs[i];
+  if (x == x0) return ys[i - 1];
+  const double t = (x - x0) / (x1 - x0);
+  return ys[i - 1] + t * (ys[i] - ys[i - 1]);
+}
+
+}  // namespace
+
+TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity, double unit_distance)
+    : color_(std::move(color)), opacity_(std::move(opacity)), unit_(unit_distance) {
+  if (!(std::isfinite(unit_) && unit_ > 0)) bad("unit_distance", "must be positive and finite, got " + std::to_string(unit_));
+  if (color_.empty()) bad("color", "needs at least one control point [s, r, g, b]");
+  if (opacity_.empty()) bad("opacity", "needs at least one control point [s, alpha]");
+  for (std::size_t i = 0; i < color_.size(); ++i) {
+    const auto& c = color_[i];
+    if (!std::isfinite(c.s) || !std::isfinite(c.r) || !std::isfinite(c.g) || !std::isfinite(c.b))
+      bad("color[" + std::to_string(i) + "]", "values must be finite");
+    if (c.r < 0 || c.g < 0 || c.b < 0) bad("color[" + std::to_string(i) + "]", "colours must be >= 0");
+  }
+  for (std::size_t i = 0; i < opacity_.size(); ++i) {
+    const auto& o = opacity_[i];
+    if (!std::isfinite(o.s) || !std::isfinite(o.alpha)) bad("opacity[" + std::to_string(i) + "]", "values must be finite");
+    if (o.alpha < 0 || o.alpha > 1)
+      bad("opacity[" + std::to_string(i) + "]", "alpha " + std::to_string(o.alpha) + " outside [0, 1]");
+  }
+  std::stable_sort(color_.begin(), color_.end(), [](auto& a, auto& b) { return a.s < b.s; });
+  std::stable_sort(opacity_.begin(), opacity_.end(), [](auto& a, auto& b) { return a.s < b.s; });
+  for (std::size_t i = 1; i < color_.size(); ++i)
+    if (color_[i].s == color_[i - 1].s) bad("color", "two control points at s = " + std::to_string(color_[i].s));
+  for (std::size_t i = 1; i < opacity_.size(); ++i)
+    if (opacity_[i].s == opacity_[i - 1].s) bad("opacity", "two control points at s = " + std::to_string(opacity_[i].s));
+  for (const auto& o : opacity_) {
+    tau_s_.push_back(o.s);
+    tau_v_.push_back(-std::log1p(-std::min(o.alpha, kMaxAlpha)) / unit_);
+  }
+  for (const auto& c : color_) splits_.push_back(c.s);
+  for (const auto& o : opacity_) splits_.push_back(o.s);
+  std::sort(splits_.begin(), splits_.end());
+  splits_.erase(std::unique(splits_.begin(), splits_.end()), splits_.end());
+}
+
+TransferFunction TransferFunction::threshold(double threshold, double max_opacity, double data_min, double data_max,
+                                             double unit_distance) {
+  if (!std::isfinite(threshold)) bad("threshold", "must be finite");
+  if (!(max_opacity >= 0 && max_opacity <= 1)) bad("max_opacity", "must be in [0, 1], got " + std::to_string(max_opacity));
+  const double lo = data_min, hi = data_max > data_min ? data_max : data_min + 1;
+  std::vector<ColorPoint> c = {{lo, 0, 0, 0}, {hi, 1, 1, 1}};
+  std::vector<OpacityPoint> o;
+  if (threshold >= hi) {
+    o = {{lo, 0}, {hi, 0}};  // nothing reaches the threshold: fully transparent
+  } else if (threshold <= lo) {
+    o = {{lo, 0}, {hi, max_opacity}};
+  } else {
+    o = {{lo, 0}, {threshold, 0}, {hi, max_opacity}};
+  }
+  return TransferFunction(std::move(c), std::move(o), unit_distance);
+}
+
+double TransferFunction::tau(double s) const { return interp(tau_s_, tau_v_, s); }
+
+std::array<double, 3> TransferFunction::rgb(double s) const {
+  if (s <= color_.front().s) return {color_.front().r, color_.front().g, color_.front().b};
+  if (s >= color_.back().s) return {color_.back().r, color_.back().g, color_.back().b};
+  const auto it = std::upper_bound(color_.begin(), color_.end(), s, [](double v, const ColorPoint& c) { return v < c.s; });
+  const auto& c1 = *it;
+  const auto& c0 = *(it - 1);
+  if (s == c0.s) return {c0.r, c0.g, c0.b};
+  const double t = (s - c0.s) / (c1.s - c0.s);
+  return {c0.r + t * (c1.r - c0.r), c0.g + t * (c1.g - c0.g), c0.b + t * (c1.b - c0.b)};
+}
+
+bool TransferFunction::any_opacity(double lo, double hi) const {
+  if (lo > hi) std::swap(lo, hi);
+  if (tau(lo) > 0 || tau(hi) > 0) return true;
+  for (std::size_t i = 0; i < tau_s_.size(); ++i)
+    if (tau_s_[i] > lo && tau_s_[i] < hi && tau_v_[i] > 0) return true;
+  return false;
+}
+
+}  // namespace parz::sweep
