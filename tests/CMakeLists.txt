@@ -6,10 +6,10 @@ include(Catch)
 set(PARZ_DATA_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
 get_filename_component(PARZ_DATA_DIR_DEFAULT "${PARZ_DATA_DIR_DEFAULT}" ABSOLUTE)
 
-add_library(parz_test_support STATIC support/support.cpp support/trace_check.cpp test_main.cpp)
+add_library(parz_test_support STATIC support/support.cpp support/trace_check.cpp support/kernel_setup.cpp test_main.cpp)
 target_include_directories(parz_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(parz_test_support PUBLIC PARZ_DEFAULT_DATA_DIR="${PARZ_DATA_DIR_DEFAULT}")
-target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB parz::scheduling parz_synthetic PRIVATE parz::warnings)
+target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB parz::scheduling parz::sweep parz_synthetic PRIVATE parz::warnings)
 
 # Sanitizer run-time options travel with the tests, so plain `ctest` in a sanitizer build
 # checks what CI checks. TSan: see tsan.supp for why two TBB frames are suppressed.
@@ -44,3 +44,7 @@ parz_add_tests(sweep_tests
 parz_add_tests(scheduling_tests
   SOURCES test_scheduling.cpp
   LIBS parz::scheduling parz::policies)
+
+parz_add_tests(kernel_tests
+  SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
+  LIBS parz::sweep parz::scheduling parz::policies parz::kernel_adapter)

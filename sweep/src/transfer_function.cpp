@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "parz/sweep/error.hpp"
@@ -54,6 +55,22 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
     tau_s_.push_back(o.s);
     tau_v_.push_back(-std::log1p(-std::min(o.alpha, kMaxAlpha)) / unit_);
   }
+  // Closed intervals where tau is exactly 0: interpolation between two zero points gives
+  // 0 + t * 0 = 0 bit for bit, so any_opacity below is exact for what tau() computes.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<std::array<double, 2>> z;
+  const std::size_t m = tau_s_.size();
+  if (tau_v_[0] == 0) z.push_back({-inf, tau_s_[0]});
+  for (std::size_t i = 0; i < m; ++i) {
+    if (tau_v_[i] == 0) z.push_back({tau_s_[i], tau_s_[i]});
+    if (i + 1 < m && tau_v_[i] == 0 && tau_v_[i + 1] == 0) z.push_back({tau_s_[i], tau_s_[i + 1]});
+  }
+  if (tau_v_[m - 1] == 0) z.push_back({tau_s_[m - 1], inf});
+  std::sort(z.begin(), z.end());
+  for (const auto& iv : z) {
+    if (!zero_.empty() && iv[0] <= zero_.back()[1]) zero_.back()[1] = std::max(zero_.back()[1], iv[1]);
+    else zero_.push_back(iv);
+  }
   for (const auto& c : color_) splits_.push_back(c.s);
   for (const auto& o : opacity_) splits_.push_back(o.s);
   std::sort(splits_.begin(), splits_.end());
@@ -92,10 +109,11 @@ std::array<double, 3> TransferFunction::rgb(double s) const {
 
 bool TransferFunction::any_opacity(double lo, double hi) const {
   if (lo > hi) std::swap(lo, hi);
-  if (tau(lo) > 0 || tau(hi) > 0) return true;
-  for (std::size_t i = 0; i < tau_s_.size(); ++i)
-    if (tau_s_[i] > lo && tau_s_[i] < hi && tau_v_[i] > 0) return true;
-  return false;
+  // the last zero interval starting at or before lo is the only one that can contain [lo, hi]
+  auto it = std::upper_bound(zero_.begin(), zero_.end(), lo, [](double v, const std::array<double, 2>& iv) { return v < iv[0]; });
+  if (it == zero_.begin()) return true;
+  --it;
+  return !(lo >= (*it)[0] && hi <= (*it)[1]);
 }
 
 }  // namespace parz::sweep

@@ -44,6 +44,7 @@ class TransferFunction {
   std::vector<OpacityPoint> opacity_;
   std::vector<double> tau_s_, tau_v_;  // opacity control points as (s, tau)
   std::vector<double> splits_;
+  std::vector<std::array<double, 2>> zero_;  // closed, disjoint, sorted intervals where tau == 0
   double unit_ = 1.0;
 };
 

@@ -1,0 +1,103 @@
+// The RZSweep kernel (design §3.3-§3.7). A Classification marks the active cells of a
+// volume under a transfer function (camera-independent, reusable across frames). A Frame
+// binds it to a camera and render settings and renders any pixel rect: the rect's shaft
+// (active cells whose screen footprint meets it, found through bricks binned in screen
+// space), a sweep of their vertices in (depth, index) order, each vertex projecting the 3
+// faces it owns into the rect, and per-pixel front-to-back compositing of fragments in the
+// strict order (depth, axis, face id). A fragment is composited as soon as no later face can
+// precede it (its depth is below the owner depth of the face just projected; fragment depths
+// are clamped into their face's vertex-depth range, so that rule holds exactly and no margin
+// is needed), which bounds memory. Every pixel is computed by the same arithmetic whichever
+// rect contains it, so any tiling gives the same bits.
+//
+// Thread-safety: Classification and Frame are immutable after construction; render(),
+// render_oracle() and render_reference() may run concurrently on disjoint rects of one Image.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "parz/sweep/camera.hpp"
+#include "parz/sweep/image.hpp"
+#include "parz/sweep/scene.hpp"
+#include "parz/sweep/transfer_function.hpp"
+#include "parz/sweep/volume.hpp"
+
+namespace parz::sweep {
+
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+struct SweepCounters {
+  std::uint64_t points = 0;            ///< vertices swept
+  std::uint64_t faces = 0;             ///< faces projected
+  std::uint64_t fragments = 0;         ///< fragments kept
+  std::uint64_t segments = 0;          ///< segments integrated
+  std::uint64_t early_terminated = 0;  ///< pixels stopped by early termination
+  std::uint64_t peak_pending = 0;      ///< largest number of fragments held at once
+  std::uint64_t pending_capacity = 0;  ///< fragment slots allocated (bounded-memory figure)
+  SweepCounters& operator+=(const SweepCounters& o);
+};
+
+/// Which cells hold anything visible (design §3.3). Cells touching a NaN/Inf sample are
+/// inactive (transparent). Built once per (volume, transfer function).
+class Classification {
+ public:
+  Classification(const Volume& volume, const TransferFunction& tf);
+  const Volume& volume() const { return *vol_; }
+  const TransferFunction& transfer_function() const { return *tf_; }
+  bool has_cells() const { return nc_[0] > 0 && nc_[1] > 0 && nc_[2] > 0; }
+  const std::array<std::int64_t, 3>& cells() const { return nc_; }
+  bool active(std::int64_t ci, std::int64_t cj, std::int64_t ck) const {
+    return active_[static_cast<std::size_t>(ci + nc_[0] * (cj + nc_[1] * ck))] != 0;
+  }
+  std::uint64_t active_cells() const { return active_count_; }
+
+ private:
+  const Volume* vol_;
+  const TransferFunction* tf_;
+  std::array<std::int64_t, 3> nc_{0, 0, 0};
+  std::vector<std::uint8_t> active_;
+  std::uint64_t active_count_ = 0;
+};
+
+class Frame {
+ public:
+  Frame(const Classification& cls, const Camera& camera, const RenderSettings& settings);
+  ~Frame();
+  Frame(const Frame&) = delete;
+  Frame& operator=(const Frame&) = delete;
+
+  /// Sweep `rect` into `image` (which must have the camera's size). When `exact` is given
+  /// (width*height*4 doubles), the double accumulators are written there too (for tests).
+  SweepCounters render(const PixelRect& rect, Image& image, std::vector<double>* exact = nullptr) const;
+  /// Independent 3D-DDA ray caster sharing the crossing and integration functions: must give
+  /// the same bits as render().
+  SweepCounters render_oracle(const PixelRect& rect, Image& image) const;
+  /// Points (vertices) that project into each rect, for all rects from one pass.
+  std::vector<double> estimate_points(std::span<const PixelRect> rects) const;
+
+  const Camera& camera() const { return *cam_; }
+  const RenderSettings& settings() const { return settings_; }
+  double setup_s() const { return setup_s_; }
+
+  struct Impl;
+
+ private:
+  const Classification* cls_;
+  const Camera* cam_;
+  RenderSettings settings_;
+  double setup_s_ = 0;
+  Impl* impl_;
+};
+
+/// Converged reference (design §3.6): the trilinear field sampled every `step` cells (in
+/// units of the smallest spacing) in double, midpoint rule, no early termination.
+void render_reference(const Classification& cls, const Camera& camera, const PixelRect& rect, Image& image,
+                      double step = 1.0 / 32);
+
+}  // namespace parz::sweep

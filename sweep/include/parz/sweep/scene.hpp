@@ -1,0 +1,70 @@
+// Scene: volume, transfer function, camera, image size and render settings, loadable from
+// JSON with fixed keys (issue "kernel"; ../shared/scenes and the VTK peer script use them):
+//   volume             {"path", "spacing"?, "non_finite"?} or {"generator", "size", params..., "spacing"?}
+//   transfer_function  {"color": [[s,r,g,b]...], "opacity": [[s,a]...], "unit_distance"?}
+//                      or {"preset": "threshold", "threshold", "max_opacity"?, "unit_distance"?}
+//   camera             {"projection", "azimuth", "elevation", "roll", "zoom", "view_angle", "distance"}
+//   image              {"width", "height"}
+//   render             {"early_termination", "skip_empty"}
+// Paths are relative to the scene file. Unknown keys and bad values are InputErrors naming
+// the file and the JSON path of the key, and listing the valid keys.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "parz/sweep/camera.hpp"
+#include "parz/sweep/transfer_function.hpp"
+#include "parz/sweep/volume.hpp"
+
+namespace parz::sweep {
+
+struct VolumeSpec {
+  std::filesystem::path path;  ///< resolved against the scene's directory; empty for generators
+  std::string generator;       ///< marschner-lobb, blobs, constant, checkerboard, shell
+  nlohmann::json params;       ///< the generator's parameters as given (validated)
+  std::array<std::int64_t, 3> size{64, 64, 64};
+  bool has_spacing = false;
+  std::array<double, 3> spacing{1, 1, 1};
+  NonFinitePolicy non_finite = NonFinitePolicy::reject;
+};
+
+struct RenderSettings {
+  double early_termination = 1e-4;  ///< stop a pixel once transmittance < this; 0 disables
+  bool skip_empty = true;           ///< exact empty-space skipping (no pixel changes)
+};
+
+struct Scene {
+  VolumeSpec volume;
+  nlohmann::json transfer_function;  ///< validated; built against the data range by make_transfer_function
+  CameraSpec camera;
+  int width = 512, height = 512;
+  RenderSettings render;
+  std::string source;  ///< file name or "<built-in>", used in messages
+};
+
+constexpr int kMaxImageSide = 16384;
+
+/// Read and validate a scene file.
+Scene load_scene(const std::filesystem::path& path);
+/// Read the JSON of a scene file (before overrides); InputError on malformed JSON.
+nlohmann::json read_scene_json(const std::filesystem::path& path);
+/// Validate a scene given as JSON; `base_dir` resolves relative volume paths.
+Scene parse_scene(const nlohmann::json& j, const std::filesystem::path& base_dir, const std::string& source);
+/// Apply "key.path=value": the value is read as JSON (numbers, true/false, arrays, objects)
+/// and otherwise taken as a string. Validation happens in parse_scene.
+void apply_override(nlohmann::json& j, const std::string& assignment);
+
+/// Load or generate the scene's volume (spacing override applied).
+Volume load_volume(const Scene& scene);
+/// Build the transfer function (presets need the volume's value range).
+TransferFunction make_transfer_function(const Scene& scene, const Volume& volume);
+/// The world-space bounding box of the volume.
+std::array<Vec3, 2> bounds(const Volume& v);
+
+/// The built-in default scene: an off-centre cluster of Gaussian blobs (real load imbalance).
+nlohmann::json default_scene_json();
+
+}  // namespace parz::sweep

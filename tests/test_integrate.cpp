@@ -1,0 +1,166 @@
+// The segment integral (design §3.5) against an independent long-double quadrature, in every
+// regime, plus the known failures of the common float formulas that the kernel must avoid.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "parz/sweep/integrate.hpp"
+
+using namespace parz::sweep;
+
+namespace {
+
+// Reference: composite 8-point Gauss-Legendre in long double over intervals that refine
+// geometrically towards u = 0 (where steep integrands live), 8 sub-intervals each.
+template <class F>
+long double quad(F f) {
+  static const long double xi[4] = {0.18343464249564980494L, 0.52553240991632898582L, 0.79666647741362673959L,
+                                    0.96028985649753623168L};
+  static const long double wi[4] = {0.36268378337836198297L, 0.31370664587788728734L, 0.22238103445337447054L,
+                                    0.10122853629037625915L};
+  long double total = 0, hi = 1;
+  for (int g = 0; g < 80; ++g) {
+    const long double lo = g == 79 ? 0.0L : hi / 2;
+    for (int s = 0; s < 8; ++s) {
+      const long double a = lo + (hi - lo) * s / 8, b = lo + (hi - lo) * (s + 1) / 8;
+      const long double c = (a + b) / 2, r = (b - a) / 2;
+      for (int i = 0; i < 4; ++i) total += wi[i] * r * (f(c - r * xi[i]) + f(c + r * xi[i]));
+    }
+    hi = lo;
+  }
+  return total;
+}
+
+struct Ref {
+  long double front, back, zeta;
+};
+Ref reference(long double a, long double b) {
+  const long double m = a + b / 2;
+  auto E = [&](long double u) { return a * u + b * u * u / 2; };
+  Ref r;
+  r.front = quad([&](long double u) { return -std::expm1(-E(u)); });
+  // e^-E(u) - e^-m: factor out e^-m while it is representable (keeps relative accuracy when
+  // thin), subtract directly when thick (e^-m is then negligible and expm1 would overflow)
+  r.back = m < 50 ? quad([&](long double u) { return std::exp(-m) * std::expm1(m - E(u)); })
+                  : quad([&](long double u) { return std::exp(-E(u)) - std::exp(-m); });
+  r.zeta = std::exp(-m);
+  return r;
+}
+
+double rel(double got, long double want) {
+  if (want == 0) return std::abs(got);
+  return static_cast<double>(std::abs(static_cast<long double>(got) - want) / std::abs(want));
+}
+
+}  // namespace
+
+TEST_CASE("piece weights match a long-double reference in every regime", "[stability][integrate]") {
+  // 1e-13: the design's check against 40-digit arithmetic found 2e-15; the margin absorbs the
+  // reference's own long-double error and regime boundaries.
+  const double tol = 1e-13;
+  int checked = 0;
+  for (double a : {1e-9, 3e-8, 1e-5, 0.3, 0.999, 1.001, 7.0, 1e3, 1e12}) {
+    for (double r : {0.0, 1e-12, -1e-12, 1e-8, -1e-8, 1e-6, -1e-6, 1e-4, -1e-4, -1.0, 9.0}) {
+      const double b = a * r;  // tau_b = tau_f (1 + r)
+      INFO("a = tau_f D = " << a << ", tau_b / tau_f - 1 = " << r);
+      const PieceWeights w = piece_weights(a, b);
+      const Ref ref = reference(a, b);
+      CHECK(rel(w.front, ref.front) < tol);
+      CHECK(rel(w.back, ref.back) < tol);
+      if (ref.zeta < 1e-300) CHECK(w.zeta == 0);  // flushed to 0 below 1e-300 (design §3.5)
+      else CHECK(rel(w.zeta, ref.zeta) < tol);
+      CHECK(w.front >= 0);
+      CHECK(w.back >= 0);
+      ++checked;
+    }
+  }
+  CHECK(checked == 99);
+}
+
+TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {
+  for (double b : {0.0, 0.5, -0.5}) {
+    const double a0 = 1 - b / 2;  // m = 1 exactly: the switch between quadrature and closed forms
+    const PieceWeights below = piece_weights(std::nextafter(a0, 0.0), b);
+    const PieceWeights above = piece_weights(std::nextafter(a0, 2.0), b);
+    CHECK(std::abs(below.front - above.front) < 1e-14);
+    CHECK(std::abs(below.back - above.back) < 1e-14);
+  }
+  const double a = 2.5;
+  for (double r = 1e-12; r <= 1e-4; r *= 10) {
+    const PieceWeights lo = piece_weights(a, -a * r), mid = piece_weights(a, 0), hi = piece_weights(a, a * r);
+    CHECK(std::abs(lo.back - mid.back) <= 2 * a * r * mid.back + 1e-15);
+    CHECK(std::abs(hi.back - mid.back) <= 2 * a * r * mid.back + 1e-15);
+  }
+}
+
+TEST_CASE("infinite tau, zero and tiny lengths, equal end scalars", "[stability][integrate]") {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (auto [a, b] : {std::pair{inf, 0.0}, std::pair{1.0, inf}, std::pair{inf, -inf}, std::pair{inf, inf}}) {
+    const PieceWeights w = piece_weights(a, b);
+    CHECK(w.zeta == 0);  // opaque, never NaN
+    CHECK(w.front == 1);
+    CHECK(w.back == 0);
+  }
+  const TransferFunction tf({{0, 0.2, 0.4, 0.6}, {1, 1, 1, 1}}, {{0, 0.1}, {0.5, 0.9}, {1, 0.3}});
+  const SegmentColor zero = integrate_segment(tf, 0.2, 0.8, 0.0);
+  CHECK(zero.zeta == 1);
+  CHECK(zero.rgb[0] == 0);
+  const SegmentColor tiny = integrate_segment(tf, 0.2, 0.8, 1e-300);
+  CHECK(std::isfinite(tiny.rgb[0]));
+  CHECK(tiny.rgb[0] >= 0);
+  CHECK(tiny.zeta == 1);
+  // s_f = s_b: constant colour and tau, the exact answer L (1 - exp(-tau D))
+  const double s = 0.3, D = 0.7;
+  const SegmentColor eq = integrate_segment(tf, s, s, D);
+  const double want = tf.rgb(s)[1] * -std::expm1(-tf.tau(s) * D);
+  CHECK(std::abs(eq.rgb[1] - want) <= 1e-15 * want);
+  CHECK(std::abs(eq.zeta - std::exp(-tf.tau(s) * D)) < 1e-16);
+}
+
+TEST_CASE("values one ulp either side of a control point give nearly the same segment", "[stability][integrate]") {
+  const TransferFunction tf({{0, 0, 0, 0}, {0.5, 1, 0.5, 0}, {1, 0, 1, 1}}, {{0, 0}, {0.5, 0.7}, {1, 0.1}});
+  for (double D : {1e-6, 0.3, 40.0}) {
+    const SegmentColor below = integrate_segment(tf, std::nextafter(0.5, 0.0), 0.8, D);
+    const SegmentColor at = integrate_segment(tf, 0.5, 0.8, D);
+    const SegmentColor above = integrate_segment(tf, std::nextafter(0.5, 1.0), 0.8, D);
+    for (int c = 0; c < 3; ++c) {
+      CHECK(std::abs(below.rgb[c] - at.rgb[c]) <= 1e-12 * (at.rgb[c] + 1e-300));
+      CHECK(std::abs(above.rgb[c] - at.rgb[c]) <= 1e-12 * (at.rgb[c] + 1e-300));
+    }
+    const SegmentColor end_below = integrate_segment(tf, 0.1, std::nextafter(0.5, 0.0), D);
+    const SegmentColor end_above = integrate_segment(tf, 0.1, std::nextafter(0.5, 1.0), D);
+    CHECK(std::abs(end_below.zeta - end_above.zeta) <= 1e-12);
+  }
+}
+
+TEST_CASE("the common float formulas fail where ours do not", "[stability][integrate]") {
+  // (1 - exp(-x)) / x in float is 0 for x in [1e-8, 2.9e-8] (100% error) and 2 just above
+  // (exp rounds to the float below 1): never near the true 1 - x/2. Ours keeps 1 - x/2.
+  for (double x : {1e-8, 2e-8, 3e-8}) {
+    const float xf = static_cast<float>(x);
+    const float naive = (1.0f - std::exp(-xf)) / xf;
+    CHECK(std::abs(naive - 1.0f) > 0.9f);
+    if (x < 2.9e-8) CHECK(naive == 0.0f);
+    const PieceWeights w = piece_weights(x, 0);
+    const double psi = 1 - w.front;
+    CHECK(std::abs(psi - (1 - x / 2)) < 1e-15);
+    CHECK(w.front / x == Approx(0.5).epsilon(1e-7));
+  }
+  // Compositing 4096 thin segments: double accumulation keeps the analytic answer, float drifts.
+  const double a = 2e-4;
+  const PieceWeights w = piece_weights(a, 0);
+  double Cd = 0, Td = 1;
+  float Cf = 0, Tf = 1;
+  for (int i = 0; i < 4096; ++i) {
+    Cd += Td * (w.front + w.back);
+    Td *= w.zeta;
+    Cf += Tf * static_cast<float>(w.front + w.back);
+    Tf *= static_cast<float>(w.zeta);
+  }
+  const double want = -std::expm1(-4096 * a);
+  const double err_d = std::abs(Cd - want) / want, err_f = std::abs(static_cast<double>(Cf) - want) / want;
+  INFO("double error " << err_d << ", float error " << err_f);
+  CHECK(err_d < 1e-12);
+  CHECK(err_f > 1e3 * err_d);
+}

@@ -1,0 +1,276 @@
+// The kernel's invariants: the image is memcmp-equal whatever tiling, band size, empty-space
+// skipping setting, and whether the sweep or the independent DDA oracle computes it; also
+// with every scheduling policy at every thread count. Plus extreme scenes and bounded memory.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+
+#include "parz/adapter/kernel_tile_renderer.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "support/kernel_setup.hpp"
+#include "support/support.hpp"
+
+using namespace parz;
+using nlohmann::json;
+using sweep::Image;
+using sweep::PixelRect;
+
+namespace {
+
+std::vector<PixelRect> to_pixel(const std::vector<sched::Rect>& t) {
+  std::vector<PixelRect> out;
+  for (const auto& r : t) out.push_back({r.x0, r.y0, r.x1, r.y1});
+  return out;
+}
+std::vector<PixelRect> grid(int w, int h, int c, int r) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_count(c, r))); }
+std::vector<PixelRect> pixels(int w, int h, int tw, int th) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_size(tw, th))); }
+std::vector<PixelRect> bands(int w, int h, int rows) { return pixels(w, h, w, rows); }
+
+bool same(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}
+double coverage(const Image& a) {  // fraction of pixels with any opacity: the test must see something
+  std::size_t n = 0;
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4) n += a.rgba[i] > 0;
+  return static_cast<double>(n) / static_cast<double>(a.rgba.size() / 4);
+}
+
+struct View {
+  const char* name;
+  std::vector<std::string> set;
+};
+std::vector<View> views() {
+  return {{"axis-aligned", {"camera.azimuth=0", "camera.elevation=0"}},
+          {"45 degrees (depth ties)", {"camera.azimuth=45", "camera.elevation=0"}},
+          {"oblique", {"camera.azimuth=30", "camera.elevation=20", "camera.roll=10"}},
+          {"perspective oblique", {"camera.projection=perspective", "camera.azimuth=-35", "camera.elevation=25"}},
+          {"perspective axis-aligned", {"camera.projection=perspective", "camera.azimuth=0", "camera.elevation=0"}}};
+}
+
+void check_invariance(const json& scene, const std::string& what, bool one_pixel_tiles) {
+  for (const auto& view : views()) {
+    INFO("reproduce: scene " << what << ", view " << view.name);
+    auto k = test::make_kernel(scene, view.set);
+    const int w = k->width(), h = k->height();
+    const Image whole = k->render_whole();
+    CHECK(coverage(whole) > 0.01);
+    CHECK(same(whole, k->render(grid(w, h, 2, 2))));
+    CHECK(same(whole, k->render(grid(w, h, 7, 13))));
+    CHECK(same(whole, k->render(pixels(w, h, 16, 16))));
+    if (one_pixel_tiles) CHECK(same(whole, k->render(pixels(w, h, 1, 1))));
+    for (int rows : {1, 3, 8}) CHECK(same(whole, k->render(bands(w, h, rows))));
+    auto off = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.skip_empty=false"); return s; }());
+    CHECK(same(whole, off->render_whole()));
+    Image oracle = k->blank();
+    k->frame->render_oracle({0, 0, w, h}, oracle);
+    CHECK(same(whole, oracle));
+  }
+}
+
+json generated(const json& volume, const json& tf, int w, int h) {
+  return {{"volume", volume}, {"transfer_function", tf}, {"image", {{"width", w}, {"height", h}}},
+          {"render", {{"early_termination", 1e-3}}}};
+}
+
+}  // namespace
+
+TEST_CASE("tilings, bands, skipping and the oracle give the same bits: generated volumes", "[invariant][kernel]") {
+  check_invariance(generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}},
+                             {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, 31, 23),
+                   "marschner-lobb 17^3, 31x23", true);
+  check_invariance(generated({{"generator", "blobs"}, {"size", {20, 16, 12}}, {"spacing", {1, 1.5, 2}}},
+                             {{"color", {{0, 1, 0.2, 0}, {0.5, 0, 1, 0.3}, {1, 1, 1, 1}}},
+                              {"opacity", {{0, 0}, {0.2, 0}, {0.5, 0.8}, {0.8, 0.1}, {1.2, 0.9}}}},
+                             61, 47),
+                   "blobs 20x16x12 spacing 1,1.5,2, 61x47", false);
+}
+
+TEST_CASE("pixel centres exactly on grid planes", "[invariant][kernel]") {
+  // 9^3 vertices (extent 8, centre 4); odd image with parallel scale = height/2 puts pixel
+  // centres on integer world coordinates: rays run exactly along grid planes.
+  const double radius = 0.5 * std::sqrt(3.0 * 64.0);
+  json scene = generated({{"generator", "shell"}, {"size", {9, 9, 9}}, {"radius", 0.6}, {"thickness", 0.4}},
+                         {{"preset", "threshold"}, {"threshold", 0.1}, {"max_opacity", 0.7}}, 15, 15);
+  scene["camera"] = {{"zoom", radius / 7.5}};
+  auto k = test::make_kernel(scene);
+  const Image whole = k->render_whole();
+  CHECK(coverage(whole) > 0.1);
+  CHECK(same(whole, k->render(pixels(15, 15, 1, 1))));
+  CHECK(same(whole, k->render(bands(15, 15, 2))));
+  Image oracle = k->blank();
+  k->frame->render_oracle({0, 0, 15, 15}, oracle);
+  CHECK(same(whole, oracle));
+  auto off = test::make_kernel(scene, {"render.skip_empty=false"});
+  CHECK(same(whole, off->render_whole()));
+}
+
+TEST_CASE("tilings, bands, skipping and the oracle give the same bits: fuel and lobster", "[invariant][kernel][data]") {
+  const auto dir = test::data_dir();
+  if (!dir) {
+    test::skip(std::string("no dataset directory at ") + PARZ_DEFAULT_DATA_DIR + " (set PARZ_DATA_DIR)");
+    return;
+  }
+  for (const auto& [file, threshold] : {std::pair{"fuel_64x64x64_uint8.nhdr", 75}, std::pair{"lobster_301x324x56_uint8.nhdr", 27}}) {
+    json scene = {{"volume", {{"path", (*dir / file).string()}}},
+                  {"transfer_function", {{"preset", "threshold"}, {"threshold", threshold}, {"max_opacity", 0.5}}},
+                  {"image", {{"width", 72}, {"height", 61}}}};
+    check_invariance(scene, std::string(file) + ", threshold " + std::to_string(threshold) + ", 72x61", false);
+  }
+}
+
+TEST_CASE("every policy at every thread count gives the serial image", "[invariant][kernel][scheduling]") {
+  // fuel when present, else the built-in blob scene: both have uneven load
+  const auto dir = test::data_dir();
+  json scene = sweep::default_scene_json();
+  if (dir) scene = {{"volume", {{"path", (*dir / "fuel_64x64x64_uint8.nhdr").string()}}},
+                    {"transfer_function", {{"preset", "threshold"}, {"threshold", 75}, {"max_opacity", 0.5}}}};
+  else test::skip("fuel not found; using the built-in scene for the policy x thread invariant");
+  scene["image"] = {{"width", 97}, {"height", 83}};
+  auto k = test::make_kernel(scene);
+  const Image serial = k->render_whole();
+  CHECK(coverage(serial) > 0.01);
+  const auto tiles = sched::make_tiles(97, 83, sched::TileSpec::by_count(5, 7));
+  std::vector<std::string> specs = policies::builtin_registry().names();
+  specs.push_back("timestamp-resplit:quantum_ms=0.01,min_rows=1,band_rows=1");
+  specs.push_back("job-sharing:band_rows=1,min_rows=1");
+  for (int n : {1, 2, 3, 4, 8, 16}) {
+    sched::Executor ex(n);
+    for (const auto& spec : specs) {
+      INFO("reproduce: policy " << spec << ", threads " << n << ", tiles 5x7, image 97x83");
+      Image img = k->blank();
+      adapter::KernelTileRenderer r(*k->frame, img);
+      auto policy = policies::builtin_registry().create(spec);
+      ex.run(*policy, r, tiles);
+      CHECK(same(serial, img));
+    }
+  }
+}
+
+TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
+  auto finite = [](const Image& img) {
+    for (float v : img.rgba)
+      if (!std::isfinite(v) || v < 0 || v > 1.0001f) return false;
+    return true;
+  };
+  const json opaque_tf = {{"color", {{0, 1, 1, 1}, {2, 1, 1, 1}}}, {"opacity", {{0, 1}, {2, 1}}}};
+  SECTION("a 2x2x2 volume (one cell)") {
+    auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {2, 2, 2}}},
+                                         {{"preset", "threshold"}, {"threshold", 0}}, 16, 16));
+    const Image img = k->render_whole();
+    CHECK(finite(img));
+    CHECK(coverage(img) > 0.2);
+  }
+  SECTION("a 1-voxel-thick slab has no cells: empty image, no error") {
+    auto k = test::make_kernel(generated({{"generator", "constant"}, {"size", {8, 8, 1}}, {"value", 1}}, opaque_tf, 16, 16));
+    const Image img = k->render_whole();
+    CHECK(finite(img));
+    CHECK(coverage(img) == 0);
+  }
+  SECTION("one cell covering about 1000 pixels") {
+    json s = generated({{"generator", "constant"}, {"size", {2, 2, 2}}, {"value", 1}},
+                       {{"color", {{0, 1, 0.5, 0.25}, {2, 1, 0.5, 0.25}}}, {"opacity", {{0, 0.3}, {2, 0.3}}}}, 40, 40);
+    auto k = test::make_kernel(s, {"camera.zoom=1.3"});
+    const Image img = k->render_whole();
+    CHECK(finite(img));
+    std::size_t covered = 0;
+    for (std::size_t i = 3; i < img.rgba.size(); i += 4) covered += img.rgba[i] > 0;
+    CHECK(covered > 600);
+    CHECK(covered < 1600);
+    CHECK(same(img, k->render(pixels(40, 40, 1, 1))));
+  }
+  SECTION("the whole volume inside one pixel") {
+    auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}},
+                                         {{"preset", "threshold"}, {"threshold", 0.2}, {"max_opacity", 0.9}}, 1, 1));
+    const Image img = k->render_whole();
+    CHECK(finite(img));
+    CHECK(img.rgba[3] > 0);
+  }
+  SECTION("all transparent and all opaque") {
+    auto t = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {12, 12, 12}}},
+                                         {{"preset", "threshold"}, {"threshold", 5}}, 16, 16));
+    const Image ti = t->render_whole();
+    CHECK(finite(ti));
+    CHECK(coverage(ti) == 0);
+    auto o = test::make_kernel(generated({{"generator", "constant"}, {"size", {6, 6, 6}}, {"value", 1}}, opaque_tf, 16, 16),
+                               {"render.early_termination=0"});
+    const Image oi = o->render_whole();
+    CHECK(finite(oi));
+    CHECK(oi.pixel(8, 8)[3] == 1.0f);
+    CHECK(oi.pixel(8, 8)[0] == Approx(1.0).margin(1e-6));
+  }
+}
+
+TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per pixel", "[stability][kernel]") {
+  // tau constant, colour constant: the segment integral is exact, so the only error is the
+  // rounding of ~3n segments accumulated in double: 1e-12 relative is generous for that.
+  const double alpha = 0.2, L = 0.7;
+  const double tau = -std::log1p(-alpha);
+  json s = generated({{"generator", "constant"}, {"size", {9, 7, 5}}, {"value", 1}, {"spacing", {1, 1.25, 1.5}}},
+                     {{"color", {{0, L, L, L}, {2, L, L, L}}}, {"opacity", {{0, alpha}, {2, alpha}}}}, 23, 19);
+  for (const std::string proj : {"orthographic", "perspective"}) {
+    INFO("projection " << proj);
+    auto k = test::make_kernel(s, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
+                                   "render.early_termination=0"});
+    Image img = k->blank();
+    std::vector<double> exact(static_cast<std::size_t>(23 * 19 * 4));
+    k->frame->render({0, 0, 23, 19}, img, &exact);
+    const auto e = k->volume.extent();
+    int checked = 0;
+    for (int y = 0; y < 19; ++y)
+      for (int x = 0; x < 23; ++x) {
+        const sweep::Ray r = k->camera->ray(x, y);
+        double t0 = -1e300, t1 = 1e300;
+        for (int a = 0; a < 3; ++a) {
+          if (r.d[a] == 0) continue;
+          double ta = -r.o[a] / r.d[a], tb = (e[a] - r.o[a]) / r.d[a];
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+        }
+        const double chord = t1 > t0 ? (t1 - t0) * r.d_length : 0.0;
+        if (chord < 1e-6) continue;  // grazing rays: a chord of rounding size
+        const double want = L * -std::expm1(-tau * chord);
+        const double got = exact[(static_cast<std::size_t>(y) * 23 + x) * 4];
+        INFO("pixel " << x << "," << y << " chord " << chord);
+        REQUIRE(std::abs(got - want) <= 1e-12 * want);
+        ++checked;
+      }
+    CHECK(checked > 100);
+  }
+}
+
+TEST_CASE("the sweep's fragment memory stays bounded", "[unit][kernel]") {
+  auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {48, 48, 48}}},
+                                       {{"preset", "threshold"}, {"threshold", 0.0}, {"max_opacity", 0.05}}, 128, 128),
+                             {"render.early_termination=0", "camera.azimuth=30", "camera.elevation=20"});
+  Image img = k->blank();
+  const auto c = k->frame->render({0, 0, 128, 128}, img);
+  INFO("fragments " << c.fragments << ", peak pending " << c.peak_pending);
+  CHECK(c.fragments > 300000);
+  CHECK(c.peak_pending * 20 < c.fragments);
+  CHECK(c.points > 0);
+  CHECK(c.faces > 0);
+  CHECK(c.segments > 0);
+}
+
+TEST_CASE("point estimates come from one pass and track the real sweep", "[unit][kernel]") {
+  auto k = test::make_kernel(sweep::default_scene_json());
+  const auto tiles = grid(k->width(), k->height(), 4, 4);
+  const auto est = k->frame->estimate_points(tiles);
+  REQUIRE(est.size() == tiles.size());
+  Image img = k->blank();
+  double total = 0, max_est = 0;
+  std::size_t argmax_est = 0, argmax_real = 0;
+  std::uint64_t max_real = 0;
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const auto c = k->frame->render(tiles[i], img);
+    total += est[i];
+    if (est[i] > max_est) { max_est = est[i]; argmax_est = i; }
+    if (c.points > max_real) { max_real = c.points; argmax_real = i; }
+  }
+  CHECK(total > 0);
+  CHECK(argmax_est == argmax_real);  // the heaviest tile is found
+}
