@@ -1,28 +1,36 @@
 // parzsweep: the command-line program. Thin by design: it parses arguments, calls the
-// libraries, and turns their exceptions into one clear line on stderr and an exit code:
-//   0 success, 1 bad input (file, scene, parameter), 2 usage error, 3 output not writable,
-//   4 internal error.
+// libraries, and turns their exceptions into one clear line on stderr and an exit code.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <thread>
 
+#include "parz/policies/builtin.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/generators.hpp"
 #include "parz/sweep/volume_io.hpp"
+#include "render_job.hpp"
 
 namespace {
 
-using namespace parz::sweep;
+namespace fs = std::filesystem;
+using namespace parz;
+using nlohmann::json;
 
-constexpr int kExitInput = 1;
-constexpr int kExitUsage = 2;
-constexpr int kExitOutput = 3;
-constexpr int kExitInternal = 4;
+constexpr int kExitInput = 1;     // bad scene, volume or parameter value
+constexpr int kExitUsage = 2;     // unknown command, option, policy or parameter
+constexpr int kExitOutput = 3;    // output not writable
+constexpr int kExitInternal = 4;  // a bug: please report
 
-void print_summary(const Volume& v) {
+const char* kExitCodes =
+    "Exit codes: 0 ok, 1 bad input (scene, volume, value), 2 usage (unknown command, option,\n"
+    "policy or parameter), 3 output not writable, 4 internal error.";
+
+void print_summary(const sweep::Volume& v) {
   std::printf("volume    %s\n", v.origin.c_str());
   std::printf("dims      %lld x %lld x %lld (%lld samples)\n", static_cast<long long>(v.nx()),
               static_cast<long long>(v.ny()), static_cast<long long>(v.nz()), static_cast<long long>(v.count()));
@@ -45,47 +53,176 @@ void print_summary(const Volume& v) {
   }
 }
 
+sched::TileSpec tile_spec(const std::string& tiles, const std::string& tile_size) {
+  if (!tile_size.empty()) return sched::TileSpec::parse(tile_size, sched::TileSpec::Kind::size);
+  return sched::TileSpec::parse(tiles.empty() ? "8x8" : tiles, sched::TileSpec::Kind::count);
+}
+
+int cmd_render(const std::string& scene_path, const std::vector<std::string>& sets, app::RenderOptions opts,
+               const std::string& out, const std::string& report) {
+  if (!out.empty()) app::check_output_path(out, {".png", ".exr"});
+  if (!report.empty()) app::check_output_path(report, {".json"});
+  json j = sweep::read_scene_json(scene_path);
+  for (const auto& s : sets) sweep::apply_override(j, s);
+  const app::RenderJob job(j, fs::absolute(scene_path).parent_path(), scene_path);
+  const auto result = job.run(opts);
+  const json& r = result.report;
+  std::printf("%s: %dx%d, policy %s%s%s, %d threads, tiles %s (%zu)\n", scene_path.c_str(), job.scene().width,
+              job.scene().height, r["policy"].get<std::string>().c_str(), r["params"].get<std::string>().empty() ? "" : ":",
+              r["params"].get<std::string>().c_str(), opts.threads, opts.tiles.str().c_str(), r["tile_count"].get<std::size_t>());
+  std::printf("frame %.2f ms (prepare %.2f ms), makespan %.2f ms, makespan/LB %.3f, efficiency %.3f, points %llu\n",
+              1e3 * r["frame_s"].get<double>(), 1e3 * r["prepare_s"].get<double>(), 1e3 * r["makespan_s"].get<double>(),
+              r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
+              static_cast<unsigned long long>(r["counters"]["points"].get<std::uint64_t>()));
+  if (r.contains("frame_s_min"))
+    std::printf("%d frames: min %.2f ms, median %.2f ms\n", opts.repeat, 1e3 * r["frame_s_min"].get<double>(),
+                1e3 * r["frame_s_median"].get<double>());
+  if (r.contains("error"))
+    std::printf("image vs serial render: %s (max abs %.3g, rmse %.3g)\n",
+                r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
+                r["error"]["max_abs"].get<double>(), r["error"]["rmse"].get<double>());
+  if (!out.empty()) {
+    sweep::write_image(result.image, out);
+    std::printf("wrote %s\n", out.c_str());
+  }
+  if (!report.empty()) {
+    app::write_json_file(r, report);
+    std::printf("wrote %s\n", report.c_str());
+  }
+  if (r.contains("error") && !r["error"]["identical"].get<bool>()) {
+    std::fprintf(stderr, "parzsweep: internal error: the parallel image differs from the serial one\n");
+    return kExitInternal;
+  }
+  return 0;
+}
+
+int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
+  fs::create_directories(dir);
+  json j = sweep::default_scene_json();
+  for (const auto& s : sets) sweep::apply_override(j, s);
+  std::printf("parzsweep demo: the built-in scene (an off-centre cluster of Gaussian blobs, %dx%dx%d), every policy\n",
+              j["volume"]["size"][0].get<int>(), j["volume"]["size"][1].get<int>(), j["volume"]["size"][2].get<int>());
+  const app::RenderJob job(j, ".", "<built-in scene>");
+  std::printf("image %dx%d; serial single-tile render first, then each policy at 1 and 2 threads and two tilings\n\n",
+              job.scene().width, job.scene().height);
+  sweep::write_image(job.serial(), fs::path(dir) / "serial.png");
+  std::printf("%-18s %7s %6s %10s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "makespan/LB", "efficiency",
+              "bit-identical to serial");
+  bool all_same = true;
+  for (const auto& name : policies::builtin_registry().names())
+    for (int threads : {1, 2})
+      for (const char* tiles : {"4x4", "16x16"}) {
+        app::RenderOptions o;
+        o.policy = name;
+        o.threads = threads;
+        o.tiles = sched::TileSpec::parse(tiles, sched::TileSpec::Kind::count);
+        const auto res = job.run(o);
+        const json& r = res.report;
+        const bool same = r["error"]["identical"].get<bool>();
+        all_same = all_same && same;
+        std::printf("%-18s %7d %6s %10.2f %13.3f %10.3f  %s\n", name.c_str(), threads, tiles, 1e3 * r["frame_s"].get<double>(),
+                    r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(), same ? "yes" : "NO");
+        sweep::write_image(res.image, fs::path(dir) / (name + "-" + std::to_string(threads) + "t-" + tiles + ".png"));
+      }
+  std::printf("\nimages in %s/ (serial.png and one per row)\n", dir.c_str());
+  if (!all_same) {
+    std::fprintf(stderr, "parzsweep: internal error: a parallel image differs from the serial one\n");
+    return kExitInternal;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies.\n"
-      "Exit codes: 0 ok, 1 bad input, 2 usage error, 3 output not writable, 4 internal error."};
+  CLI::App app{"parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies."};
+  app.footer(kExitCodes);
   app.require_subcommand(1);
 
-  std::string info_path;
-  std::string non_finite = "reject";
+  // render
+  auto* render = app.add_subcommand("render", "Render a scene file under a policy; report timing, balance and image error");
+  std::string scene, out, report, policy, tiles, tile_size;
+  std::vector<std::string> sets;
+  app::RenderOptions ropts;
+  ropts.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  bool no_check = false;
+  render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
+  render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
+                                              policies::builtin_registry().default_policy + ")");
+  render->add_option("--threads", ropts.threads, "worker threads (may exceed the cores)")->check(CLI::Range(1, 1024));
+  auto* tiles_opt = render->add_option("--tiles", tiles, "tile grid by count, CxR (default 8x8)");
+  render->add_option("--tile-size", tile_size, "tile grid by pixel size, WxH (ragged last row/column)")->excludes(tiles_opt);
+  render->add_option("--set", sets, "override a scene key, e.g. --set camera.azimuth=37 (value read as JSON)");
+  render->add_option("--out", out, "write the image (.png 8-bit, .exr float)");
+  render->add_option("--report", report, "write run.json (timing, per-worker balance, tasks, counters, image error)");
+  render->add_option("--repeat", ropts.repeat, "render K frames; report each, min and median")->check(CLI::Range(1, 100000));
+  render->add_flag("--no-check", no_check, "skip the serial render used for the image-error check");
+  render->footer(kExitCodes);
+
+  auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
+
+  std::string info_path, non_finite = "reject";
   auto* info = app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
   info->add_option("VOLUME", info_path, "a .nhdr/.nrrd file or a raw file named name_XxYxZ_type.raw")->required();
   info->add_option("--non-finite", non_finite, "NaN/Inf samples: reject (error) or transparent (count and continue)")
       ->check(CLI::IsMember({"reject", "transparent"}));
 
-  std::string out_dir = "out";
-  auto* demo = app.add_subcommand("demo", "The main job on the built-in generated default scene");
-  demo->add_option("--out", out_dir, "directory for the demo's images");
+  std::string demo_dir = "demo-out";
+  std::vector<std::string> demo_sets;
+  auto* demo = app.add_subcommand("demo", "The main job on the built-in scene: every policy at 1 and 2 threads, two tilings");
+  demo->add_option("--out", demo_dir, "directory for the images (created if missing)");
+  demo->add_option("--set", demo_sets, "override a key of the built-in scene (e.g. image.width=128)");
 
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string cmd = argv[1];
+    if (cmd != "render" && cmd != "policies" && cmd != "info" && cmd != "demo") {
+      std::fprintf(stderr, "parzsweep: error: unknown command '%s' (valid: render, policies, info, demo; see --help)\n",
+                   cmd.c_str());
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitUsage;
+    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    return kExitUsage;
   }
 
   try {
-    if (*info) {
-      LoadOptions opts;
-      opts.non_finite = non_finite == "transparent" ? NonFinitePolicy::transparent : NonFinitePolicy::reject;
-      print_summary(read_volume(info_path, opts));
-    } else if (*demo) {
-      const Volume v = gaussian_blobs({64, 64, 64});
-      std::printf("parzsweep demo: built-in default scene (off-centre cluster of Gaussian blobs)\n");
-      print_summary(v);
-      std::printf("rendering is not built yet: the RZSweep kernel and the scheduling policies land in later issues.\n");
+    if (*render) {
+      ropts.policy = policy;
+      ropts.check = !no_check;
+      try {
+        ropts.tiles = tile_spec(tiles, tile_size);
+        policies::builtin_registry().create(policy.empty() ? policies::builtin_registry().default_policy : policy);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+        return kExitUsage;
+      }
+      return cmd_render(scene, sets, ropts, out, report);
     }
-  } catch (const InputError& e) {
+    if (*pol) {
+      std::printf("%s", policies::builtin_registry().help().c_str());
+      return 0;
+    }
+    if (*info) {
+      sweep::LoadOptions opts;
+      opts.non_finite = non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
+      print_summary(sweep::read_volume(info_path, opts));
+      return 0;
+    }
+    if (*demo) return cmd_demo(demo_dir, demo_sets);
+  } catch (const sweep::InputError& e) {
     std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
     return kExitInput;
-  } catch (const OutputError& e) {
+  } catch (const sweep::OutputError& e) {
+    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    return kExitOutput;
+  } catch (const fs::filesystem_error& e) {
     std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
     return kExitOutput;
   } catch (const std::exception& e) {

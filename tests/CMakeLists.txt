@@ -48,3 +48,9 @@ parz_add_tests(scheduling_tests
 parz_add_tests(kernel_tests
   SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
   LIBS parz::sweep parz::scheduling parz::policies parz::kernel_adapter)
+
+parz_add_tests(cli_tests
+  SOURCES test_cli.cpp
+  LIBS parz::sweep nlohmann_json::nlohmann_json)
+target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
+add_dependencies(cli_tests parzsweep)

@@ -1,0 +1,133 @@
+#include "render_job.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+
+#include "parz/adapter/kernel_tile_renderer.hpp"
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/report.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "parz/sweep/error.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+}  // namespace
+
+RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::string& source) {
+  scene_ = sweep::parse_scene(scene, base_dir, source);
+  const auto t0 = std::chrono::steady_clock::now();
+  volume_ = sweep::load_volume(scene_);
+  load_s_ = since(t0);
+  tf_ = std::make_unique<sweep::TransferFunction>(sweep::make_transfer_function(scene_, volume_));
+  const auto t1 = std::chrono::steady_clock::now();
+  cls_ = std::make_unique<sweep::Classification>(volume_, *tf_);
+  classify_s_ = since(t1);
+  const auto b = sweep::bounds(volume_);
+  camera_ = std::make_unique<sweep::Camera>(scene_.camera, b[0], b[1], scene_.width, scene_.height);
+}
+
+const sweep::Image& RenderJob::serial() const {
+  if (!serial_) {
+    serial_ = std::make_unique<sweep::Image>(scene_.width, scene_.height);
+    sweep::Frame frame(*cls_, *camera_, scene_.render);
+    frame.render({0, 0, scene_.width, scene_.height}, *serial_);
+  }
+  return *serial_;
+}
+
+RenderResult RenderJob::run(const RenderOptions& o) const {
+  const auto& reg = policies::builtin_registry();
+  auto policy = reg.create(o.policy.empty() ? reg.default_policy : o.policy);
+  const auto tiles = sched::make_tiles(scene_.width, scene_.height, o.tiles);
+  sched::Executor executor(o.threads);
+  RenderResult result;
+  json frames = json::array();
+  std::vector<double> frame_times;
+  for (int f = 0; f < std::max(o.repeat, 1); ++f) {
+    sweep::Image image(scene_.width, scene_.height);
+    const auto t0 = std::chrono::steady_clock::now();
+    sweep::Frame frame(*cls_, *camera_, scene_.render);  // per-frame set-up: bricks, screen bins
+    const double setup_s = since(t0);
+    adapter::KernelTileRenderer renderer(frame, image);
+    const sched::Trace trace = executor.run(*policy, renderer, tiles);
+    const auto metrics = analysis::frame_metrics(trace);
+    json fj = analysis::frame_json(trace, metrics, setup_s);
+    frames.push_back({{"frame_s", fj["frame_s"]}, {"makespan_s", fj["makespan_s"]}});
+    frame_times.push_back(fj["frame_s"].get<double>());
+    result.report = std::move(fj);  // the last frame's full record
+    result.image = std::move(image);
+  }
+  json& r = result.report;
+  r["scene"] = scene_.source;
+  r["policy"] = policy->name();
+  r["params"] = policy->params();
+  r["threads"] = o.threads;
+  r["tiles"] = o.tiles.str();
+  r["tile_count"] = tiles.size();
+  r["image"] = {{"width", scene_.width}, {"height", scene_.height}};
+  r["load_s"] = load_s_;
+  r["classify_s"] = classify_s_;
+  r["active_cells"] = cls_->active_cells();
+  if (o.repeat > 1) {
+    r["frames"] = frames;
+    std::vector<double> sorted = frame_times;
+    std::sort(sorted.begin(), sorted.end());
+    r["frame_s_min"] = sorted.front();
+    r["frame_s_median"] = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                            : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  }
+  if (o.check) {
+    const auto d = sweep::compare(result.image, serial());
+    r["error"] = {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},
+                  {"differing_pixels", d.differing_pixels}, {"max_abs", d.max_abs}, {"rmse", d.rmse},
+                  {"psnr", finite_or_null(d.psnr)}};
+  }
+  return result;
+}
+
+void check_output_path(const fs::path& path, const std::vector<std::string>& extensions) {
+  const std::string ext = path.extension().string();
+  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) {
+    std::string list;
+    for (const auto& e : extensions) list += (list.empty() ? "" : ", ") + e;
+    throw sweep::OutputError(path.string() + ": unsupported extension '" + ext + "' (valid: " + list + ")");
+  }
+  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw sweep::OutputError(path.string() + ": directory '" + dir.string() + "' does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw sweep::OutputError(path.string() + ": directory '" + dir.string() + "' is not writable");
+  if (fs::is_directory(path, ec)) throw sweep::OutputError(path.string() + ": is a directory");
+}
+
+void write_json_file(const json& j, const fs::path& path) {
+  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw sweep::OutputError(path.string() + ": write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw sweep::OutputError(path.string() + ": cannot move into place: " + ec.message());
+  }
+}
+
+}  // namespace parz::app

@@ -1,0 +1,55 @@
+// A render job: one scene loaded once (volume, transfer function, classification), rendered
+// frame after frame under a policy on N threads, with a run report (run.json). Used by the
+// `render` and `demo` commands; later commands (sweeps, simulation) build on it.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "parz/scheduling/rect.hpp"
+#include "parz/sweep/image.hpp"
+#include "parz/sweep/kernel.hpp"
+#include "parz/sweep/scene.hpp"
+
+namespace parz::app {
+
+struct RenderOptions {
+  std::string policy;  ///< NAME[:k=v,...]; empty: the registry's default
+  int threads = 1;
+  sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);
+  int repeat = 1;
+  bool check = true;  ///< compare with the serial single-tile render (image error)
+};
+
+struct RenderResult {
+  sweep::Image image;
+  nlohmann::json report;
+};
+
+class RenderJob {
+ public:
+  /// Parses and loads; throws sweep::InputError for a bad scene or volume.
+  RenderJob(const nlohmann::json& scene, const std::filesystem::path& base_dir, const std::string& source);
+  RenderResult run(const RenderOptions& options) const;
+  const sweep::Scene& scene() const { return scene_; }
+  /// The single-tile serial render (computed once, on first use).
+  const sweep::Image& serial() const;
+
+ private:
+  sweep::Scene scene_;
+  sweep::Volume volume_;
+  std::unique_ptr<sweep::TransferFunction> tf_;
+  std::unique_ptr<sweep::Classification> cls_;
+  std::unique_ptr<sweep::Camera> camera_;
+  double load_s_ = 0, classify_s_ = 0;
+  mutable std::unique_ptr<sweep::Image> serial_;
+};
+
+/// Write `j` to `path` through a temporary name and rename (nothing half-written).
+void write_json_file(const nlohmann::json& j, const std::filesystem::path& path);
+/// Fail early, before any work, when `path` cannot be written (missing directory, bad extension).
+void check_output_path(const std::filesystem::path& path, const std::vector<std::string>& extensions);
+
+}  // namespace parz::app

@@ -1,0 +1,222 @@
+// End-to-end tests of the parzsweep program: outputs against the library's own render,
+// run.json's keys and arithmetic, the other commands, and every error with its exit code
+// and message, leaving no output file behind.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "parz/sweep/image.hpp"
+#include "support/kernel_setup.hpp"
+#include "support/support.hpp"
+
+namespace fs = std::filesystem;
+using namespace parz;
+using nlohmann::json;
+using Catch::Matchers::Contains;
+
+namespace {
+
+struct Run {
+  int code;
+  std::string out, err;
+};
+
+Run run(const std::string& args, const fs::path& dir) {
+  const fs::path o = dir / "stdout.txt", e = dir / "stderr.txt";
+  const std::string cmd = std::string("'") + PARZ_CLI_PATH + "' " + args + " >'" + o.string() + "' 2>'" + e.string() + "'";
+  const int status = std::system(cmd.c_str());
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(o), slurp(e)};
+  fs::remove(o);
+  fs::remove(e);
+  return r;
+}
+
+json small_scene() {
+  return {{"volume", {{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}}},
+          {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}},
+          {"camera", {{"azimuth", 30}, {"elevation", 20}}},
+          {"image", {{"width", 64}, {"height", 48}}}};
+}
+
+std::size_t count_files(const fs::path& dir) {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& f : fs::directory_iterator(dir)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("render writes PNG, EXR and run.json that agree with the library", "[cli]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  const Run r = run("render '" + (dir / "scene.json").string() + "' --policy timestamp-resplit:quantum_ms=0.01,min_rows=1 " +
+                        "--threads 3 --tiles 5x4 --out '" + (dir / "a.exr").string() + "' --report '" +
+                        (dir / "run.json").string() + "'",
+                    dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Contains("bit-identical"));
+  auto k = test::make_kernel(small_scene());
+  const sweep::Image lib = k->render_whole();
+  CHECK(sweep::compare(lib, sweep::read_image(dir / "a.exr")).bitwise_equal);
+  REQUIRE(run("render '" + (dir / "scene.json").string() + "' --threads 2 --out '" + (dir / "a.png").string() + "'",
+              dir.path()).code == 0);
+  const sweep::Image png = sweep::read_image(dir / "a.png");
+  for (std::size_t i = 0; i < lib.rgba.size(); ++i) REQUIRE(std::lround(png.rgba[i] * 255.0f) == sweep::quantize8(lib.rgba[i]));
+
+  std::ifstream in(dir / "run.json");
+  const json j = json::parse(in);
+  for (const char* key : {"policy", "params", "threads", "tiles", "image", "frame_s", "prepare_s", "makespan_s", "work_s",
+                          "lower_bound_s", "efficiency", "makespan_over_lb", "imbalance_max_over_mean", "workers", "tasks",
+                          "counters", "error"})
+    CHECK(j.contains(key));
+  CHECK(j["policy"] == "timestamp-resplit");
+  CHECK_THAT(j["params"].get<std::string>(), Contains("min_rows=1") && Contains("quantum_ms=0.01"));
+  CHECK(j["threads"] == 3);
+  CHECK(j["tiles"] == "5x4");
+  CHECK(j["image"]["width"] == 64);
+  CHECK(j["error"]["identical"] == true);
+  // the arithmetic of the definitions
+  double work = 0, longest = 0;
+  std::vector<int> cover(64 * 48, 0);
+  std::vector<double> busy(3, 0);
+  for (const auto& t : j["tasks"]) {
+    const double d = t["end_s"].get<double>() - t["start_s"].get<double>();
+    work += d;
+    longest = std::max(longest, d);
+    busy[t["worker"].get<std::size_t>()] += d;
+    const auto& rc = t["rect"];
+    for (int y = rc[1]; y < rc[3].get<int>(); ++y)
+      for (int x = rc[0]; x < rc[2].get<int>(); ++x) cover[static_cast<std::size_t>(y) * 64 + x]++;
+  }
+  for (int c : cover) REQUIRE(c == 1);  // tasks cover the image exactly once
+  const double makespan = j["makespan_s"], lb = j["lower_bound_s"];
+  CHECK(j["work_s"].get<double>() == Approx(work).epsilon(1e-9));
+  CHECK(lb == Approx(std::max(work / 3, longest)).epsilon(1e-9));
+  CHECK(j["efficiency"].get<double>() == Approx(work / (3 * makespan)).epsilon(1e-9));
+  CHECK(j["makespan_over_lb"].get<double>() == Approx(makespan / lb).epsilon(1e-9));
+  const double mean = work / 3, max_busy = *std::max_element(busy.begin(), busy.end());
+  CHECK(j["imbalance_max_over_mean"].get<double>() == Approx(max_busy / mean).epsilon(1e-9));
+  CHECK(j["frame_s"].get<double>() >= makespan);
+  CHECK(j["frame_s"].get<double>() >= j["prepare_s"].get<double>());
+  REQUIRE(j["workers"].size() == 3);
+  for (std::size_t w = 0; w < 3; ++w) CHECK(j["workers"][w]["busy_s"].get<double>() == Approx(busy[w]).epsilon(1e-9));
+  std::uint64_t points = 0;
+  for (const auto& t : j["tasks"]) points += t["counters"]["points"].get<std::uint64_t>();
+  CHECK(j["counters"]["points"].get<std::uint64_t>() == points);
+}
+
+TEST_CASE("render --repeat reports each frame, min and median", "[cli]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  REQUIRE(run("render '" + (dir / "scene.json").string() + "' --repeat 3 --no-check --set image.width=32 --report '" +
+                  (dir / "r.json").string() + "'",
+              dir.path()).code == 0);
+  std::ifstream in(dir / "r.json");
+  const json j = json::parse(in);
+  REQUIRE(j["frames"].size() == 3);
+  CHECK(j["frame_s_min"].get<double>() <= j["frame_s_median"].get<double>());
+  CHECK(j["image"]["width"] == 32);
+  CHECK_FALSE(j.contains("error"));
+}
+
+TEST_CASE("policies, info and demo", "[cli]") {
+  test::ScratchDir dir("cli");
+  const Run p = run("policies", dir.path());
+  REQUIRE(p.code == 0);
+  for (const char* name : {"static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
+                           "quantum_ms=2", "min_rows=4", "(default)"})
+    CHECK_THAT(p.out, Contains(name));
+
+  std::vector<unsigned char> bytes(3 * 4 * 5, 7);
+  bytes[11] = 200;
+  test::write_bytes(dir / "v_3x4x5_uint8.raw", bytes);
+  const Run i = run("info '" + (dir / "v_3x4x5_uint8.raw").string() + "'", dir.path());
+  REQUIRE(i.code == 0);
+  CHECK_THAT(i.out, Contains("dims      3 x 4 x 5 (60 samples)") && Contains("range     [7, 200]") && Contains("uint8"));
+
+  const Run d = run("demo --out '" + (dir / "demo").string() +
+                        "' --set image.width=40 --set image.height=32 --set volume.size=[20,20,20]",
+                    dir.path());
+  INFO(d.out << d.err);
+  REQUIRE(d.code == 0);
+  for (const char* name : {"static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit"})
+    CHECK_THAT(d.out, Contains(name));
+  CHECK_THAT(d.out, Contains("makespan/LB") && Contains("bit-identical"));
+  CHECK_FALSE(Catch::contains(d.out, " NO"));
+  CHECK(fs::exists(dir / "demo" / "serial.png"));
+  CHECK(count_files(dir / "demo") == 1 + 6 * 2 * 2);
+
+  for (const char* help : {"--help", "render --help", "demo --help", "info --help"}) {
+    const Run h = run(help, dir.path());
+    CHECK(h.code == 0);
+    CHECK_THAT(h.out, Contains("Usage"));
+  }
+  CHECK_THAT(run("render --help", dir.path()).out, Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
+}
+
+TEST_CASE("every error is one clear line, a documented exit code and no file left behind", "[cli][errors]") {
+  test::ScratchDir dir("cli");
+  const std::string scene = (dir / "scene.json").string();
+  test::write_text(dir / "scene.json", small_scene().dump());
+  const std::string out = " --out '" + (dir / "out" / "x.png").string() + "' --report '" + (dir / "out" / "r.json").string() + "'";
+  fs::create_directories(dir / "out");
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  json bad_key = small_scene();
+  bad_key["camera"]["azimut"] = 3;
+  test::write_text(dir / "bad_key.json", bad_key.dump());
+  test::write_text(dir / "malformed.json", "{\"volume\": ");
+  json missing_volume = small_scene();
+  missing_volume["volume"] = {{"path", "nowhere_4x4x4_uint8.raw"}};
+  test::write_text(dir / "missing_volume.json", missing_volume.dump());
+  test::write_bytes(dir / "short_4x4x4_uint8.raw", std::vector<unsigned char>(10, 1));
+  json short_volume = small_scene();
+  short_volume["volume"] = {{"path", "short_4x4x4_uint8.raw"}};
+  test::write_text(dir / "short_volume.json", short_volume.dump());
+  const std::vector<Case> cases = {
+      {"frobnicate", 2, "unknown command 'frobnicate' (valid: render, policies, info, demo"},
+      {"render '" + scene + "' --colour red" + out, 2, "--colour"},
+      {"render '" + scene + "' --policy fifoo" + out, 2, "unknown policy 'fifoo' (valid: static, fifo"},
+      {"render '" + scene + "' --policy job-sharing:rows=3" + out, 2, "unknown parameter 'rows' (valid: band_rows, min_rows)"},
+      {"render '" + scene + "' --policy job-sharing:min_rows=0" + out, 2, "out of range"},
+      {"render '" + scene + "' --tiles 4by4" + out, 2, "'4by4' is not of the form AxB"},
+      {"render '" + scene + "' --threads 0" + out, 2, "--threads"},
+      {"render '" + (dir / "none.json").string() + "'" + out, 1, "cannot open scene file"},
+      {"render '" + (dir / "malformed.json").string() + "'" + out, 1, "malformed JSON"},
+      {"render '" + (dir / "bad_key.json").string() + "'" + out, 1, "camera.azimut: unknown key (valid: projection"},
+      {"render '" + (dir / "missing_volume.json").string() + "'" + out, 1, "nowhere_4x4x4_uint8.raw: file not found"},
+      {"render '" + (dir / "short_volume.json").string() + "'" + out, 1, "truncated data: expected 64 bytes, found 10"},
+      {"render '" + scene + "' --set camera.zoom=-1" + out, 1, "camera.zoom: must be positive"},
+      {"render '" + scene + "' --set image.width=100000" + out, 1, "image.width: 100000 is out of range 1..16384"},
+      {"render '" + scene + "' --out '" + (dir / "no_such_dir" / "x.png").string() + "'", 3, "does not exist"},
+      {"render '" + scene + "' --out '" + (dir / "out" / "x.bmp").string() + "'", 3, "unsupported extension '.bmp'"},
+      {"render '" + scene + "' --report '" + (dir / "out" / "r.txt").string() + "'", 3, "unsupported extension '.txt'"},
+      {"info '" + (dir / "none_2x2x2_uint8.raw").string() + "'", 1, "file not found"},
+  };
+  for (const auto& c : cases) {
+    INFO("parzsweep " << c.args);
+    const Run r = run(c.args, dir.path());
+    INFO("stderr: " << r.err);
+    CHECK(r.code == c.code);
+    CHECK_THAT(r.err, Contains(c.message));
+    CHECK_THAT(r.err, Contains("parzsweep: error:") || Contains("Error"));
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') <= 2);
+    CHECK(fs::is_empty(dir / "out"));  // nothing half-written, no temporary left
+  }
+}
