@@ -57,10 +57,8 @@ if(PARZ_SANITIZE)
     message(FATAL_ERROR "PARZ_SANITIZE: 'thread' cannot be combined with 'address'")
   endif()
   list(JOIN _san "," _san_flags)
-  add_compile_options(-fsanitize=${_san_flags} -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  if("thread" IN_LIST _san)
-    add_compile_options(-O1)  # TSan's advice: keeps runs fast; frames stay usable with -g
-  endif()
+  # -O1: the sanitizers' own advice; keeps the suite fast with usable frames (-g from Debug)
+  add_compile_options(-fsanitize=${_san_flags} -fno-omit-frame-pointer -fno-sanitize-recover=all -O1)
   add_link_options(-fsanitize=${_san_flags})
 endif()
 

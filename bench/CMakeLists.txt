@@ -2,3 +2,9 @@
 add_executable(bench_scheduling scheduling.cpp)
 target_link_libraries(bench_scheduling PRIVATE parz::policies parz::analysis parz_synthetic parz::warnings
                       CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+get_filename_component(PARZ_SCENES_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/scenes" ABSOLUTE)
+add_executable(bench_kernel kernel.cpp)
+target_include_directories(bench_kernel PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_kernel PRIVATE PARZ_DEFAULT_SCENES_DIR="${PARZ_SCENES_DIR_DEFAULT}")
+target_link_libraries(bench_kernel PRIVATE parz::sweep parz::warnings CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -6,47 +6,13 @@
 #include <limits>
 
 #include "parz/sweep/integrate.hpp"
+#include "support/integral_reference.hpp"
 
 using namespace parz::sweep;
 
 namespace {
 
-// Reference: composite 8-point Gauss-Legendre in long double over intervals that refine
-// geometrically towards u = 0 (where steep integrands live), 8 sub-intervals each.
-template <class F>
-long double quad(F f) {
-  static const long double xi[4] = {0.18343464249564980494L, 0.52553240991632898582L, 0.79666647741362673959L,
-                                    0.96028985649753623168L};
-  static const long double wi[4] = {0.36268378337836198297L, 0.31370664587788728734L, 0.22238103445337447054L,
-                                    0.10122853629037625915L};
-  long double total = 0, hi = 1;
-  for (int g = 0; g < 80; ++g) {
-    const long double lo = g == 79 ? 0.0L : hi / 2;
-    for (int s = 0; s < 8; ++s) {
-      const long double a = lo + (hi - lo) * s / 8, b = lo + (hi - lo) * (s + 1) / 8;
-      const long double c = (a + b) / 2, r = (b - a) / 2;
-      for (int i = 0; i < 4; ++i) total += wi[i] * r * (f(c - r * xi[i]) + f(c + r * xi[i]));
-    }
-    hi = lo;
-  }
-  return total;
-}
-
-struct Ref {
-  long double front, back, zeta;
-};
-Ref reference(long double a, long double b) {
-  const long double m = a + b / 2;
-  auto E = [&](long double u) { return a * u + b * u * u / 2; };
-  Ref r;
-  r.front = quad([&](long double u) { return -std::expm1(-E(u)); });
-  // e^-E(u) - e^-m: factor out e^-m while it is representable (keeps relative accuracy when
-  // thin), subtract directly when thick (e^-m is then negligible and expm1 would overflow)
-  r.back = m < 50 ? quad([&](long double u) { return std::exp(-m) * std::expm1(m - E(u)); })
-                  : quad([&](long double u) { return std::exp(-E(u)) - std::exp(-m); });
-  r.zeta = std::exp(-m);
-  return r;
-}
+using parz::test::reference_weights;
 
 double rel(double got, long double want) {
   if (want == 0) return std::abs(got);
@@ -65,7 +31,7 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
       const double b = a * r;  // tau_b = tau_f (1 + r)
       INFO("a = tau_f D = " << a << ", tau_b / tau_f - 1 = " << r);
       const PieceWeights w = piece_weights(a, b);
-      const Ref ref = reference(a, b);
+      const auto ref = reference_weights(a, b);
       CHECK(rel(w.front, ref.front) < tol);
       CHECK(rel(w.back, ref.back) < tol);
       if (ref.zeta < 1e-300) CHECK(w.zeta == 0);  // flushed to 0 below 1e-300 (design §3.5)

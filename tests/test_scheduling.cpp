@@ -25,6 +25,7 @@ namespace {
 std::vector<std::string> policy_specs() {
   std::vector<std::string> specs = policies::builtin_registry().names();
   specs.push_back("timestamp-resplit:quantum_ms=0.001,min_rows=1,band_rows=1");
+  specs.push_back("timestamp-resplit:quantum_ms=0.001,min_rows=1,band_rows=1,ways=2");
   specs.push_back("job-sharing:band_rows=1,min_rows=1");
   specs.push_back("work-stealing:grain=3");
   return specs;

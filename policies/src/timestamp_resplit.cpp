@@ -1,10 +1,13 @@
 // timestamp-resplit (Corrie & Mackerras): one shared queue of tasks, initially the tiles. A
 // task that is still running when its time stamp (quantum_ms after it started) has passed
-// stops at the next band boundary; the unrendered rows are split into two halves of at least
-// min_rows each and put back at the front of the queue. Idle workers wait while split-able
-// work is still running, so the requeued halves find takers.
+// stops at the next band boundary; the unrendered rows are split into `ways` pieces of at
+// least min_rows each (2: Corrie & Mackerras's halves; 0: one piece per idle worker plus
+// one, so a single hot tile spreads over all idle workers in one step) and put back at the
+// front of the queue. Idle workers wait while split-able work is still running, so the
+// requeued pieces find takers.
 #include <condition_variable>
 #include <deque>
+#include <algorithm>
 #include <mutex>
 
 #include "infos.hpp"
@@ -16,12 +19,12 @@ using sched::Rect;
 
 class TimestampResplitPolicy final : public sched::Policy {
  public:
-  TimestampResplitPolicy(double quantum_ms, int min_rows, int band_rows)
-      : quantum_s_(quantum_ms / 1000.0), min_rows_(min_rows), band_(band_rows) {}
+  TimestampResplitPolicy(double quantum_ms, int min_rows, int band_rows, int ways)
+      : quantum_s_(quantum_ms / 1000.0), min_rows_(min_rows), band_(band_rows), ways_(ways) {}
   std::string name() const override { return "timestamp-resplit"; }
   std::string params() const override {
     return "band_rows=" + std::to_string(band_) + ",min_rows=" + std::to_string(min_rows_) +
-           ",quantum_ms=" + std::to_string(quantum_s_ * 1000.0);
+           ",quantum_ms=" + std::to_string(quantum_s_ * 1000.0) + ",ways=" + std::to_string(ways_);
   }
 
   void run(sched::FrameContext& ctx) override {
@@ -55,12 +58,15 @@ class TimestampResplitPolicy final : public sched::Policy {
         {
           std::lock_guard l(mu);
           if (!res.failed && !ctx.cancelled() && res.stopped_at < r.y1) {
-            const int mid = res.stopped_at + (r.y1 - res.stopped_at) / 2;
-            const Rect top = r.rows(res.stopped_at, mid), bottom = r.rows(mid, r.y1);
-            queue.push_front(bottom);
-            queue.push_front(top);
-            ctx.record_split(w, top);
-            ctx.record_split(w, bottom);
+            const int rows = r.y1 - res.stopped_at;
+            int pieces = ways_ > 0 ? ways_ : std::max(2, waiting + 1);
+            pieces = std::max(1, std::min(pieces, rows / min_rows_));
+            // pushed bottom piece first, so the queue front is the top piece, in row order
+            for (int p = pieces - 1; p >= 0; --p) {
+              const Rect piece = r.rows(res.stopped_at + rows * p / pieces, res.stopped_at + rows * (p + 1) / pieces);
+              queue.push_front(piece);
+              ctx.record_split(w, piece);
+            }
           }
           --in_flight;
           wake = waiting > 0 && (!queue.empty() || in_flight == 0);
@@ -72,7 +78,7 @@ class TimestampResplitPolicy final : public sched::Policy {
 
  private:
   double quantum_s_;
-  int min_rows_, band_;
+  int min_rows_, band_, ways_;
 };
 
 }  // namespace
@@ -83,14 +89,17 @@ sched::PolicyInfo detail::timestamp_resplit_info() {
           "split in two and requeued",
           {{"quantum_ms", sched::ParamType::real, 2, 0.001, 1e6, "time stamp: a task may run this long before it is split"},
            {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
-           {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"}},
+           {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"},
+           {"ways", sched::ParamType::integer, 0, 0, 1024,
+            "pieces per split: 2 = halves (Corrie & Mackerras), 0 = one per idle worker plus one, 1 = requeue the rest whole"}},
           "min_rows rows of one tile",
           "no: splits depend on timing (recorded as split events)",
           "one mutex and condition variable around the queue and the in-flight count, never held while rendering",
           "Corrie & Mackerras (1993), parallel volume rendering on the Fujitsu AP1000",
           [](const sched::ParamValues& p) {
             return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),
-                                                            static_cast<int>(p.integer("band_rows")));
+                                                            static_cast<int>(p.integer("band_rows")),
+                                                            static_cast<int>(p.integer("ways")));
           }};
 }
 

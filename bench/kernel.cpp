@@ -1,0 +1,188 @@
+// bench/kernel: the RZSweep kernel on one thread, whole image, printed as JSON lines.
+//   frame      per scene x image size x view: ms per frame (median), counters, fragments
+//              per second, peak fragment memory, peak RSS
+//   integral   cost (ns per call) and worst relative error against a long-double reference,
+//              per regime of the segment integral
+//   error      (with --reference) RMSE / max abs of our image against the converged reference
+// The VTK peer (../shared/peers/vtk_render.py) is run separately on the same scene files;
+// docs/kernel.md shows how to put the two side by side.
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/integrate.hpp"
+#include "parz/sweep/kernel.hpp"
+#include "parz/sweep/scene.hpp"
+#include "support/integral_reference.hpp"
+
+using namespace parz;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+void emit(json j) {
+  j["bench"] = "kernel";
+  std::printf("%s\n", j.dump().c_str());
+  std::fflush(stdout);
+}
+
+struct ViewSpec {
+  std::string name;
+  std::vector<std::string> set;
+};
+
+void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& sizes, const std::vector<ViewSpec>& views,
+                  int rounds, bool reference) {
+  for (const auto& path : scenes) {
+    for (int size : sizes)
+      for (const auto& view : views) {
+        json j = sweep::read_scene_json(path);
+        sweep::apply_override(j, "image.width=" + std::to_string(size));
+        sweep::apply_override(j, "image.height=" + std::to_string(size));
+        for (const auto& s : view.set) sweep::apply_override(j, s);
+        const sweep::Scene scene = sweep::parse_scene(j, fs::absolute(path).parent_path(), path.string());
+        const sweep::Volume vol = sweep::load_volume(scene);
+        const sweep::TransferFunction tf = sweep::make_transfer_function(scene, vol);
+        const auto t0 = std::chrono::steady_clock::now();
+        const sweep::Classification cls(vol, tf);
+        const double classify_s = seconds_since(t0);
+        const auto b = sweep::bounds(vol);
+        const sweep::Camera cam(scene.camera, b[0], b[1], size, size);
+        std::vector<double> times;
+        sweep::SweepCounters c;
+        sweep::Image img(size, size);
+        for (int r = 0; r <= rounds; ++r) {  // round 0 warms the workspace
+          const auto t1 = std::chrono::steady_clock::now();
+          const sweep::Frame frame(cls, cam, scene.render);
+          c = frame.render({0, 0, size, size}, img);
+          if (r > 0) times.push_back(seconds_since(t1));
+        }
+        const double ms = 1e3 * median(times);
+        json out = {{"case", "frame"},
+                    {"scene", path.filename().string()},
+                    {"size", size},
+                    {"view", view.name},
+                    {"threads", 1},
+                    {"rounds", rounds},
+                    {"ms_median", ms},
+                    {"ms_min", 1e3 * *std::min_element(times.begin(), times.end())},
+                    {"classify_ms", 1e3 * classify_s},
+                    {"points", c.points},
+                    {"faces", c.faces},
+                    {"fragments", c.fragments},
+                    {"segments", c.segments},
+                    {"early_terminated", c.early_terminated},
+                    {"fragments_per_s", static_cast<double>(c.fragments) / (ms / 1e3)},
+                    {"peak_fragment_mb", static_cast<double>(c.peak_pending) * 24.0 / 1048576.0},
+                    {"fragment_slots_mb", static_cast<double>(c.pending_capacity) * 24.0 / 1048576.0},
+                    {"whole_frame_fragments_mb", static_cast<double>(c.fragments) * 24.0 / 1048576.0},
+                    {"peak_rss_mb", peak_rss_mb()}};
+        if (reference) {
+          sweep::Image ref(size, size);
+          const auto t2 = std::chrono::steady_clock::now();
+          sweep::render_reference(cls, cam, {0, 0, size, size}, ref, 1.0 / 16);
+          const auto d = sweep::compare(img, ref);
+          out["reference_s"] = seconds_since(t2);
+          out["rmse_vs_reference"] = d.rmse;
+          out["max_abs_vs_reference"] = d.max_abs;
+          if (size <= 512) sweep::write_image(ref, "reference_" + path.stem().string() + "_" + std::to_string(size) + ".png");
+          sweep::write_image(img, "parzsweep_" + path.stem().string() + "_" + std::to_string(size) + "_" + view.name + ".png");
+        }
+        emit(out);
+      }
+  }
+}
+
+void bench_integral() {
+  struct Regime {
+    const char* name;
+    double a_lo, a_hi, r_lo, r_hi;  // a = tau_f D, b = a * r
+  };
+  const Regime regimes[] = {{"thin, m < 1 (quadrature)", 1e-6, 0.9, -0.5, 0.5},
+                            {"thick, b = 0 (expm1)", 1.0, 50.0, 0.0, 0.0},
+                            {"thick, b > 0 (erfcx)", 1.0, 50.0, 0.1, 5.0},
+                            {"thick, b < 0 (Dawson)", 1.5, 50.0, -0.9, -0.1}};
+  std::mt19937_64 rng(42);
+  for (const auto& g : regimes) {
+    std::vector<std::pair<double, double>> args(4096);
+    std::uniform_real_distribution<double> la(std::log(g.a_lo), std::log(g.a_hi)), ur(g.r_lo, g.r_hi);
+    for (auto& p : args) {
+      p.first = std::exp(la(rng));
+      p.second = p.first * ur(rng);
+    }
+    double worst = 0;
+    for (std::size_t i = 0; i < 256; ++i) {
+      const auto w = sweep::piece_weights(args[i].first, args[i].second);
+      const auto ref = test::reference_weights(args[i].first, args[i].second);
+      worst = std::max({worst, static_cast<double>(std::abs(w.front - ref.front) / ref.front),
+                        static_cast<double>(std::abs(w.back - ref.back) / ref.back)});
+    }
+    double sink = 0;
+    const int reps = 200;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < reps; ++r)
+      for (const auto& [a, b] : args) {
+        const auto w = sweep::piece_weights(a, b);
+        sink += w.front + w.back;
+      }
+    const double ns = seconds_since(t0) * 1e9 / (reps * static_cast<double>(args.size()));
+    emit({{"case", "integral"}, {"regime", g.name}, {"ns_per_piece", ns}, {"worst_rel_error", worst}, {"sink", sink > 0}});
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Kernel benchmarks (one thread, whole image); one JSON line per measurement."};
+  std::vector<std::string> scene_args;
+  std::vector<int> sizes = {512, 1024};
+  int rounds = 3;
+  bool reference = false;
+  std::string which = "all";
+  app.add_option("--scene", scene_args, "scene files (default: ../shared/scenes/{fuel,lobster,cthead,mri_head}.json)");
+  app.add_option("--sizes", sizes, "square image sizes")->check(CLI::Range(1, 16384));
+  app.add_option("--rounds", rounds, "timed frames per case (after one warm-up)")->check(CLI::Range(1, 1000));
+  app.add_flag("--reference", reference, "also render the converged reference and report the error (slow)");
+  app.add_option("--case", which, "frame, integral or all")->check(CLI::IsMember({"frame", "integral", "all"}));
+  CLI11_PARSE(app, argc, argv);
+  try {
+    std::vector<fs::path> scenes;
+    if (scene_args.empty()) {
+      const fs::path dir = fs::path(PARZ_DEFAULT_SCENES_DIR);
+      for (const char* n : {"fuel.json", "lobster.json", "cthead.json", "mri_head.json"})
+        if (fs::exists(dir / n)) scenes.push_back(dir / n);
+      if (scenes.empty()) std::fprintf(stderr, "SKIPPED: no scene files in %s; pass --scene FILE\n", dir.string().c_str());
+    } else {
+      for (const auto& s : scene_args) scenes.emplace_back(s);
+    }
+    const std::vector<ViewSpec> views = {{"az30-el20", {}},
+                                         {"az0-el0", {"camera.azimuth=0", "camera.elevation=0"}},
+                                         {"az120-el-35", {"camera.azimuth=120", "camera.elevation=-35"}}};
+    if (which == "integral" || which == "all") bench_integral();
+    if (which == "frame" || which == "all") bench_frames(scenes, sizes, views, rounds, reference);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_kernel: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
