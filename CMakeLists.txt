@@ -59,6 +59,9 @@ if(PARZ_SANITIZE)
   list(JOIN _san "," _san_flags)
   # -O1: the sanitizers' own advice; keeps the suite fast with usable frames (-g from Debug)
   add_compile_options(-fsanitize=${_san_flags} -fno-omit-frame-pointer -fno-sanitize-recover=all -O1)
+  # GCC 12 reports -Wmaybe-uninitialized inside libstdc++ (<regex>, std::function) once
+  # sanitizer instrumentation changes inlining; the plain build keeps the warning.
+  add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=${_san_flags})
 endif()
 

@@ -105,7 +105,7 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
           out["reference_s"] = seconds_since(t2);
           out["rmse_vs_reference"] = d.rmse;
           out["max_abs_vs_reference"] = d.max_abs;
-          if (size <= 512) sweep::write_image(ref, "reference_" + path.stem().string() + "_" + std::to_string(size) + ".png");
+          if (view.name == "scene") sweep::write_image(ref, "reference_" + path.stem().string() + "_" + std::to_string(size) + ".png");
           sweep::write_image(img, "parzsweep_" + path.stem().string() + "_" + std::to_string(size) + "_" + view.name + ".png");
         }
         emit(out);
@@ -118,7 +118,8 @@ void bench_integral() {
     const char* name;
     double a_lo, a_hi, r_lo, r_hi;  // a = tau_f D, b = a * r
   };
-  const Regime regimes[] = {{"thin, m < 1 (quadrature)", 1e-6, 0.9, -0.5, 0.5},
+  const Regime regimes[] = {{"thin, m < 1/8 (Taylor quadrature)", 1e-6, 0.1, -0.2, 0.2},
+                            {"1/8 <= m < 1 (libm quadrature)", 0.15, 0.9, -0.1, 0.1},
                             {"thick, b = 0 (expm1)", 1.0, 50.0, 0.0, 0.0},
                             {"thick, b > 0 (erfcx)", 1.0, 50.0, 0.1, 5.0},
                             {"thick, b < 0 (Dawson)", 1.5, 50.0, -0.9, -0.1}};
@@ -159,13 +160,28 @@ int main(int argc, char** argv) {
   int rounds = 3;
   bool reference = false;
   std::string which = "all";
+  std::vector<std::string> compare_png;
+  app.add_option("--compare", compare_png, "IMAGE REFERENCE: print the error of IMAGE against REFERENCE and exit")
+      ->expected(2);
   app.add_option("--scene", scene_args, "scene files (default: ../shared/scenes/{fuel,lobster,cthead,mri_head}.json)");
   app.add_option("--sizes", sizes, "square image sizes")->check(CLI::Range(1, 16384));
   app.add_option("--rounds", rounds, "timed frames per case (after one warm-up)")->check(CLI::Range(1, 1000));
+  std::string view_set = "all";
+  app.add_option("--views", view_set, "all (three views) or default (the scene's own)")->check(CLI::IsMember({"all", "default"}));
   app.add_flag("--reference", reference, "also render the converged reference and report the error (slow)");
   app.add_option("--case", which, "frame, integral or all")->check(CLI::IsMember({"frame", "integral", "all"}));
   CLI11_PARSE(app, argc, argv);
   try {
+    if (!compare_png.empty()) {
+      // colour only: VTK's PNGs carry no alpha, so alpha would count against it unfairly
+      sweep::Image a = sweep::read_image(compare_png[0]), r = sweep::read_image(compare_png[1]);
+      for (auto* img : {&a, &r})
+        for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;
+      const auto d = sweep::compare(a, r);
+      emit({{"case", "compare"}, {"image", compare_png[0]}, {"reference", compare_png[1]}, {"same_size", d.same_size},
+            {"rmse", d.rmse}, {"max_abs", d.max_abs}, {"differing_pixels", d.differing_pixels}});
+      return 0;
+    }
     std::vector<fs::path> scenes;
     if (scene_args.empty()) {
       const fs::path dir = fs::path(PARZ_DEFAULT_SCENES_DIR);
@@ -175,9 +191,10 @@ int main(int argc, char** argv) {
     } else {
       for (const auto& s : scene_args) scenes.emplace_back(s);
     }
-    const std::vector<ViewSpec> views = {{"az30-el20", {}},
-                                         {"az0-el0", {"camera.azimuth=0", "camera.elevation=0"}},
-                                         {"az120-el-35", {"camera.azimuth=120", "camera.elevation=-35"}}};
+    std::vector<ViewSpec> views = {{"scene", {}},
+                                   {"az0-el0", {"camera.azimuth=0", "camera.elevation=0"}},
+                                   {"az120-el-35", {"camera.azimuth=120", "camera.elevation=-35"}}};
+    if (view_set == "default") views.resize(1);
     if (which == "integral" || which == "all") bench_integral();
     if (which == "frame" || which == "all") bench_frames(scenes, sizes, views, rounds, reference);
   } catch (const std::exception& e) {

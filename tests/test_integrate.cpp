@@ -26,7 +26,7 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
   // reference's own long-double error and regime boundaries.
   const double tol = 1e-13;
   int checked = 0;
-  for (double a : {1e-9, 3e-8, 1e-5, 0.3, 0.999, 1.001, 7.0, 1e3, 1e12}) {
+  for (double a : {1e-9, 3e-8, 1e-5, 0.1, 0.3, 0.999, 1.001, 7.0, 1e3, 1e12}) {
     for (double r : {0.0, 1e-12, -1e-12, 1e-8, -1e-8, 1e-6, -1e-6, 1e-4, -1e-4, -1.0, 9.0}) {
       const double b = a * r;  // tau_b = tau_f (1 + r)
       INFO("a = tau_f D = " << a << ", tau_b / tau_f - 1 = " << r);
@@ -41,10 +41,17 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
       ++checked;
     }
   }
-  CHECK(checked == 99);
+  CHECK(checked == 110);
 }
 
 TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {
+  for (double b : {0.0, 0.05, -0.05}) {
+    const double a0 = 0.125 - b / 2;  // m = 1/8: Taylor-polynomial quadrature to libm quadrature
+    const PieceWeights below = piece_weights(std::nextafter(a0, 0.0), b);
+    const PieceWeights above = piece_weights(std::nextafter(a0, 2.0), b);
+    CHECK(std::abs(below.front - above.front) < 1e-15);
+    CHECK(std::abs(below.back - above.back) < 1e-15);
+  }
   for (double b : {0.0, 0.5, -0.5}) {
     const double a0 = 1 - b / 2;  // m = 1 exactly: the switch between quadrature and closed forms
     const PieceWeights below = piece_weights(std::nextafter(a0, 0.0), b);

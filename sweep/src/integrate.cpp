@@ -1,8 +1,10 @@
 // Segment integral. Regimes (design §3.5), m = a + b/2 the mean optical depth:
 //   D = 0 or both ends transparent    -> identity (exact zero contribution)
 //   tau = +inf at either end          -> opaque: front = 1, back = 0, zeta = 0
-//   m < 1                             -> 8-point Gauss-Legendre on e(u) = expm1(-E(u)),
-//                                        which keeps full relative accuracy however thin
+//   m < 1/8 (the common, thin case)   -> 8-point Gauss-Legendre on e(u) = expm1(-E(u)), with
+//                                        expm1 by a degree-10 Taylor polynomial: no libm call
+//   m < 1                             -> the same quadrature with libm's expm1; both keep full
+//                                        relative accuracy however thin
 //   m >= 1, b = 0                     -> Psi = -expm1(-a) / a
 //   m >= 1, b > 0                     -> erfcx form; b < 0 -> Dawson form; then subtract
 // zeta below 1e-300 is flushed to 0.
@@ -21,6 +23,23 @@ namespace {
 // Gauss-Legendre, 8 points, mapped to [0, 1].
 constexpr double kXi[4] = {0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317};
 constexpr double kW[4] = {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762591};
+
+constexpr double kThin = 0.125;
+
+/// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative).
+inline double neg_expm1_taylor(double x) {
+  double p = -1.0 / 3628800;
+  p = p * x + 1.0 / 362880;
+  p = p * x - 1.0 / 40320;
+  p = p * x + 1.0 / 5040;
+  p = p * x - 1.0 / 720;
+  p = p * x + 1.0 / 120;
+  p = p * x - 1.0 / 24;
+  p = p * x + 1.0 / 6;
+  p = p * x - 1.0 / 2;
+  p = p * x + 1.0;
+  return -x * p;
+}
 
 }  // namespace
 
@@ -48,6 +67,23 @@ PieceWeights piece_weights(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
+  if (m < kThin) {
+    // the common case: same quadrature, expm1(-x) by its Taylor polynomial (x <= m < 1/8:
+    // truncation below 1e-16 relative), no call into libm
+    const double em = neg_expm1_taylor(m);
+    double front = 0, back = 0;
+    for (int i = 0; i < 4; ++i) {
+      for (const double u : {0.5 * (1 - kXi[i]), 0.5 * (1 + kXi[i])}) {
+        const double e = neg_expm1_taylor(a * u + 0.5 * b * u * u);
+        front -= 0.5 * kW[i] * e;
+        back += 0.5 * kW[i] * (e - em);
+      }
+    }
+    w.front = front;
+    w.back = back;
+    w.zeta = 1 + em;
+    return w;
+  }
   if (m < 1) {
     const double em = std::expm1(-m);
     double front = 0, back = 0;
