@@ -127,7 +127,7 @@ TEST_CASE("every policy at every thread count gives the serial image", "[invaria
   json scene = sweep::default_scene_json();
   if (dir) scene = {{"volume", {{"path", (*dir / "fuel_64x64x64_uint8.nhdr").string()}}},
                     {"transfer_function", {{"preset", "threshold"}, {"threshold", 75}, {"max_opacity", 0.5}}}};
-  else test::skip("fuel not found; using the built-in scene for the policy x thread invariant");
+  else std::printf("NOTE: fuel not found under %s; the policy x thread invariant uses the built-in scene\n", PARZ_DEFAULT_DATA_DIR);
   scene["image"] = {{"width", 97}, {"height", 83}};
   auto k = test::make_kernel(scene);
   const Image serial = k->render_whole();

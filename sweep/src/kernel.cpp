@@ -52,6 +52,16 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
           ++active_count_;
         }
       }
+  // block_[x+1, y+1, z+1] = OR of the cells (x..x+1, y..y+1, z..z+1): dilate along each axis
+  const std::int64_t bx = nc_[0] + 1, by = nc_[1] + 1, bz = nc_[2] + 1;
+  block_.assign(static_cast<std::size_t>(bx * by * bz), 0);
+  auto bidx = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return static_cast<std::size_t>(x + bx * (y + by * z)); };
+  for (std::int64_t k = 0; k < nc_[2]; ++k)
+    for (std::int64_t j = 0; j < nc_[1]; ++j)
+      for (std::int64_t i = 0; i < nc_[0]; ++i)
+        if (active(i, j, k))
+          for (int q = 0; q < 8; ++q)  // the blocks whose min corner is (i,j,k) minus 0 or 1 per axis
+            block_[bidx(i + 1 - (q & 1), j + 1 - ((q >> 1) & 1), k + 1 - ((q >> 2) & 1))] = 1;
 }
 
 // ---------------------------------------------------------------- frame internals
@@ -215,22 +225,11 @@ struct Frame::Impl {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     if (jb < 0 || jb >= nc[b] || jc < 0 || jc >= nc[c] || ia < 0 || ia >= n[a]) return false;
     if (!set.skip_empty) return (ia - 1 >= 0 && ia - 1 < nc[a]) || ia < nc[a];
-    const std::int64_t b0 = fwd[b] > 0 ? jb - 1 : jb, c0 = fwd[c] > 0 ? jc - 1 : jc;
-    for (std::int64_t ca = ia - 1; ca <= ia; ++ca) {
-      if (ca < 0 || ca >= nc[a]) continue;
-      for (std::int64_t cb = b0; cb <= b0 + 1; ++cb) {
-        if (cb < 0 || cb >= nc[b]) continue;
-        for (std::int64_t cc = c0; cc <= c0 + 1; ++cc) {
-          if (cc < 0 || cc >= nc[c]) continue;
-          std::int64_t cell[3];
-          cell[a] = ca;
-          cell[b] = cb;
-          cell[c] = cc;
-          if (cls.active(cell[0], cell[1], cell[2])) return true;
-        }
-      }
-    }
-    return false;
+    std::int64_t m[3];
+    m[a] = ia - 1;
+    m[b] = fwd[b] > 0 ? jb - 1 : jb;
+    m[c] = fwd[c] > 0 ? jc - 1 : jc;
+    return cls.block_active(m[0], m[1], m[2]);
   }
 
   /// The owner of a face: its corner at the start of the forward direction along b and c.

@@ -56,12 +56,18 @@ class Classification {
     return active_[static_cast<std::size_t>(ci + nc_[0] * (cj + nc_[1] * ck))] != 0;
   }
   std::uint64_t active_cells() const { return active_count_; }
+  /// Any active cell among (x..x+1, y..y+1, z..z+1), for x, y, z from -1 (cells outside the
+  /// grid count as inactive): the 8 cells around a face's owner-side edges in one lookup.
+  bool block_active(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return block_[static_cast<std::size_t>((x + 1) + (nc_[0] + 1) * ((y + 1) + (nc_[1] + 1) * (z + 1)))] != 0;
+  }
 
  private:
   const Volume* vol_;
   const TransferFunction* tf_;
   std::array<std::int64_t, 3> nc_{0, 0, 0};
   std::vector<std::uint8_t> active_;
+  std::vector<std::uint8_t> block_;
   std::uint64_t active_count_ = 0;
 };
 
