@@ -27,7 +27,7 @@ constexpr double kW[4] = {0.3626837833783619830, 0.3137066458778872873, 0.222381
 constexpr double kThin = 0.125;
 
 /// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative).
-inline double neg_expm1_taylor(double x) {
+double neg_expm1_taylor(double x) {
   double p = -1.0 / 3628800;
   p = p * x + 1.0 / 362880;
   p = p * x - 1.0 / 40320;
@@ -39,6 +39,26 @@ inline double neg_expm1_taylor(double x) {
   p = p * x - 1.0 / 2;
   p = p * x + 1.0;
   return -x * p;
+}
+
+/// 8-point Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2:
+/// 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). `em1(x)` computes expm1(-x).
+template <class Em1>
+PieceWeights quadrature(double a, double b, double m, Em1 em1) {
+  const double em = em1(m);
+  double front = 0, back = 0;
+  for (int i = 0; i < 4; ++i) {
+    for (const double u : {0.5 * (1 - kXi[i]), 0.5 * (1 + kXi[i])}) {
+      const double e = em1(a * u + 0.5 * b * u * u);
+      front -= 0.5 * kW[i] * e;
+      back += 0.5 * kW[i] * (e - em);
+    }
+  }
+  PieceWeights w;
+  w.front = front;
+  w.back = back;
+  w.zeta = 1 + em;
+  return w;
 }
 
 }  // namespace
@@ -67,38 +87,9 @@ PieceWeights piece_weights(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
-  if (m < kThin) {
-    // the common case: same quadrature, expm1(-x) by its Taylor polynomial (x <= m < 1/8:
-    // truncation below 1e-16 relative), no call into libm
-    const double em = neg_expm1_taylor(m);
-    double front = 0, back = 0;
-    for (int i = 0; i < 4; ++i) {
-      for (const double u : {0.5 * (1 - kXi[i]), 0.5 * (1 + kXi[i])}) {
-        const double e = neg_expm1_taylor(a * u + 0.5 * b * u * u);
-        front -= 0.5 * kW[i] * e;
-        back += 0.5 * kW[i] * (e - em);
-      }
-    }
-    w.front = front;
-    w.back = back;
-    w.zeta = 1 + em;
-    return w;
-  }
-  if (m < 1) {
-    const double em = std::expm1(-m);
-    double front = 0, back = 0;
-    for (int i = 0; i < 4; ++i) {
-      for (const double u : {0.5 * (1 - kXi[i]), 0.5 * (1 + kXi[i])}) {
-        const double e = std::expm1(-(a * u + 0.5 * b * u * u));
-        front -= 0.5 * kW[i] * e;
-        back += 0.5 * kW[i] * (e - em);
-      }
-    }
-    w.front = front;
-    w.back = back;
-    w.zeta = 1 + em;
-    return w;
-  }
+  // the common thin case with expm1(-x) by its Taylor polynomial (no libm call), else libm's
+  if (m < kThin) return quadrature(a, b, m, neg_expm1_taylor);
+  if (m < 1) return quadrature(a, b, m, [](double x) { return std::expm1(-x); });
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);
