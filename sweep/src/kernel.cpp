@@ -121,7 +121,8 @@ struct Frame::Impl {
   Box2 cell_offsets{0, 0, 0, 0};  // orthographic: footprint of a cell relative to its min corner
   Box2 face_offsets[3]{};         // orthographic: footprint of a face relative to its min corner
   double inv_sp[3];
-  double depth_span[3];           // upper bound of a face's depth extent beyond its owner
+  double depth_span[3];
+  double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)           // upper bound of a face's depth extent beyond its owner
 
   Impl(const Classification& c, const Camera& camera, const RenderSettings& s)
       : vol(c.volume()), tf(c.transfer_function()), cls(c), cam(camera), set(s) {
@@ -140,6 +141,16 @@ struct Frame::Impl {
     }
     if (!cls.has_cells()) return;
     if (!cam.perspective()) {
+      const auto o = cam.project(position(0, 0, 0));
+      aff0[0] = o[0];
+      aff0[1] = o[1];
+      for (int a = 0; a < 3; ++a) {
+        std::int64_t e[3] = {0, 0, 0};
+        e[a] = 1;
+        const auto p = cam.project(position(e[0], e[1], e[2]));
+        aff[a][0] = p[0] - o[0];
+        aff[a][1] = p[1] - o[1];
+      }
       const auto p0 = project(0, 0, 0);
       cell_offsets = {0, 0, 0, 0};
       for (int q = 1; q < 8; ++q) {
@@ -207,8 +218,13 @@ struct Frame::Impl {
     return {static_cast<double>(i) * sp[0], static_cast<double>(j) * sp[1], static_cast<double>(k) * sp[2]};
   }
   double vdepth(std::int64_t i, std::int64_t j, std::int64_t k) const { return cam.depth(position(i, j, k)); }
+  /// Screen position of a vertex (for footprints and bins only: they are padded bounds, so
+  /// the affine shortcut of orthographic views needs no bit-exactness).
   std::array<double, 2> project(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return cam.project(position(i, j, k));
+    if (cam.perspective()) return cam.project(position(i, j, k));
+    const double fi = static_cast<double>(i), fj = static_cast<double>(j), fk = static_cast<double>(k);
+    return {aff0[0] + fi * aff[0][0] + fj * aff[1][0] + fk * aff[2][0],
+            aff0[1] + fi * aff[0][1] + fj * aff[1][1] + fk * aff[2][1]};
   }
   double value(const std::int64_t* v) const { return vol.samples[static_cast<std::size_t>(v[0] + n[0] * (v[1] + n[1] * v[2]))]; }
 
@@ -408,6 +424,7 @@ struct Workspace {
   std::vector<std::uint32_t> bucket;
   std::vector<std::uint8_t> mark;
   std::vector<std::uint32_t> cand, bricks;
+  std::size_t K = 4;  // fragment slots per pixel; grows when a pixel needs more, and stays
 };
 Workspace& workspace() {
   thread_local Workspace ws;
@@ -523,19 +540,19 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
 
     // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
     //    strict order and composited as soon as they are final (target-z)
-    std::size_t K = 4;
+    std::size_t K = ws.K;
     if (ws.pend.size() < npix * K) ws.pend.resize(npix * K);
     std::uint64_t pending_now = 0;
-    auto grow = [&] {
+    auto grow = [&] {  // re-lay out in place, last pixel first (its new slots lie beyond its old ones)
       const std::size_t K2 = 2 * K;
-      std::vector<Frag> bigger(npix * K2);
-      for (std::size_t p = 0; p < npix; ++p)
-        if (ws.touched[p])
-          std::copy(ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K),
-                    ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K + ws.px[p].count),
-                    bigger.begin() + static_cast<std::ptrdiff_t>(p * K2));
-      ws.pend.swap(bigger);
+      if (ws.pend.size() < npix * K2) ws.pend.resize(npix * K2);
+      for (std::size_t p = npix; p-- > 0;)
+        if (ws.touched[p] && ws.px[p].count)
+          std::copy_backward(ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K),
+                             ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K + ws.px[p].count),
+                             ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K2 + ws.px[p].count));
       K = K2;
+      ws.K = K2;
     };
     for (const auto& [d_owner, index] : verts) {
       const std::int64_t vi[3] = {index % n[0], (index / n[0]) % n[1], index / (n[0] * n[1])};
