@@ -1,10 +1,12 @@
 // timestamp-resplit (Corrie & Mackerras): one shared queue of tasks, initially the tiles. A
 // task that is still running when its time stamp (quantum_ms after it started) has passed
 // stops at the next band boundary; the unrendered rows are split into `ways` pieces of at
-// least min_rows each (2: Corrie & Mackerras's halves; 0: one piece per idle worker plus
-// one, so a single hot tile spreads over all idle workers in one step) and put back at the
-// front of the queue. Idle workers wait while split-able work is still running, so the
-// requeued pieces find takers.
+// least min_rows each and put back at the front of the queue. ways = 2 is Corrie &
+// Mackerras's halving. ways = 0 (the default) adapts: a task past its stamp stops only while
+// some worker is idle, and its rest is cut into one piece per idle worker plus one, so a hot
+// tile spreads over all idle workers in one step and nothing is cut while all are busy.
+// Idle workers wait while split-able work is still running, so requeued pieces find takers.
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <algorithm>
@@ -33,6 +35,7 @@ class TimestampResplitPolicy final : public sched::Policy {
     std::deque<Rect> queue(ctx.tiles().begin(), ctx.tiles().end());
     int in_flight = 0;
     int waiting = 0;  // workers blocked in cv.wait: notify only when someone listens
+    std::atomic<int> idle{0};  // = waiting, readable without the lock by the band rule
     ctx.on_cancel([&] {
       std::lock_guard l(mu);
       cv.notify_all();
@@ -43,15 +46,18 @@ class TimestampResplitPolicy final : public sched::Policy {
         {
           std::unique_lock l(mu);
           ++waiting;
+          idle.store(waiting, std::memory_order_relaxed);
           cv.wait(l, [&] { return !queue.empty() || in_flight == 0 || ctx.cancelled(); });
           --waiting;
+          idle.store(waiting, std::memory_order_relaxed);
           if (ctx.cancelled() || queue.empty()) return;
           r = queue.front();
           queue.pop_front();
           ++in_flight;
         }
         const auto res = ctx.run_task(w, r, [&](int y, double elapsed) {
-          if (y > r.y0 && elapsed > quantum_s_ && r.y1 - y >= 2 * min_rows_) return y;  // time stamp passed
+          const bool someone_idle = ways_ != 0 || idle.load(std::memory_order_relaxed) > 0;
+          if (y > r.y0 && elapsed > quantum_s_ && r.y1 - y >= 2 * min_rows_ && someone_idle) return y;  // stamp passed
           return y + band_;
         });
         bool wake = false;
@@ -91,7 +97,7 @@ sched::PolicyInfo detail::timestamp_resplit_info() {
            {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
            {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"},
            {"ways", sched::ParamType::integer, 0, 0, 1024,
-            "pieces per split: 2 = halves (Corrie & Mackerras), 0 = one per idle worker plus one, 1 = requeue the rest whole"}},
+            "pieces per split: 2 = halves (Corrie & Mackerras), 0 = split only while workers are idle, one piece per idle worker plus one; 1 = requeue the rest whole"}},
           "min_rows rows of one tile",
           "no: splits depend on timing (recorded as split events)",
           "one mutex and condition variable around the queue and the in-flight count, never held while rendering",
