@@ -528,15 +528,24 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
                 auto& m = ws.mark[static_cast<std::size_t>(vx + ex[0] * (vy + ex[1] * vz))];
                 if (m) continue;
                 m = 1;
-                const std::int64_t gi = vx + lo[0], gj = vy + lo[1], gk = vz + lo[2];
-                verts.emplace_back(vdepth(gi, gj, gk), gi + n[0] * (gj + n[1] * gk));
+                ++k.points;
+                // which of its 3 faces are projected, decided here where the walk is in
+                // memory order (in depth order the cell lookups would miss the cache)
+                const std::int64_t g[3] = {vx + lo[0], vy + lo[1], vz + lo[2]};
+                std::int64_t mask = 0;
+                for (int a = 0; a < 3; ++a) {
+                  const int b = (a + 1) % 3, c = (a + 2) % 3;
+                  if (face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1)) mask |= 1 << a;
+                }
+                if (!mask) continue;  // swept, but it owns nothing to project
+                const std::int64_t index = g[0] + n[0] * (g[1] + n[1] * g[2]);
+                verts.emplace_back(vdepth(g[0], g[1], g[2]), index << 3 | mask);  // ties still by index
               }
             }
       }
     }
     // 2. the sweep order: non-decreasing depth, ties by linear index (design §3.4)
     sweep_order(verts, ws);
-    k.points = verts.size();
 
     // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
     //    strict order and composited as soon as they are final (target-z)
@@ -554,13 +563,14 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       K = K2;
       ws.K = K2;
     };
-    for (const auto& [d_owner, index] : verts) {
+    for (const auto& [d_owner, key] : verts) {
+      const std::int64_t index = key >> 3;
       const std::int64_t vi[3] = {index % n[0], (index / n[0]) % n[1], index / (n[0] * n[1])};
       for (int a = 0; a < 3; ++a) {
+        if (!((key >> a) & 1)) continue;  // face not projected (decided in the shaft walk)
         const int b = (a + 1) % 3, c = (a + 2) % 3;
         const std::int64_t jb = fwd[b] > 0 ? vi[b] : vi[b] - 1;
         const std::int64_t jc = fwd[c] > 0 ? vi[c] : vi[c] - 1;
-        if (!face_projected(a, vi[a], jb, jc)) continue;
         const FaceGeom f = face_geom(a, vi[a], jb, jc, d_owner);
         int xa, xb, ya, yb;
         if (!pixel_range(face_box(f), kFacePad, rect, xa, xb, ya, yb)) continue;
