@@ -65,6 +65,7 @@ if(PARZ_SANITIZE)
   add_link_options(-fsanitize=${_san_flags})
 endif()
 
+include(cmake/ParzModule.cmake)
 set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
 set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
 
