@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 #include "parz/adapter/kernel_tile_renderer.hpp"
 #include "parz/policies/builtin.hpp"
@@ -86,6 +87,20 @@ TEST_CASE("tilings, bands, skipping and the oracle give the same bits: generated
                               {"opacity", {{0, 0}, {0.2, 0}, {0.5, 0.8}, {0.8, 0.1}, {1.2, 0.9}}}},
                              61, 47),
                    "blobs 20x16x12 spacing 1,1.5,2, 61x47", false);
+}
+
+TEST_CASE("an odd 301x157 image in 7x13 tiles and 64x64-pixel tiles", "[invariant][kernel]") {
+  for (const auto& view : views()) {
+    INFO("reproduce: marschner-lobb 17^3, 301x157, view " << view.name);
+    auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}},
+                                         {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, 301, 157),
+                               view.set);
+    const Image whole = k->render_whole();
+    CHECK(coverage(whole) > 0.01);
+    CHECK(same(whole, k->render(grid(301, 157, 7, 13))));
+    CHECK(same(whole, k->render(pixels(301, 157, 64, 64))));
+    CHECK(same(whole, k->render(bands(301, 157, 8))));
+  }
 }
 
 TEST_CASE("pixel centres exactly on grid planes", "[invariant][kernel]") {
@@ -210,10 +225,19 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
   const double tau = -std::log1p(-alpha);
   json s = generated({{"generator", "constant"}, {"size", {9, 7, 5}}, {"value", 1}, {"spacing", {1, 1.25, 1.5}}},
                      {{"color", {{0, L, L, L}, {2, L, L, L}}}, {"opacity", {{0, alpha}, {2, alpha}}}}, 23, 19);
-  for (const std::string proj : {"orthographic", "perspective"}) {
-    INFO("projection " << proj);
-    auto k = test::make_kernel(s, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
-                                   "render.early_termination=0"});
+  // the same cube scaled to 1e6 world units (spacing and unit distance together): depths are
+  // measured from the focal point or the eye, so precision does not depend on the scale
+  const double big = 1e6 / 8;
+  json huge = s;
+  huge["volume"]["spacing"] = {big, 1.25 * big, 1.5 * big};
+  huge["transfer_function"]["unit_distance"] = big;
+  for (const auto& [proj, scene, scale] : {std::tuple{std::string("orthographic"), s, 1.0},
+                                            std::tuple{std::string("perspective"), s, 1.0},
+                                            std::tuple{std::string("orthographic"), huge, big},
+                                            std::tuple{std::string("perspective"), huge, big}}) {
+    INFO("projection " << proj << ", world scale " << scale);
+    auto k = test::make_kernel(scene, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
+                                       "render.early_termination=0"});
     Image img = k->blank();
     std::vector<double> exact(static_cast<std::size_t>(23 * 19 * 4));
     k->frame->render({0, 0, 23, 19}, img, &exact);
@@ -230,7 +254,7 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
           t0 = std::max(t0, ta);
           t1 = std::min(t1, tb);
         }
-        const double chord = t1 > t0 ? (t1 - t0) * r.d_length : 0.0;
+        const double chord = t1 > t0 ? (t1 - t0) * r.d_length / scale : 0.0;  // in unit distances
         if (chord < 1e-6) continue;  // grazing rays: a chord of rounding size
         const double want = L * -std::expm1(-tau * chord);
         const double got = exact[(static_cast<std::size_t>(y) * 23 + x) * 4];
