@@ -769,13 +769,9 @@ std::vector<double> Frame::estimate_points(std::span<const PixelRect> rects) con
     for (std::int64_t k = 0; k < m.n[2]; ++k)
       for (std::int64_t j = 0; j < m.n[1]; ++j)
         for (std::int64_t i = 0; i < m.n[0]; ++i) {
-          bool live = false;
-          for (int q = 0; q < 8 && !live; ++q) {
-            const std::int64_t ci = i - (q & 1), cj = j - ((q >> 1) & 1), ck = k - ((q >> 2) & 1);
-            if (ci < 0 || cj < 0 || ck < 0 || ci >= m.nc[0] || cj >= m.nc[1] || ck >= m.nc[2]) continue;
-            live = m.cell_live(ci, cj, ck);
-          }
-          if (!live) continue;
+          // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
+          // without skipping every vertex of a volume with cells is swept
+          if (m.set.skip_empty && !cls_->block_active(i - 1, j - 1, k - 1)) continue;
           const auto p = m.project(i, j, k);
           const double fx = std::floor(p[0]), fy = std::floor(p[1]);
           if (fx < 0 || fy < 0 || fx >= w || fy >= h) continue;
