@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "parz/sweep/integrate.hpp"
 #include "support/integral_reference.hpp"
@@ -45,13 +46,25 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
 }
 
 TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {
-  for (double b : {0.0, 0.05, -0.05}) {
-    const double a0 = 0.125 - b / 2;  // m = 1/8: Taylor-polynomial quadrature to libm quadrature
-    const PieceWeights below = piece_weights(std::nextafter(a0, 0.0), b);
-    const PieceWeights above = piece_weights(std::nextafter(a0, 2.0), b);
-    CHECK(std::abs(below.front - above.front) < 1e-15);
-    CHECK(std::abs(below.back - above.back) < 1e-15);
-  }
+  // m = 1/8, 1/4, 1/2: where the quadrature's expm1 takes one more doubling. Either side of
+  // each switch must agree with the long-double reference, and with each other.
+  for (double m : {0.125, 0.25, 0.5})
+    for (double b : {0.0, 0.05, -0.05}) {
+      const double a0 = m - b / 2;
+      INFO("m = " << m << ", b = " << b);
+      const double as[2] = {std::nextafter(a0, 0.0), std::nextafter(a0, 2.0)};
+      const PieceWeights below = piece_weights(as[0], b);
+      const PieceWeights above = piece_weights(as[1], b);
+      CHECK(std::abs(below.front - above.front) < 1e-15);
+      CHECK(std::abs(below.back - above.back) < 1e-15);
+      for (int side = 0; side < 2; ++side) {
+        const PieceWeights w = side ? above : below;
+        const auto ref = reference_weights(as[side], b);
+        CHECK(rel(w.front, ref.front) < 1e-14);
+        CHECK(rel(w.back, ref.back) < 1e-14);
+        CHECK(rel(w.zeta, ref.zeta) < 1e-14);
+      }
+    }
   for (double b : {0.0, 0.5, -0.5}) {
     const double a0 = 1 - b / 2;  // m = 1 exactly: the switch between quadrature and closed forms
     const PieceWeights below = piece_weights(std::nextafter(a0, 0.0), b);
@@ -136,4 +149,50 @@ TEST_CASE("the common float formulas fail where ours do not", "[stability][integ
   INFO("double error " << err_d << ", float error " << err_f);
   CHECK(err_d < 1e-12);
   CHECK(err_f > 1e3 * err_d);
+}
+
+TEST_CASE("tau and rgb by split interval equal a plain table interpolation", "[unit][integrate]") {
+  // An independent reference: search the control points, interpolate in tau (not alpha).
+  const TransferFunction tf({{0, 0, 0.5, 1}, {10, 1, 0.25, 0}, {40, 0.5, 1, 0.5}},
+                            {{5, 0}, {20, 0.3}, {30, 0.3}, {45, 1.0}}, 2.0);
+  const std::vector<double> xs = {5, 20, 30, 45};
+  std::vector<double> ys;
+  for (double a : {0.0, 0.3, 0.3, TransferFunction::kMaxAlpha}) ys.push_back(-std::log1p(-a) / 2.0);
+  auto ref_tau = [&](double s) {
+    if (s <= xs.front()) return ys.front();
+    if (s >= xs.back()) return ys.back();
+    std::size_t i = 1;
+    while (xs[i] <= s) ++i;
+    if (s == xs[i - 1]) return ys[i - 1];
+    const double t = (s - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    return ys[i - 1] + t * (ys[i] - ys[i - 1]);
+  };
+  auto ref_green = [&](double s) {
+    const double cs[3] = {0, 10, 40}, g[3] = {0.5, 0.25, 1};
+    if (s <= 0) return g[0];
+    if (s >= 40) return g[2];
+    const int i = s < 10 ? 1 : 2;
+    if (s == cs[i - 1]) return g[i - 1];
+    const double t = (s - cs[i - 1]) / (cs[i] - cs[i - 1]);
+    return g[i - 1] + t * (g[i] - g[i - 1]);
+  };
+  std::vector<double> probes = {-1e300, -3, 0, 5, 10, 20, 30, 40, 45, 1e300};
+  for (double s : std::vector<double>(probes)) {
+    probes.push_back(std::nextafter(s, -1e308));
+    probes.push_back(std::nextafter(s, 1e308));
+  }
+  for (int i = 0; i <= 500; ++i) probes.push_back(-2 + 0.1 * i);
+  for (double s : probes) {
+    INFO("s = " << s);
+    CHECK(tf.tau(s) == ref_tau(s));
+    CHECK(tf.rgb(s)[1] == ref_green(s));
+    const std::size_t iv = tf.interval(s);
+    const auto& cs = tf.control_scalars();
+    CHECK((iv == 0 || cs[iv - 1] <= s));
+    CHECK((iv == cs.size() || s < cs[iv]));
+  }
+  for (std::size_t q = 0; q < tf.control_scalars().size(); ++q) {
+    CHECK(tf.tau_at_split(q) == ref_tau(tf.control_scalars()[q]));
+    CHECK(tf.rgb_at_split(q)[1] == ref_green(tf.control_scalars()[q]));
+  }
 }

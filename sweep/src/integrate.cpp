@@ -1,9 +1,9 @@
 // Segment integral. Regimes (design §3.5), m = a + b/2 the mean optical depth:
 //   D = 0 or both ends transparent    -> identity (exact zero contribution)
 //   tau = +inf at either end          -> opaque: front = 1, back = 0, zeta = 0
-//   m < 1/8 (the common, thin case)   -> 8-point Gauss-Legendre on e(u) = expm1(-E(u)), with
-//                                        expm1 by a degree-10 Taylor polynomial: no libm call
-//   m < 1                             -> the same quadrature with libm's expm1; both keep full
+//   m < 1 (the common case)           -> 8-point Gauss-Legendre on e(u) = expm1(-E(u)), with
+//                                        expm1 by a degree-10 Taylor polynomial below 1/8 and
+//                                        up to three doublings above: no libm call, full
 //                                        relative accuracy however thin
 //   m >= 1, b = 0                     -> Psi = -expm1(-a) / a
 //   m >= 1, b > 0                     -> erfcx form; b < 0 -> Dawson form; then subtract
@@ -20,14 +20,19 @@
 namespace parz::sweep {
 namespace {
 
-// Gauss-Legendre, 8 points, mapped to [0, 1].
+// Gauss-Legendre, 8 points, mapped to [0, 1]: nodes in the order (1 - xi_i)/2, (1 + xi_i)/2
+// for i = 0..3, and their weights halved (exact: a power of two).
 constexpr double kXi[4] = {0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317};
 constexpr double kW[4] = {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762591};
+constexpr std::array<double, 8> kNode = {0.5 * (1 - kXi[0]), 0.5 * (1 + kXi[0]), 0.5 * (1 - kXi[1]), 0.5 * (1 + kXi[1]),
+                                         0.5 * (1 - kXi[2]), 0.5 * (1 + kXi[2]), 0.5 * (1 - kXi[3]), 0.5 * (1 + kXi[3])};
+constexpr std::array<double, 8> kHalfW = {0.5 * kW[0], 0.5 * kW[0], 0.5 * kW[1], 0.5 * kW[1],
+                                          0.5 * kW[2], 0.5 * kW[2], 0.5 * kW[3], 0.5 * kW[3]};
 
 constexpr double kThin = 0.125;
 
 /// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative).
-double neg_expm1_taylor(double x) {
+inline double neg_expm1_taylor(double x) {
   double p = -1.0 / 3628800;
   p = p * x + 1.0 / 362880;
   p = p * x - 1.0 / 40320;
@@ -41,18 +46,25 @@ double neg_expm1_taylor(double x) {
   return -x * p;
 }
 
-/// 8-point Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2:
-/// 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). `em1(x)` computes expm1(-x).
-template <class Em1>
-PieceWeights quadrature(double a, double b, double m, Em1 em1) {
-  const double em = em1(m);
+/// 8-point Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1:
+/// 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All nine values of expm1(-x)
+/// (the nodes and m; every node has E <= m) come from the Taylor polynomial at x / 2^h < 1/8
+/// and h doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the relative accuracy
+/// (a few ulps in all). No libm call, no branch per node: the loops vectorise.
+PieceWeights quadrature(double a, double b, double m) {
+  const int h = m < kThin ? 0 : (m < 2 * kThin ? 1 : (m < 4 * kThin ? 2 : 3));
+  const double scale = h == 0 ? 1.0 : (h == 1 ? 0.5 : (h == 2 ? 0.25 : 0.125));  // exact
+  std::array<double, 9> e;
+  for (int i = 0; i < 8; ++i) e[i] = a * kNode[i] + 0.5 * b * kNode[i] * kNode[i];
+  e[8] = m;
+  for (double& x : e) x = neg_expm1_taylor(x * scale);
+  for (int r = 0; r < h; ++r)
+    for (double& x : e) x = x * (x + 2);
+  const double em = e[8];
   double front = 0, back = 0;
-  for (int i = 0; i < 4; ++i) {
-    for (const double u : {0.5 * (1 - kXi[i]), 0.5 * (1 + kXi[i])}) {
-      const double e = em1(a * u + 0.5 * b * u * u);
-      front -= 0.5 * kW[i] * e;
-      back += 0.5 * kW[i] * (e - em);
-    }
+  for (int i = 0; i < 8; ++i) {
+    front -= kHalfW[i] * e[i];
+    back += kHalfW[i] * (e[i] - em);
   }
   PieceWeights w;
   w.front = front;
@@ -87,9 +99,7 @@ PieceWeights piece_weights(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
-  // the common thin case with expm1(-x) by its Taylor polynomial (no libm call), else libm's
-  if (m < kThin) return quadrature(a, b, m, neg_expm1_taylor);
-  if (m < 1) return quadrature(a, b, m, [](double x) { return std::expm1(-x); });
+  if (m < 1) return quadrature(a, b, m);  // the common case
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);
@@ -101,34 +111,38 @@ PieceWeights piece_weights(double a, double b) {
 SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D) {
   SegmentColor out;
   if (!(D > 0)) return out;
-  // Split points strictly inside (s_f, s_b), in front-to-back order.
+  // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
+  // scalars from interval(lo) on, up to (not at) hi.
+  const std::size_t i_f = tf.interval(s_f), i_b = tf.interval(s_b);
+  const bool up = s_b > s_f;
+  const std::size_t i_lo = up ? i_f : i_b, i_hi = up ? i_b : i_f;
+  const double hi = up ? s_b : s_f;
   const auto& cs = tf.control_scalars();
-  const double lo = std::min(s_f, s_b), hi = std::max(s_f, s_b);
-  auto first = std::upper_bound(cs.begin(), cs.end(), lo);
-  auto last = std::lower_bound(cs.begin(), cs.end(), hi);
+  std::size_t n = i_hi - i_lo;  // splits with index i_lo .. i_hi-1 lie in (lo, hi]
+  if (n > 0 && cs[i_hi - 1] == hi) --n;
   const double ds = s_b - s_f;
-  double s0 = s_f, u0 = 0, T = 1;
-  double tau0 = tf.tau(s0);
-  std::array<double, 3> L0 = tf.rgb(s0);
-  const std::ptrdiff_t n = first < last ? last - first : 0;
-  for (std::ptrdiff_t p = 0; p <= n; ++p) {
-    double s1, u1;
+  double u0 = 0, T = 1;
+  double tau0 = tf.tau_in(i_f, s_f);
+  std::array<double, 3> L0 = tf.rgb_in(i_f, s_f);
+  for (std::size_t p = 0; p <= n; ++p) {
+    double u1, tau1;
+    std::array<double, 3> L1;
     if (p == n) {
-      s1 = s_b;
       u1 = 1;
+      tau1 = tf.tau_in(i_b, s_b);
+      L1 = tf.rgb_in(i_b, s_b);
     } else {
-      s1 = ds > 0 ? first[p] : first[n - 1 - p];
-      u1 = (s1 - s_f) / ds;
+      const std::size_t q = up ? i_lo + p : i_lo + n - 1 - p;
+      u1 = (cs[q] - s_f) / ds;
+      tau1 = tf.tau_at_split(q);
+      L1 = tf.rgb_at_split(q);
     }
-    const double tau1 = tf.tau(s1);
-    const std::array<double, 3> L1 = tf.rgb(s1);
     const double len = D * (u1 - u0);
     if ((tau0 > 0 || tau1 > 0) && len > 0) {
       const PieceWeights w = piece_weights(tau0 * len, (tau1 - tau0) * len);
       for (int c = 0; c < 3; ++c) out.rgb[c] += T * (L0[c] * w.front + L1[c] * w.back);
       T *= w.zeta;
     }
-    s0 = s1;
     u0 = u1;
     tau0 = tau1;
     L0 = L1;

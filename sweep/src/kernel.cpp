@@ -72,6 +72,20 @@ constexpr std::int64_t kBrick = 8;   // cells per brick side
 constexpr int kBin = 32;             // screen bin side in pixels
 constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
+constexpr int kCoordBits = 20;       // per axis in a packed vertex key
+constexpr std::int64_t kCoordMask = (std::int64_t{1} << kCoordBits) - 1;
+
+/// (i, j, k) as k:j:i bit fields: ordered like the linear index i + nx (j + ny k), and
+/// decoded with shifts instead of divisions.
+inline std::uint64_t pack_vertex(const std::int64_t* g) {
+  return static_cast<std::uint64_t>(g[0] | g[1] << kCoordBits | g[2] << (2 * kCoordBits));
+}
+inline void unpack_vertex(std::uint64_t key, std::int64_t* g) {
+  const auto v = static_cast<std::int64_t>(key);
+  g[0] = v & kCoordMask;
+  g[1] = (v >> kCoordBits) & kCoordMask;
+  g[2] = v >> (2 * kCoordBits);
+}
 
 struct Frag {
   double z;  // view depth (clamped into [owner depth, face max depth])
@@ -133,6 +147,9 @@ struct Frame::Impl {
       fwd[a] = cam.dop()[a] >= 0 ? 1 : -1;
       nb[a] = (nc[a] + kBrick - 1) / kBrick;
       inv_sp[a] = 1.0 / sp[a];
+      if (n[a] > kCoordMask)
+        throw InputError("volume has " + std::to_string(n[a]) + " samples along axis " + std::to_string(a) +
+                         "; the kernel handles at most " + std::to_string(kCoordMask) + " per axis");
     }
     for (int a = 0; a < 3; ++a) {
       const int b = (a + 1) % 3, c = (a + 2) % 3;
@@ -538,13 +555,13 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
                   if (face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1)) mask |= 1 << a;
                 }
                 if (!mask) continue;  // swept, but it owns nothing to project
-                const std::int64_t index = g[0] + n[0] * (g[1] + n[1] * g[2]);
-                verts.emplace_back(vdepth(g[0], g[1], g[2]), index << 3 | mask);  // ties still by index
+                verts.emplace_back(vdepth(g[0], g[1], g[2]), pack_vertex(g) << 3 | mask);
               }
             }
       }
     }
-    // 2. the sweep order: non-decreasing depth, ties by linear index (design §3.4)
+    // 2. the sweep order: non-decreasing depth, ties by linear index (design §3.4; the packed
+    //    key orders like the linear index)
     sweep_order(verts, ws);
 
     // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
@@ -563,9 +580,10 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       K = K2;
       ws.K = K2;
     };
-    for (const auto& [d_owner, key] : verts) {
-      const std::int64_t index = key >> 3;
-      const std::int64_t vi[3] = {index % n[0], (index / n[0]) % n[1], index / (n[0] * n[1])};
+    for (std::size_t t = 0; t < verts.size(); ++t) {
+      const auto& [d_owner, key] = verts[t];
+      std::int64_t vi[3];
+      unpack_vertex(key >> 3, vi);
       for (int a = 0; a < 3; ++a) {
         if (!((key >> a) & 1)) continue;  // face not projected (decided in the shaft walk)
         const int b = (a + 1) % 3, c = (a + 2) % 3;

@@ -14,18 +14,6 @@ namespace {
   throw InputError("transfer_function." + where + ": " + what);
 }
 
-/// Linear interpolation in a sorted table with constant extension; exact at the points.
-double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
-  if (x <= xs.front()) return ys.front();
-  if (x >= xs.back()) return ys.back();
-  const auto it = std::upper_bound(xs.begin(), xs.end(), x);  // xs[i-1] <= x < xs[i]
-  const auto i = static_cast<std::size_t>(it - xs.begin());
-  const double x0 = xs[i - 1], x1 = xs[i];
-  if (x == x0) return ys[i - 1];
-  const double t = (x - x0) / (x1 - x0);
-  return ys[i - 1] + t * (ys[i] - ys[i - 1]);
-}
-
 }  // namespace
 
 TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity, double unit_distance)
@@ -75,6 +63,41 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
   for (const auto& o : opacity_) splits_.push_back(o.s);
   std::sort(splits_.begin(), splits_.end());
   splits_.erase(std::unique(splits_.begin(), splits_.end()), splits_.end());
+  // Split interval i starts at lo = splits_[i-1] (-inf for i = 0). Every control point is a
+  // split, so the whole interval lies in one piece of each table: before the first point and
+  // from the last one on the table is constant, else it is the piece [x_{j-1}, x_j) holding lo.
+  auto piece = [](std::size_t i, double lo, std::size_t count, auto x, auto y) {
+    Linear p;
+    if (i == 0 || lo < x(0)) {  // before the table's first point
+      p.y0 = y(0);
+      return p;
+    }
+    if (lo >= x(count - 1)) {  // from its last point on
+      p.y0 = y(count - 1);
+      return p;
+    }
+    std::size_t j = 1;
+    while (x(j) <= lo) ++j;  // x(j-1) <= lo < x(j)
+    p.constant = false;
+    p.x0 = x(j - 1);
+    p.x1 = x(j);
+    p.y0 = y(j - 1);
+    p.y1 = y(j);
+    return p;
+  };
+  for (std::size_t i = 0; i <= splits_.size(); ++i) {
+    const double lo = i == 0 ? -inf : splits_[i - 1];
+    Span sp;
+    sp.tau = piece(i, lo, tau_s_.size(), [&](std::size_t j) { return tau_s_[j]; },
+                   [&](std::size_t j) { return std::array<double, 3>{tau_v_[j], 0, 0}; });
+    sp.rgb = piece(i, lo, color_.size(), [&](std::size_t j) { return color_[j].s; },
+                   [&](std::size_t j) { return std::array<double, 3>{color_[j].r, color_[j].g, color_[j].b}; });
+    spans_.push_back(sp);
+  }
+  for (const double s : splits_) {
+    split_tau_.push_back(tau(s));
+    split_rgb_.push_back(rgb(s));
+  }
 }
 
 TransferFunction TransferFunction::threshold(double threshold, double max_opacity, double data_min, double data_max,
@@ -94,18 +117,9 @@ TransferFunction TransferFunction::threshold(double threshold, double max_opacit
   return TransferFunction(std::move(c), std::move(o), unit_distance);
 }
 
-double TransferFunction::tau(double s) const { return interp(tau_s_, tau_v_, s); }
+double TransferFunction::tau(double s) const { return tau_in(interval(s), s); }
 
-std::array<double, 3> TransferFunction::rgb(double s) const {
-  if (s <= color_.front().s) return {color_.front().r, color_.front().g, color_.front().b};
-  if (s >= color_.back().s) return {color_.back().r, color_.back().g, color_.back().b};
-  const auto it = std::upper_bound(color_.begin(), color_.end(), s, [](double v, const ColorPoint& c) { return v < c.s; });
-  const auto& c1 = *it;
-  const auto& c0 = *(it - 1);
-  if (s == c0.s) return {c0.r, c0.g, c0.b};
-  const double t = (s - c0.s) / (c1.s - c0.s);
-  return {c0.r + t * (c1.r - c0.r), c0.g + t * (c1.g - c0.g), c0.b + t * (c1.b - c0.b)};
-}
+std::array<double, 3> TransferFunction::rgb(double s) const { return rgb_in(interval(s), s); }
 
 bool TransferFunction::any_opacity(double lo, double hi) const {
   if (lo > hi) std::swap(lo, hi);

@@ -5,6 +5,7 @@
 // Immutable after prepare(); safe to share across threads.
 #pragma once
 #include <array>
+#include <cstddef>
 #include <vector>
 
 namespace parz::sweep {
@@ -33,6 +34,21 @@ class TransferFunction {
   /// Sorted, de-duplicated scalars of all control points (where segments are split).
   const std::vector<double>& control_scalars() const { return splits_; }
 
+  /// The split interval holding s: control_scalars()[i-1] <= s < control_scalars()[i], with
+  /// 0 before the first split and control_scalars().size() from the last one on. Inside an
+  /// interval tau and the colour are each one linear function.
+  std::size_t interval(double s) const {
+    std::size_t i = 0;
+    while (i < splits_.size() && splits_[i] <= s) ++i;  // a handful of splits: a scan beats a search
+    return i;
+  }
+  /// tau(s) and rgb(s) for s in interval i, without a search; tau(s) is tau_in(interval(s), s).
+  double tau_in(std::size_t i, double s) const { return spans_[i].tau.at(s)[0]; }
+  std::array<double, 3> rgb_in(std::size_t i, double s) const { return spans_[i].rgb.at(s); }
+  /// tau and rgb at control_scalars()[i], precomputed.
+  double tau_at_split(std::size_t i) const { return split_tau_[i]; }
+  const std::array<double, 3>& rgb_at_split(std::size_t i) const { return split_rgb_[i]; }
+
   const std::vector<ColorPoint>& color_points() const { return color_; }
   const std::vector<OpacityPoint>& opacity_points() const { return opacity_; }
   double unit_distance() const { return unit_; }
@@ -45,6 +61,25 @@ class TransferFunction {
   std::vector<double> tau_s_, tau_v_;  // opacity control points as (s, tau)
   std::vector<double> splits_;
   std::vector<std::array<double, 2>> zero_;  // closed, disjoint, sorted intervals where tau == 0
+
+  /// One linear piece y0 + t (y1 - y0), t = (s - x0) / (x1 - x0), of a table, or a constant
+  /// (beyond the end points); y0 exactly at s = x0.
+  struct Linear {
+    double x0 = 0, x1 = 0;
+    std::array<double, 3> y0{0, 0, 0}, y1{0, 0, 0};
+    bool constant = true;
+    std::array<double, 3> at(double s) const {
+      if (constant || s == x0) return y0;
+      const double t = (s - x0) / (x1 - x0);
+      return {y0[0] + t * (y1[0] - y0[0]), y0[1] + t * (y1[1] - y0[1]), y0[2] + t * (y1[2] - y0[2])};
+    }
+  };
+  struct Span {
+    Linear tau, rgb;
+  };
+  std::vector<Span> spans_;  // one per split interval: splits_.size() + 1
+  std::vector<double> split_tau_;
+  std::vector<std::array<double, 3>> split_rgb_;
   double unit_ = 1.0;
 };
 
