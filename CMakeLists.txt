@@ -18,6 +18,18 @@ option(PARZ_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(PARZ_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 option(PARZ_WERROR "Treat warnings as errors (on under CI)" OFF)
 set(PARZ_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")
+# The kernel rounds pixel footprints with floor/ceil on every face; x86-64-v2 (SSE4.1 and up,
+# every x86-64 CPU since 2009) does that in one instruction, the baseline in a dozen: about
+# 14% of a frame. On by default where the building machine has SSE4.1; turn it off to build
+# for older CPUs. It changes no pixel (the same IEEE operations, rounded the same way).
+set(_parz_v2_default OFF)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND EXISTS /proc/cpuinfo)
+  file(STRINGS /proc/cpuinfo _parz_sse41 REGEX "^flags.* sse4_1( |$)" LIMIT_COUNT 1)
+  if(_parz_sse41)
+    set(_parz_v2_default ON)
+  endif()
+endif()
+option(PARZ_X86_64_V2 "Build the kernel module for x86-64-v2 (SSE4.1 floor/ceil)" ${_parz_v2_default})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

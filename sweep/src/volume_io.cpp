@@ -204,19 +204,19 @@ Volume decode_samples(const std::string& what, const unsigned char* data, std::s
   v.origin = what;
   v.samples.resize(static_cast<std::size_t>(n));
   const bool swap = endian == Endian::big;  // the host is little-endian (x86-64, aarch64)
-  auto load = [&](std::size_t i, unsigned char* out) {
+  auto load = [&](std::size_t i, std::array<unsigned char, 4>& out) {
     const unsigned char* p = data + i * vb;
-    for (std::size_t b = 0; b < vb; ++b) out[b] = swap ? p[vb - 1 - b] : p[b];
+    for (std::size_t b = 0; b < vb && b < out.size(); ++b) out[b] = swap ? p[vb - 1 - b] : p[b];
   };
   for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
-    unsigned char b[4];
+    std::array<unsigned char, 4> b{};
     load(i, b);
     float s = 0;
     switch (type) {
       case VoxelType::uint8: s = b[0]; break;
-      case VoxelType::uint16: { std::uint16_t u; std::memcpy(&u, b, 2); s = u; break; }
-      case VoxelType::int16: { std::int16_t u; std::memcpy(&u, b, 2); s = u; break; }
-      case VoxelType::float32: std::memcpy(&s, b, 4); break;
+      case VoxelType::uint16: { std::uint16_t u; std::memcpy(&u, b.data(), 2); s = u; break; }
+      case VoxelType::int16: { std::int16_t u; std::memcpy(&u, b.data(), 2); s = u; break; }
+      case VoxelType::float32: std::memcpy(&s, b.data(), 4); break;
     }
     v.samples[i] = s;
   }
