@@ -534,12 +534,17 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
         const std::int64_t c0[3] = {b[0] * kBrick, b[1] * kBrick, b[2] * kBrick};
         const std::int64_t c1[3] = {std::min(c0[0] + kBrick, nc[0]), std::min(c0[1] + kBrick, nc[1]),
                                     std::min(c0[2] + kBrick, nc[2])};
+        // A brick whose footprint lies inside the rect keeps all its live cells untested. Extra
+        // vertices are harmless: the shaft already holds every face that meets the rect's
+        // rays, so the faces of extra ones hit none of them (no pixel changes).
+        const Box2& bb = brick_box[id];
+        const bool inside = bb.x0 >= rect.x0 && bb.x1 <= rect.x1 && bb.y0 >= rect.y0 && bb.y1 <= rect.y1;
         for (std::int64_t cz = c0[2]; cz < c1[2]; ++cz)
           for (std::int64_t cy = c0[1]; cy < c1[1]; ++cy)
             for (std::int64_t cx = c0[0]; cx < c1[0]; ++cx) {
               if (!cell_live(cx, cy, cz)) continue;
               int xa, xb, ya, yb;
-              if (!pixel_range(cell_box(cx, cy, cz), kShaftPad, rect, xa, xb, ya, yb)) continue;
+              if (!inside && !pixel_range(cell_box(cx, cy, cz), kShaftPad, rect, xa, xb, ya, yb)) continue;
               for (int q = 0; q < 8; ++q) {
                 const std::int64_t vx = cx + (q & 1) - lo[0], vy = cy + ((q >> 1) & 1) - lo[1], vz = cz + ((q >> 2) & 1) - lo[2];
                 auto& m = ws.mark[static_cast<std::size_t>(vx + ex[0] * (vy + ex[1] * vz))];
