@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/integrate.hpp"
@@ -273,22 +274,22 @@ struct Frame::Impl {
     v[c] = fwd[c] > 0 ? jc : jc + 1;
   }
 
-  /// Geometry of a face; `d_owner` must be vdepth() of its owner (the sweep passes the sort key).
-  FaceGeom face_geom(int a, std::int64_t ia, std::int64_t jb, std::int64_t jc, double d_owner) const {
+  /// Geometry of a face with normal axis A; `d_owner` must be vdepth() of its owner (the sweep
+  /// passes the sort key). The axis is a template parameter so that the sweep's per-face code
+  /// indexes its arrays with constants; the oracle dispatches at run time to the same code.
+  template <int A>
+  FaceGeom face_geom(std::int64_t ia, std::int64_t jb, std::int64_t jc, double d_owner) const {
+    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
     FaceGeom f;
-    f.a = a;
-    f.b = (a + 1) % 3;
-    f.c = (a + 2) % 3;
+    f.a = A;
+    f.b = B;
+    f.c = C;
     f.ia = ia;
     f.jb = jb;
     f.jc = jc;
-    const std::int64_t sb = f.b == 0 ? 1 : (f.b == 1 ? n[0] : n[0] * n[1]);
-    const std::int64_t sc = f.c == 0 ? 1 : (f.c == 1 ? n[0] : n[0] * n[1]);
-    std::int64_t v[3];
-    v[a] = ia;
-    v[f.b] = jb;
-    v[f.c] = jc;
-    const std::int64_t base = v[0] + n[0] * (v[1] + n[1] * v[2]);
+    const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
+    const std::int64_t sb = stride[B], sc = stride[C];
+    const std::int64_t base = ia * stride[A] + jb * sb + jc * sc;
     const float* smp = vol.samples.data() + base;
     f.v00 = smp[0];
     f.v10 = smp[sb];
@@ -296,36 +297,42 @@ struct Frame::Impl {
     f.v11 = smp[sb + sc];
     // fragments never lie in front of the owner; the far clamp is only a bound
     f.dlo = d_owner;
-    f.dhi = d_owner + depth_span[a];
+    f.dhi = d_owner + depth_span[A];
     // the non-owner end is closed where it is the volume's boundary
-    f.close_b = fwd[f.b] > 0 ? jb + 1 == nc[f.b] : jb == 0;
-    f.close_c = fwd[f.c] > 0 ? jc + 1 == nc[f.c] : jc == 0;
-    f.key = (static_cast<std::uint64_t>(a) << 62) | static_cast<std::uint64_t>(base);
+    f.close_b = fwd[B] > 0 ? jb + 1 == nc[B] : jb == 0;
+    f.close_c = fwd[C] > 0 ? jc + 1 == nc[C] : jc == 0;
+    f.key = (static_cast<std::uint64_t>(A) << 62) | static_cast<std::uint64_t>(base);
     return f;
   }
   FaceGeom face_geom(int a, std::int64_t ia, std::int64_t jb, std::int64_t jc) const {
     std::int64_t v[3];
     owner_of(a, ia, jb, jc, v);
-    return face_geom(a, ia, jb, jc, vdepth(v[0], v[1], v[2]));
+    const double d = vdepth(v[0], v[1], v[2]);
+    return a == 0 ? face_geom<0>(ia, jb, jc, d) : (a == 1 ? face_geom<1>(ia, jb, jc, d) : face_geom<2>(ia, jb, jc, d));
   }
 
   /// The crossing of a pixel's ray with a face (half-open cell range, closed at the volume's
   /// upper boundary), its depth clamped into the face's range and its scalar bilinear.
+  template <int A>
   bool hit(const Ray& r, const FaceGeom& f, Frag& out) const {
-    const double da = r.d[f.a];
+    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+    const double da = r.d[A];
     if (da == 0) return false;  // ray parallel to the face
-    const double t = (static_cast<double>(f.ia) * sp[f.a] - r.o[f.a]) / da;
-    const double ub = (r.o[f.b] + t * r.d[f.b]) * inv_sp[f.b] - static_cast<double>(f.jb);
-    const double uc = (r.o[f.c] + t * r.d[f.c]) * inv_sp[f.c] - static_cast<double>(f.jc);
+    const double t = (static_cast<double>(f.ia) * sp[A] - r.o[A]) / da;
+    const double ub = (r.o[B] + t * r.d[B]) * inv_sp[B] - static_cast<double>(f.jb);
+    const double uc = (r.o[C] + t * r.d[C]) * inv_sp[C] - static_cast<double>(f.jc);
     // closed on the owner's side, open on the other, except at the volume's boundary
-    if (fwd[f.b] > 0 ? !(ub >= 0 && (ub < 1 || (f.close_b && ub == 1))) : !(ub <= 1 && (ub > 0 || (f.close_b && ub == 0))))
+    if (fwd[B] > 0 ? !(ub >= 0 && (ub < 1 || (f.close_b && ub == 1))) : !(ub <= 1 && (ub > 0 || (f.close_b && ub == 0))))
       return false;
-    if (fwd[f.c] > 0 ? !(uc >= 0 && (uc < 1 || (f.close_c && uc == 1))) : !(uc <= 1 && (uc > 0 || (f.close_c && uc == 0))))
+    if (fwd[C] > 0 ? !(uc >= 0 && (uc < 1 || (f.close_c && uc == 1))) : !(uc <= 1 && (uc > 0 || (f.close_c && uc == 0))))
       return false;
     out.s = (1 - ub) * (1 - uc) * f.v00 + ub * (1 - uc) * f.v10 + (1 - ub) * uc * f.v01 + ub * uc * f.v11;
     out.z = std::clamp(t, f.dlo, f.dhi);
     out.key = f.key;
     return true;
+  }
+  bool hit(const Ray& r, const FaceGeom& f, Frag& out) const {
+    return f.a == 0 ? hit<0>(r, f, out) : (f.a == 1 ? hit<1>(r, f, out) : hit<2>(r, f, out));
   }
 
   /// Composite the segment from the pixel's front fragment to `f`, then make `f` the front.
@@ -372,23 +379,23 @@ struct Frame::Impl {
     o[3] = static_cast<float>(1 - px.T);
   }
 
+  template <int A>
   Box2 face_box(const FaceGeom& f) const {
+    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+    std::int64_t v[3];
+    v[A] = f.ia;
+    v[B] = f.jb;
+    v[C] = f.jc;
     if (!cam.perspective()) {
-      std::int64_t v[3];
-      v[f.a] = f.ia;
-      v[f.b] = f.jb;
-      v[f.c] = f.jc;
       const auto p = project(v[0], v[1], v[2]);
-      const Box2& o = face_offsets[f.a];
+      const Box2& o = face_offsets[A];
       return {p[0] + o.x0, p[0] + o.x1, p[1] + o.y0, p[1] + o.y1};
     }
     Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-    std::int64_t v[3];
-    v[f.a] = f.ia;
     for (int q = 0; q < 4; ++q) {
-      v[f.b] = f.jb + (q & 1);
-      v[f.c] = f.jc + (q >> 1);
+      v[B] = f.jb + (q & 1);
+      v[C] = f.jc + (q >> 1);
       const auto p = project(v[0], v[1], v[2]);
       bx = {std::min(bx.x0, p[0]), std::max(bx.x1, p[0]), std::min(bx.y0, p[1]), std::max(bx.y1, p[1])};
     }
@@ -585,53 +592,56 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       K = K2;
       ws.K = K2;
     };
-    for (std::size_t t = 0; t < verts.size(); ++t) {
-      const auto& [d_owner, key] = verts[t];
+    // one face with normal axis A, owned by vertex vi at depth d_owner
+    auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner) {
+      constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+      const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
+      const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
+      const FaceGeom f = face_geom<A>(vi[A], jb, jc, d_owner);
+      int xa, xb, ya, yb;
+      if (!pixel_range(face_box<A>(f), kFacePad, rect, xa, xb, ya, yb)) return;
+      ++k.faces;
+      for (int y = ya; y <= yb; ++y)
+        for (int x = xa; x <= xb; ++x) {
+          const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
+          if (!ws.touched[p]) {
+            ws.touched[p] = 1;
+            ws.px[p] = PixelState{};
+            ws.rays[p] = cam.ray(x, y);
+          }
+          PixelState& st = ws.px[p];
+          if (st.done) continue;
+          Frag fr;
+          if (!hit<A>(ws.rays[p], f, fr)) continue;
+          ++k.fragments;
+          if (st.count == K) grow();
+          Frag* q = ws.pend.data() + p * K;
+          std::uint32_t m = st.count++;
+          while (m > 0 && before(fr, q[m - 1])) {  // insertion from the back: arrivals are nearly sorted
+            q[m] = q[m - 1];
+            --m;
+          }
+          q[m] = fr;
+          ++pending_now;
+          // everything in front of this face's owner is final: no later face can precede it
+          std::uint32_t used = 0;
+          while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
+          if (st.done) used = st.count;
+          if (used) {
+            std::copy(q + used, q + st.count, q);
+            st.count -= used;
+            pending_now -= used;
+          }
+          k.peak_pending = std::max(k.peak_pending, pending_now);
+        }
+    };
+    for (const auto& [d_owner, key] : verts) {
       std::int64_t vi[3];
       unpack_vertex(key >> 3, vi);
-      for (int a = 0; a < 3; ++a) {
-        if (!((key >> a) & 1)) continue;  // face not projected (decided in the shaft walk)
-        const int b = (a + 1) % 3, c = (a + 2) % 3;
-        const std::int64_t jb = fwd[b] > 0 ? vi[b] : vi[b] - 1;
-        const std::int64_t jc = fwd[c] > 0 ? vi[c] : vi[c] - 1;
-        const FaceGeom f = face_geom(a, vi[a], jb, jc, d_owner);
-        int xa, xb, ya, yb;
-        if (!pixel_range(face_box(f), kFacePad, rect, xa, xb, ya, yb)) continue;
-        ++k.faces;
-        for (int y = ya; y <= yb; ++y)
-          for (int x = xa; x <= xb; ++x) {
-            const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
-            if (!ws.touched[p]) {
-              ws.touched[p] = 1;
-              ws.px[p] = PixelState{};
-              ws.rays[p] = cam.ray(x, y);
-            }
-            PixelState& st = ws.px[p];
-            if (st.done) continue;
-            Frag fr;
-            if (!hit(ws.rays[p], f, fr)) continue;
-            ++k.fragments;
-            if (st.count == K) grow();
-            Frag* q = ws.pend.data() + p * K;
-            std::uint32_t m = st.count++;
-            while (m > 0 && before(fr, q[m - 1])) {  // insertion from the back: arrivals are nearly sorted
-              q[m] = q[m - 1];
-              --m;
-            }
-            q[m] = fr;
-            ++pending_now;
-            // everything in front of this face's owner is final: no later face can precede it
-            std::uint32_t used = 0;
-            while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
-            if (st.done) used = st.count;
-            if (used) {
-              std::copy(q + used, q + st.count, q);
-              st.count -= used;
-              pending_now -= used;
-            }
-            k.peak_pending = std::max(k.peak_pending, pending_now);
-          }
-      }
+      // the faces it projects were decided in the shaft walk
+      if (key & 1) project_face(std::integral_constant<int, 0>{}, vi, d_owner);
+      if (key & 2) project_face(std::integral_constant<int, 1>{}, vi, d_owner);
+      if (key & 4) project_face(std::integral_constant<int, 2>{}, vi, d_owner);
     }
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
