@@ -31,19 +31,16 @@ constexpr std::array<double, 8> kHalfW = {0.5 * kW[0], 0.5 * kW[0], 0.5 * kW[1],
 
 constexpr double kThin = 0.125;
 
-/// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative).
+/// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative),
+/// -x (1 - x/2 + x^2/6 - ... - x^9/10!), the bracket by Estrin's scheme: pairs, then x^2,
+/// x^4 and x^8, four dependent steps where Horner takes nine.
 inline double neg_expm1_taylor(double x) {
-  double p = -1.0 / 3628800;
-  p = p * x + 1.0 / 362880;
-  p = p * x - 1.0 / 40320;
-  p = p * x + 1.0 / 5040;
-  p = p * x - 1.0 / 720;
-  p = p * x + 1.0 / 120;
-  p = p * x - 1.0 / 24;
-  p = p * x + 1.0 / 6;
-  p = p * x - 1.0 / 2;
-  p = p * x + 1.0;
-  return -x * p;
+  const double x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;
+  const double p01 = 1.0 - x * (1.0 / 2), p23 = 1.0 / 6 - x * (1.0 / 24);
+  const double p45 = 1.0 / 120 - x * (1.0 / 720), p67 = 1.0 / 5040 - x * (1.0 / 40320);
+  const double p89 = 1.0 / 362880 - x * (1.0 / 3628800);
+  const double p03 = p01 + x2 * p23, p47 = p45 + x2 * p67;
+  return -x * ((p03 + x4 * p47) + x8 * p89);
 }
 
 /// 8-point Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1:
@@ -61,11 +58,14 @@ PieceWeights quadrature(double a, double b, double m) {
   for (int r = 0; r < h; ++r)
     for (double& x : e) x = x * (x + 2);
   const double em = e[8];
-  double front = 0, back = 0;
+  // pairwise sums: three dependent additions instead of eight
+  std::array<double, 8> f, g;
   for (int i = 0; i < 8; ++i) {
-    front -= kHalfW[i] * e[i];
-    back += kHalfW[i] * (e[i] - em);
+    f[i] = kHalfW[i] * e[i];
+    g[i] = kHalfW[i] * (e[i] - em);
   }
+  const double front = -(((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])));
+  const double back = ((g[0] + g[1]) + (g[2] + g[3])) + ((g[4] + g[5]) + (g[6] + g[7]));
   PieceWeights w;
   w.front = front;
   w.back = back;
