@@ -111,10 +111,6 @@ Ray Camera::ray(int x, int y) const {
   return r;
 }
 
-double Camera::depth(const Vec3& p) const {
-  return (p[0] - ref_[0]) * dop_[0] + (p[1] - ref_[1]) * dop_[1] + (p[2] - ref_[2]) * dop_[2];
-}
-
 std::array<double, 2> Camera::project(const Vec3& p) const {
   const Vec3 q = sub(p, ref_);
   double u = dot(q, right_), v = dot(q, up_);

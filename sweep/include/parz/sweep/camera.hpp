@@ -37,7 +37,9 @@ class Camera {
   /// The ray through the centre of pixel (x, y). The same bits whoever asks.
   Ray ray(int x, int y) const;
   /// View depth of a world point (affine).
-  double depth(const Vec3& p) const;
+  double depth(const Vec3& p) const {  // inline: the sweep calls it once per vertex
+    return (p[0] - ref_[0]) * dop_[0] + (p[1] - ref_[1]) * dop_[1] + (p[2] - ref_[2]) * dop_[2];
+  }
   /// Continuous pixel coordinates of a world point (x right, y down; pixel centres at +0.5).
   std::array<double, 2> project(const Vec3& p) const;
 
