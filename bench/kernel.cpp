@@ -118,8 +118,9 @@ void bench_integral() {
     const char* name;
     double a_lo, a_hi, r_lo, r_hi;  // a = tau_f D, b = a * r
   };
-  const Regime regimes[] = {{"thin, m < 1/8 (Taylor quadrature)", 1e-6, 0.1, -0.2, 0.2},
-                            {"1/8 <= m < 1 (Taylor quadrature, 1 to 3 doublings)", 0.15, 0.9, -0.1, 0.1},
+  const Regime regimes[] = {{"very thin, m < 1/16 (6-point Taylor quadrature)", 1e-9, 0.055, -0.2, 0.2},
+                            {"thin, 1/16 <= m < 1/8 (8-point Taylor quadrature)", 0.07, 0.11, -0.1, 0.1},
+                            {"1/8 <= m < 1 (8-point Taylor quadrature, 1 to 3 doublings)", 0.15, 0.9, -0.1, 0.1},
                             {"thick, b = 0 (expm1)", 1.0, 50.0, 0.0, 0.0},
                             {"thick, b > 0 (erfcx)", 1.0, 50.0, 0.1, 5.0},
                             {"thick, b < 0 (Dawson)", 1.5, 50.0, -0.9, -0.1}};

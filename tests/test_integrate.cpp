@@ -46,10 +46,11 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
 }
 
 TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {
-  // m = 1/8, 1/4, 1/2: where the quadrature's expm1 takes one more doubling. Either side of
-  // each switch must agree with the long-double reference, and with each other.
-  for (double m : {0.125, 0.25, 0.5})
-    for (double b : {0.0, 0.05, -0.05}) {
+  // m = 1/16: 6 to 8 quadrature nodes; 1/8, 1/4, 1/2: where the quadrature's expm1 takes one
+  // more doubling. Either side of each switch must agree with the long-double reference, and
+  // with each other; b = +-0.1 puts tau_b at 9x and 1/9 of tau_f at m = 1/16.
+  for (double m : {0.0625, 0.125, 0.25, 0.5})
+    for (double b : {0.0, 0.05, -0.05, 0.1, -0.1}) {
       const double a0 = m - b / 2;
       INFO("m = " << m << ", b = " << b);
       const double as[2] = {std::nextafter(a0, 0.0), std::nextafter(a0, 2.0)};

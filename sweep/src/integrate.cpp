@@ -1,10 +1,10 @@
 // Segment integral. Regimes (design §3.5), m = a + b/2 the mean optical depth:
 //   D = 0 or both ends transparent    -> identity (exact zero contribution)
 //   tau = +inf at either end          -> opaque: front = 1, back = 0, zeta = 0
-//   m < 1 (the common case)           -> 8-point Gauss-Legendre on e(u) = expm1(-E(u)), with
-//                                        expm1 by a degree-10 Taylor polynomial below 1/8 and
-//                                        up to three doublings above: no libm call, full
-//                                        relative accuracy however thin
+//   m < 1 (the common case)           -> Gauss-Legendre on e(u) = expm1(-E(u)), 6 points below
+//                                        m = 1/16 and 8 above, with expm1 by a degree-10
+//                                        Taylor polynomial below 1/8 and up to three doublings
+//                                        above: no libm call, full relative accuracy however thin
 //   m >= 1, b = 0                     -> Psi = -expm1(-a) / a
 //   m >= 1, b > 0                     -> erfcx form; b < 0 -> Dawson form; then subtract
 // zeta below 1e-300 is flushed to 0.
@@ -29,7 +29,17 @@ constexpr std::array<double, 8> kNode = {0.5 * (1 - kXi[0]), 0.5 * (1 + kXi[0]),
 constexpr std::array<double, 8> kHalfW = {0.5 * kW[0], 0.5 * kW[0], 0.5 * kW[1], 0.5 * kW[1],
                                           0.5 * kW[2], 0.5 * kW[2], 0.5 * kW[3], 0.5 * kW[3]};
 
+// Gauss-Legendre, 6 points, the same layout: enough below m = 1/16, where the integrand's
+// 12th derivative is below 1e-3 and the rule's error below 1e-19.
+constexpr double kXi6[3] = {0.2386191860831969086, 0.6612093864662645136, 0.9324695142031520279};
+constexpr double kW6[3] = {0.4679139345726910473, 0.3607615730481386076, 0.1713244923791703450};
+constexpr std::array<double, 6> kNode6 = {0.5 * (1 - kXi6[0]), 0.5 * (1 + kXi6[0]), 0.5 * (1 - kXi6[1]),
+                                          0.5 * (1 + kXi6[1]), 0.5 * (1 - kXi6[2]), 0.5 * (1 + kXi6[2])};
+constexpr std::array<double, 6> kHalfW6 = {0.5 * kW6[0], 0.5 * kW6[0], 0.5 * kW6[1],
+                                           0.5 * kW6[1], 0.5 * kW6[2], 0.5 * kW6[2]};
+
 constexpr double kThin = 0.125;
+constexpr double kVeryThin = 0.0625;
 
 /// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative),
 /// -x (1 - x/2 + x^2/6 - ... - x^9/10!), the bracket by Estrin's scheme: pairs, then x^2,
@@ -73,6 +83,25 @@ PieceWeights quadrature(double a, double b, double m) {
   return w;
 }
 
+/// The same for m < 1/16 with 6 nodes (no doublings needed).
+PieceWeights quadrature6(double a, double b, double m) {
+  std::array<double, 7> e;
+  for (int i = 0; i < 6; ++i) e[i] = a * kNode6[i] + 0.5 * b * kNode6[i] * kNode6[i];
+  e[6] = m;
+  for (double& x : e) x = neg_expm1_taylor(x);
+  const double em = e[6];
+  std::array<double, 6> f, g;
+  for (int i = 0; i < 6; ++i) {
+    f[i] = kHalfW6[i] * e[i];
+    g[i] = kHalfW6[i] * (e[i] - em);
+  }
+  PieceWeights w;
+  w.front = -(((f[0] + f[1]) + (f[2] + f[3])) + (f[4] + f[5]));
+  w.back = ((g[0] + g[1]) + (g[2] + g[3])) + (g[4] + g[5]);
+  w.zeta = 1 + em;
+  return w;
+}
+
 }  // namespace
 
 double psi_closed_form(double a, double b) {
@@ -99,7 +128,8 @@ PieceWeights piece_weights(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
-  if (m < 1) return quadrature(a, b, m);  // the common case
+  if (m < kVeryThin) return quadrature6(a, b, m);  // the most common case
+  if (m < 1) return quadrature(a, b, m);
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);
