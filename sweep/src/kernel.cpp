@@ -536,39 +536,48 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
     if (!bricks.empty()) {
       const std::int64_t ex[3] = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
       ws.mark.assign(static_cast<std::size_t>(ex[0] * ex[1] * ex[2]), 0);
+      // a vertex of the shaft, once: which of its 3 faces are projected is decided here, where
+      // the walk is in memory order (in depth order the cell lookups would miss the cache)
+      auto visit = [&](std::int64_t gx, std::int64_t gy, std::int64_t gz) {
+        auto& m = ws.mark[static_cast<std::size_t>((gx - lo[0]) + ex[0] * ((gy - lo[1]) + ex[1] * (gz - lo[2])))];
+        if (m) return;
+        m = 1;
+        ++k.points;
+        const std::int64_t g[3] = {gx, gy, gz};
+        std::int64_t mask = 0;
+        for (int a = 0; a < 3; ++a) {
+          const int b = (a + 1) % 3, c = (a + 2) % 3;
+          if (face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1)) mask |= 1 << a;
+        }
+        if (!mask) return;  // swept, but it owns nothing to project
+        verts.emplace_back(vdepth(gx, gy, gz), pack_vertex(g) << 3 | mask);
+      };
       for (const auto id : bricks) {
         const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
         const std::int64_t c0[3] = {b[0] * kBrick, b[1] * kBrick, b[2] * kBrick};
         const std::int64_t c1[3] = {std::min(c0[0] + kBrick, nc[0]), std::min(c0[1] + kBrick, nc[1]),
                                     std::min(c0[2] + kBrick, nc[2])};
-        // A brick whose footprint lies inside the rect keeps all its live cells untested. Extra
+        // A brick whose footprint lies inside the rect keeps all its live cells untested, and
+        // its vertices are walked directly: those with a live incident cell (one block-map
+        // lookup; a few more than the live cells' own vertices at the brick's faces). Extra
         // vertices are harmless: the shaft already holds every face that meets the rect's
         // rays, so the faces of extra ones hit none of them (no pixel changes).
         const Box2& bb = brick_box[id];
         const bool inside = bb.x0 >= rect.x0 && bb.x1 <= rect.x1 && bb.y0 >= rect.y0 && bb.y1 <= rect.y1;
+        if (inside) {
+          for (std::int64_t vz = c0[2]; vz <= c1[2]; ++vz)
+            for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy)
+              for (std::int64_t vx = c0[0]; vx <= c1[0]; ++vx)
+                if (!set.skip_empty || cls.block_active(vx - 1, vy - 1, vz - 1)) visit(vx, vy, vz);
+          continue;
+        }
         for (std::int64_t cz = c0[2]; cz < c1[2]; ++cz)
           for (std::int64_t cy = c0[1]; cy < c1[1]; ++cy)
             for (std::int64_t cx = c0[0]; cx < c1[0]; ++cx) {
               if (!cell_live(cx, cy, cz)) continue;
               int xa, xb, ya, yb;
-              if (!inside && !pixel_range(cell_box(cx, cy, cz), kShaftPad, rect, xa, xb, ya, yb)) continue;
-              for (int q = 0; q < 8; ++q) {
-                const std::int64_t vx = cx + (q & 1) - lo[0], vy = cy + ((q >> 1) & 1) - lo[1], vz = cz + ((q >> 2) & 1) - lo[2];
-                auto& m = ws.mark[static_cast<std::size_t>(vx + ex[0] * (vy + ex[1] * vz))];
-                if (m) continue;
-                m = 1;
-                ++k.points;
-                // which of its 3 faces are projected, decided here where the walk is in
-                // memory order (in depth order the cell lookups would miss the cache)
-                const std::int64_t g[3] = {vx + lo[0], vy + lo[1], vz + lo[2]};
-                std::int64_t mask = 0;
-                for (int a = 0; a < 3; ++a) {
-                  const int b = (a + 1) % 3, c = (a + 2) % 3;
-                  if (face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1)) mask |= 1 << a;
-                }
-                if (!mask) continue;  // swept, but it owns nothing to project
-                verts.emplace_back(vdepth(g[0], g[1], g[2]), pack_vertex(g) << 3 | mask);
-              }
+              if (!pixel_range(cell_box(cx, cy, cz), kShaftPad, rect, xa, xb, ya, yb)) continue;
+              for (int q = 0; q < 8; ++q) visit(cx + (q & 1), cy + ((q >> 1) & 1), cz + ((q >> 2) & 1));
             }
       }
     }
