@@ -135,6 +135,7 @@ struct Frame::Impl {
   std::vector<std::vector<std::uint32_t>> bins;
   Box2 cell_offsets{0, 0, 0, 0};  // orthographic: footprint of a cell relative to its min corner
   Box2 face_offsets[3]{};         // orthographic: footprint of a face relative to its min corner
+  Box2 owner_offsets[3]{};        // orthographic: the same relative to the face's owner vertex
   double inv_sp[3];
   double depth_span[3];
   double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)           // upper bound of a face's depth extent beyond its owner
@@ -182,6 +183,7 @@ struct Frame::Impl {
         const int b = (a + 1) % 3, c = (a + 2) % 3;
         Box2& fo = face_offsets[a];
         fo = {0, 0, 0, 0};
+        // the owner is the min corner plus one step along b and c where fwd < 0
         for (int q = 1; q < 4; ++q) {
           std::int64_t v[3] = {0, 0, 0};
           v[b] = q & 1;
@@ -190,6 +192,13 @@ struct Frame::Impl {
           fo = {std::min(fo.x0, p[0] - p0[0]), std::max(fo.x1, p[0] - p0[0]), std::min(fo.y0, p[1] - p0[1]),
                 std::max(fo.y1, p[1] - p0[1])};
         }
+        double sx = 0, sy = 0;  // min corner minus owner, on screen
+        for (const int e : {b, c})
+          if (fwd[e] < 0) {
+            sx -= aff[e][0];
+            sy -= aff[e][1];
+          }
+        owner_offsets[a] = {fo.x0 + sx, fo.x1 + sx, fo.y0 + sy, fo.y1 + sy};
       }
     }
     const std::size_t nbricks = static_cast<std::size_t>(nb[0] * nb[1] * nb[2]);
@@ -602,13 +611,18 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       ws.K = K2;
     };
     // one face with normal axis A, owned by vertex vi at depth d_owner
-    auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner) {
+    // `pv`: the owner's screen position (orthographic views; the face box is a padded bound,
+    // so the owner-relative offsets' rounding, about 1e-13 px, is far inside kFacePad)
+    auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
+                                   const std::array<double, 2>& pv) {
       constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
       const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
       const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
       const FaceGeom f = face_geom<A>(vi[A], jb, jc, d_owner);
       int xa, xb, ya, yb;
-      if (!pixel_range(face_box<A>(f), kFacePad, rect, xa, xb, ya, yb)) return;
+      const Box2& o = owner_offsets[A];
+      const Box2 box = cam.perspective() ? face_box<A>(f) : Box2{pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1};
+      if (!pixel_range(box, kFacePad, rect, xa, xb, ya, yb)) return;
       ++k.faces;
       for (int y = ya; y <= yb; ++y)
         for (int x = xa; x <= xb; ++x) {
@@ -647,10 +661,11 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
     for (const auto& [d_owner, key] : verts) {
       std::int64_t vi[3];
       unpack_vertex(key >> 3, vi);
+      const std::array<double, 2> pv = cam.perspective() ? std::array<double, 2>{0, 0} : project(vi[0], vi[1], vi[2]);
       // the faces it projects were decided in the shaft walk
-      if (key & 1) project_face(std::integral_constant<int, 0>{}, vi, d_owner);
-      if (key & 2) project_face(std::integral_constant<int, 1>{}, vi, d_owner);
-      if (key & 4) project_face(std::integral_constant<int, 2>{}, vi, d_owner);
+      if (key & 1) project_face(std::integral_constant<int, 0>{}, vi, d_owner, pv);
+      if (key & 2) project_face(std::integral_constant<int, 1>{}, vi, d_owner, pv);
+      if (key & 4) project_face(std::integral_constant<int, 2>{}, vi, d_owner, pv);
     }
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
