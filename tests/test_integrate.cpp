@@ -152,7 +152,7 @@ TEST_CASE("the common float formulas fail where ours do not", "[stability][integ
   CHECK(err_f > 1e3 * err_d);
 }
 
-TEST_CASE("tau and rgb by split interval equal a plain table interpolation", "[unit][integrate]") {
+TEST_CASE("tau and rgb by split interval match a plain table interpolation", "[unit][integrate]") {
   // An independent reference: search the control points, interpolate in tau (not alpha).
   const TransferFunction tf({{0, 0, 0.5, 1}, {10, 1, 0.25, 0}, {40, 0.5, 1, 0.5}},
                             {{5, 0}, {20, 0.3}, {30, 0.3}, {45, 1.0}}, 2.0);
@@ -183,10 +183,16 @@ TEST_CASE("tau and rgb by split interval equal a plain table interpolation", "[u
     probes.push_back(std::nextafter(s, 1e308));
   }
   for (int i = 0; i <= 500; ++i) probes.push_back(-2 + 0.1 * i);
+  // The table multiplies by a precomputed reciprocal where the reference divides: a few ulps
+  // apart inside a piece, and bit-equal at the control points and where the table is
+  // constant, so zero opacity stays exactly zero (any_opacity relies on it).
+  auto close = [](double got, double want) { return got == want || std::abs(got - want) <= 4e-16 * std::abs(want); };
   for (double s : probes) {
     INFO("s = " << s);
-    CHECK(tf.tau(s) == ref_tau(s));
-    CHECK(tf.rgb(s)[1] == ref_green(s));
+    CHECK(close(tf.tau(s), ref_tau(s)));
+    CHECK(close(tf.rgb(s)[1], ref_green(s)));
+    if (ref_tau(s) == 0) CHECK(tf.tau(s) == 0);
+    CHECK(tf.tau(s) >= 0);
     const std::size_t iv = tf.interval(s);
     const auto& cs = tf.control_scalars();
     CHECK((iv == 0 || cs[iv - 1] <= s));
@@ -196,4 +202,15 @@ TEST_CASE("tau and rgb by split interval equal a plain table interpolation", "[u
     CHECK(tf.tau_at_split(q) == ref_tau(tf.control_scalars()[q]));
     CHECK(tf.rgb_at_split(q)[1] == ref_green(tf.control_scalars()[q]));
   }
+  // a piece falling to zero opacity and zero colour: never below zero just before its end
+  const TransferFunction fall({{0, 1, 1, 1}, {3, 0, 0, 0}}, {{0, 0.5}, {3, 0}}, 1.0);
+  std::vector<double> near_end;
+  for (int i = 0; i <= 230; ++i) near_end.push_back(0.013 * i);
+  for (double s = 3, i = 0; i < 64; ++i) near_end.push_back(s = std::nextafter(s, 0.0));  // the last 64 doubles
+  for (double s : near_end) {
+    INFO("s = " << s);
+    CHECK(fall.tau(s) >= 0);
+    CHECK(fall.rgb(s)[0] >= 0);
+  }
+  CHECK(fall.tau(3) == 0);
 }

@@ -80,9 +80,10 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
     while (x(j) <= lo) ++j;  // x(j-1) <= lo < x(j)
     p.constant = false;
     p.x0 = x(j - 1);
-    p.x1 = x(j);
+    p.inv_dx = 1.0 / (x(j) - x(j - 1));
     p.y0 = y(j - 1);
-    p.y1 = y(j);
+    const std::array<double, 3> y1 = y(j);
+    for (int c = 0; c < 3; ++c) p.dy[c] = y1[c] - p.y0[c];
     return p;
   };
   for (std::size_t i = 0; i <= splits_.size(); ++i) {

@@ -4,6 +4,7 @@
 // interpolated linearly between control points; beyond the end points values are constant.
 // Immutable after prepare(); safe to share across threads.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -63,15 +64,17 @@ class TransferFunction {
   std::vector<std::array<double, 2>> zero_;  // closed, disjoint, sorted intervals where tau == 0
 
   /// One linear piece y0 + t (y1 - y0), t = (s - x0) / (x1 - x0), of a table, or a constant
-  /// (beyond the end points); y0 exactly at s = x0.
+  /// (beyond the end points); y0 exactly at s = x0. The division is a multiplication by the
+  /// precomputed 1 / (x1 - x0): the segment integral evaluates four of these per segment.
   struct Linear {
-    double x0 = 0, x1 = 0;
-    std::array<double, 3> y0{0, 0, 0}, y1{0, 0, 0};
+    double x0 = 0, inv_dx = 0;
+    std::array<double, 3> y0{0, 0, 0}, dy{0, 0, 0};
     bool constant = true;
     std::array<double, 3> at(double s) const {
       if (constant || s == x0) return y0;
-      const double t = (s - x0) / (x1 - x0);
-      return {y0[0] + t * (y1[0] - y0[0]), y0[1] + t * (y1[1] - y0[1]), y0[2] + t * (y1[2] - y0[2])};
+      // t <= 1, as the quotient would be: keeps tau and colours >= 0 on a piece falling to 0
+      const double t = std::min((s - x0) * inv_dx, 1.0);
+      return {y0[0] + t * dy[0], y0[1] + t * dy[1], y0[2] + t * dy[2]};
     }
   };
   struct Span {
