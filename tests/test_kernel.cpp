@@ -298,3 +298,17 @@ TEST_CASE("point estimates come from one pass and track the real sweep", "[unit]
   CHECK(total > 0);
   CHECK(argmax_est == argmax_real);  // the heaviest tile is found
 }
+
+TEST_CASE("a volume longer than the kernel's 2^20 - 1 samples per axis is refused by name", "[unit][kernel][errors]") {
+  // The sweep keys vertices by 20-bit (i, j, k) fields; such a volume would alias keys.
+  sweep::Volume v;
+  v.dims = {(std::int64_t{1} << 20) + 1, 2, 2};
+  v.samples.assign(static_cast<std::size_t>(v.count()), 1.0f);
+  v.update_statistics();
+  const auto tf = sweep::TransferFunction::threshold(0.5, 0.5, v.value_min, v.value_max);
+  const sweep::Classification cls(v, tf);
+  const auto b = sweep::bounds(v);
+  const sweep::Camera cam(sweep::CameraSpec{}, b[0], b[1], 16, 16);
+  CHECK_THROWS_WITH(sweep::Frame(cls, cam, sweep::RenderSettings{}),
+                    Catch::Contains("1048577 samples along axis 0") && Catch::Contains("at most 1048575"));
+}

@@ -137,8 +137,8 @@ struct Frame::Impl {
   Box2 face_offsets[3]{};         // orthographic: footprint of a face relative to its min corner
   Box2 owner_offsets[3]{};        // orthographic: the same relative to the face's owner vertex
   double inv_sp[3];
-  double depth_span[3];
-  double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)           // upper bound of a face's depth extent beyond its owner
+  double depth_span[3];                     // upper bound of a face's depth extent beyond its owner
+  double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)
 
   Impl(const Classification& c, const Camera& camera, const RenderSettings& s)
       : vol(c.volume()), tf(c.transfer_function()), cls(c), cam(camera), set(s) {
@@ -183,7 +183,6 @@ struct Frame::Impl {
         const int b = (a + 1) % 3, c = (a + 2) % 3;
         Box2& fo = face_offsets[a];
         fo = {0, 0, 0, 0};
-        // the owner is the min corner plus one step along b and c where fwd < 0
         for (int q = 1; q < 4; ++q) {
           std::int64_t v[3] = {0, 0, 0};
           v[b] = q & 1;
@@ -192,6 +191,7 @@ struct Frame::Impl {
           fo = {std::min(fo.x0, p[0] - p0[0]), std::max(fo.x1, p[0] - p0[0]), std::min(fo.y0, p[1] - p0[1]),
                 std::max(fo.y1, p[1] - p0[1])};
         }
+        // the owner is the min corner plus one step along b and c where fwd < 0
         double sx = 0, sy = 0;  // min corner minus owner, on screen
         for (const int e : {b, c})
           if (fwd[e] < 0) {
