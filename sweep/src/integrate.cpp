@@ -20,26 +20,39 @@
 namespace parz::sweep {
 namespace {
 
-// Gauss-Legendre, 8 points, mapped to [0, 1]: nodes in the order (1 - xi_i)/2, (1 + xi_i)/2
-// for i = 0..3, and their weights halved (exact: a power of two).
-constexpr double kXi[4] = {0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317};
-constexpr double kW[4] = {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762591};
-constexpr std::array<double, 8> kNode = {0.5 * (1 - kXi[0]), 0.5 * (1 + kXi[0]), 0.5 * (1 - kXi[1]), 0.5 * (1 + kXi[1]),
-                                         0.5 * (1 - kXi[2]), 0.5 * (1 + kXi[2]), 0.5 * (1 - kXi[3]), 0.5 * (1 + kXi[3])};
-constexpr std::array<double, 8> kHalfW = {0.5 * kW[0], 0.5 * kW[0], 0.5 * kW[1], 0.5 * kW[1],
-                                          0.5 * kW[2], 0.5 * kW[2], 0.5 * kW[3], 0.5 * kW[3]};
-
-// Gauss-Legendre, 6 points, the same layout: enough below m = 1/16, where the integrand's
-// 12th derivative is below 1e-3 and the rule's error below 1e-19.
-constexpr double kXi6[3] = {0.2386191860831969086, 0.6612093864662645136, 0.9324695142031520279};
-constexpr double kW6[3] = {0.4679139345726910473, 0.3607615730481386076, 0.1713244923791703450};
-constexpr std::array<double, 6> kNode6 = {0.5 * (1 - kXi6[0]), 0.5 * (1 + kXi6[0]), 0.5 * (1 - kXi6[1]),
-                                          0.5 * (1 + kXi6[1]), 0.5 * (1 - kXi6[2]), 0.5 * (1 + kXi6[2])};
-constexpr std::array<double, 6> kHalfW6 = {0.5 * kW6[0], 0.5 * kW6[0], 0.5 * kW6[1],
-                                           0.5 * kW6[1], 0.5 * kW6[2], 0.5 * kW6[2]};
+/// A Gauss-Legendre rule on [0, 1]: nodes in the order (1 - xi_i)/2, (1 + xi_i)/2, and the
+/// weights halved (exact: a power of two), from the positive nodes xi and weights of [-1, 1].
+template <std::size_t N>
+struct Rule {
+  std::array<double, N> node, half_w;
+  constexpr Rule(const std::array<double, N / 2>& xi, const std::array<double, N / 2>& w) : node{}, half_w{} {
+    for (std::size_t i = 0; i < N / 2; ++i) {
+      node[2 * i] = 0.5 * (1 - xi[i]);
+      node[2 * i + 1] = 0.5 * (1 + xi[i]);
+      half_w[2 * i] = half_w[2 * i + 1] = 0.5 * w[i];
+    }
+  }
+};
+constexpr Rule<8> kGL8({0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317},
+                       {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762591});
+// 6 points are enough below m = 1/16, where the integrand's 12th derivative is below 1e-3
+// and the rule's error below 1e-19.
+constexpr Rule<6> kGL6({0.2386191860831969086, 0.6612093864662645136, 0.9324695142031520279},
+                       {0.4679139345726910473, 0.3607615730481386076, 0.1713244923791703450});
 
 constexpr double kThin = 0.125;
 constexpr double kVeryThin = 0.0625;
+
+/// Pairwise sum of v[Lo, Hi): log2 dependent additions instead of Hi - Lo.
+template <std::size_t Lo, std::size_t Hi, std::size_t N>
+inline double pairwise(const std::array<double, N>& v) {
+  if constexpr (Hi - Lo == 1) {
+    return v[Lo];
+  } else {
+    constexpr std::size_t mid = Lo + (Hi - Lo) / 2;
+    return pairwise<Lo, mid>(v) + pairwise<mid, Hi>(v);
+  }
+}
 
 /// expm1(-x) for 0 <= x < 1/8: Taylor to degree 10 (the next term is below 1e-16 relative),
 /// -x (1 - x/2 + x^2/6 - ... - x^9/10!), the bracket by Estrin's scheme: pairs, then x^2,
@@ -53,51 +66,29 @@ inline double neg_expm1_taylor(double x) {
   return -x * ((p03 + x4 * p47) + x8 * p89);
 }
 
-/// 8-point Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1:
-/// 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All nine values of expm1(-x)
-/// (the nodes and m; every node has E <= m) come from the Taylor polynomial at x / 2^h < 1/8
-/// and h doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the relative accuracy
-/// (a few ulps in all). No libm call, no branch per node: the loops vectorise.
-PieceWeights quadrature(double a, double b, double m) {
-  const int h = m < kThin ? 0 : (m < 2 * kThin ? 1 : (m < 4 * kThin ? 2 : 3));
+/// Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1 (6 nodes below
+/// m = 1/16, else 8): 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All values of
+/// expm1(-x) (the nodes and m; every node has E <= m) come from the Taylor polynomial at
+/// x / 2^h < 1/8 (the caller picks h) and h doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the
+/// relative accuracy (a few ulps in all). No libm call, no branch per node: the loops vectorise.
+template <std::size_t N>
+PieceWeights quadrature(const Rule<N>& rule, double a, double b, double m, int h) {
   const double scale = h == 0 ? 1.0 : (h == 1 ? 0.5 : (h == 2 ? 0.25 : 0.125));  // exact
-  std::array<double, 9> e;
-  for (int i = 0; i < 8; ++i) e[i] = a * kNode[i] + 0.5 * b * kNode[i] * kNode[i];
-  e[8] = m;
+  std::array<double, N + 1> e;
+  for (std::size_t i = 0; i < N; ++i) e[i] = a * rule.node[i] + 0.5 * b * rule.node[i] * rule.node[i];
+  e[N] = m;
   for (double& x : e) x = neg_expm1_taylor(x * scale);
   for (int r = 0; r < h; ++r)
     for (double& x : e) x = x * (x + 2);
-  const double em = e[8];
-  // pairwise sums: three dependent additions instead of eight
-  std::array<double, 8> f, g;
-  for (int i = 0; i < 8; ++i) {
-    f[i] = kHalfW[i] * e[i];
-    g[i] = kHalfW[i] * (e[i] - em);
-  }
-  const double front = -(((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])));
-  const double back = ((g[0] + g[1]) + (g[2] + g[3])) + ((g[4] + g[5]) + (g[6] + g[7]));
-  PieceWeights w;
-  w.front = front;
-  w.back = back;
-  w.zeta = 1 + em;
-  return w;
-}
-
-/// The same for m < 1/16 with 6 nodes (no doublings needed).
-PieceWeights quadrature6(double a, double b, double m) {
-  std::array<double, 7> e;
-  for (int i = 0; i < 6; ++i) e[i] = a * kNode6[i] + 0.5 * b * kNode6[i] * kNode6[i];
-  e[6] = m;
-  for (double& x : e) x = neg_expm1_taylor(x);
-  const double em = e[6];
-  std::array<double, 6> f, g;
-  for (int i = 0; i < 6; ++i) {
-    f[i] = kHalfW6[i] * e[i];
-    g[i] = kHalfW6[i] * (e[i] - em);
+  const double em = e[N];
+  std::array<double, N> f, g;
+  for (std::size_t i = 0; i < N; ++i) {
+    f[i] = rule.half_w[i] * e[i];
+    g[i] = rule.half_w[i] * (e[i] - em);
   }
   PieceWeights w;
-  w.front = -(((f[0] + f[1]) + (f[2] + f[3])) + (f[4] + f[5]));
-  w.back = ((g[0] + g[1]) + (g[2] + g[3])) + (g[4] + g[5]);
+  w.front = -pairwise<0, N>(f);
+  w.back = pairwise<0, N>(g);
   w.zeta = 1 + em;
   return w;
 }
@@ -128,8 +119,9 @@ PieceWeights piece_weights(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
-  if (m < kVeryThin) return quadrature6(a, b, m);  // the most common case
-  if (m < 1) return quadrature(a, b, m);
+  // m < 1, the common case: h doublings where m / 2^h < 1/8
+  if (m < kVeryThin) return quadrature(kGL6, a, b, m, 0);
+  if (m < 1) return quadrature(kGL8, a, b, m, m < kThin ? 0 : (m < 2 * kThin ? 1 : (m < 4 * kThin ? 2 : 3)));
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);

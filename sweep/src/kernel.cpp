@@ -134,8 +134,7 @@ struct Frame::Impl {
   int bins_x = 0, bins_y = 0;
   std::vector<std::vector<std::uint32_t>> bins;
   Box2 cell_offsets{0, 0, 0, 0};  // orthographic: footprint of a cell relative to its min corner
-  Box2 face_offsets[3]{};         // orthographic: footprint of a face relative to its min corner
-  Box2 owner_offsets[3]{};        // orthographic: the same relative to the face's owner vertex
+  Box2 owner_offsets[3]{};        // orthographic: footprint of a face relative to its owner vertex
   double inv_sp[3];
   double depth_span[3];                     // upper bound of a face's depth extent beyond its owner
   double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)
@@ -179,26 +178,16 @@ struct Frame::Impl {
         cell_offsets.y0 = std::min(cell_offsets.y0, p[1] - p0[1]);
         cell_offsets.y1 = std::max(cell_offsets.y1, p[1] - p0[1]);
       }
+      // a face extends from its owner one step forward along b and c
       for (int a = 0; a < 3; ++a) {
         const int b = (a + 1) % 3, c = (a + 2) % 3;
-        Box2& fo = face_offsets[a];
-        fo = {0, 0, 0, 0};
+        Box2& o = owner_offsets[a];
+        o = {0, 0, 0, 0};
         for (int q = 1; q < 4; ++q) {
-          std::int64_t v[3] = {0, 0, 0};
-          v[b] = q & 1;
-          v[c] = q >> 1;
-          const auto p = project(v[0], v[1], v[2]);
-          fo = {std::min(fo.x0, p[0] - p0[0]), std::max(fo.x1, p[0] - p0[0]), std::min(fo.y0, p[1] - p0[1]),
-                std::max(fo.y1, p[1] - p0[1])};
+          const double x = (q & 1 ? fwd[b] * aff[b][0] : 0.0) + (q & 2 ? fwd[c] * aff[c][0] : 0.0);
+          const double y = (q & 1 ? fwd[b] * aff[b][1] : 0.0) + (q & 2 ? fwd[c] * aff[c][1] : 0.0);
+          o = {std::min(o.x0, x), std::max(o.x1, x), std::min(o.y0, y), std::max(o.y1, y)};
         }
-        // the owner is the min corner plus one step along b and c where fwd < 0
-        double sx = 0, sy = 0;  // min corner minus owner, on screen
-        for (const int e : {b, c})
-          if (fwd[e] < 0) {
-            sx -= aff[e][0];
-            sy -= aff[e][1];
-          }
-        owner_offsets[a] = {fo.x0 + sx, fo.x1 + sx, fo.y0 + sy, fo.y1 + sy};
       }
     }
     const std::size_t nbricks = static_cast<std::size_t>(nb[0] * nb[1] * nb[2]);
@@ -388,18 +377,17 @@ struct Frame::Impl {
     o[3] = static_cast<float>(1 - px.T);
   }
 
+  /// Screen box of a face; `pv` is its owner's screen position. Orthographic: a fixed offset
+  /// from it (a padded bound, so rounding of about 1e-13 px is far inside kFacePad).
   template <int A>
-  Box2 face_box(const FaceGeom& f) const {
+  Box2 face_box(const FaceGeom& f, const std::array<double, 2>& pv) const {
+    if (!cam.perspective()) {
+      const Box2& o = owner_offsets[A];
+      return {pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1};
+    }
     constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
     std::int64_t v[3];
     v[A] = f.ia;
-    v[B] = f.jb;
-    v[C] = f.jc;
-    if (!cam.perspective()) {
-      const auto p = project(v[0], v[1], v[2]);
-      const Box2& o = face_offsets[A];
-      return {p[0] + o.x0, p[0] + o.x1, p[1] + o.y0, p[1] + o.y1};
-    }
     Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (int q = 0; q < 4; ++q) {
@@ -610,9 +598,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       K = K2;
       ws.K = K2;
     };
-    // one face with normal axis A, owned by vertex vi at depth d_owner
-    // `pv`: the owner's screen position (orthographic views; the face box is a padded bound,
-    // so the owner-relative offsets' rounding, about 1e-13 px, is far inside kFacePad)
+    // one face with normal axis A, owned by vertex vi at depth d_owner and screen position pv
     auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
                                    const std::array<double, 2>& pv) {
       constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
@@ -620,9 +606,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
       const FaceGeom f = face_geom<A>(vi[A], jb, jc, d_owner);
       int xa, xb, ya, yb;
-      const Box2& o = owner_offsets[A];
-      const Box2 box = cam.perspective() ? face_box<A>(f) : Box2{pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1};
-      if (!pixel_range(box, kFacePad, rect, xa, xb, ya, yb)) return;
+      if (!pixel_range(face_box<A>(f, pv), kFacePad, rect, xa, xb, ya, yb)) return;
       ++k.faces;
       for (int y = ya; y <= yb; ++y)
         for (int x = xa; x <= xb; ++x) {
