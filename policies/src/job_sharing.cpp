@@ -55,8 +55,9 @@ class JobSharingPolicy final : public sched::Policy {
           std::lock_guard l(regions[v].mu);
           const bool can = !regions[v].pending.empty() ||
                            (regions[v].active && regions[v].end - regions[v].next >= 2 * min_rows_);
-          if (can && regions[v].remaining() > most) {
-            most = regions[v].remaining();
+          if (!can) continue;
+          if (const std::int64_t left = regions[v].remaining(); left > most) {
+            most = left;
             victim = static_cast<int>(v);
           }
         }

@@ -6,10 +6,10 @@
 // some worker is idle, and its rest is cut into one piece per idle worker plus one, so a hot
 // tile spreads over all idle workers in one step and nothing is cut while all are busy.
 // Idle workers wait while split-able work is still running, so requeued pieces find takers.
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
-#include <algorithm>
 #include <mutex>
 
 #include "infos.hpp"
@@ -92,7 +92,7 @@ class TimestampResplitPolicy final : public sched::Policy {
 sched::PolicyInfo detail::timestamp_resplit_info() {
   return {"timestamp-resplit",
           "shared queue; a task past its time stamp stops at a band boundary and its remainder is "
-          "split in two and requeued",
+          "split (in `ways` pieces, or one per idle worker plus one) and requeued",
           {{"quantum_ms", sched::ParamType::real, 2, 0.001, 1e6, "time stamp: a task may run this long before it is split"},
            {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
            {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"},
