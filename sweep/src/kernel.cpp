@@ -31,13 +31,13 @@ SweepCounters& SweepCounters::operator+=(const SweepCounters& o) {
 Classification::Classification(const Volume& volume, const TransferFunction& tf) : vol_(&volume), tf_(&tf) {
   for (int a = 0; a < 3; ++a) nc_[a] = std::max<std::int64_t>(0, volume.dims[a] - 1);
   if (!has_cells()) return;
-  active_.assign(static_cast<std::size_t>(nc_[0] * nc_[1] * nc_[2]), 0);
+  for (int a = 0; a < 3; ++a) nw_[a] = (nc_[a] + 3) / 4;
+  active_.assign(static_cast<std::size_t>(nw_[0] * nw_[1] * nw_[2]), 0);
   const std::int64_t nx = volume.dims[0], nxy = volume.dims[0] * volume.dims[1];
   const float* s = volume.samples.data();
-  std::size_t ci = 0;
   for (std::int64_t k = 0; k < nc_[2]; ++k)
     for (std::int64_t j = 0; j < nc_[1]; ++j)
-      for (std::int64_t i = 0; i < nc_[0]; ++i, ++ci) {
+      for (std::int64_t i = 0; i < nc_[0]; ++i) {
         const std::int64_t b = i + nx * j + nxy * k;
         const float c[8] = {s[b], s[b + 1], s[b + nx], s[b + nx + 1],
                             s[b + nxy], s[b + nxy + 1], s[b + nxy + nx], s[b + nxy + nx + 1]};
@@ -49,7 +49,8 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
           hi = std::max(hi, x);
         }
         if (finite && tf.any_opacity(lo, hi)) {
-          active_[ci] = 1;
+          active_[static_cast<std::size_t>((i >> 2) + nw_[0] * ((j >> 2) + nw_[1] * (k >> 2)))] |=
+              std::uint64_t{1} << ((i & 3) | (j & 3) << 2 | (k & 3) << 4);
           ++active_count_;
         }
       }
@@ -377,22 +378,24 @@ struct Frame::Impl {
     o[3] = static_cast<float>(1 - px.T);
   }
 
-  /// Screen box of a face; `pv` is its owner's screen position. Orthographic: a fixed offset
-  /// from it (a padded bound, so rounding of about 1e-13 px is far inside kFacePad).
+  /// Screen box of the face with normal axis A owned by vertex `vi`; `pv` is the owner's
+  /// screen position. Orthographic: a fixed offset from it (a padded bound, so rounding of
+  /// about 1e-13 px is far inside kFacePad).
   template <int A>
-  Box2 face_box(const FaceGeom& f, const std::array<double, 2>& pv) const {
+  Box2 face_box(const std::int64_t* vi, const std::array<double, 2>& pv) const {
     if (!cam.perspective()) {
       const Box2& o = owner_offsets[A];
       return {pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1};
     }
     constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+    const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1, jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
     std::int64_t v[3];
-    v[A] = f.ia;
+    v[A] = vi[A];
     Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (int q = 0; q < 4; ++q) {
-      v[B] = f.jb + (q & 1);
-      v[C] = f.jc + (q >> 1);
+      v[B] = jb + (q & 1);
+      v[C] = jc + (q >> 1);
       const auto p = project(v[0], v[1], v[2]);
       bx = {std::min(bx.x0, p[0]), std::max(bx.x1, p[0]), std::min(bx.y0, p[1]), std::max(bx.y1, p[1])};
     }
@@ -413,11 +416,12 @@ struct Frame::Impl {
     return bx;
   }
 
-  /// Pixel-centre range of a footprint inside rect: x in [xa, xb], y in [ya, yb].
+  /// Pixel-centre range of a footprint inside rect: x in [xa, xb], y in [ya, yb]; false when
+  /// the footprint holds no pixel centre of the rect.
   static bool pixel_range(const Box2& bx, double pad, const PixelRect& rect, int& xa, int& xb, int& ya, int& yb) {
     const double lx = std::ceil(bx.x0 - pad - 0.5), hx = std::floor(bx.x1 + pad - 0.5);
     const double ly = std::ceil(bx.y0 - pad - 0.5), hy = std::floor(bx.y1 + pad - 0.5);
-    if (!(hx >= rect.x0 && lx <= rect.x1 - 1 && hy >= rect.y0 && ly <= rect.y1 - 1)) return false;
+    if (!(hx >= rect.x0 && lx <= rect.x1 - 1 && hy >= rect.y0 && ly <= rect.y1 - 1 && lx <= hx && ly <= hy)) return false;
     xa = static_cast<int>(std::max<double>(lx, rect.x0));
     xb = static_cast<int>(std::min<double>(hx, rect.x1 - 1));
     ya = static_cast<int>(std::max<double>(ly, rect.y0));
@@ -467,7 +471,7 @@ void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws)
   }
   const std::size_t nb = n / 2 + 1;
   const double scale = hi > lo ? static_cast<double>(nb) / (hi - lo) : 0.0;
-  auto bucket_of = [&](double d) {
+  auto bucket_of = [nb, lo, scale](double d) {  // by value: lo and hi stay in registers above
     return std::min(nb - 1, static_cast<std::size_t>((d - lo) * scale));  // monotone in d
   };
   ws.bucket.assign(nb + 1, 0);
@@ -604,22 +608,28 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
       const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
       const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
-      const FaceGeom f = face_geom<A>(vi[A], jb, jc, d_owner);
       int xa, xb, ya, yb;
-      if (!pixel_range(face_box<A>(f, pv), kFacePad, rect, xa, xb, ya, yb)) return;
-      ++k.faces;
+      if (!pixel_range(face_box<A>(vi, pv), kFacePad, rect, xa, xb, ya, yb)) return;
+      FaceGeom f;
+      bool have_f = false;  // its samples are read at its first pixel that is not done
       for (int y = ya; y <= yb; ++y)
         for (int x = xa; x <= xb; ++x) {
           const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
+          // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
+          if (ws.touched[p] == 2) continue;
+          if (!have_f) {
+            f = face_geom<A>(vi[A], jb, jc, d_owner);
+            have_f = true;
+            ++k.faces;
+          }
           if (!ws.touched[p]) {
             ws.touched[p] = 1;
             ws.px[p] = PixelState{};
             ws.rays[p] = cam.ray(x, y);
           }
-          PixelState& st = ws.px[p];
-          if (st.done) continue;
           Frag fr;
           if (!hit<A>(ws.rays[p], f, fr)) continue;
+          PixelState& st = ws.px[p];
           ++k.fragments;
           if (st.count == K) grow();
           Frag* q = ws.pend.data() + p * K;
@@ -633,7 +643,10 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
           // everything in front of this face's owner is final: no later face can precede it
           std::uint32_t used = 0;
           while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
-          if (st.done) used = st.count;
+          if (st.done) {
+            used = st.count;
+            ws.touched[p] = 2;
+          }
           if (used) {
             std::copy(q + used, q + st.count, q);
             st.count -= used;

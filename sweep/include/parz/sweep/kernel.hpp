@@ -34,7 +34,7 @@ struct PixelRect {
 
 struct SweepCounters {
   std::uint64_t points = 0;            ///< vertices swept
-  std::uint64_t faces = 0;             ///< faces projected
+  std::uint64_t faces = 0;             ///< faces projected onto a live (not terminated) pixel
   std::uint64_t fragments = 0;         ///< fragments kept
   std::uint64_t segments = 0;          ///< segments integrated
   std::uint64_t early_terminated = 0;  ///< pixels stopped by early termination
@@ -53,7 +53,8 @@ class Classification {
   bool has_cells() const { return nc_[0] > 0 && nc_[1] > 0 && nc_[2] > 0; }
   const std::array<std::int64_t, 3>& cells() const { return nc_; }
   bool active(std::int64_t ci, std::int64_t cj, std::int64_t ck) const {
-    return active_[static_cast<std::size_t>(ci + nc_[0] * (cj + nc_[1] * ck))] != 0;
+    const std::uint64_t w = active_[static_cast<std::size_t>((ci >> 2) + nw_[0] * ((cj >> 2) + nw_[1] * (ck >> 2)))];
+    return (w >> ((ci & 3) | (cj & 3) << 2 | (ck & 3) << 4)) & 1;
   }
   std::uint64_t active_cells() const { return active_count_; }
   /// Any active cell among (x..x+1, y..y+1, z..z+1), for x, y, z from -1 (cells outside the
@@ -66,7 +67,8 @@ class Classification {
   const Volume* vol_;
   const TransferFunction* tf_;
   std::array<std::int64_t, 3> nc_{0, 0, 0};
-  std::vector<std::uint8_t> active_;
+  std::int64_t nw_[3] = {0, 0, 0};     // words per axis: one 64-bit word holds 4x4x4 cells
+  std::vector<std::uint64_t> active_;  // bit (i&3 | (j&3)<<2 | (k&3)<<4) of word (i>>2, j>>2, k>>2)
   std::vector<std::uint8_t> block_;
   std::uint64_t active_count_ = 0;
 };
