@@ -7,6 +7,7 @@
 #include "parz/sweep/kernel.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -135,6 +136,7 @@ struct Frame::Impl {
   int bins_x = 0, bins_y = 0;
   std::vector<std::vector<std::uint32_t>> bins;
   Box2 cell_offsets{0, 0, 0, 0};  // orthographic: footprint of a cell relative to its min corner
+  Box2 star_offsets{0, 0, 0, 0};  // orthographic: footprint of a vertex's 8 cells relative to it
   Box2 owner_offsets[3]{};        // orthographic: footprint of a face relative to its owner vertex
   double inv_sp[3];
   double depth_span[3];                     // upper bound of a face's depth extent beyond its owner
@@ -178,6 +180,12 @@ struct Frame::Impl {
         cell_offsets.x1 = std::max(cell_offsets.x1, p[0] - p0[0]);
         cell_offsets.y0 = std::min(cell_offsets.y0, p[1] - p0[1]);
         cell_offsets.y1 = std::max(cell_offsets.y1, p[1] - p0[1]);
+      }
+      star_offsets = cell_offsets;
+      for (int q = 1; q < 8; ++q) {  // the cell whose min corner is the vertex minus q's bits
+        const auto p = project(-(q & 1), -((q >> 1) & 1), -((q >> 2) & 1));
+        star_offsets = {std::min(star_offsets.x0, p[0] - p0[0] + cell_offsets.x0), std::max(star_offsets.x1, p[0] - p0[0] + cell_offsets.x1),
+                        std::min(star_offsets.y0, p[1] - p0[1] + cell_offsets.y0), std::max(star_offsets.y1, p[1] - p0[1] + cell_offsets.y1)};
       }
       // a face extends from its owner one step forward along b and c
       for (int a = 0; a < 3; ++a) {
@@ -416,16 +424,22 @@ struct Frame::Impl {
     return bx;
   }
 
-  /// Pixel-centre range of a footprint inside rect: x in [xa, xb], y in [ya, yb]; false when
-  /// the footprint holds no pixel centre of the rect.
-  static bool pixel_range(const Box2& bx, double pad, const PixelRect& rect, int& xa, int& xb, int& ya, int& yb) {
-    const double lx = std::ceil(bx.x0 - pad - 0.5), hx = std::floor(bx.x1 + pad - 0.5);
-    const double ly = std::ceil(bx.y0 - pad - 0.5), hy = std::floor(bx.y1 + pad - 0.5);
-    if (!(hx >= rect.x0 && lx <= rect.x1 - 1 && hy >= rect.y0 && ly <= rect.y1 - 1 && lx <= hx && ly <= hy)) return false;
-    xa = static_cast<int>(std::max<double>(lx, rect.x0));
-    xb = static_cast<int>(std::min<double>(hx, rect.x1 - 1));
-    ya = static_cast<int>(std::max<double>(ly, rect.y0));
-    yb = static_cast<int>(std::min<double>(hy, rect.y1 - 1));
+  /// A rect's pixels as an inclusive index range, in doubles for pixel_range.
+  struct Pixels {
+    double x0, x1, y0, y1;
+    explicit Pixels(const PixelRect& r) : x0(r.x0), x1(r.x1 - 1), y0(r.y0), y1(r.y1 - 1) {}
+  };
+  /// Pixel-centre range of a footprint inside the rect: x in [xa, xb], y in [ya, yb]; false
+  /// when the footprint holds no pixel centre of the rect (and for a NaN footprint). Pixel x
+  /// has its centre at x + 0.5.
+  static bool pixel_range(const Box2& bx, double pad, const Pixels& px, int& xa, int& xb, int& ya, int& yb) {
+    const double lx = std::max(std::ceil(bx.x0 - pad - 0.5), px.x0), hx = std::min(std::floor(bx.x1 + pad - 0.5), px.x1);
+    const double ly = std::max(std::ceil(bx.y0 - pad - 0.5), px.y0), hy = std::min(std::floor(bx.y1 + pad - 0.5), px.y1);
+    if (!(lx <= hx && ly <= hy)) return false;
+    xa = static_cast<int>(lx);
+    xb = static_cast<int>(hx);
+    ya = static_cast<int>(ly);
+    yb = static_cast<int>(hy);
     return true;
   }
 
@@ -495,6 +509,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
   SweepCounters k;
   Workspace& ws = workspace();
   const int w = rect.width(), h = rect.height();
+  const Pixels rpx(rect);
   const std::size_t npix = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   if (ws.px.size() < npix) {
     ws.px.resize(npix);
@@ -524,7 +539,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
     bricks.clear();
     for (const auto id : cand) {
       int xa, xb, ya, yb;
-      if (!pixel_range(brick_box[id], kShaftPad, rect, xa, xb, ya, yb)) continue;
+      if (!pixel_range(brick_box[id], kShaftPad, rpx, xa, xb, ya, yb)) continue;
       bricks.push_back(id);
       const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
       for (int a = 0; a < 3; ++a) {
@@ -545,11 +560,20 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
         m = 1;
         ++k.points;
         const std::int64_t g[3] = {gx, gy, gz};
-        std::int64_t mask = 0;
+        // face_projected for its 3 faces: every vertex visited has a live cell among its 8 (a
+        // vertex of a live cell, or one kept by the block map), and those 8 are the cells
+        // that decide each of its faces (the block at g - 1). With skipping off, every face
+        // that exists is projected. What is left is whether the face exists: it does when
+        // the vertex has a cell forward along both of its in-plane axes.
+        bool ahead[3];
+        for (int a = 0; a < 3; ++a) ahead[a] = fwd[a] > 0 ? g[a] < nc[a] : g[a] > 0;
+        const std::int64_t mask = (ahead[1] && ahead[2] ? 1 : 0) | (ahead[2] && ahead[0] ? 2 : 0) | (ahead[0] && ahead[1] ? 4 : 0);
+#ifndef NDEBUG  // the sanitizer builds check the shortcut against the full rule
         for (int a = 0; a < 3; ++a) {
           const int b = (a + 1) % 3, c = (a + 2) % 3;
-          if (face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1)) mask |= 1 << a;
+          assert(face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1) == ((mask >> a) & 1));
         }
+#endif
         if (!mask) return;  // swept, but it owns nothing to project
         verts.emplace_back(vdepth(gx, gy, gz), pack_vertex(g) << 3 | mask);
       };
@@ -572,12 +596,28 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
                 if (!set.skip_empty || cls.block_active(vx - 1, vy - 1, vz - 1)) visit(vx, vy, vz);
           continue;
         }
+        if (!cam.perspective()) {
+          // A brick across the rect's edge, orthographic: a vertex is kept when one of its 8
+          // cells is live and their joint footprint holds a pixel centre of the rect. That
+          // keeps every vertex of a live cell whose own footprint does (and a few more), with
+          // one test per vertex instead of one per cell and 8 visits.
+          for (std::int64_t vz = c0[2]; vz <= c1[2]; ++vz)
+            for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy)
+              for (std::int64_t vx = c0[0]; vx <= c1[0]; ++vx) {
+                if (set.skip_empty && !cls.block_active(vx - 1, vy - 1, vz - 1)) continue;
+                const auto p = project(vx, vy, vz);
+                const Box2 bx{p[0] + star_offsets.x0, p[0] + star_offsets.x1, p[1] + star_offsets.y0, p[1] + star_offsets.y1};
+                int xa, xb, ya, yb;
+                if (pixel_range(bx, kShaftPad, rpx, xa, xb, ya, yb)) visit(vx, vy, vz);
+              }
+          continue;
+        }
         for (std::int64_t cz = c0[2]; cz < c1[2]; ++cz)
           for (std::int64_t cy = c0[1]; cy < c1[1]; ++cy)
             for (std::int64_t cx = c0[0]; cx < c1[0]; ++cx) {
               if (!cell_live(cx, cy, cz)) continue;
               int xa, xb, ya, yb;
-              if (!pixel_range(cell_box(cx, cy, cz), kShaftPad, rect, xa, xb, ya, yb)) continue;
+              if (!pixel_range(cell_box(cx, cy, cz), kShaftPad, rpx, xa, xb, ya, yb)) continue;
               for (int q = 0; q < 8; ++q) visit(cx + (q & 1), cy + ((q >> 1) & 1), cz + ((q >> 2) & 1));
             }
       }
@@ -603,13 +643,13 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       ws.K = K2;
     };
     // one face with normal axis A, owned by vertex vi at depth d_owner and screen position pv
+    // one face with normal axis A, owned by vertex vi at depth d_owner, over the pixel
+    // centres x in [xa, xb], y in [ya, yb] of its box
     auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
-                                   const std::array<double, 2>& pv) {
+                                   int xa, int xb, int ya, int yb) {
       constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
       const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
       const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
-      int xa, xb, ya, yb;
-      if (!pixel_range(face_box<A>(vi, pv), kFacePad, rect, xa, xb, ya, yb)) return;
       FaceGeom f;
       bool have_f = false;  // its samples are read at its first pixel that is not done
       for (int y = ya; y <= yb; ++y)
@@ -655,14 +695,39 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
           k.peak_pending = std::max(k.peak_pending, pending_now);
         }
     };
+    // Which faces it projects was decided in the shaft walk. The pixel ranges are found here,
+    // so that the faces whose box holds no pixel centre (about a third, when cells project
+    // to about a pixel) cost no call. Orthographic: a fixed offset from the owner's position,
+    // with the padding and the half-pixel folded in (rounding of about 1e-13 px, far inside
+    // kFacePad).
+    const bool ortho = !cam.perspective();
+    Box2 centre_offsets[3];
+    for (int a = 0; a < 3; ++a)
+      centre_offsets[a] = {owner_offsets[a].x0 - kFacePad - 0.5, owner_offsets[a].x1 + kFacePad - 0.5,
+                           owner_offsets[a].y0 - kFacePad - 0.5, owner_offsets[a].y1 + kFacePad - 0.5};
     for (const auto& [d_owner, key] : verts) {
       std::int64_t vi[3];
       unpack_vertex(key >> 3, vi);
-      const std::array<double, 2> pv = cam.perspective() ? std::array<double, 2>{0, 0} : project(vi[0], vi[1], vi[2]);
-      // the faces it projects were decided in the shaft walk
-      if (key & 1) project_face(std::integral_constant<int, 0>{}, vi, d_owner, pv);
-      if (key & 2) project_face(std::integral_constant<int, 1>{}, vi, d_owner, pv);
-      if (key & 4) project_face(std::integral_constant<int, 2>{}, vi, d_owner, pv);
+      const std::array<double, 2> pv = ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
+      auto each = [&]<int A>(std::integral_constant<int, A> axis) {
+        int xa, xb, ya, yb;
+        if (ortho) {
+          const Box2& o = centre_offsets[A];
+          const double lx = std::max(std::ceil(pv[0] + o.x0), rpx.x0), hx = std::min(std::floor(pv[0] + o.x1), rpx.x1);
+          const double ly = std::max(std::ceil(pv[1] + o.y0), rpx.y0), hy = std::min(std::floor(pv[1] + o.y1), rpx.y1);
+          if (!(lx <= hx && ly <= hy)) return;
+          xa = static_cast<int>(lx);
+          xb = static_cast<int>(hx);
+          ya = static_cast<int>(ly);
+          yb = static_cast<int>(hy);
+        } else if (!pixel_range(face_box<A>(vi, pv), kFacePad, rpx, xa, xb, ya, yb)) {
+          return;
+        }
+        project_face(axis, vi, d_owner, xa, xb, ya, yb);
+      };
+      if (key & 1) each(std::integral_constant<int, 0>{});
+      if (key & 2) each(std::integral_constant<int, 1>{});
+      if (key & 4) each(std::integral_constant<int, 2>{});
     }
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
