@@ -671,7 +671,26 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
           if (!hit<A>(ws.rays[p], f, fr)) continue;
           PixelState& st = ws.px[p];
           ++k.fragments;
-          if (st.count == K) grow();
+          if (st.count == K) {
+            // Full: composite what is final. Everything in front of this face's owner is: no
+            // later face can precede it. Compositing waits until a pixel's slots are full, so
+            // that it runs a few fragments at a time; the order it goes in is the same.
+            Frag* q = ws.pend.data() + p * K;
+            std::uint32_t used = 0;
+            while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
+            if (st.done) {
+              pending_now -= st.count;
+              st.count = 0;
+              ws.touched[p] = 2;
+              continue;
+            }
+            if (used) {
+              std::copy(q + used, q + st.count, q);
+              st.count -= used;
+              pending_now -= used;
+            }
+            if (st.count == K) grow();
+          }
           Frag* q = ws.pend.data() + p * K;
           std::uint32_t m = st.count++;
           while (m > 0 && before(fr, q[m - 1])) {  // insertion from the back: arrivals are nearly sorted
@@ -680,18 +699,6 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
           }
           q[m] = fr;
           ++pending_now;
-          // everything in front of this face's owner is final: no later face can precede it
-          std::uint32_t used = 0;
-          while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
-          if (st.done) {
-            used = st.count;
-            ws.touched[p] = 2;
-          }
-          if (used) {
-            std::copy(q + used, q + st.count, q);
-            st.count -= used;
-            pending_now -= used;
-          }
           k.peak_pending = std::max(k.peak_pending, pending_now);
         }
     };
