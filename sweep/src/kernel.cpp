@@ -55,6 +55,12 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
           ++active_count_;
         }
       }
+  const std::int64_t nbx = (nc_[0] + kBrick - 1) / kBrick, nby = (nc_[1] + kBrick - 1) / kBrick;
+  brick_.assign(static_cast<std::size_t>(nbx * nby * ((nc_[2] + kBrick - 1) / kBrick)), 0);
+  for (std::int64_t k = 0; k < nc_[2]; ++k)
+    for (std::int64_t j = 0; j < nc_[1]; ++j)
+      for (std::int64_t i = 0; i < nc_[0]; ++i)
+        if (active(i, j, k)) brick_[static_cast<std::size_t>(i / kBrick + nbx * (j / kBrick + nby * (k / kBrick)))] = 1;
   // block_[x+1, y+1, z+1] = OR of the cells (x..x+1, y..y+1, z..z+1): dilate along each axis
   const std::int64_t bx = nc_[0] + 1, by = nc_[1] + 1, bz = nc_[2] + 1;
   block_.assign(static_cast<std::size_t>(bx * by * bz), 0);
@@ -71,7 +77,7 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
 
 namespace {
 
-constexpr std::int64_t kBrick = 8;   // cells per brick side
+constexpr std::int64_t kBrick = Classification::kBrick;
 constexpr int kBin = 32;             // screen bin side in pixels
 constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
@@ -209,11 +215,7 @@ struct Frame::Impl {
           const std::int64_t lo[3] = {bi * kBrick, bj * kBrick, bk * kBrick};
           const std::int64_t hi[3] = {std::min(lo[0] + kBrick, nc[0]), std::min(lo[1] + kBrick, nc[1]),
                                       std::min(lo[2] + kBrick, nc[2])};
-          bool live = !set.skip_empty;
-          for (std::int64_t k = lo[2]; k < hi[2] && !live; ++k)
-            for (std::int64_t j = lo[1]; j < hi[1] && !live; ++j)
-              for (std::int64_t i = lo[0]; i < hi[0] && !live; ++i) live = cls.active(i, j, k);
-          brick_live[id] = live;
+          brick_live[id] = !set.skip_empty || cls.brick_active(id);
           Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                   std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
           for (int q = 0; q < 8; ++q) {

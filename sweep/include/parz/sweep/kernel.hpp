@@ -62,6 +62,11 @@ class Classification {
   bool block_active(std::int64_t x, std::int64_t y, std::int64_t z) const {
     return block_[static_cast<std::size_t>((x + 1) + (nc_[0] + 1) * ((y + 1) + (nc_[1] + 1) * (z + 1)))] != 0;
   }
+  /// Cells per side of the sweep's bricks.
+  static constexpr std::int64_t kBrick = 8;
+  /// Any active cell in brick (bi, bj, bk), bricks numbered bi + nbx (bj + nby bk) with
+  /// nbx = ceil(cells x / kBrick): camera-independent, so found here once.
+  bool brick_active(std::size_t id) const { return brick_[id] != 0; }
 
  private:
   const Volume* vol_;
@@ -70,6 +75,7 @@ class Classification {
   std::int64_t nw_[3] = {0, 0, 0};     // words per axis: one 64-bit word holds 4x4x4 cells
   std::vector<std::uint64_t> active_;  // bit (i&3 | (j&3)<<2 | (k&3)<<4) of word (i>>2, j>>2, k>>2)
   std::vector<std::uint8_t> block_;
+  std::vector<std::uint8_t> brick_;
   std::uint64_t active_count_ = 0;
 };
 
