@@ -79,6 +79,7 @@ namespace {
 
 constexpr std::int64_t kBrick = Classification::kBrick;
 constexpr int kBin = 32;             // screen bin side in pixels
+constexpr int kBlock = 64;           // render() sweeps larger rects in blocks of this side
 constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
 constexpr int kCoordBits = 20;       // per axis in a packed vertex key
@@ -879,7 +880,22 @@ SweepCounters Frame::render(const PixelRect& rect, Image& image, std::vector<dou
   if (exact && exact->size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
     throw std::invalid_argument("exact buffer must hold width*height*4 doubles");
   if (rect.empty()) return {};
-  return impl_->sweep(rect, image, exact);
+  // A large rect is swept in blocks of at most kBlock x kBlock pixels: one block's pixel state
+  // and fragments stay in the cache (a 512x512 rect in one sweep holds 50 MB of them), and
+  // tile invariance makes the bits the same. The counters add up over the blocks (points on
+  // block edges count once per block).
+  const int nx = (rect.width() + kBlock - 1) / kBlock, ny = (rect.height() + kBlock - 1) / kBlock;
+  if (nx * ny == 1) return impl_->sweep(rect, image, exact);
+  SweepCounters k;
+  for (int by = 0; by < ny; ++by)
+    for (int bx = 0; bx < nx; ++bx) {
+      const PixelRect b{rect.x0 + static_cast<int>(static_cast<std::int64_t>(rect.width()) * bx / nx),
+                        rect.y0 + static_cast<int>(static_cast<std::int64_t>(rect.height()) * by / ny),
+                        rect.x0 + static_cast<int>(static_cast<std::int64_t>(rect.width()) * (bx + 1) / nx),
+                        rect.y0 + static_cast<int>(static_cast<std::int64_t>(rect.height()) * (by + 1) / ny)};
+      k += impl_->sweep(b, image, exact);
+    }
+  return k;
 }
 
 SweepCounters Frame::render_oracle(const PixelRect& rect, Image& image) const {

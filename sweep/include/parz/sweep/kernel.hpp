@@ -88,6 +88,8 @@ class Frame {
 
   /// Sweep `rect` into `image` (which must have the camera's size). When `exact` is given
   /// (width*height*4 doubles), the double accumulators are written there too (for tests).
+  /// A rect wider or taller than 64 pixels is swept in blocks of at most 64x64, so that its
+  /// working set stays in the cache; the bits are those of any tiling.
   SweepCounters render(const PixelRect& rect, Image& image, std::vector<double>* exact = nullptr) const;
   /// Independent 3D-DDA ray caster sharing the crossing and integration functions: must give
   /// the same bits as render().
