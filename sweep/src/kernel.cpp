@@ -389,15 +389,10 @@ struct Frame::Impl {
     o[3] = static_cast<float>(1 - px.T);
   }
 
-  /// Screen box of the face with normal axis A owned by vertex `vi`; `pv` is the owner's
-  /// screen position. Orthographic: a fixed offset from it (a padded bound, so rounding of
-  /// about 1e-13 px is far inside kFacePad).
+  /// Perspective: screen box of the face with normal axis A owned by vertex `vi`, from its 4
+  /// projected corners. (Orthographic views use fixed offsets from the owner; see the sweep.)
   template <int A>
-  Box2 face_box(const std::int64_t* vi, const std::array<double, 2>& pv) const {
-    if (!cam.perspective()) {
-      const Box2& o = owner_offsets[A];
-      return {pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1};
-    }
+  Box2 face_box(const std::int64_t* vi) const {
     constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
     const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1, jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
     std::int64_t v[3];
@@ -413,11 +408,9 @@ struct Frame::Impl {
     return bx;
   }
 
+  /// Perspective: screen box of a cell from its 8 projected corners. (Orthographic views walk
+  /// vertices against star_offsets instead; see the sweep.)
   Box2 cell_box(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    if (!cam.perspective()) {
-      const auto p = project(i, j, k);
-      return {p[0] + cell_offsets.x0, p[0] + cell_offsets.x1, p[1] + cell_offsets.y0, p[1] + cell_offsets.y1};
-    }
     Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (int q = 0; q < 8; ++q) {
@@ -590,31 +583,31 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
         // lookup; a few more than the live cells' own vertices at the brick's faces). Extra
         // vertices are harmless: the shaft already holds every face that meets the rect's
         // rays, so the faces of extra ones hit none of them (no pixel changes).
+        //
+        // A brick across the rect's edge, orthographic: its vertices are walked too, each kept
+        // when one of its 8 cells is live and their joint footprint (a fixed offset from the
+        // vertex) holds a pixel centre of the rect. That keeps every vertex of a live cell
+        // whose own footprint does, and a few more, with one test per vertex instead of one
+        // per cell and 8 visits.
         const Box2& bb = brick_box[id];
         const bool inside = bb.x0 >= rect.x0 && bb.x1 <= rect.x1 && bb.y0 >= rect.y0 && bb.y1 <= rect.y1;
-        if (inside) {
-          for (std::int64_t vz = c0[2]; vz <= c1[2]; ++vz)
-            for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy)
-              for (std::int64_t vx = c0[0]; vx <= c1[0]; ++vx)
-                if (!set.skip_empty || cls.block_active(vx - 1, vy - 1, vz - 1)) visit(vx, vy, vz);
-          continue;
-        }
-        if (!cam.perspective()) {
-          // A brick across the rect's edge, orthographic: a vertex is kept when one of its 8
-          // cells is live and their joint footprint holds a pixel centre of the rect. That
-          // keeps every vertex of a live cell whose own footprint does (and a few more), with
-          // one test per vertex instead of one per cell and 8 visits.
+        if (inside || !cam.perspective()) {
           for (std::int64_t vz = c0[2]; vz <= c1[2]; ++vz)
             for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy)
               for (std::int64_t vx = c0[0]; vx <= c1[0]; ++vx) {
                 if (set.skip_empty && !cls.block_active(vx - 1, vy - 1, vz - 1)) continue;
-                const auto p = project(vx, vy, vz);
-                const Box2 bx{p[0] + star_offsets.x0, p[0] + star_offsets.x1, p[1] + star_offsets.y0, p[1] + star_offsets.y1};
-                int xa, xb, ya, yb;
-                if (pixel_range(bx, kShaftPad, rpx, xa, xb, ya, yb)) visit(vx, vy, vz);
+                if (!inside) {
+                  const auto p = project(vx, vy, vz);
+                  const Box2 bx{p[0] + star_offsets.x0, p[0] + star_offsets.x1, p[1] + star_offsets.y0,
+                                p[1] + star_offsets.y1};
+                  int xa, xb, ya, yb;
+                  if (!pixel_range(bx, kShaftPad, rpx, xa, xb, ya, yb)) continue;
+                }
+                visit(vx, vy, vz);
               }
           continue;
         }
+        // perspective, across the edge: the live cells whose footprint holds a pixel centre
         for (std::int64_t cz = c0[2]; cz < c1[2]; ++cz)
           for (std::int64_t cy = c0[1]; cy < c1[1]; ++cy)
             for (std::int64_t cx = c0[0]; cx < c1[0]; ++cx) {
@@ -730,7 +723,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
           xb = static_cast<int>(hx);
           ya = static_cast<int>(ly);
           yb = static_cast<int>(hy);
-        } else if (!pixel_range(face_box<A>(vi, pv), kFacePad, rpx, xa, xb, ya, yb)) {
+        } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
           return;
         }
         project_face(axis, vi, d_owner, xa, xb, ya, yb);
