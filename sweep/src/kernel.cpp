@@ -34,6 +34,8 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
   if (!has_cells()) return;
   for (int a = 0; a < 3; ++a) nw_[a] = (nc_[a] + 3) / 4;
   active_.assign(static_cast<std::size_t>(nw_[0] * nw_[1] * nw_[2]), 0);
+  const std::int64_t nbx = (nc_[0] + kBrick - 1) / kBrick, nby = (nc_[1] + kBrick - 1) / kBrick;
+  brick_.assign(static_cast<std::size_t>(nbx * nby * ((nc_[2] + kBrick - 1) / kBrick)), 0);
   const std::int64_t nx = volume.dims[0], nxy = volume.dims[0] * volume.dims[1];
   const float* s = volume.samples.data();
   for (std::int64_t k = 0; k < nc_[2]; ++k)
@@ -52,15 +54,10 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
         if (finite && tf.any_opacity(lo, hi)) {
           active_[static_cast<std::size_t>((i >> 2) + nw_[0] * ((j >> 2) + nw_[1] * (k >> 2)))] |=
               std::uint64_t{1} << ((i & 3) | (j & 3) << 2 | (k & 3) << 4);
+          brick_[static_cast<std::size_t>(i / kBrick + nbx * (j / kBrick + nby * (k / kBrick)))] = 1;
           ++active_count_;
         }
       }
-  const std::int64_t nbx = (nc_[0] + kBrick - 1) / kBrick, nby = (nc_[1] + kBrick - 1) / kBrick;
-  brick_.assign(static_cast<std::size_t>(nbx * nby * ((nc_[2] + kBrick - 1) / kBrick)), 0);
-  for (std::int64_t k = 0; k < nc_[2]; ++k)
-    for (std::int64_t j = 0; j < nc_[1]; ++j)
-      for (std::int64_t i = 0; i < nc_[0]; ++i)
-        if (active(i, j, k)) brick_[static_cast<std::size_t>(i / kBrick + nbx * (j / kBrick + nby * (k / kBrick)))] = 1;
   // block_[x+1, y+1, z+1] = OR of the cells (x..x+1, y..y+1, z..z+1): dilate along each axis
   const std::int64_t bx = nc_[0] + 1, by = nc_[1] + 1, bz = nc_[2] + 1;
   block_.assign(static_cast<std::size_t>(bx * by * bz), 0);
@@ -429,8 +426,13 @@ struct Frame::Impl {
   /// when the footprint holds no pixel centre of the rect (and for a NaN footprint). Pixel x
   /// has its centre at x + 0.5.
   static bool pixel_range(const Box2& bx, double pad, const Pixels& px, int& xa, int& xb, int& ya, int& yb) {
-    const double lx = std::max(std::ceil(bx.x0 - pad - 0.5), px.x0), hx = std::min(std::floor(bx.x1 + pad - 0.5), px.x1);
-    const double ly = std::max(std::ceil(bx.y0 - pad - 0.5), px.y0), hy = std::min(std::floor(bx.y1 + pad - 0.5), px.y1);
+    return centre_range({bx.x0 - pad - 0.5, bx.x1 + pad - 0.5, bx.y0 - pad - 0.5, bx.y1 + pad - 0.5}, px, xa, xb, ya, yb);
+  }
+  /// The same for a box already padded and moved by half a pixel: the pixels x with
+  /// c.x0 <= x <= c.x1 (and likewise y) inside the rect.
+  [[gnu::always_inline]] static bool centre_range(const Box2& c, const Pixels& px, int& xa, int& xb, int& ya, int& yb) {
+    const double lx = std::max(std::ceil(c.x0), px.x0), hx = std::min(std::floor(c.x1), px.x1);
+    const double ly = std::max(std::ceil(c.y0), px.y0), hy = std::min(std::floor(c.y1), px.y1);
     if (!(lx <= hx && ly <= hy)) return false;
     xa = static_cast<int>(lx);
     xb = static_cast<int>(hx);
@@ -638,7 +640,6 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
       K = K2;
       ws.K = K2;
     };
-    // one face with normal axis A, owned by vertex vi at depth d_owner and screen position pv
     // one face with normal axis A, owned by vertex vi at depth d_owner, over the pixel
     // centres x in [xa, xb], y in [ya, yb] of its box
     auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
@@ -716,13 +717,7 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
         int xa, xb, ya, yb;
         if (ortho) {
           const Box2& o = centre_offsets[A];
-          const double lx = std::max(std::ceil(pv[0] + o.x0), rpx.x0), hx = std::min(std::floor(pv[0] + o.x1), rpx.x1);
-          const double ly = std::max(std::ceil(pv[1] + o.y0), rpx.y0), hy = std::min(std::floor(pv[1] + o.y1), rpx.y1);
-          if (!(lx <= hx && ly <= hy)) return;
-          xa = static_cast<int>(lx);
-          xb = static_cast<int>(hx);
-          ya = static_cast<int>(ly);
-          yb = static_cast<int>(hy);
+          if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, xa, xb, ya, yb)) return;
         } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
           return;
         }

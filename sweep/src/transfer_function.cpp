@@ -67,7 +67,7 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
   // split, so the whole interval lies in one piece of each table: before the first point and
   // from the last one on the table is constant, else it is the piece [x_{j-1}, x_j) holding lo.
   auto piece = [](std::size_t i, double lo, std::size_t count, auto x, auto y) {
-    Linear p;
+    Linear<std::tuple_size_v<decltype(y(0))>> p;
     if (i == 0 || lo < x(0)) {  // before the table's first point
       p.y0 = y(0);
       return p;
@@ -82,15 +82,15 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
     p.x0 = x(j - 1);
     p.inv_dx = 1.0 / (x(j) - x(j - 1));
     p.y0 = y(j - 1);
-    const std::array<double, 3> y1 = y(j);
-    for (int c = 0; c < 3; ++c) p.dy[c] = y1[c] - p.y0[c];
+    const auto y1 = y(j);
+    for (std::size_t c = 0; c < y1.size(); ++c) p.dy[c] = y1[c] - p.y0[c];
     return p;
   };
   for (std::size_t i = 0; i <= splits_.size(); ++i) {
     const double lo = i == 0 ? -inf : splits_[i - 1];
     Span sp;
     sp.tau = piece(i, lo, tau_s_.size(), [&](std::size_t j) { return tau_s_[j]; },
-                   [&](std::size_t j) { return std::array<double, 3>{tau_v_[j], 0, 0}; });
+                   [&](std::size_t j) { return std::array<double, 1>{tau_v_[j]}; });
     sp.rgb = piece(i, lo, color_.size(), [&](std::size_t j) { return color_[j].s; },
                    [&](std::size_t j) { return std::array<double, 3>{color_[j].r, color_[j].g, color_[j].b}; });
     spans_.push_back(sp);

@@ -63,22 +63,27 @@ class TransferFunction {
   std::vector<double> splits_;
   std::vector<std::array<double, 2>> zero_;  // closed, disjoint, sorted intervals where tau == 0
 
-  /// One linear piece y0 + t (y1 - y0), t = (s - x0) / (x1 - x0), of a table, or a constant
-  /// (beyond the end points); y0 exactly at s = x0. The division is a multiplication by the
-  /// precomputed 1 / (x1 - x0): the segment integral evaluates four of these per segment.
+  /// One linear piece y0 + t (y1 - y0), t = (s - x0) / (x1 - x0), of a table with N channels,
+  /// or a constant (beyond the end points); y0 exactly at s = x0. The division is a
+  /// multiplication by the precomputed 1 / (x1 - x0): the segment integral evaluates four of
+  /// these per segment.
+  template <std::size_t N>
   struct Linear {
     double x0 = 0, inv_dx = 0;
-    std::array<double, 3> y0{0, 0, 0}, dy{0, 0, 0};
+    std::array<double, N> y0{}, dy{};
     bool constant = true;
-    std::array<double, 3> at(double s) const {
+    std::array<double, N> at(double s) const {
       if (constant || s == x0) return y0;
       // t <= 1, as the quotient would be: keeps tau and colours >= 0 on a piece falling to 0
       const double t = std::min((s - x0) * inv_dx, 1.0);
-      return {y0[0] + t * dy[0], y0[1] + t * dy[1], y0[2] + t * dy[2]};
+      std::array<double, N> y;
+      for (std::size_t c = 0; c < N; ++c) y[c] = y0[c] + t * dy[c];
+      return y;
     }
   };
   struct Span {
-    Linear tau, rgb;
+    Linear<1> tau;
+    Linear<3> rgb;
   };
   std::vector<Span> spans_;  // one per split interval: splits_.size() + 1
   std::vector<double> split_tau_;
