@@ -8,7 +8,6 @@
 // Idle workers wait while split-able work is still running, so requeued pieces find takers.
 #include <algorithm>
 #include <atomic>
-#include <condition_variable>
 #include <deque>
 #include <mutex>
 
@@ -30,16 +29,11 @@ class TimestampResplitPolicy final : public sched::Policy {
   }
 
   void run(sched::FrameContext& ctx) override {
-    std::mutex mu;  // guards queue, in_flight and waiting
-    std::condition_variable cv;
+    std::mutex mu;  // guards queue, in_flight and waiting; waits go through ctx.wait
     std::deque<Rect> queue(ctx.tiles().begin(), ctx.tiles().end());
     int in_flight = 0;
-    int waiting = 0;  // workers blocked in cv.wait: notify only when someone listens
+    int waiting = 0;  // workers blocked in ctx.wait: notify only when someone listens
     std::atomic<int> idle{0};  // = waiting, readable without the lock by the band rule
-    ctx.on_cancel([&] {
-      std::lock_guard l(mu);
-      cv.notify_all();
-    });
     ctx.run_workers([&](int w) {
       while (true) {
         Rect r;
@@ -47,7 +41,7 @@ class TimestampResplitPolicy final : public sched::Policy {
           std::unique_lock l(mu);
           ++waiting;
           idle.store(waiting, std::memory_order_relaxed);
-          cv.wait(l, [&] { return !queue.empty() || in_flight == 0 || ctx.cancelled(); });
+          ctx.wait(l, [&] { return !queue.empty() || in_flight == 0; });
           --waiting;
           idle.store(waiting, std::memory_order_relaxed);
           if (ctx.cancelled() || queue.empty()) return;
@@ -77,7 +71,7 @@ class TimestampResplitPolicy final : public sched::Policy {
           --in_flight;
           wake = waiting > 0 && (!queue.empty() || in_flight == 0);
         }
-        if (wake) cv.notify_all();
+        if (wake) ctx.notify_all();
       }
     });
   }
@@ -100,7 +94,7 @@ sched::PolicyInfo detail::timestamp_resplit_info() {
             "pieces per split: 2 = halves (Corrie & Mackerras), 0 = split only while workers are idle, one piece per idle worker plus one; 1 = requeue the rest whole"}},
           "min_rows rows of one tile",
           "no: splits depend on timing (recorded as split events)",
-          "one mutex and condition variable around the queue and the in-flight count, never held while rendering",
+          "one mutex around the queue and the in-flight count, never held while rendering; idle workers block in FrameContext::wait",
           "Corrie & Mackerras (1993), parallel volume rendering on the Fujitsu AP1000",
           [](const sched::ParamValues& p) {
             return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),

@@ -1,13 +1,12 @@
-// work-stealing: the tile set is bisected recursively into a tbb::task_group; each thread
-// works depth-first on its own halves and idle threads steal the oldest (largest) pending
-// halves. A half run by another thread than the one that spawned it is recorded as a steal.
-#include <tbb/task_group.h>
-
+// work-stealing: the tile set is bisected recursively into the framework's spawn pool
+// (FrameContext::spawn: a tbb::task_group on real threads, a documented model of TBB's
+// stealing under simulation); each worker works depth-first on its own halves and idle
+// workers steal the oldest (largest) pending halves. A half run by another worker than the
+// one that spawned it is recorded as a steal.
 #include <algorithm>
 #include <functional>
 
 #include "infos.hpp"
-#include "parz/scheduling/tsan.hpp"
 
 namespace parz::policies {
 namespace {
@@ -27,25 +26,20 @@ class WorkStealingPolicy final : public sched::Policy {
       return b;
     };
     // run_workers gives each worker the same entry; worker 0 seeds the task tree, the others
-    // simply join the arena's task pool through the shared task_group.
-    tbb::task_group tg;
-    std::function<void(std::size_t, std::size_t, int)> range = [&](std::size_t lo, std::size_t hi, int spawner) {
-      const int me = sched::FrameContext::current_worker();
+    // return at once and steal from the spawn pool until the frame's spawned tasks are done.
+    std::function<void(std::size_t, std::size_t, int, int)> range = [&](std::size_t lo, std::size_t hi, int spawner,
+                                                                         int me) {
       if (spawner >= 0 && me != spawner) ctx.record_steal(me, spawner, bounds(lo, hi));
       while (hi - lo > grain_) {
         const std::size_t mid = lo + (hi - lo) / 2;
-        sched::tsan::release();
-        tg.run(sched::tsan::Handoff([&range, mid, hi, me] { range(mid, hi, me); }));
+        ctx.spawn(me, [&range, mid, hi, me](int runner) { range(mid, hi, me, runner); });
         hi = mid;
       }
       for (std::size_t i = lo; i < hi && !ctx.cancelled(); ++i) ctx.run_task(me, tiles[i]);
     };
     ctx.run_workers([&](int w) {
-      if (w == 0 && !tiles.empty()) range(0, tiles.size(), -1);
-      if (w == 0) {
-        tg.wait();
-        sched::tsan::acquire();
-      }
+      if (w == 0 && !tiles.empty()) range(0, tiles.size(), -1, 0);
+      if (w == 0) ctx.wait_spawned(0);
     });
   }
 
@@ -57,11 +51,11 @@ class WorkStealingPolicy final : public sched::Policy {
 
 sched::PolicyInfo detail::work_stealing_info() {
   return {"work-stealing",
-          "recursive bisection of the tile set into a tbb::task_group; idle threads steal halves",
+          "recursive bisection of the tile set into the spawn pool (a tbb::task_group); idle threads steal halves",
           {{"grain", sched::ParamType::integer, 1, 1, 1 << 20, "tiles per leaf task"}},
           "grain tiles; never splits a tile",
           "no: who runs what depends on steals (recorded as steal events)",
-          "TBB's work-stealing deques; no lock of ours",
+          "TBB's work-stealing deques (FrameContext::spawn); no lock of ours",
           "Nieh & Levoy (1992) style task stealing, via oneTBB",
           [](const sched::ParamValues& p) {
             return std::make_unique<WorkStealingPolicy>(static_cast<std::size_t>(p.integer("grain")));

@@ -1,0 +1,78 @@
+// FrameLog and the FrameContext members every context shares (decision records).
+#include <algorithm>
+
+#include "parz/scheduling/policy.hpp"
+
+namespace parz::sched {
+
+std::string_view to_string(EventKind k) {
+  switch (k) {
+    case EventKind::split: return "split";
+    case EventKind::steal: return "steal";
+    case EventKind::share: return "share";
+  }
+  return "?";
+}
+
+FrameLog::FrameLog(int threads, Observer* observer)
+    : threads_(threads), observer_(observer), logs_(static_cast<std::size_t>(threads)) {}
+
+TaskRecord FrameLog::begin_task(int worker, const Rect& assigned, double t_s) {
+  WorkerLog& log = logs_[static_cast<std::size_t>(worker)];
+  TaskRecord rec;
+  rec.worker = worker;
+  rec.assigned = assigned;
+  rec.id = (static_cast<std::uint64_t>(worker) << 40) | log.next_id++;
+  rec.start_s = t_s;
+  if (observer_) observer_->on_task_start(worker, rec.id, assigned, t_s);
+  return rec;
+}
+
+void FrameLog::end_task(const TaskRecord& task) {
+  logs_[static_cast<std::size_t>(task.worker)].tasks.push_back(task);
+  if (observer_) observer_->on_task_end(task);
+}
+
+void FrameLog::event(const Event& e) {
+  logs_[static_cast<std::size_t>(e.worker)].events.push_back(e);
+  if (observer_) observer_->on_event(e);
+}
+
+void FrameLog::finish(Trace& trace, const std::string& policy, double frame_s, double work_begin_s,
+                      double work_end_s) {
+  trace.policy = policy;
+  trace.threads = threads_;
+  trace.frame_s = frame_s;
+  trace.prepare_s = work_begin_s;
+  trace.work_begin_s = work_begin_s;
+  trace.work_end_s = work_end_s;
+  for (int w = 0; w < threads_; ++w) {
+    auto& log = logs_[static_cast<std::size_t>(w)];
+    double t = work_begin_s;
+    for (const auto& task : log.tasks) {
+      if (task.start_s > t) trace.idle.push_back({w, t, task.start_s});
+      t = std::max(t, task.end_s);
+    }
+    if (work_end_s > t) trace.idle.push_back({w, t, work_end_s});
+    trace.tasks.insert(trace.tasks.end(), log.tasks.begin(), log.tasks.end());
+    trace.events.insert(trace.events.end(), log.events.begin(), log.events.end());
+  }
+  std::stable_sort(trace.events.begin(), trace.events.end(),
+                   [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
+  if (observer_) {
+    for (const auto& span : trace.idle) observer_->on_idle(span);
+    observer_->on_frame_end(trace);
+  }
+}
+
+void FrameContext::record_split(int worker, const Rect& remainder) {
+  log().event({EventKind::split, worker, -1, remainder, now()});
+}
+void FrameContext::record_steal(int thief, int victim, const Rect& rect) {
+  log().event({EventKind::steal, thief, victim, rect, now()});
+}
+void FrameContext::record_share(int taker, int giver, const Rect& rect) {
+  log().event({EventKind::share, taker, giver, rect, now()});
+}
+
+}  // namespace parz::sched
