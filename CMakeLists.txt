@@ -80,6 +80,7 @@ endif()
 include(cmake/ParzModule.cmake)
 set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
 set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
+set(PARZ_EXPORT_ANALYSIS parzsweep-analysis-targets)
 
 add_subdirectory(scheduling)
 add_subdirectory(policies)
@@ -103,6 +104,8 @@ install(TARGETS parz_warnings EXPORT ${PARZ_EXPORT_SCHEDULING})
 install(EXPORT ${PARZ_EXPORT_SCHEDULING} NAMESPACE parz::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
 install(EXPORT ${PARZ_EXPORT_SWEEP} NAMESPACE parz::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
+install(EXPORT ${PARZ_EXPORT_ANALYSIS} NAMESPACE parz::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
 configure_package_config_file(cmake/parzsweepConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfig.cmake

@@ -1,6 +1,7 @@
-# parz::analysis — metrics, reports and simulation built from run traces. Depends on
-# parz::scheduling (and on parz::sweep only for image error).
+# parz::analysis — metrics, cost profiles and model, the simulator, emulation, reports and
+# trace export, all built from run traces through the TileRenderer interface. Depends on
+# parz::scheduling only (and nlohmann_json), so any tile renderer gets the whole module.
 parz_add_module(analysis
-  SOURCES src/metrics.cpp src/report.cpp
+  SOURCES src/metrics.cpp src/report.cpp src/cost_model.cpp src/profile.cpp
   PUBLIC parz::scheduling nlohmann_json::nlohmann_json
-  EXPORT ${PARZ_EXPORT_SWEEP})
+  EXPORT ${PARZ_EXPORT_ANALYSIS})

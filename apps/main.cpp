@@ -13,6 +13,7 @@
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/generators.hpp"
 #include "parz/sweep/volume_io.hpp"
+#include "commands.hpp"
 #include "render_job.hpp"
 
 namespace {
@@ -173,11 +174,26 @@ int main(int argc, char** argv) {
   demo->add_option("--out", demo_dir, "directory for the images (created if missing)");
   demo->add_option("--set", demo_sets, "override a key of the built-in scene (e.g. image.width=128)");
 
+  app::ProfileArgs pa;
+  auto* prof = app.add_subcommand("profile", "Measure what any rect of a scene's frame costs on one thread; fit the cost model");
+  prof->add_option("SCENE", pa.scene, "scene file (JSON)")->required();
+  prof->add_option("--set", pa.sets, "override a scene key (value read as JSON)");
+  prof->add_option("--out", pa.out, "write PROFILE.json (measurements, model, fit error)");
+  prof->add_option("--sizes", pa.sizes, "calibration tile sides in pixels, increasing (default 8 24 56)")
+      ->check(CLI::Range(1, 65536));
+  prof->add_option("--repeat", pa.repeat, "passes over each calibration grid; each rect keeps its fastest (default 2)")
+      ->check(CLI::Range(1, 100));
+  prof->add_flag("--validate", pa.validate,
+                 "also time the tasks of 4x4..32x32 tiles, 64x64-px tiles and 1/4/16-row bands and compare");
+  prof->footer(kExitCodes);
+
+  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
-    if (cmd != "render" && cmd != "policies" && cmd != "info" && cmd != "demo") {
-      std::fprintf(stderr, "parzsweep: error: unknown command '%s' (valid: render, policies, info, demo; see --help)\n",
-                   cmd.c_str());
+    if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
+      std::string list;
+      for (const auto& c : commands) list += (list.empty() ? "" : ", ") + c;
+      std::fprintf(stderr, "parzsweep: error: unknown command '%s' (valid: %s; see --help)\n", cmd.c_str(), list.c_str());
       return kExitUsage;
     }
   }
@@ -216,7 +232,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*demo) return cmd_demo(demo_dir, demo_sets);
+    if (*prof) return app::cmd_profile(pa);
   } catch (const sweep::InputError& e) {
+    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::invalid_argument& e) {  // a malformed profile, or a bad value the libraries refused
     std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
     return kExitInput;
   } catch (const sweep::OutputError& e) {

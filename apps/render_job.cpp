@@ -47,6 +47,26 @@ const sweep::Image& RenderJob::serial() const {
   return *serial_;
 }
 
+analysis::Profile RenderJob::profile(analysis::ProfileOptions options, sweep::Image* image) const {
+  sweep::Image local(scene_.width, scene_.height);
+  sweep::Image& img = image ? *image : local;
+  img = sweep::Image(scene_.width, scene_.height);
+  sweep::Frame frame(*cls_, *camera_, scene_.render);
+  adapter::KernelTileRenderer renderer(frame, img);
+  options.block = sweep::Frame::kBlockPixels;
+  analysis::Profile p = analysis::measure_profile(renderer, scene_.width, scene_.height, options);
+  p.source = scene_.source;
+  p.task_overhead_s = analysis::measure_task_overhead();
+  return p;
+}
+
+std::vector<analysis::ValidationResult> RenderJob::validate(const analysis::Profile& profile, int repeat) const {
+  sweep::Image img(scene_.width, scene_.height);
+  sweep::Frame frame(*cls_, *camera_, scene_.render);
+  adapter::KernelTileRenderer renderer(frame, img);
+  return analysis::validate_profile(profile, renderer, analysis::validation_cases(scene_.width, scene_.height), repeat);
+}
+
 RenderResult RenderJob::run(const RenderOptions& o) const {
   const auto& reg = policies::builtin_registry();
   auto policy = reg.create(o.policy.empty() ? reg.default_policy : o.policy);

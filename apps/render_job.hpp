@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "parz/analysis/profile.hpp"
 #include "parz/scheduling/rect.hpp"
 #include "parz/sweep/image.hpp"
 #include "parz/sweep/kernel.hpp"
@@ -36,6 +37,11 @@ class RenderJob {
   const sweep::Scene& scene() const { return scene_; }
   /// The single-tile serial render (computed once, on first use).
   const sweep::Image& serial() const;
+  /// The frame's cost profile, measured on the calling thread (analysis::measure_profile with
+  /// the kernel's block size); `image`, when given, receives the rendered frame.
+  analysis::Profile profile(analysis::ProfileOptions options, sweep::Image* image = nullptr) const;
+  /// The profile's predictions against single-thread task times of the validation tilings.
+  std::vector<analysis::ValidationResult> validate(const analysis::Profile& profile, int repeat = 2) const;
 
  private:
   sweep::Scene scene_;

@@ -76,7 +76,7 @@ namespace {
 
 constexpr std::int64_t kBrick = Classification::kBrick;
 constexpr int kBin = 32;             // screen bin side in pixels
-constexpr int kBlock = 64;           // render() sweeps larger rects in blocks of this side
+constexpr int kBlock = Frame::kBlockPixels;
 constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
 constexpr int kCoordBits = 20;       // per axis in a packed vertex key

@@ -91,6 +91,8 @@ class Frame {
   /// A rect wider or taller than 64 pixels is swept in blocks of at most 64x64, so that its
   /// working set stays in the cache; the bits are those of any tiling.
   SweepCounters render(const PixelRect& rect, Image& image, std::vector<double>* exact = nullptr) const;
+  /// The block side render() sweeps large rects in (cost models split rects the same way).
+  static constexpr int kBlockPixels = 64;
   /// Independent 3D-DDA ray caster sharing the crossing and integration functions: must give
   /// the same bits as render().
   SweepCounters render_oracle(const PixelRect& rect, Image& image) const;

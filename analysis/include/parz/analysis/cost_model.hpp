@@ -1,0 +1,107 @@
+// A frame's cost profile and the cost model fitted on it (design §5): what any rect of that
+// frame costs on one thread, so that any tiling and any row split can be priced without
+// rendering again. Renderer-independent: a profile is measured through the TileRenderer
+// interface (profile.hpp) and read back from JSON. Immutable once built: thread-safe reads.
+//
+// The model (docs/simulator.md): a renderer sweeps a rect in blocks of at most `block`
+// pixels a side (0: in one piece). A block whose shaft holds no point costs
+// empty_call + empty_pixel * pixels (it still clears its pixels). Any other block b costs
+//   per_call + per_point * points(b) + per_fragment * fragments(b) + per_segment * segments(b)
+//            + per_pixel * pixels(b)
+// with coefficients that depend on the block's size (its working set: pixel state and
+// fragments stay in L1 for small blocks and not for large ones). They are fitted by least
+// squares (non-negative) on calibration grids of a few tile sizes measured with their
+// counters, and interpolated in log2 of the block side between them. points(b), the
+// vertices its shaft sweeps, grows with the block's perimeter (points shared by neighbouring
+// blocks are paid twice: the redundant work of splitting); it comes from the renderer's point
+// density (its estimate_costs on single pixels) summed over b grown by `margin` pixels on
+// each side (a vertex's footprint). fragments(b) and segments(b) are additive over pixels
+// and come from the finest calibration grid, area-weighted.
+#pragma once
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "parz/scheduling/rect.hpp"
+#include "parz/scheduling/renderer.hpp"
+
+namespace parz::analysis {
+
+/// How well the model reproduces what it was fitted on (relative error |pred - t| / t).
+struct FitError {
+  double median_rel = 0, p90_rel = 0, max_rel = 0;
+  double r2 = 0;  ///< coefficient of determination
+  std::size_t samples = 0;
+};
+
+/// A linear model for blocks of one size (coefficients in seconds per unit).
+struct SizeModel {
+  int size = 0;  ///< calibration tile side in pixels
+  double per_call = 0, per_point = 0, per_fragment = 0, per_segment = 0, per_pixel = 0;
+  double empty_call = 0, empty_pixel = 0;  ///< blocks with no point
+  FitError fit;  ///< on that grid's rects with points
+};
+
+/// One calibration grid: the frame cut into size x size tiles (ragged at the edges, row-major,
+/// as make_tiles by pixel size), each rendered alone, timed (best of the passes), with counters.
+struct Calibration {
+  int size = 0;
+  std::vector<double> time_s;
+  std::vector<sched::Counters> counters;
+};
+
+/// The q-quantile (0..1, nearest rank) of `v`; 0 when empty.
+double quantile(std::vector<double> v, double q);
+
+class Profile {
+ public:
+  // --- what was measured (filled by measure_profile or from_json) ---
+  std::string source;  ///< scene or renderer it was measured on
+  int width = 0, height = 0;
+  int block = 0;  ///< the renderer sweeps rects in blocks of at most this side (0: whole)
+  /// Calibration grids, finest first; the finest also gives the per-pixel counters.
+  std::vector<Calibration> calibration;
+  std::vector<double> density;  ///< points per pixel (width*height), or empty
+  double task_overhead_s = 0;   ///< framework time per task outside the renderer (executor, policy)
+  double measure_s = 0;         ///< wall time the measurement took
+
+  // --- fitted by fit_model() ---
+  double margin = 0;   ///< pixels a block grows by when counting points
+  std::vector<SizeModel> models;  ///< one per calibration grid
+  FitError fit;                   ///< the whole model on every calibration rect
+
+  /// The rects of a calibration grid of side `size`.
+  std::vector<sched::Rect> grid(int size) const;
+  /// Fit margin and models. Call after filling the measured fields; throws
+  /// std::invalid_argument when they are inconsistent.
+  void fit_model();
+
+  /// Predicted single-thread seconds to render `rect` as one task (blocks, points, pixels).
+  double predict_s(const sched::Rect& rect) const;
+  /// Predicted counters of `rect` (points per block, as the renderer counts them).
+  sched::Counters predict_counters(const sched::Rect& rect) const;
+  /// Points that project into each rect (what the renderer's estimate_costs would say).
+  std::vector<double> estimate_points(std::span<const sched::Rect> rects) const;
+  /// The blocks the renderer sweeps `rect` in.
+  std::vector<sched::Rect> blocks(const sched::Rect& rect) const;
+
+  nlohmann::json to_json() const;
+  /// Throws std::invalid_argument naming the key for a malformed profile.
+  static Profile from_json(const nlohmann::json& j);
+
+ private:
+  // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells
+  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_;
+  int cell_ = 1, cols_ = 0, rows_ = 0;
+  double faces_per_point_ = 0;
+  double sum_density(double x0, double y0, double x1, double y1) const;
+  double sum_cells(const std::vector<double>& sat, const sched::Rect& r) const;
+  double points_of_block(const sched::Rect& b) const;
+  double block_s(const sched::Rect& b) const;
+  void build_tables();
+};
+
+}  // namespace parz::analysis

@@ -1,0 +1,57 @@
+// Measuring a cost profile through the TileRenderer interface, and checking its model on
+// tilings it was not fitted on. Works for any renderer; the kernel adds its point density
+// through estimate_costs. Runs on the calling thread only (single-thread costs).
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "parz/analysis/cost_model.hpp"
+#include "parz/scheduling/renderer.hpp"
+
+namespace parz::analysis {
+
+struct ProfileOptions {
+  /// Calibration tile sides in pixels, increasing; the first is the fine cell. The defaults
+  /// stay off the validation tilings' sizes on a 512 image (16, 32, 64, 128 px).
+  std::vector<int> sizes = {8, 24, 56};
+  int block = 0;   ///< the renderer's own block size (rects larger are swept in blocks), 0: none
+  int repeat = 2;  ///< render each grid this many times, keep each rect's fastest
+  /// Called after each grid pass (done, total): for a progress line.
+  std::function<void(int, int)> progress;
+};
+
+/// Render every rect of each calibration grid of a width x height frame, timed, with its
+/// counters; ask the renderer for a point density (estimate_costs on single pixels); fit.
+Profile measure_profile(sched::TileRenderer& renderer, int width, int height, const ProfileOptions& options);
+
+/// Seconds the framework spends per task outside the renderer (run_task's bookkeeping and a
+/// policy's hand-out), measured with a renderer that does nothing, on one thread.
+double measure_task_overhead(int tasks = 20000);
+
+/// One tiling of the validation: its rects rendered one at a time, predicted against measured.
+struct ValidationCase {
+  std::string name;  ///< "8x8", "64x64px", "8x8 bands of 4 rows"
+  std::vector<sched::Rect> rects;
+};
+struct ValidationResult {
+  std::string name;
+  std::size_t tasks = 0;
+  double median_rel = 0, p90_rel = 0, max_rel = 0;  ///< over tasks
+  /// Over the work: the error of the task that holds the median (90th percentile) second of
+  /// measured time, so that the many near-empty tasks of a sparse scene do not hide the rest.
+  double work_median_rel = 0, work_p90_rel = 0;
+  double measured_total_s = 0, predicted_total_s = 0;
+  std::vector<sched::Rect> rects;
+  std::vector<double> measured_s, predicted_s;
+};
+
+/// The validation tilings of docs/simulator.md for a width x height image: 4x4, 8x8, 16x16,
+/// 32x32 tiles, 64x64-pixel tiles, and 8x8 tiles cut into bands of 1, 4 and 16 rows.
+std::vector<ValidationCase> validation_cases(int width, int height);
+
+/// Render each case's rects (best of `repeat`) and compare with the profile's predictions.
+std::vector<ValidationResult> validate_profile(const Profile& profile, sched::TileRenderer& renderer,
+                                               const std::vector<ValidationCase>& cases, int repeat = 2);
+
+}  // namespace parz::analysis

@@ -1,0 +1,310 @@
+// The cost model: look-up tables over a profile's measurements, the fit, and predictions.
+#include "parz/analysis/cost_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace parz::analysis {
+namespace {
+
+using sched::Rect;
+
+/// Summed-area table of a row-major w x h grid: (w+1) x (h+1), zero first row and column.
+std::vector<double> make_sat(const std::vector<double>& v, int w, int h) {
+  std::vector<double> s(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
+  for (int y = 0; y < h; ++y) {
+    double row = 0;
+    for (int x = 0; x < w; ++x) {
+      row += v[static_cast<std::size_t>(y) * w + x];
+      s[static_cast<std::size_t>(y + 1) * (w + 1) + x + 1] = s[static_cast<std::size_t>(y) * (w + 1) + x + 1] + row;
+    }
+  }
+  return s;
+}
+
+/// Integral over [x0, x1) x [y0, y1) in grid units of the piecewise-constant grid behind `s`
+/// (fractional bounds: the table interpolated bilinearly, exact for constant cells).
+double sat_integral(const std::vector<double>& s, int w, int h, double x0, double y0, double x1, double y1) {
+  x0 = std::clamp(x0, 0.0, double(w)); x1 = std::clamp(x1, 0.0, double(w));
+  y0 = std::clamp(y0, 0.0, double(h)); y1 = std::clamp(y1, 0.0, double(h));
+  if (x1 <= x0 || y1 <= y0) return 0;
+  auto at = [&](double x, double y) {
+    const int ix = std::min(static_cast<int>(x), w - 1), iy = std::min(static_cast<int>(y), h - 1);
+    const double fx = x - ix, fy = y - iy;
+    auto S = [&](int a, int b) { return s[static_cast<std::size_t>(b) * (w + 1) + a]; };
+    return (1 - fx) * (1 - fy) * S(ix, iy) + fx * (1 - fy) * S(ix + 1, iy) + (1 - fx) * fy * S(ix, iy + 1) +
+           fx * fy * S(ix + 1, iy + 1);
+  };
+  return at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
+}
+
+/// Least squares with non-negative coefficients (active set: drop the most negative, refit).
+std::vector<double> nnls(const std::vector<std::vector<double>>& X, const std::vector<double>& y) {
+  const std::size_t k = X.empty() ? 0 : X[0].size();
+  std::vector<bool> on(k, true);
+  for (std::size_t j = 0; j < k; ++j) {
+    bool any = false;
+    for (const auto& row : X) any = any || row[j] != 0;
+    on[j] = any;
+  }
+  std::vector<double> beta(k, 0.0);
+  for (std::size_t iter = 0; iter <= k; ++iter) {
+    std::vector<std::size_t> idx;
+    for (std::size_t j = 0; j < k; ++j)
+      if (on[j]) idx.push_back(j);
+    const std::size_t m = idx.size();
+    std::fill(beta.begin(), beta.end(), 0.0);
+    if (m == 0) return beta;
+    // normal equations, columns scaled to unit norm for conditioning
+    std::vector<double> scale(m, 0.0);
+    for (std::size_t a = 0; a < m; ++a) {
+      for (const auto& row : X) scale[a] += row[idx[a]] * row[idx[a]];
+      scale[a] = scale[a] > 0 ? 1.0 / std::sqrt(scale[a]) : 1.0;
+    }
+    std::vector<std::vector<double>> A(m, std::vector<double>(m + 1, 0.0));
+    for (std::size_t r = 0; r < X.size(); ++r)
+      for (std::size_t a = 0; a < m; ++a) {
+        const double xa = X[r][idx[a]] * scale[a];
+        for (std::size_t b = 0; b < m; ++b) A[a][b] += xa * X[r][idx[b]] * scale[b];
+        A[a][m] += xa * y[r];
+      }
+    for (std::size_t a = 0; a < m; ++a) A[a][a] += 1e-12;  // ridge against exact collinearity
+    for (std::size_t c = 0; c < m; ++c) {  // Gaussian elimination, partial pivoting
+      std::size_t piv = c;
+      for (std::size_t r = c + 1; r < m; ++r)
+        if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
+      std::swap(A[c], A[piv]);
+      if (std::abs(A[c][c]) < 1e-300) continue;
+      for (std::size_t r = 0; r < m; ++r) {
+        if (r == c) continue;
+        const double f = A[r][c] / A[c][c];
+        for (std::size_t q = c; q <= m; ++q) A[r][q] -= f * A[c][q];
+      }
+    }
+    std::size_t worst = m;
+    double worst_v = 0;
+    for (std::size_t a = 0; a < m; ++a) {
+      const double v = std::abs(A[a][a]) < 1e-300 ? 0.0 : A[a][m] / A[a][a] * scale[a];
+      beta[idx[a]] = v;
+      if (v < worst_v) worst_v = v, worst = a;
+    }
+    if (worst == m) return beta;
+    on[idx[worst]] = false;
+  }
+  return beta;
+}
+
+}  // namespace
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
+}
+
+static FitError fit_error(const std::vector<double>& y, const std::vector<double>& pred) {
+  FitError f;
+  std::vector<double> rel;
+  double mean = 0, ss_tot = 0, ss_res = 0;
+  for (double v : y) mean += v / double(y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    ss_res += (y[i] - pred[i]) * (y[i] - pred[i]);
+    ss_tot += (y[i] - mean) * (y[i] - mean);
+    if (y[i] > 0) rel.push_back(std::abs(pred[i] - y[i]) / y[i]);
+  }
+  f.samples = y.size();
+  f.median_rel = quantile(rel, 0.5);
+  f.p90_rel = quantile(rel, 0.9);
+  f.max_rel = rel.empty() ? 0 : *std::max_element(rel.begin(), rel.end());
+  f.r2 = ss_tot > 0 ? 1 - ss_res / ss_tot : 1;
+  return f;
+}
+
+std::vector<Rect> Profile::grid(int size) const { return sched::make_tiles(width, height, sched::TileSpec::by_size(size, size)); }
+
+std::vector<Rect> Profile::blocks(const Rect& r) const {
+  if (r.empty()) return {};
+  if (block <= 0) return {r};
+  const int nx = (r.width() + block - 1) / block, ny = (r.height() + block - 1) / block;
+  std::vector<Rect> out;
+  out.reserve(static_cast<std::size_t>(nx) * ny);
+  for (int by = 0; by < ny; ++by)
+    for (int bx = 0; bx < nx; ++bx)
+      out.push_back({r.x0 + static_cast<int>(std::int64_t{r.width()} * bx / nx),
+                     r.y0 + static_cast<int>(std::int64_t{r.height()} * by / ny),
+                     r.x0 + static_cast<int>(std::int64_t{r.width()} * (bx + 1) / nx),
+                     r.y0 + static_cast<int>(std::int64_t{r.height()} * (by + 1) / ny)});
+  return out;
+}
+
+double Profile::sum_density(double x0, double y0, double x1, double y1) const {
+  if (sat_density_.empty()) return 0;
+  return sat_integral(sat_density_, width, height, x0, y0, x1, y1);
+}
+
+double Profile::sum_cells(const std::vector<double>& sat, const Rect& r) const {
+  // pixel -> fractional cell coordinate (the last cell may be narrower)
+  auto to_cell = [&](int x, int n, int extent) {
+    const int c = std::min(x / cell_, n - 1);
+    const int w = std::min(cell_, extent - c * cell_);
+    return c + double(x - c * cell_) / w;
+  };
+  return sat_integral(sat, cols_, rows_, to_cell(r.x0, cols_, width), to_cell(r.y0, rows_, height),
+                      to_cell(r.x1, cols_, width), to_cell(r.y1, rows_, height));
+}
+
+double Profile::points_of_block(const Rect& b) const {
+  return sum_density(b.x0 - margin, b.y0 - margin, b.x1 + margin, b.y1 + margin);
+}
+
+double Profile::block_s(const Rect& b) const {
+  const double pts = points_of_block(b);
+  if (models.empty()) return 0;
+  // coefficients interpolated in log2 of the block's side (geometric mean of its sides)
+  const double side = std::log2(std::sqrt(double(b.area())));
+  std::size_t hi = 0;
+  while (hi < models.size() && std::log2(double(models[hi].size)) < side) ++hi;
+  const SizeModel* a = &models[hi == 0 ? 0 : hi - 1];
+  const SizeModel* c = &models[std::min(hi, models.size() - 1)];
+  double f = 0;
+  if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
+  auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
+  if (pts < 0.5) return mix(&SizeModel::empty_call) + mix(&SizeModel::empty_pixel) * double(b.area());
+  return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
+         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
+         mix(&SizeModel::per_pixel) * double(b.area());
+}
+
+void Profile::build_tables() {
+  const Calibration& fine = calibration.front();
+  cell_ = fine.size;
+  cols_ = (width + cell_ - 1) / cell_;
+  rows_ = (height + cell_ - 1) / cell_;
+  std::vector<double> frag(fine.counters.size()), seg(frag.size()), et(frag.size());
+  double sum_faces = 0, sum_points = 0;
+  for (std::size_t i = 0; i < fine.counters.size(); ++i) {
+    frag[i] = double(fine.counters[i].fragments);
+    seg[i] = double(fine.counters[i].segments);
+    et[i] = double(fine.counters[i].early_terminated);
+    sum_faces += double(fine.counters[i].faces);
+    sum_points += double(fine.counters[i].points);
+  }
+  faces_per_point_ = sum_points > 0 ? sum_faces / sum_points : 0;
+  sat_frag_ = make_sat(frag, cols_, rows_);
+  sat_seg_ = make_sat(seg, cols_, rows_);
+  sat_et_ = make_sat(et, cols_, rows_);
+  sat_density_ = density.empty() ? std::vector<double>{} : make_sat(density, width, height);
+}
+
+void Profile::fit_model() {
+  if (width < 1 || height < 1) throw std::invalid_argument("profile: empty image");
+  if (calibration.empty()) throw std::invalid_argument("profile: no calibration grid");
+  for (std::size_t g = 0; g < calibration.size(); ++g) {
+    const auto& cal = calibration[g];
+    if (cal.size < 1 || (g > 0 && cal.size <= calibration[g - 1].size))
+      throw std::invalid_argument("profile: calibration sizes must be >= 1 and increasing");
+    const std::size_t n = grid(cal.size).size();
+    if (cal.time_s.size() != n || cal.counters.size() != n)
+      throw std::invalid_argument("profile: calibration grid " + std::to_string(cal.size) + " must hold " +
+                                  std::to_string(n) + " rects, has " + std::to_string(cal.time_s.size()));
+  }
+  if (!density.empty() && density.size() != static_cast<std::size_t>(width) * height)
+    throw std::invalid_argument("profile: density must hold width*height values");
+  build_tables();
+  // margin: the growth that best predicts every calibration rect's measured points
+  if (!density.empty()) {
+    double best = 0, best_err = -1;
+    for (double m = 0; m <= 8.0; m += 0.05) {
+      margin = m;
+      double e = 0;
+      for (const auto& cal : calibration) {
+        const auto rects = grid(cal.size);
+        for (std::size_t i = 0; i < rects.size(); ++i) {
+          double pts = 0;
+          for (const auto& b : blocks(rects[i])) pts += points_of_block(b);
+          const double d = pts - double(cal.counters[i].points);
+          e += d * d;
+        }
+      }
+      if (best_err < 0 || e < best_err) best_err = e, best = m;
+    }
+    margin = best;
+  }
+  // one linear model per grid, on its rects with points (counters as measured)
+  models.clear();
+  for (const auto& cal : calibration) {
+    const auto rects = grid(cal.size);
+    std::vector<std::vector<double>> X;
+    std::vector<double> y;
+    for (std::size_t i = 0; i < rects.size(); ++i) {
+      const auto& k = cal.counters[i];
+      if (k.points == 0) continue;
+      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments), double(rects[i].area())});
+      y.push_back(cal.time_s[i]);
+    }
+    SizeModel m;
+    m.size = cal.size;
+    if (!y.empty()) {
+      const auto beta = nnls(X, y);
+      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3],
+      m.per_pixel = beta[4];
+      std::vector<double> pred;
+      for (const auto& row : X) {
+        double p = 0;
+        for (std::size_t j = 0; j < beta.size(); ++j) p += beta[j] * row[j];
+        pred.push_back(p);
+      }
+      m.fit = fit_error(y, pred);
+    }
+    // empty blocks: fixed plus per-pixel cost, on the grid's rects that swept no point
+    X.clear();
+    y.clear();
+    for (std::size_t i = 0; i < rects.size(); ++i)
+      if (cal.counters[i].points == 0) {
+        X.push_back({1.0, double(rects[i].area())});
+        y.push_back(cal.time_s[i]);
+      }
+    const auto e = nnls(X, y);
+    if (!e.empty()) m.empty_call = e[0], m.empty_pixel = e[1];
+    models.push_back(m);
+  }
+  // the whole model (predicted counters, interpolation, empty blocks) on every calibration rect
+  std::vector<double> y, pred;
+  for (const auto& cal : calibration) {
+    const auto rects = grid(cal.size);
+    for (std::size_t i = 0; i < rects.size(); ++i) {
+      y.push_back(cal.time_s[i]);
+      pred.push_back(predict_s(rects[i]));
+    }
+  }
+  fit = fit_error(y, pred);
+}
+
+sched::Counters Profile::predict_counters(const Rect& rect) const {
+  sched::Counters k;
+  if (rect.empty()) return k;
+  double pts = 0;
+  for (const auto& b : blocks(rect)) pts += points_of_block(b);
+  k.points = static_cast<std::uint64_t>(std::llround(pts));
+  k.faces = static_cast<std::uint64_t>(std::llround(pts * faces_per_point_));
+  k.fragments = static_cast<std::uint64_t>(std::llround(sum_cells(sat_frag_, rect)));
+  k.segments = static_cast<std::uint64_t>(std::llround(sum_cells(sat_seg_, rect)));
+  k.early_terminated = static_cast<std::uint64_t>(std::llround(sum_cells(sat_et_, rect)));
+  return k;
+}
+
+double Profile::predict_s(const Rect& rect) const {
+  double t = 0;
+  for (const auto& b : blocks(rect)) t += block_s(b);
+  return t;
+}
+
+std::vector<double> Profile::estimate_points(std::span<const Rect> rects) const {
+  std::vector<double> out;
+  out.reserve(rects.size());
+  for (const auto& r : rects) out.push_back(r.empty() ? 0.0 : sum_density(r.x0, r.y0, r.x1, r.y1));
+  return out;
+}
+
+}  // namespace parz::analysis

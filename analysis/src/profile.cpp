@@ -1,0 +1,285 @@
+// Measuring profiles, validating them, and their JSON form.
+#include "parz/analysis/profile.hpp"
+
+#include "parz/scheduling/executor.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+
+namespace parz::analysis {
+namespace {
+
+using sched::Rect;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double time_render(sched::TileRenderer& r, const Rect& rect, sched::Counters* counters) {
+  const auto t0 = Clock::now();
+  const sched::Counters c = r.render(rect);
+  const double s = seconds_since(t0);
+  if (counters) *counters = c;
+  return s;
+}
+
+
+class NullRenderer final : public sched::TileRenderer {
+ public:
+  sched::Counters render(const Rect&) override { return {}; }
+};
+
+/// Runs the tiles in order on every worker's turn, through run_task (what every policy pays).
+class InOrder final : public sched::Policy {
+ public:
+  std::string name() const override { return "in-order"; }
+  void run(sched::FrameContext& ctx) override {
+    ctx.run_workers([&](int w) {
+      for (const auto& t : ctx.tiles()) ctx.run_task(w, t);
+    });
+  }
+};
+
+}  // namespace
+
+double measure_task_overhead(int tasks) {
+  std::vector<Rect> tiles(static_cast<std::size_t>(std::max(tasks, 1)), Rect{0, 0, 1, 1});
+  sched::Executor ex(1);
+  NullRenderer r;
+  InOrder policy;
+  double best = -1;
+  for (int pass = 0; pass < 3; ++pass) {
+    const auto trace = ex.run(policy, r, tiles);
+    const double per = (trace.work_end_s - trace.work_begin_s) / double(tiles.size());
+    if (best < 0 || per < best) best = per;
+  }
+  return best;
+}
+
+Profile measure_profile(sched::TileRenderer& renderer, int width, int height, const ProfileOptions& o) {
+  if (width < 1 || height < 1) throw std::invalid_argument("profile: the image is empty");
+  if (o.sizes.empty() || o.repeat < 1) throw std::invalid_argument("profile: give at least one cell size and repeat >= 1");
+  const auto t0 = Clock::now();
+  Profile p;
+  p.width = width;
+  p.height = height;
+  p.block = o.block;
+  const int total = static_cast<int>(o.sizes.size()) * o.repeat;
+  int done = 0;
+  for (int size : o.sizes) {
+    Calibration cal;
+    cal.size = size;
+    const auto rects = p.grid(size);
+    cal.time_s.assign(rects.size(), 0.0);
+    cal.counters.resize(rects.size());
+    for (int pass = 0; pass < o.repeat; ++pass) {
+      for (std::size_t i = 0; i < rects.size(); ++i) {
+        sched::Counters k;
+        const double s = time_render(renderer, rects[i], &k);
+        if (pass == 0 || s < cal.time_s[i]) cal.time_s[i] = s;
+        cal.counters[i] = k;
+      }
+      if (o.progress) o.progress(++done, total);
+    }
+    p.calibration.push_back(std::move(cal));
+  }
+  // the renderer's point density: its estimate for every single pixel
+  std::vector<Rect> pixels;
+  pixels.reserve(static_cast<std::size_t>(width) * height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) pixels.push_back({x, y, x + 1, y + 1});
+  p.density = renderer.estimate_costs(pixels);
+  if (!p.density.empty() && p.density.size() != pixels.size())
+    throw std::logic_error("TileRenderer::estimate_costs returned the wrong number of estimates");
+  bool any = false;
+  for (double d : p.density) any = any || d != 0;
+  if (!any) p.density.clear();
+  p.fit_model();
+  p.measure_s = seconds_since(t0);
+  return p;
+}
+
+std::vector<ValidationCase> validation_cases(int width, int height) {
+  using sched::TileSpec;
+  std::vector<ValidationCase> out;
+  for (int n : {4, 8, 16, 32})
+    out.push_back({std::to_string(n) + "x" + std::to_string(n), sched::make_tiles(width, height, TileSpec::by_count(n, n))});
+  out.push_back({"64x64px", sched::make_tiles(width, height, TileSpec::by_size(64, 64))});
+  const auto tiles = sched::make_tiles(width, height, TileSpec::by_count(8, 8));
+  for (int rows : {1, 4, 16}) {
+    ValidationCase vc{"8x8 bands of " + std::to_string(rows) + " rows", {}};
+    for (const auto& t : tiles)
+      for (int y = t.y0; y < t.y1; y += rows) vc.rects.push_back(t.rows(y, std::min(y + rows, t.y1)));
+    out.push_back(std::move(vc));
+  }
+  return out;
+}
+
+std::vector<ValidationResult> validate_profile(const Profile& profile, sched::TileRenderer& renderer,
+                                               const std::vector<ValidationCase>& cases, int repeat) {
+  std::vector<ValidationResult> out;
+  for (const auto& vc : cases) {
+    ValidationResult res;
+    res.name = vc.name;
+    res.tasks = vc.rects.size();
+    res.rects = vc.rects;
+    res.measured_s.assign(vc.rects.size(), 0.0);
+    for (int pass = 0; pass < std::max(repeat, 1); ++pass)
+      for (std::size_t i = 0; i < vc.rects.size(); ++i) {
+        const double s = time_render(renderer, vc.rects[i], nullptr);
+        if (pass == 0 || s < res.measured_s[i]) res.measured_s[i] = s;
+      }
+    std::vector<double> rel;
+    for (std::size_t i = 0; i < vc.rects.size(); ++i) {
+      const double pred = profile.predict_s(vc.rects[i]);
+      res.predicted_s.push_back(pred);
+      res.measured_total_s += res.measured_s[i];
+      res.predicted_total_s += pred;
+      if (res.measured_s[i] > 0) rel.push_back(std::abs(pred - res.measured_s[i]) / res.measured_s[i]);
+    }
+    {
+      std::vector<std::pair<double, double>> by_err;  // (relative error, measured seconds)
+      for (std::size_t i = 0; i < vc.rects.size(); ++i)
+        if (res.measured_s[i] > 0)
+          by_err.push_back({std::abs(res.predicted_s[i] - res.measured_s[i]) / res.measured_s[i], res.measured_s[i]});
+      std::sort(by_err.begin(), by_err.end());
+      double acc = 0;
+      for (const auto& [e, t] : by_err) {
+        acc += t;
+        if (acc <= 0.5 * res.measured_total_s) res.work_median_rel = e;
+        if (acc <= 0.9 * res.measured_total_s) res.work_p90_rel = e;
+      }
+    }
+    res.median_rel = quantile(rel, 0.5);
+    res.p90_rel = quantile(rel, 0.9);
+    res.max_rel = rel.empty() ? 0 : *std::max_element(rel.begin(), rel.end());
+    out.push_back(std::move(res));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- JSON
+
+namespace {
+nlohmann::json fit_json(const FitError& f) {
+  return {{"samples", f.samples}, {"median_rel_err", f.median_rel}, {"p90_rel_err", f.p90_rel},
+          {"max_rel_err", f.max_rel}, {"r2", f.r2}};
+}
+}  // namespace
+
+nlohmann::json Profile::to_json() const {
+  using nlohmann::json;
+  json j;
+  j["format"] = "parzsweep-profile";
+  j["version"] = 1;
+  j["source"] = source;
+  j["image"] = {{"width", width}, {"height", height}};
+  j["block"] = block;
+  j["task_overhead_s"] = task_overhead_s;
+  j["measure_s"] = measure_s;
+  json fitted = {{"margin_px", margin}, {"fit", fit_json(fit)}, {"sizes", json::array()}};
+  for (const auto& m : models)
+    fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
+                               {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment},
+                               {"per_pixel_s", m.per_pixel}, {"empty_call_s", m.empty_call},
+                               {"empty_pixel_s", m.empty_pixel}, {"fit", fit_json(m.fit)}});
+  j["model"] = std::move(fitted);
+  json grids = json::array();
+  for (const auto& cal : calibration) {
+    json g = {{"size", cal.size}, {"time_s", cal.time_s}};
+    for (const char* k : {"points", "faces", "fragments", "segments", "early_terminated"}) g[k] = json::array();
+    for (const auto& c : cal.counters) {
+      g["points"].push_back(c.points);
+      g["faces"].push_back(c.faces);
+      g["fragments"].push_back(c.fragments);
+      g["segments"].push_back(c.segments);
+      g["early_terminated"].push_back(c.early_terminated);
+    }
+    grids.push_back(std::move(g));
+  }
+  j["calibration"] = std::move(grids);
+  json d = json::array();
+  for (double v : density) {
+    if (v == std::floor(v) && std::abs(v) < 9e15) d.push_back(static_cast<std::int64_t>(v));
+    else d.push_back(v);
+  }
+  j["density"] = std::move(d);
+  return j;
+}
+
+namespace {
+const nlohmann::json& need(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) throw std::invalid_argument("profile: missing key '" + where + key + "'");
+  return j.at(key);
+}
+double num(const nlohmann::json& j, const char* key, const std::string& where) {
+  const auto& v = need(j, key, where);
+  if (!v.is_number()) throw std::invalid_argument("profile: '" + where + key + "' must be a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw std::invalid_argument("profile: '" + where + key + "' must be finite");
+  return d;
+}
+int integer(const nlohmann::json& j, const char* key, const std::string& where, int lo, int hi) {
+  const double d = num(j, key, where);
+  if (d != std::floor(d) || d < lo || d > hi)
+    throw std::invalid_argument("profile: '" + where + key + "' must be an integer in " + std::to_string(lo) + ".." +
+                                std::to_string(hi));
+  return static_cast<int>(d);
+}
+std::vector<double> numbers(const nlohmann::json& j, const char* key, const std::string& where, std::size_t n) {
+  const auto& v = need(j, key, where);
+  if (!v.is_array() || v.size() != n)
+    throw std::invalid_argument("profile: '" + where + key + "' must be an array of " + std::to_string(n) + " numbers");
+  std::vector<double> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0)
+      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number >= 0");
+    out.push_back(v[i].get<double>());
+  }
+  return out;
+}
+}  // namespace
+
+Profile Profile::from_json(const nlohmann::json& j) {
+  if (!j.is_object() || j.value("format", "") != "parzsweep-profile")
+    throw std::invalid_argument("profile: not a parzsweep profile (key 'format' must be \"parzsweep-profile\")");
+  if (integer(j, "version", "", 1, 1000) != 1) throw std::invalid_argument("profile: unsupported version (this build reads 1)");
+  Profile p;
+  p.source = j.value("source", "");
+  const auto& img = need(j, "image", "");
+  constexpr int kMaxSide = 1 << 16;
+  p.width = integer(img, "width", "image.", 1, kMaxSide);
+  p.height = integer(img, "height", "image.", 1, kMaxSide);
+  p.block = integer(j, "block", "", 0, kMaxSide);
+  p.task_overhead_s = num(j, "task_overhead_s", "");
+  p.measure_s = j.value("measure_s", 0.0);
+  const auto& grids = need(j, "calibration", "");
+  if (!grids.is_array() || grids.empty()) throw std::invalid_argument("profile: 'calibration' must be a non-empty array");
+  for (std::size_t g = 0; g < grids.size(); ++g) {
+    const std::string where = "calibration[" + std::to_string(g) + "].";
+    Calibration cal;
+    cal.size = integer(grids[g], "size", where, 1, kMaxSide);
+    const std::size_t n = p.grid(cal.size).size();
+    cal.time_s = numbers(grids[g], "time_s", where, n);
+    const auto pts = numbers(grids[g], "points", where, n), faces = numbers(grids[g], "faces", where, n),
+               frag = numbers(grids[g], "fragments", where, n), seg = numbers(grids[g], "segments", where, n),
+               et = numbers(grids[g], "early_terminated", where, n);
+    cal.counters.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      cal.counters[i] = {static_cast<std::uint64_t>(pts[i]), static_cast<std::uint64_t>(faces[i]),
+                         static_cast<std::uint64_t>(frag[i]), static_cast<std::uint64_t>(seg[i]),
+                         static_cast<std::uint64_t>(et[i])};
+    p.calibration.push_back(std::move(cal));
+  }
+  const auto& d = need(j, "density", "");
+  if (!d.is_array() || (!d.empty() && d.size() != static_cast<std::size_t>(p.width) * p.height))
+    throw std::invalid_argument("profile: 'density' must be empty or hold width*height numbers");
+  if (!d.empty()) p.density = numbers(j, "density", "", d.size());
+  p.fit_model();  // the fit is a function of the measurements: recomputed, never trusted from the file
+  return p;
+}
+
+}  // namespace parz::analysis

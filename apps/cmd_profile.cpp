@@ -1,0 +1,62 @@
+// `parzsweep profile`: measure a scene's cost profile on one thread, fit the cost model,
+// optionally validate it on tilings it was not fitted on, and write PROFILE.json.
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "parz/sweep/scene.hpp"
+#include "render_job.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+
+int cmd_profile(const ProfileArgs& a) {
+  if (!a.out.empty()) check_output_path(a.out, {".json"});
+  nlohmann::json j = sweep::read_scene_json(a.scene);
+  for (const auto& s : a.sets) sweep::apply_override(j, s);
+  const RenderJob job(j, fs::absolute(a.scene).parent_path(), a.scene);
+  analysis::ProfileOptions o;
+  if (!a.sizes.empty()) o.sizes = a.sizes;
+  o.repeat = a.repeat;
+  o.progress = [](int done, int total) { std::fprintf(stderr, "profile: grid pass %d of %d done\n", done, total); };
+  const analysis::Profile p = job.profile(o);
+  std::printf("%s: %dx%d, calibrated on", a.scene.c_str(), p.width, p.height);
+  for (const auto& c : p.calibration) std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
+  std::printf(", in %.2f s on one thread\n", p.measure_s);
+  std::printf("%-8s %12s %12s %14s %13s %12s %10s %8s\n", "block", "per call us", "per point ns", "per fragment ns",
+              "per segment ns", "per pixel ns", "median err", "R^2");
+  for (const auto& m : p.models)
+    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.2f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
+                1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e9 * m.per_pixel,
+                100 * m.fit.median_rel, m.fit.r2);
+  std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
+              "median %.1f%%, p90 %.1f%%\n",
+              p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);
+  nlohmann::json out = p.to_json();
+  if (a.validate) {
+    std::printf("\nvalidation: predicted against measured single-thread task times (tilings not fitted on)\n");
+    std::printf("%-24s %6s %10s %10s %10s %12s %12s %12s %12s\n", "tiling", "tasks", "median", "p90", "max",
+                "work median", "work p90", "measured ms", "predicted ms");
+    nlohmann::json v = nlohmann::json::array();
+    for (const auto& r : job.validate(p)) {
+      std::printf("%-24s %6zu %9.1f%% %9.1f%% %9.1f%% %11.1f%% %11.1f%% %12.2f %12.2f\n", r.name.c_str(), r.tasks,
+                  100 * r.median_rel, 100 * r.p90_rel, 100 * r.max_rel, 100 * r.work_median_rel, 100 * r.work_p90_rel,
+                  1e3 * r.measured_total_s, 1e3 * r.predicted_total_s);
+      nlohmann::json per_task = nlohmann::json::array();
+      for (std::size_t i = 0; i < r.rects.size(); ++i)
+        per_task.push_back({r.rects[i].x0, r.rects[i].y0, r.rects[i].x1, r.rects[i].y1, r.measured_s[i], r.predicted_s[i]});
+      v.push_back({{"tiling", r.name}, {"tasks", r.tasks}, {"median_rel_err", r.median_rel}, {"p90_rel_err", r.p90_rel},
+                   {"max_rel_err", r.max_rel}, {"work_median_rel_err", r.work_median_rel},
+                   {"work_p90_rel_err", r.work_p90_rel}, {"measured_s", r.measured_total_s}, {"predicted_s", r.predicted_total_s},
+                   {"per_task", per_task}});
+    }
+    out["validation"] = v;
+  }
+  if (!a.out.empty()) {
+    write_json_file(out, a.out);
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace parz::app
