@@ -2,6 +2,7 @@
 // command line and calls them. Each returns the process exit code and throws the library's
 // exceptions, which main turns into one line and an exit code.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -17,5 +18,21 @@ struct ProfileArgs {
   bool validate = false;
 };
 int cmd_profile(const ProfileArgs& a);
+
+struct SimulateArgs {
+  std::string scene, profile, out, policies = "all", threads = "1,2,4,8,16,32,64,128,256,512,1024";
+  std::vector<std::string> sets;
+  sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);
+  bool emulate = false;
+  double scale = 20;
+  std::uint64_t seed = 1;
+};
+int cmd_simulate(const SimulateArgs& a);
+
+/// "all" or "a,b:k=v,k2=v,c": policy specs (a token with '=' and no ':' continues the
+/// previous spec's parameters). Throws sched::PolicyError for an unknown name or parameter.
+std::vector<std::string> parse_policy_list(const std::string& text);
+/// "1,2,4": thread counts in 1..1024. Throws std::invalid_argument naming the bad item.
+std::vector<int> parse_thread_list(const std::string& text);
 
 }  // namespace parz::app

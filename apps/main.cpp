@@ -187,7 +187,25 @@ int main(int argc, char** argv) {
                  "also time the tasks of 4x4..32x32 tiles, 64x64-px tiles and 1/4/16-row bands and compare");
   prof->footer(kExitCodes);
 
-  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile"};
+  app::SimulateArgs sa;
+  std::string sim_tiles, sim_tile_size;
+  auto* sim = app.add_subcommand("simulate",
+                                 "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
+  sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile");
+  sim->add_option("--profile", sa.profile, "a PROFILE.json from `parzsweep profile`");
+  sim->add_option("--set", sa.sets, "override a scene key (with SCENE)");
+  sim->add_option("--policies", sa.policies, "all, or NAME[:k=v,...],NAME,... (default all)");
+  sim->add_option("--threads", sa.threads, "worker counts, e.g. 1,2,4,...,1024 (default 1..1024 by doubling)");
+  auto* sim_tiles_opt = sim->add_option("--tiles", sim_tiles, "tile grid by count, CxR (default 8x8)");
+  sim->add_option("--tile-size", sim_tile_size, "tile grid by pixel size, WxH")->excludes(sim_tiles_opt);
+  sim->add_option("--out", sa.out, "directory for one run.json per case (created if missing)")->required();
+  sim->add_flag("--emulate", sa.emulate, "real executor and threads (P <= 256), a renderer sleeping for the modelled costs");
+  sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
+      ->check(CLI::Range(1.0, 1e6));
+  sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice (default 1)");
+  sim->footer(kExitCodes);
+
+  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile", "simulate"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
@@ -233,6 +251,19 @@ int main(int argc, char** argv) {
     }
     if (*demo) return cmd_demo(demo_dir, demo_sets);
     if (*prof) return app::cmd_profile(pa);
+    if (*sim) {
+      try {
+        if (sa.scene.empty() == sa.profile.empty())
+          throw std::invalid_argument("simulate: give either SCENE or --profile PROFILE.json");
+        sa.tiles = tile_spec(sim_tiles, sim_tile_size);
+        app::parse_policy_list(sa.policies);
+        app::parse_thread_list(sa.threads);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+        return kExitUsage;
+      }
+      return app::cmd_simulate(sa);
+    }
   } catch (const sweep::InputError& e) {
     std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
     return kExitInput;

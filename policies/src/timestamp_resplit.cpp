@@ -7,6 +7,8 @@
 // tile spreads over all idle workers in one step and nothing is cut while all are busy.
 // Idle workers wait while split-able work is still running, so requeued pieces find takers.
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <atomic>
 #include <deque>
 #include <mutex>
@@ -18,6 +20,16 @@ namespace {
 
 using sched::Rect;
 
+std::string compact(double v) {  // "2", "0.5": the shortest form that reads back the same
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
 class TimestampResplitPolicy final : public sched::Policy {
  public:
   TimestampResplitPolicy(double quantum_ms, int min_rows, int band_rows, int ways)
@@ -25,7 +37,7 @@ class TimestampResplitPolicy final : public sched::Policy {
   std::string name() const override { return "timestamp-resplit"; }
   std::string params() const override {
     return "band_rows=" + std::to_string(band_) + ",min_rows=" + std::to_string(min_rows_) +
-           ",quantum_ms=" + std::to_string(quantum_s_ * 1000.0) + ",ways=" + std::to_string(ways_);
+           ",quantum_ms=" + compact(quantum_s_ * 1000.0) + ",ways=" + std::to_string(ways_);
   }
 
   void run(sched::FrameContext& ctx) override {

@@ -1,0 +1,57 @@
+// The simulator (design §5): runs the registry's policy objects themselves in virtual time,
+// through a FrameContext whose clock is virtual and whose run_task charges a cost profile's
+// model instead of rendering. Nothing is rewritten for simulation: a new policy that keeps the
+// FrameContext contract (waits through wait(), hand-offs through spawn()) is simulated as is.
+//
+// How it runs: each virtual worker is an OS thread, but only one runs at a time: the one with
+// the earliest virtual time holds the turn (a baton passed through semaphores), so the
+// policy's own mutexes are never contended and every run is deterministic for a seed. A
+// worker gives up the turn when it charges time (a band of a task), blocks in wait(), or has
+// nothing to steal. spawn() follows a model of TBB's work stealing (docs/simulator.md): each
+// worker has a deque, takes its own newest task, and when out of work steals the oldest task
+// of a victim drawn uniformly (seeded) among the workers that have some, paying steal_s.
+//
+// Thread-safety: one simulate() call per Policy object at a time; calls on different
+// policies may run concurrently.
+#pragma once
+#include <cstdint>
+#include <span>
+
+#include "parz/analysis/cost_model.hpp"
+#include "parz/scheduling/policy.hpp"
+#include "parz/scheduling/renderer.hpp"
+
+namespace parz::analysis {
+
+struct SimOptions {
+  std::uint64_t seed = 1;  ///< victim choice of the stealing model
+  double steal_s = 2e-6;   ///< virtual seconds a successful steal costs the thief
+  /// Framework seconds per task outside the renderer; < 0: the profile's task_overhead_s.
+  double task_overhead_s = -1;
+};
+
+/// Simulate one frame of `policy` on `threads` virtual workers (1..1024) over `tiles`, priced
+/// by `profile`. The trace has the real executor's shape; times are virtual seconds. Throws
+/// std::logic_error if the policy deadlocks (every worker blocked) or breaks the contract.
+sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<const sched::Rect> tiles, int threads,
+                      const SimOptions& options = {}, sched::Observer* observer = nullptr);
+
+/// A renderer for emulation: it sleeps `scale` times the profile's predicted cost of each band
+/// (to an absolute deadline, so that sleep overshoot does not accumulate) and returns the
+/// predicted counters. Run under the real executor; divide the trace's times by `scale`
+/// (scale_trace) to read them in the profile's seconds.
+class EmulatedRenderer final : public sched::TileRenderer {
+ public:
+  EmulatedRenderer(const Profile& profile, double scale) : profile_(profile), scale_(scale) {}
+  sched::Counters render(const sched::Rect& rect) override;
+  std::vector<double> estimate_costs(std::span<const sched::Rect> rects) override;
+
+ private:
+  const Profile& profile_;
+  double scale_;
+};
+
+/// Multiply every time in `trace` by `factor`.
+void scale_trace(sched::Trace& trace, double factor);
+
+}  // namespace parz::analysis

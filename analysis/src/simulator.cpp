@@ -1,0 +1,301 @@
+// The virtual-time FrameContext, its turn-passing scheduler and the stealing model.
+#include "parz/analysis/simulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <memory>
+#include <queue>
+#include <semaphore>
+#include <stdexcept>
+#include <thread>
+
+#include "parz/scheduling/executor.hpp"
+
+namespace parz::analysis {
+namespace {
+
+using sched::Rect;
+
+std::uint64_t mix64(std::uint64_t x) {  // splitmix64
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+struct SimWorker {
+  int id = 0;
+  double t = 0;  // virtual time
+  std::binary_semaphore go{0};
+  std::deque<std::function<void(int)>> spawned;  // own newest at the back, stolen from the front
+  bool blocked = false, in_loop = true, done = false;
+};
+
+class SimContext;
+thread_local SimWorker* t_current = nullptr;
+
+class SimContext final : public sched::FrameContext {
+ public:
+  SimContext(const Profile& profile, std::span<const Rect> tiles, int threads, const SimOptions& o,
+             sched::Observer* observer)
+      : profile_(profile), tiles_(tiles), opt_(o), log_(threads, observer), rng_(mix64(o.seed)) {
+    overhead_ = o.task_overhead_s >= 0 ? o.task_overhead_s : profile.task_overhead_s;
+    for (int w = 0; w < threads; ++w) {
+      workers_.push_back(std::make_unique<SimWorker>());
+      workers_.back()->id = w;
+    }
+  }
+
+  int threads() const override { return static_cast<int>(workers_.size()); }
+  std::span<const Rect> tiles() const override { return tiles_; }
+  bool cancelled() const override { return cancelled_; }
+  double now() const override { return t_current ? t_current->t : end_s_; }
+  const std::vector<double>& cost_estimates() override {
+    if (!costs_ready_) costs_ = profile_.estimate_points(tiles_), costs_ready_ = true;
+    return costs_;
+  }
+
+  void run_workers(const std::function<void(int)>& loop) override {
+    if (started_) throw std::logic_error("FrameContext::run_workers called twice in one frame");
+    started_ = true;
+    loops_left_ = threads();
+    std::vector<std::thread> threads;
+    threads.reserve(workers_.size());
+    for (auto& w : workers_) {
+      ready_.push({0.0, seq_++, w.get()});
+      threads.emplace_back([this, &loop, w = w.get()] { body(*w, loop); });
+    }
+    SimWorker* first = pick_next();
+    first->go.release();
+    driver_.acquire();
+    for (auto& th : threads) th.join();
+    for (auto& w : workers_) end_s_ = std::max(end_s_, w->t);
+    if (!error_.empty()) throw std::logic_error(error_);
+  }
+
+  sched::TaskResult run_task(int worker, const Rect& rect, const sched::BandRule& rule) override {
+    SimWorker& me = self(worker);
+    sched::TaskRecord rec = log_.begin_task(worker, rect, me.t);
+    int cursor = rect.y0;
+    double pending = overhead_;  // the framework's share, paid with the first band
+    if (rect.empty()) cursor = rect.y1;
+    while (!cancelled_ && cursor < rect.y1) {
+      int end = rect.y1;
+      if (rule) end = std::min(rule(cursor, me.t - rec.start_s), rect.y1);
+      if (end <= cursor) break;
+      const Rect band = rect.rows(cursor, end);
+      rec.counters += profile_.predict_counters(band);
+      advance(me, pending + profile_.predict_s(band));
+      pending = 0;
+      cursor = end;
+    }
+    if (pending > 0) advance(me, pending);
+    rec.rect = rect.rows(rect.y0, std::max(cursor, rect.y0));
+    rec.end_s = me.t;
+    log_.end_task(rec);
+    return {rec.rect, cursor, false};
+  }
+
+  void wait(std::unique_lock<std::mutex>& lock, const std::function<bool()>& ready) override {
+    SimWorker& me = self(-1);
+    while (!(cancelled_ || ready())) {
+      lock.unlock();
+      block(me);
+      lock.lock();
+    }
+  }
+
+  void notify_all() override {
+    const double t = now();
+    for (SimWorker* w : blocked_) {
+      w->blocked = false;
+      w->t = std::max(w->t, t);
+      ready_.push({w->t, seq_++, w});
+    }
+    blocked_.clear();
+  }
+
+  void spawn(int worker, std::function<void(int)> task) override {
+    self(worker).spawned.push_back(std::move(task));
+    ++outstanding_;
+    notify_all();  // idle thieves look again
+  }
+
+  void wait_spawned(int worker) override {
+    help(self(worker), [this] { return outstanding_ == 0; });
+  }
+
+  sched::Trace finish(const std::string& policy) {
+    sched::Trace trace;
+    if (!started_) end_s_ = 0;
+    log_.finish(trace, policy, end_s_, 0.0, end_s_);
+    return trace;
+  }
+
+ protected:
+  sched::FrameLog& log() override { return log_; }
+
+ private:
+  struct Ready {
+    double t;
+    std::uint64_t seq;
+    SimWorker* w;
+    bool operator>(const Ready& o) const { return t > o.t || (t == o.t && seq > o.seq); }
+  };
+
+  SimWorker& self(int worker) {
+    if (!t_current) throw std::logic_error("simulator: a FrameContext call outside the workers");
+    if (worker >= 0 && worker != t_current->id)
+      throw std::logic_error("simulator: worker " + std::to_string(t_current->id) + " called with worker id " +
+                             std::to_string(worker));
+    return *t_current;
+  }
+
+  void body(SimWorker& me, const std::function<void(int)>& loop) {
+    me.go.acquire();
+    t_current = &me;
+    try {
+      loop(me.id);
+    } catch (const std::exception& e) {
+      fail(std::string("simulator: worker loop threw: ") + e.what());
+    }
+    me.in_loop = false;
+    if (--loops_left_ == 0) notify_all();  // thieves waiting for the last loop may finish
+    // like an arena thread: steal spawned work until the frame has none left
+    help(me, [this] { return outstanding_ == 0 && loops_left_ == 0; });
+    me.done = true;
+    SimWorker* next = pick_next();
+    t_current = nullptr;
+    if (next) next->go.release();
+    else driver_.release();
+  }
+
+  /// Run own tasks (newest first), else steal (oldest of a random victim that has some),
+  /// else block, until `finished()` or the frame is cancelled.
+  template <class F>
+  void help(SimWorker& me, F finished) {
+    while (!cancelled_ && !finished()) {
+      std::function<void(int)> task;
+      if (!me.spawned.empty()) {
+        task = std::move(me.spawned.back());
+        me.spawned.pop_back();
+      } else {
+        std::vector<SimWorker*> victims;
+        for (auto& w : workers_)
+          if (w.get() != &me && !w->spawned.empty()) victims.push_back(w.get());
+        if (victims.empty()) {
+          block(me);
+          continue;
+        }
+        rng_ = mix64(rng_);
+        SimWorker* v = victims[rng_ % victims.size()];
+        task = std::move(v->spawned.front());
+        v->spawned.pop_front();
+        advance(me, opt_.steal_s);
+      }
+      try {
+        task(me.id);
+      } catch (const std::exception& e) {
+        fail(std::string("simulator: a spawned task threw: ") + e.what());
+      }
+      if (--outstanding_ == 0) notify_all();
+    }
+  }
+
+  /// Charge `dt` virtual seconds to `me` and let earlier workers run first.
+  void advance(SimWorker& me, double dt) {
+    me.t += dt;
+    ready_.push({me.t, seq_++, &me});
+    switch_from(me);
+  }
+
+  void block(SimWorker& me) {
+    me.blocked = true;
+    blocked_.push_back(&me);
+    switch_from(me);
+  }
+
+  void switch_from(SimWorker& me) {
+    SimWorker* next = pick_next();
+    if (next == &me) return;
+    if (!next) throw std::logic_error("simulator: no runnable worker");  // pick_next never leaves none
+    next->go.release();
+    me.go.acquire();
+    t_current = &me;
+  }
+
+  /// The earliest ready worker; when none is ready but some are blocked, the policy has
+  /// deadlocked: record it, cancel the frame and let the blocked workers return.
+  SimWorker* pick_next() {
+    if (ready_.empty() && !blocked_.empty()) {
+      bool all_idle_thieves = true;
+      for (SimWorker* w : blocked_) all_idle_thieves = all_idle_thieves && !w->in_loop;
+      if (!(all_idle_thieves && outstanding_ == 0 && loops_left_ == 0))
+        fail("simulator: the policy deadlocked: every worker is blocked in FrameContext::wait with no runnable "
+             "worker left");
+      notify_all();
+    }
+    if (ready_.empty()) return nullptr;
+    SimWorker* w = ready_.top().w;
+    ready_.pop();
+    return w;
+  }
+
+  void fail(const std::string& what) {
+    if (error_.empty()) error_ = what;
+    cancelled_ = true;
+  }
+
+  const Profile& profile_;
+  std::span<const Rect> tiles_;
+  SimOptions opt_;
+  sched::FrameLog log_;
+  double overhead_ = 0;
+  std::vector<std::unique_ptr<SimWorker>> workers_;
+  // touched only by the worker holding the turn (the semaphores order every hand-over)
+  std::priority_queue<Ready, std::vector<Ready>, std::greater<>> ready_;
+  std::vector<SimWorker*> blocked_;
+  std::uint64_t seq_ = 0, rng_;
+  std::int64_t outstanding_ = 0;
+  int loops_left_ = 0;
+  bool cancelled_ = false, started_ = false, costs_ready_ = false;
+  std::vector<double> costs_;
+  std::string error_;
+  double end_s_ = 0;
+  std::binary_semaphore driver_{0};
+};
+
+}  // namespace
+
+sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
+                      const SimOptions& options, sched::Observer* observer) {
+  if (threads < 1 || threads > sched::Executor::kMaxThreads)
+    throw std::invalid_argument("simulate: threads must be in 1.." + std::to_string(sched::Executor::kMaxThreads) +
+                                ", got " + std::to_string(threads));
+  if (observer) observer->on_frame_begin(threads, tiles.size());
+  SimContext ctx(profile, tiles, threads, options, observer);
+  policy.run(ctx);
+  return ctx.finish(policy.name());
+}
+
+sched::Counters EmulatedRenderer::render(const Rect& rect) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(scale_ * profile_.predict_s(rect)));
+  std::this_thread::sleep_until(deadline);
+  return profile_.predict_counters(rect);
+}
+
+std::vector<double> EmulatedRenderer::estimate_costs(std::span<const Rect> rects) {
+  return profile_.estimate_points(rects);
+}
+
+void scale_trace(sched::Trace& t, double f) {
+  t.frame_s *= f, t.prepare_s *= f, t.work_begin_s *= f, t.work_end_s *= f, t.failure_s *= f;
+  for (auto& task : t.tasks) task.start_s *= f, task.end_s *= f;
+  for (auto& e : t.events) e.t_s *= f;
+  for (auto& s : t.idle) s.start_s *= f, s.end_s *= f;
+}
+
+}  // namespace parz::analysis

@@ -1,0 +1,149 @@
+// `parzsweep simulate`: the registry's policies at many worker counts, in virtual time on a
+// cost profile (or, with --emulate, on the real executor with a renderer that sleeps for the
+// profile's costs). One run.json per case in --out, a summary table on stdout.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/report.hpp"
+#include "parz/analysis/simulator.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/scene.hpp"
+#include "render_job.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::vector<std::string> parse_policy_list(const std::string& text) {
+  const auto& reg = policies::builtin_registry();
+  if (text == "all") return reg.names();
+  std::vector<std::string> out;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t comma = text.find(',', pos);
+    const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    if (item.empty()) throw sched::PolicyError("--policies: empty item in '" + text + "'");
+    if (item.find('=') != std::string::npos && item.find(':') == std::string::npos) {
+      if (out.empty()) throw sched::PolicyError("--policies: parameter '" + item + "' before any policy name");
+      out.back() += "," + item;
+    } else {
+      out.push_back(item);
+    }
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  for (const auto& spec : out) reg.create(spec);  // unknown names and parameters fail here, before any run
+  return out;
+}
+
+std::vector<int> parse_thread_list(const std::string& text) {
+  std::vector<int> out;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', pos);
+    const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || v < 1 || v > sched::Executor::kMaxThreads)
+      throw std::invalid_argument("--threads: '" + item + "' is not a thread count in 1..1024");
+    out.push_back(v);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return out;
+}
+
+int cmd_simulate(const SimulateArgs& a) {
+  const auto specs = parse_policy_list(a.policies);
+  const auto threads = parse_thread_list(a.threads);
+  if (a.emulate)
+    for (int p : threads)
+      if (p > 256) throw std::invalid_argument("--emulate runs real threads: at most 256, got " + std::to_string(p));
+  if (a.out.empty()) throw sweep::OutputError("simulate: give --out DIR for the run.json files");
+  analysis::Profile profile;
+  std::string source;
+  if (!a.profile.empty()) {
+    std::ifstream in(a.profile);
+    if (!in) throw sweep::InputError(a.profile + ": cannot open the profile");
+    json j;
+    try {
+      j = json::parse(in);
+    } catch (const json::exception& e) {
+      throw sweep::InputError(a.profile + ": not JSON: " + e.what());
+    }
+    try {
+      profile = analysis::Profile::from_json(j);
+    } catch (const std::invalid_argument& e) {
+      throw sweep::InputError(a.profile + ": " + e.what());
+    }
+    source = profile.source.empty() ? a.profile : profile.source;
+  } else {
+    json j = sweep::read_scene_json(a.scene);
+    for (const auto& s : a.sets) sweep::apply_override(j, s);
+    const RenderJob job(j, fs::absolute(a.scene).parent_path(), a.scene);
+    std::fprintf(stderr, "simulate: profiling %s on one thread first (parzsweep profile --out saves it for reuse)\n",
+                 a.scene.c_str());
+    profile = job.profile({});
+    source = a.scene;
+  }
+  fs::create_directories(a.out);
+  const auto tiles = sched::make_tiles(profile.width, profile.height, a.tiles);
+  const char* mode = a.emulate ? "emulated" : "simulated";
+  std::printf("%s: %dx%d, tiles %s (%zu), %s on the cost profile%s\n", source.c_str(), profile.width, profile.height,
+              a.tiles.str().c_str(), tiles.size(), mode, a.emulate ? (", sleeps scaled x" + std::to_string(a.scale)).c_str() : "");
+  std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
+              "efficiency", "speedup", "splits", "steals", "shares");
+  const auto& reg = policies::builtin_registry();
+  for (const auto& spec : specs)
+    for (int p : threads) {
+      auto policy = reg.create(spec);
+      sched::Trace trace;
+      if (a.emulate) {
+        analysis::EmulatedRenderer renderer(profile, a.scale);
+        sched::Executor ex(p);
+        trace = ex.run(*policy, renderer, tiles);
+        analysis::scale_trace(trace, 1.0 / a.scale);
+      } else {
+        analysis::SimOptions o;
+        o.seed = a.seed;
+        trace = analysis::simulate(*policy, profile, tiles, p, o);
+      }
+      const auto m = analysis::frame_metrics(trace);
+      json r = analysis::frame_json(trace, m);
+      r["mode"] = mode;
+      r["scene"] = source;
+      r["policy"] = policy->name();
+      r["params"] = policy->params();
+      r["threads"] = p;
+      r["tiles"] = a.tiles.str();
+      r["tile_count"] = tiles.size();
+      r["image"] = {{"width", profile.width}, {"height", profile.height}};
+      r["seed"] = a.seed;
+      if (a.emulate) r["scale"] = a.scale;
+      const std::string label = policy->name() + (policy->params().empty() ? "" : ":" + policy->params());
+      std::string file = label;
+      for (char& c : file)
+        if (c == ':' || c == ',' || c == '=') c = '_';
+      write_json_file(r, fs::path(a.out) / (file + "-" + std::to_string(p) + "t.json"));
+      std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu\n", label.c_str(), p, 1e3 * m.makespan_s,
+                  1e3 * m.lower_bound_s, m.makespan_over_lb, m.efficiency, m.makespan_s > 0 ? m.work_s / m.makespan_s : 0.0,
+                  static_cast<unsigned long long>(m.splits), static_cast<unsigned long long>(m.steals),
+                  static_cast<unsigned long long>(m.shares));
+      std::fflush(stdout);
+    }
+  std::printf("wrote %zu run.json files in %s/\n", specs.size() * threads.size(), a.out.c_str());
+  return 0;
+}
+
+}  // namespace parz::app
