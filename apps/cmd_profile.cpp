@@ -24,10 +24,10 @@ int cmd_profile(const ProfileArgs& a) {
   for (const auto& c : p.calibration) std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
   std::printf(", in %.2f s on one thread\n", p.measure_s);
   std::printf("%-8s %12s %12s %14s %13s %12s %10s %8s\n", "block", "per call us", "per point ns", "per fragment ns",
-              "per segment ns", "per pixel ns", "median err", "R^2");
+              "per segment ns", "empty us", "median err", "R^2");
   for (const auto& m : p.models)
-    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.2f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
-                1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e9 * m.per_pixel,
+    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
+                1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e6 * m.empty,
                 100 * m.fit.median_rel, m.fit.r2);
   std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
               "median %.1f%%, p90 %.1f%%\n",

@@ -49,6 +49,10 @@ parz_add_tests(kernel_tests
   SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
   LIBS parz::sweep parz::scheduling parz::policies parz::kernel_adapter)
 
+parz_add_tests(analysis_tests
+  SOURCES test_analysis.cpp
+  LIBS parz::analysis parz::policies parz::scheduling)
+
 parz_add_tests(cli_tests
   SOURCES test_cli.cpp
   LIBS parz::sweep nlohmann_json::nlohmann_json)

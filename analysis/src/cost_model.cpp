@@ -170,10 +170,9 @@ double Profile::block_s(const Rect& b) const {
   double f = 0;
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
-  if (pts < 0.5) return mix(&SizeModel::empty_call) + mix(&SizeModel::empty_pixel) * double(b.area());
+  if (pts < 0.5) return mix(&SizeModel::empty);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
-         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
-         mix(&SizeModel::per_pixel) * double(b.area());
+         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b);
 }
 
 void Profile::build_tables() {
@@ -240,15 +239,14 @@ void Profile::fit_model() {
     for (std::size_t i = 0; i < rects.size(); ++i) {
       const auto& k = cal.counters[i];
       if (k.points == 0) continue;
-      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments), double(rects[i].area())});
+      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments)});
       y.push_back(cal.time_s[i]);
     }
     SizeModel m;
     m.size = cal.size;
     if (!y.empty()) {
       const auto beta = nnls(X, y);
-      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3],
-      m.per_pixel = beta[4];
+      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3];
       std::vector<double> pred;
       for (const auto& row : X) {
         double p = 0;
@@ -257,16 +255,10 @@ void Profile::fit_model() {
       }
       m.fit = fit_error(y, pred);
     }
-    // empty blocks: fixed plus per-pixel cost, on the grid's rects that swept no point
-    X.clear();
-    y.clear();
+    std::vector<double> empties;
     for (std::size_t i = 0; i < rects.size(); ++i)
-      if (cal.counters[i].points == 0) {
-        X.push_back({1.0, double(rects[i].area())});
-        y.push_back(cal.time_s[i]);
-      }
-    const auto e = nnls(X, y);
-    if (!e.empty()) m.empty_call = e[0], m.empty_pixel = e[1];
+      if (cal.counters[i].points == 0) empties.push_back(cal.time_s[i]);
+    m.empty = quantile(empties, 0.5);
     models.push_back(m);
   }
   // the whole model (predicted counters, interpolation, empty blocks) on every calibration rect

@@ -183,8 +183,7 @@ nlohmann::json Profile::to_json() const {
   for (const auto& m : models)
     fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
                                {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment},
-                               {"per_pixel_s", m.per_pixel}, {"empty_call_s", m.empty_call},
-                               {"empty_pixel_s", m.empty_pixel}, {"fit", fit_json(m.fit)}});
+                               {"empty_block_s", m.empty}, {"fit", fit_json(m.fit)}});
   j["model"] = std::move(fitted);
   json grids = json::array();
   for (const auto& cal : calibration) {

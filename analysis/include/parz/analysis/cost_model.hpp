@@ -4,12 +4,13 @@
 // interface (profile.hpp) and read back from JSON. Immutable once built: thread-safe reads.
 //
 // The model (docs/simulator.md): a renderer sweeps a rect in blocks of at most `block`
-// pixels a side (0: in one piece). A block whose shaft holds no point costs
-// empty_call + empty_pixel * pixels (it still clears its pixels). Any other block b costs
+// pixels a side (0: in one piece). A block whose shaft holds no point costs `empty` (it
+// still clears its pixels). Any other block b costs
 //   per_call + per_point * points(b) + per_fragment * fragments(b) + per_segment * segments(b)
-//            + per_pixel * pixels(b)
-// with coefficients that depend on the block's size (its working set: pixel state and
-// fragments stay in L1 for small blocks and not for large ones). They are fitted by least
+// with coefficients that depend on the block's size: its pixels (per_call; within one grid
+// the pixel count is nearly constant, so a separate per-pixel term could not be told apart
+// from it) and its working set (pixel state and fragments stay in L1 for small blocks, not
+// for large ones). They are fitted by least
 // squares (non-negative) on calibration grids of a few tile sizes measured with their
 // counters, and interpolated in log2 of the block side between them. points(b), the
 // vertices its shaft sweeps, grows with the block's perimeter (points shared by neighbouring
@@ -40,8 +41,8 @@ struct FitError {
 /// A linear model for blocks of one size (coefficients in seconds per unit).
 struct SizeModel {
   int size = 0;  ///< calibration tile side in pixels
-  double per_call = 0, per_point = 0, per_fragment = 0, per_segment = 0, per_pixel = 0;
-  double empty_call = 0, empty_pixel = 0;  ///< blocks with no point
+  double per_call = 0, per_point = 0, per_fragment = 0, per_segment = 0;
+  double empty = 0;  ///< a block with no point (median of the grid's)
   FitError fit;  ///< on that grid's rects with points
 };
 

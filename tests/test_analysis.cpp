@@ -1,0 +1,223 @@
+// The analysis module: metrics on hand-made traces, the cost model on costs with a known
+// answer, profiles through JSON, and the simulator's invariants over the whole registry
+// (a new policy is picked up with no change here), its determinism, its deadlock report, and
+// the work-stealing model against the real policy on a sleeping renderer.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/profile.hpp"
+#include "parz/analysis/simulator.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "support/trace_check.hpp"
+
+using namespace parz;
+using sched::Rect;
+
+namespace {
+
+/// A profile whose every calibration rect costs exactly c + k * points, with points = the
+/// sum of a per-pixel density (margin 0, no blocks): the fit must find c and k.
+analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<int> sizes = {4, 8, 16}) {
+  analysis::Profile p;
+  p.width = w;
+  p.height = h;
+  p.density.resize(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)  // a hot spot in one corner, a little everywhere else
+      p.density[static_cast<std::size_t>(y) * w + x] = (x < w / 4 && y < h / 3) ? 40.0 : double((x * 7 + y * 3) % 5 + 1);
+  for (int s : sizes) {
+    analysis::Calibration cal;
+    cal.size = s;
+    for (const auto& r : p.grid(s)) {
+      double pts = 0;
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * w + x];
+      sched::Counters ct;
+      ct.points = static_cast<std::uint64_t>(pts);
+      cal.counters.push_back(ct);
+      cal.time_s.push_back(c + k * pts);
+    }
+    p.calibration.push_back(std::move(cal));
+  }
+  p.task_overhead_s = 0;
+  p.fit_model();
+  return p;
+}
+
+std::vector<std::string> policy_specs() {
+  std::vector<std::string> specs = policies::builtin_registry().names();
+  specs.push_back("timestamp-resplit:quantum_ms=0.01,min_rows=1,band_rows=1,ways=2");
+  specs.push_back("job-sharing:band_rows=1,min_rows=1");
+  specs.push_back("work-stealing:grain=3");
+  return specs;
+}
+
+double sum_costs(const analysis::Profile& p, const sched::Trace& t) {
+  double s = 0;
+  for (const auto& task : t.tasks) s += p.predict_s(task.rect) + p.task_overhead_s;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("metrics of a hand-made trace", "[unit][analysis]") {
+  sched::Trace t;
+  t.threads = 2;
+  t.work_begin_s = 0;
+  t.work_end_s = 10;
+  t.frame_s = 10;
+  auto task = [](int w, double a, double b) {
+    sched::TaskRecord r;
+    r.worker = w, r.start_s = a, r.end_s = b, r.rect = r.assigned = {0, 0, 1, 1};
+    return r;
+  };
+  t.tasks = {task(0, 0, 6), task(0, 6, 10), task(1, 0, 2)};
+  t.events = {{sched::EventKind::steal, 1, 0, {0, 0, 1, 1}, 1.0}};
+  const auto m = analysis::frame_metrics(t);
+  CHECK(m.work_s == Approx(12));
+  CHECK(m.makespan_s == Approx(10));
+  CHECK(m.lower_bound_s == Approx(6));  // max(12 / 2, longest task 6)
+  CHECK(m.efficiency == Approx(0.6));
+  CHECK(m.makespan_over_lb == Approx(10.0 / 6));
+  CHECK(m.imbalance_max_over_mean == Approx(10.0 / 6));
+  CHECK(m.relative_imbalance == Approx(1 - 12.0 / 20));
+  CHECK(m.workers[1].idle_s == Approx(8));
+  CHECK(m.steals == 1);
+}
+
+TEST_CASE("the cost model recovers a known linear cost and prices unseen rects", "[unit][analysis]") {
+  const double c = 3e-6, k = 2e-8;
+  const auto p = linear_profile(96, 80, c, k);
+  REQUIRE(p.models.size() == 3);
+  for (const auto& m : p.models) {
+    CHECK(m.per_call == Approx(c).epsilon(1e-6));
+    CHECK(m.per_point == Approx(k).epsilon(1e-6));
+    CHECK(m.fit.median_rel < 1e-6);
+  }
+  CHECK(p.margin == 0);
+  // rects of sizes and places the fit never saw
+  for (const Rect r : {Rect{3, 5, 50, 41}, Rect{0, 0, 96, 1}, Rect{90, 70, 96, 80}}) {
+    double pts = 0;
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * 96 + x];
+    INFO("rect " << sched::to_string(r));
+    CHECK(p.predict_s(r) == Approx(c + k * pts).epsilon(1e-6));
+    CHECK(p.predict_counters(r).points == static_cast<std::uint64_t>(std::llround(pts)));
+  }
+}
+
+TEST_CASE("a profile survives JSON and malformed ones are refused by key", "[unit][analysis]") {
+  const auto p = linear_profile(40, 30, 1e-6, 1e-8);
+  const auto q = analysis::Profile::from_json(p.to_json());
+  for (const Rect r : {Rect{0, 0, 40, 30}, Rect{5, 6, 17, 9}}) CHECK(q.predict_s(r) == p.predict_s(r));
+  auto j = p.to_json();
+  j["calibration"][0]["time_s"].erase(0);
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("calibration[0].time_s"));
+  j = p.to_json();
+  j["image"]["width"] = -3;
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("image.width"));
+  CHECK_THROWS_WITH(analysis::Profile::from_json(nlohmann::json::object()), Catch::Contains("format"));
+}
+
+TEST_CASE("simulator: every policy renders each rect once, conserves work and respects the bound",
+          "[invariant][analysis]") {
+  const auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  const auto& reg = policies::builtin_registry();
+  double total_points = 0;
+  for (double d : profile.density) total_points += d;
+  int runs = 0;
+  for (const auto& spec : policy_specs())
+    for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
+      for (int threads : {1, 2, 3, 8, 64, 1024}) {
+        const auto tiles = sched::make_tiles(128, 96, grid);
+        auto policy = reg.create(spec);
+        const auto trace = analysis::simulate(*policy, profile, tiles, threads);
+        INFO("reproduce: simulate policy " << spec << ", threads " << threads << ", tiles " << grid.str() << ", seed 1");
+        REQUIRE(test::check_trace(trace, 128, 96) == "");
+        const auto m = analysis::frame_metrics(trace);
+        // the work is the model's price of what was rendered (virtual time has no noise);
+        // banded tasks pay one block call per band on top
+        if (m.splits == 0 && m.shares == 0 && spec.find("sharing") == std::string::npos &&
+            spec.find("resplit") == std::string::npos)
+          CHECK(m.work_s == Approx(sum_costs(profile, trace)).epsilon(1e-9));
+        else
+          CHECK(m.work_s >= sum_costs(profile, trace) * (1 - 1e-9));
+        // points are additive at margin 0: every pixel's density counted once, however split
+        CHECK(std::abs(double(m.counters.points) - total_points) <= double(m.tasks));
+        CHECK(m.makespan_s >= m.lower_bound_s * (1 - 1e-12));
+        if (threads == 1) CHECK(m.makespan_s == Approx(m.work_s).epsilon(1e-9));
+        ++runs;
+      }
+  std::printf("simulator contract: %d runs checked\n", runs);
+}
+
+TEST_CASE("simulator: the same seed gives the same schedule", "[invariant][analysis]") {
+  const auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 8));
+  for (const auto& spec : policy_specs()) {
+    auto a = policies::builtin_registry().create(spec), b = policies::builtin_registry().create(spec);
+    const auto ta = analysis::simulate(*a, profile, tiles, 5), tb = analysis::simulate(*b, profile, tiles, 5);
+    INFO("policy " << spec);
+    REQUIRE(ta.tasks.size() == tb.tasks.size());
+    for (std::size_t i = 0; i < ta.tasks.size(); ++i) {
+      CHECK(ta.tasks[i].worker == tb.tasks[i].worker);
+      CHECK(ta.tasks[i].rect == tb.tasks[i].rect);
+      CHECK(ta.tasks[i].start_s == tb.tasks[i].start_s);
+    }
+    CHECK(ta.events.size() == tb.events.size());
+  }
+}
+
+namespace {
+/// Waits for a condition nobody will ever make true.
+class Stuck final : public sched::Policy {
+ public:
+  std::string name() const override { return "stuck"; }
+  void run(sched::FrameContext& ctx) override {
+    std::mutex mu;
+    ctx.run_workers([&](int) {
+      std::unique_lock l(mu);
+      ctx.wait(l, [] { return false; });
+    });
+  }
+};
+}  // namespace
+
+TEST_CASE("simulator: a policy that deadlocks is reported, not hung", "[unit][analysis]") {
+  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
+  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
+  Stuck stuck;
+  CHECK_THROWS_WITH(analysis::simulate(stuck, profile, tiles, 4), Catch::Contains("deadlocked"));
+}
+
+TEST_CASE("simulator: the work-stealing model against the real policy on a sleeping renderer",
+          "[analysis][emulation]") {
+  // Real threads sleeping for the modelled costs (x20, so sleep overshoot is small) against
+  // the virtual-time run of the same policy object. Every makespan is printed; what is
+  // asserted is loose (the median difference over P = 1..8 under 15%, each under 60%)
+  // because the real run depends on the host's timer and scheduler.
+  const auto profile = linear_profile(128, 96, 2e-5, 3e-7);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 6));
+  const double scale = 20;
+  std::vector<double> diffs;
+  for (int threads = 1; threads <= 8; ++threads) {
+    auto policy = policies::builtin_registry().create("work-stealing");
+    const auto sim = analysis::simulate(*policy, profile, tiles, threads);
+    analysis::EmulatedRenderer renderer(profile, scale);
+    sched::Executor ex(threads);
+    auto real = ex.run(*policy, renderer, tiles);
+    analysis::scale_trace(real, 1 / scale);
+    const double ms = sim.work_end_s - sim.work_begin_s, mr = real.work_end_s - real.work_begin_s;
+    std::printf("work-stealing P=%d: simulated %.3f ms, emulated %.3f ms (%+.1f%%)\n", threads, 1e3 * ms, 1e3 * mr,
+                100 * (ms - mr) / mr);
+    INFO("threads " << threads);
+    CHECK(test::check_trace(real, 128, 96) == "");
+    CHECK(std::abs(ms - mr) / mr < 0.60);
+    diffs.push_back(std::abs(ms - mr) / mr);
+  }
+  CHECK(analysis::quantile(diffs, 0.5) < 0.15);
+}
