@@ -2,6 +2,6 @@
 # trace export, all built from run traces through the TileRenderer interface. Depends on
 # parz::scheduling only (and nlohmann_json), so any tile renderer gets the whole module.
 parz_add_module(analysis
-  SOURCES src/metrics.cpp src/report.cpp src/cost_model.cpp src/profile.cpp src/simulator.cpp
+  SOURCES src/metrics.cpp src/report.cpp src/cost_model.cpp src/profile.cpp src/simulator.cpp src/html_report.cpp
   PUBLIC parz::scheduling nlohmann_json::nlohmann_json
   EXPORT ${PARZ_EXPORT_ANALYSIS})

@@ -3,6 +3,7 @@
 // exceptions, which main turns into one line and an exit code.
 #pragma once
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,18 @@ struct SimulateArgs {
   std::uint64_t seed = 1;
 };
 int cmd_simulate(const SimulateArgs& a);
+
+struct ReportArgs {
+  std::vector<std::string> inputs;  ///< run.json files or directories of them
+  std::string out, trace, image, title;
+};
+int cmd_report(const ReportArgs& a);
+/// run.json records from files and directories (sorted by name within a directory).
+std::vector<nlohmann::json> read_runs(const std::vector<std::string>& inputs);
+/// Read a whole file (throws sweep::InputError naming it).
+std::string read_file(const std::string& path);
+/// Write `text` to `path` through a temporary name (nothing half-written).
+void write_text_file(const std::string& text, const std::string& path);
 
 /// "all" or "a,b:k=v,k2=v,c": policy specs (a token with '=' and no ':' continues the
 /// previous spec's parameters). Throws sched::PolicyError for an unknown name or parameter.

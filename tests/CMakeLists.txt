@@ -58,3 +58,8 @@ parz_add_tests(cli_tests
   LIBS parz::sweep nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
 add_dependencies(cli_tests parzsweep)
+
+# The HTML report in a real browser (headless Chromium) and its SVG/trace parsed as XML/JSON.
+add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
+         ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
+set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser")

@@ -132,7 +132,7 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
   int runs = 0;
   for (const auto& spec : policy_specs())
     for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
-      for (int threads : {1, 2, 3, 8, 64, 1024}) {
+      for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? 1024 : 5}) {
         const auto tiles = sched::make_tiles(128, 96, grid);
         auto policy = reg.create(spec);
         const auto trace = analysis::simulate(*policy, profile, tiles, threads);

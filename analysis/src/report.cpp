@@ -33,6 +33,10 @@ nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, doub
                           {"end_s", t.end_s - trace.work_begin_s},
                           {"counters", counters_json(t.counters)}});
   }
+  j["events"] = nlohmann::json::array();
+  for (const auto& e : trace.events)
+    j["events"].push_back({{"kind", std::string(sched::to_string(e.kind))}, {"worker", e.worker}, {"other", e.other},
+                           {"rect", {e.rect.x0, e.rect.y0, e.rect.x1, e.rect.y1}}, {"t_s", e.t_s - trace.work_begin_s}});
   return j;
 }
 

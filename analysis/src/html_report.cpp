@@ -1,0 +1,305 @@
+// The HTML report, its SVG charts and the Chrome trace export.
+#include "parz/analysis/html_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+namespace parz::analysis {
+namespace {
+using nlohmann::json;
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+std::string fmt(double v, int prec = 3) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+
+double num(const json& j, const char* k, double def = 0) {
+  return j.contains(k) && j[k].is_number() ? j[k].get<double>() : def;
+}
+
+std::string label(const json& r) {
+  const std::string p = r.value("params", "");
+  return r.value("policy", "?") + (p.empty() ? "" : ":" + p);
+}
+
+/// Colour ramp for t in [0, 1]: dark blue -> yellow (viridis-like, by hand).
+std::string ramp(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  const int r = static_cast<int>(68 + t * (253 - 68)), g = static_cast<int>(1 + t * (231 - 1)),
+            b = static_cast<int>(84 + t * (37 - 84));
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", r, g, b);
+  return buf;
+}
+
+const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
+                          "#9c755f", "#bab0ac"};
+
+}  // namespace
+
+std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < in.size(); i += 3) {
+    const unsigned a = static_cast<unsigned char>(in[i]);
+    const unsigned b = i + 1 < in.size() ? static_cast<unsigned char>(in[i + 1]) : 0;
+    const unsigned c = i + 2 < in.size() ? static_cast<unsigned char>(in[i + 2]) : 0;
+    const unsigned v = a << 16 | b << 8 | c;
+    out += t[v >> 18 & 63];
+    out += t[v >> 12 & 63];
+    out += i + 1 < in.size() ? t[v >> 6 & 63] : '=';
+    out += i + 2 < in.size() ? t[v & 63] : '=';
+  }
+  return out;
+}
+
+std::string gantt_svg(const json& run) {
+  const int workers = static_cast<int>(num(run, "threads", 1));
+  const double span = std::max(num(run, "makespan_s"), 1e-12);
+  const int lane = workers > 64 ? 3 : workers > 16 ? 8 : 18, left = 70, width = 760;
+  const int height = lane * workers + 40;
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"gantt\" width=\"" << left + width + 10 << "\" height=\"" << height
+    << "\" role=\"img\"><title>Gantt chart: " << esc(label(run)) << ", " << workers << " workers</title>";
+  s << "<rect x=\"" << left << "\" y=\"0\" width=\"" << width << "\" height=\"" << lane * workers
+    << "\" fill=\"#eeeeee\"/>";  // idle shows as grey
+  if (run.contains("tasks"))
+    for (const auto& t : run["tasks"]) {
+      const int w = t.value("worker", 0);
+      const double a = num(t, "start_s"), b = num(t, "end_s");
+      const double x = left + width * a / span, bw = std::max(0.5, width * (b - a) / span);
+      const auto& r = t["rect"];
+      s << "<rect class=\"task\" x=\"" << fmt(x, 2) << "\" y=\"" << w * lane + 1 << "\" width=\"" << fmt(bw, 2)
+        << "\" height=\"" << std::max(1, lane - 2) << "\" fill=\"" << kPalette[(r[0].get<int>() / 7 + r[1].get<int>() / 5) % 10]
+        << "\" stroke=\"#333\" stroke-width=\"0.3\"><title>worker " << w << ", rect [" << r[0] << "," << r[1] << ","
+        << r[2] << "," << r[3] << "), " << fmt(1e3 * (b - a)) << " ms</title></rect>";
+    }
+  if (run.contains("events"))
+    for (const auto& e : run["events"]) {
+      const std::string k = e.value("kind", "");
+      const double x = left + width * num(e, "t_s") / span;
+      const int y = e.value("worker", 0) * lane;
+      const char* col = k == "split" ? "#d62728" : k == "steal" ? "#111111" : "#2ca02c";
+      s << "<path class=\"event " << esc(k) << "\" d=\"M" << fmt(x, 2) << " " << y << " l3 -4 l-6 0 z\" fill=\"" << col
+        << "\"><title>" << esc(k) << "</title></path>";
+    }
+  if (lane >= 8)
+    for (int w = 0; w < workers; ++w)
+      s << "<text x=\"" << left - 6 << "\" y=\"" << w * lane + lane * 0.7 << "\" font-size=\"" << std::min(11, lane)
+        << "\" text-anchor=\"end\">w" << w << "</text>";
+  s << "<text x=\"" << left << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\">0</text>";
+  s << "<text x=\"" << left + width << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\" text-anchor=\"end\">"
+    << fmt(1e3 * span) << " ms</text>";
+  s << "<text x=\"" << left << "\" y=\"" << lane * workers + 32
+    << "\" font-size=\"11\">bars: tasks; grey: idle; marks: red split, black steal, green share</text></svg>";
+  return s.str();
+}
+
+std::string heatmap_svg(const json& run, const std::string& png) {
+  const int w = run.contains("image") ? run["image"].value("width", 1) : 1;
+  const int h = run.contains("image") ? run["image"].value("height", 1) : 1;
+  const double scale = 420.0 / std::max(w, h);
+  // cost per pixel of each rendered rect (its task time over its area), so split pieces compare
+  double hi = 0;
+  if (run.contains("tasks"))
+    for (const auto& t : run["tasks"]) {
+      const auto& r = t["rect"];
+      const double area = std::max(1.0, double(r[2].get<int>() - r[0].get<int>()) * (r[3].get<int>() - r[1].get<int>()));
+      hi = std::max(hi, (num(t, "end_s") - num(t, "start_s")) / area);
+    }
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(w * scale + 20, 0) << "\" height=\""
+    << fmt(h * scale + 30, 0) << "\" role=\"img\"><title>tile cost heat map: " << esc(label(run)) << "</title>";
+  s << "<rect x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1) << "\" fill=\"#000\"/>";
+  if (!png.empty())
+    s << "<image x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1)
+      << "\" href=\"data:image/png;base64," << base64(png) << "\"/>";
+  if (run.contains("tasks"))
+    for (const auto& t : run["tasks"]) {
+      const auto& r = t["rect"];
+      const int x0 = r[0], y0 = r[1], x1 = r[2], y1 = r[3];
+      const double d = num(t, "end_s") - num(t, "start_s");
+      const double v = hi > 0 ? std::sqrt(d / std::max(1.0, double(x1 - x0) * (y1 - y0)) / hi) : 0;
+      s << "<rect class=\"cell\" x=\"" << fmt(x0 * scale, 1) << "\" y=\"" << fmt(y0 * scale, 1) << "\" width=\""
+        << fmt((x1 - x0) * scale, 1) << "\" height=\"" << fmt((y1 - y0) * scale, 1) << "\" fill=\"" << ramp(v)
+        << "\" fill-opacity=\"" << (png.empty() ? "0.9" : "0.55") << "\" stroke=\"#fff\" stroke-width=\"0.2\"><title>["
+        << x0 << "," << y0 << "," << x1 << "," << y1 << "): " << fmt(1e3 * d) << " ms, worker " << t.value("worker", 0)
+        << "</title></rect>";
+    }
+  s << "<text x=\"0\" y=\"" << fmt(h * scale + 18, 0)
+    << "\" font-size=\"11\">colour: task time per pixel (square-root scale), yellow = costliest</text></svg>";
+  return s.str();
+}
+
+std::string curves_svg(const std::vector<json>& runs, const std::string& metric) {
+  // per policy label: P -> value (speedup = work / makespan, efficiency as reported)
+  std::map<std::string, std::map<int, double>> series;
+  int pmax = 1;
+  double vmax = metric == "efficiency" ? 1.0 : 1.0;
+  for (const auto& r : runs) {
+    const int p = static_cast<int>(num(r, "threads", 1));
+    const double mk = num(r, "makespan_s");
+    const double v = metric == "efficiency" ? num(r, "efficiency") : (mk > 0 ? num(r, "work_s") / mk : 0);
+    series[label(r)][p] = v;
+    pmax = std::max(pmax, p);
+    vmax = std::max(vmax, v);
+  }
+  const int left = 60, top = 10, W = 560, H = 300;
+  const double lx = std::log2(double(std::max(pmax, 2)));
+  auto X = [&](int p) { return left + W * std::log2(double(p)) / lx; };
+  auto Y = [&](double v) { return top + H - H * v / vmax; };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"curves " << esc(metric) << "\" width=\"" << left + W + 260
+    << "\" height=\"" << top + H + 40 << "\" role=\"img\"><title>" << esc(metric) << " against workers</title>";
+  s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << W << "\" height=\"" << H
+    << "\" fill=\"none\" stroke=\"#999\"/>";
+  for (int p = 1; p <= pmax; p *= 2)
+    s << "<text x=\"" << fmt(X(p), 1) << "\" y=\"" << top + H + 14 << "\" font-size=\"10\" text-anchor=\"middle\">" << p
+      << "</text>";
+  for (int i = 0; i <= 4; ++i)
+    s << "<text x=\"" << left - 4 << "\" y=\"" << fmt(Y(vmax * i / 4) + 3, 1) << "\" font-size=\"10\" text-anchor=\"end\">"
+      << fmt(vmax * i / 4, metric == "efficiency" ? 2 : 0) << "</text>";
+  s << "<text x=\"" << left + W / 2 << "\" y=\"" << top + H + 30 << "\" font-size=\"11\" text-anchor=\"middle\">workers P (log scale); "
+    << esc(metric) << "</text>";
+  int i = 0;
+  for (const auto& [name, pts] : series) {
+    const char* col = kPalette[i % 10];
+    std::ostringstream d;
+    for (const auto& [p, v] : pts) d << (d.tellp() == 0 ? "M" : " L") << fmt(X(p), 1) << " " << fmt(Y(v), 1);
+    s << "<path class=\"series\" d=\"" << d.str() << "\" fill=\"none\" stroke=\"" << col << "\" stroke-width=\"2\"><title>"
+      << esc(name) << "</title></path>";
+    s << "<text x=\"" << left + W + 10 << "\" y=\"" << top + 12 + 14 * i << "\" font-size=\"11\" fill=\"" << col << "\">"
+      << esc(name.size() > 40 ? name.substr(0, 40) + "..." : name) << "</text>";
+    ++i;
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+json chrome_trace(const json& run) {
+  json ev = json::array();
+  const int workers = static_cast<int>(num(run, "threads", 1));
+  for (int w = 0; w < workers; ++w)
+    ev.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", 0}, {"tid", w}, {"args", {{"name", "worker " + std::to_string(w)}}}});
+  if (run.contains("tasks"))
+    for (const auto& t : run["tasks"]) {
+      const auto& r = t["rect"];
+      json args = {{"rect", r}};
+      if (t.contains("counters")) args["counters"] = t["counters"];
+      ev.push_back({{"name", "tile [" + std::to_string(r[0].get<int>()) + "," + std::to_string(r[1].get<int>()) + "," +
+                                 std::to_string(r[2].get<int>()) + "," + std::to_string(r[3].get<int>()) + ")"},
+                    {"cat", "task"}, {"ph", "X"}, {"pid", 0}, {"tid", t.value("worker", 0)},
+                    {"ts", 1e6 * num(t, "start_s")}, {"dur", 1e6 * (num(t, "end_s") - num(t, "start_s"))}, {"args", args}});
+    }
+  if (run.contains("events"))
+    for (const auto& e : run["events"])
+      ev.push_back({{"name", e.value("kind", "event")}, {"cat", "decision"}, {"ph", "i"}, {"s", "t"}, {"pid", 0},
+                    {"tid", e.value("worker", 0)}, {"ts", 1e6 * num(e, "t_s")},
+                    {"args", {{"rect", e["rect"]}, {"other", e.value("other", -1)}}}});
+  return {{"traceEvents", ev}, {"displayTimeUnit", "ms"},
+          {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};
+}
+
+std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
+    << esc(o.title) << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1300px}"
+    << "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
+    << "th{background:#f3f3f3}td.l{text-align:left}h2{margin-top:28px}figure{margin:10px 0}</style></head><body>";
+  h << "<h1>" << esc(o.title) << "</h1>";
+  // the scene(s) and a reading guide
+  h << "<p>" << runs.size() << " runs. makespan/LB is the makespan over its lower bound max(work / P, longest task); "
+    << "efficiency is work / (P makespan); redundant points are the points swept beyond the least any run of the same "
+       "scene and image swept (the cost of splitting into more shafts). Simulated and emulated runs are priced by the cost "
+       "model (docs/simulator.md gives its measured error).</p>";
+  // smallest points per (scene, image) as the single-render reference
+  std::map<std::string, double> least;
+  auto key = [](const json& r) {
+    return r.value("scene", "") + "|" + (r.contains("image") ? r["image"].dump() : "");
+  };
+  for (const auto& r : runs) {
+    const double pts = r.contains("counters") ? num(r["counters"], "points") : 0;
+    auto [it, fresh] = least.try_emplace(key(r), pts);
+    if (!fresh) it->second = std::min(it->second, pts);
+  }
+  h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
+    << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>efficiency</th><th>max/mean busy</th>"
+    << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>splits</th><th>steals</th>"
+    << "<th>shares</th><th>points</th><th>redundant points</th><th>fragments</th></tr>";
+  for (const auto& r : runs) {
+    const double p = std::max(1.0, num(r, "threads", 1));
+    const double mk = num(r, "makespan_s"), work = num(r, "work_s");
+    const double pts = r.contains("counters") ? num(r["counters"], "points") : 0;
+    const double lo = least[key(r)];
+    // scheduling overhead: worker time inside the frame not spent in tasks, beyond idling at the end
+    double idle = 0;
+    if (r.contains("workers"))
+      for (const auto& w : r["workers"]) idle += num(w, "idle_s");
+    double tail = 0;  // idle after each worker's last task: waiting for the others, not overhead
+    if (r.contains("tasks")) {
+      std::vector<double> last(static_cast<std::size_t>(p), 0.0);
+      for (const auto& t : r["tasks"]) {
+        const auto w = static_cast<std::size_t>(t.value("worker", 0));
+        if (w < last.size()) last[w] = std::max(last[w], num(t, "end_s"));
+      }
+      for (double l : last) tail += std::max(0.0, mk - l);
+    }
+    const double overhead = std::max(0.0, p * mk - work - tail);
+    h << "<tr><td class=\"l\">" << esc(label(r)) << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>"
+      << static_cast<int>(p) << "</td><td>" << esc(r.value("tiles", "")) << "</td><td>" << fmt(1e3 * mk) << "</td><td>"
+      << fmt(1e3 * num(r, "lower_bound_s")) << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
+      << fmt(num(r, "efficiency")) << "</td><td>" << fmt(num(r, "imbalance_max_over_mean")) << "</td><td>"
+      << fmt(num(r, "relative_imbalance")) << "</td><td>" << fmt(1e3 * idle / p) << "</td><td>" << fmt(1e3 * overhead)
+      << "</td><td>" << num(r, "splits") << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares")
+      << "</td><td>" << static_cast<long long>(pts) << "</td><td>"
+      << (lo > 0 ? fmt(100 * (pts - lo) / lo, 1) + "%" : "-") << "</td><td>"
+      << (r.contains("counters") ? static_cast<long long>(num(r["counters"], "fragments")) : 0) << "</td></tr>";
+  }
+  h << "</table>";
+  std::vector<json> curve_runs;
+  for (const auto& r : runs)
+    if (r.value("mode", "real") != "real") curve_runs.push_back(r);
+  if (curve_runs.empty()) curve_runs = runs;
+  h << "<h2>Speedup and efficiency against P</h2><figure>" << curves_svg(curve_runs, "speedup") << "</figure><figure>"
+    << curves_svg(curve_runs, "efficiency") << "</figure>";
+  if (!runs.empty()) {
+    // the heat map of the run with the most tasks drawn from real measurements, else the first
+    const json* hm = &runs.front();
+    for (const auto& r : runs)
+      if (r.value("mode", "real") == "real") { hm = &r; break; }
+    h << "<h2>Tile costs over the image</h2><p>" << esc(label(*hm)) << ", " << esc(hm->value("mode", "real")) << ", P = "
+      << num(*hm, "threads", 1) << "</p><figure>" << heatmap_svg(*hm, o.image_png) << "</figure>";
+  }
+  h << "<h2>Gantt charts</h2>";
+  std::size_t shown = 0;
+  for (const auto& r : runs) {
+    if (shown++ >= o.max_gantt) break;
+    h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1) << ", tiles "
+      << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s")) << " ms, makespan/LB "
+      << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_svg(r) << "</figure>";
+  }
+  if (runs.size() > o.max_gantt) h << "<p>(" << runs.size() - o.max_gantt << " more runs in the table only)</p>";
+  h << "</body></html>\n";
+  return h.str();
+}
+
+}  // namespace parz::analysis

@@ -1,0 +1,104 @@
+// `parzsweep report`: run.json files (real, simulated, emulated) into one self-contained HTML
+// report, and a run's Chrome trace.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "parz/analysis/html_report.hpp"
+#include "parz/sweep/error.hpp"
+#include "render_job.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw sweep::InputError(path + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_text_file(const std::string& text, const std::string& path) {
+  const fs::path p(path);
+  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw sweep::OutputError(path + ": write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, p, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw sweep::OutputError(path + ": cannot move into place: " + ec.message());
+  }
+}
+
+std::vector<json> read_runs(const std::vector<std::string>& inputs) {
+  std::vector<json> runs;
+  auto add = [&](const fs::path& f, bool from_dir) {
+    json j;
+    try {
+      j = json::parse(read_file(f.string()));
+    } catch (const json::exception& e) {
+      if (from_dir) return;  // other JSON files may share the directory
+      throw sweep::InputError(f.string() + ": not JSON: " + e.what());
+    }
+    if (!j.is_object() || !j.contains("makespan_s") || !j.contains("tasks")) {
+      if (from_dir) return;
+      throw sweep::InputError(f.string() + ": not a run.json (no 'makespan_s' and 'tasks')");
+    }
+    runs.push_back(std::move(j));
+  };
+  for (const auto& in : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      std::vector<fs::path> files;
+      for (const auto& e : fs::directory_iterator(in))
+        if (e.path().extension() == ".json") files.push_back(e.path());
+      std::sort(files.begin(), files.end());
+      for (const auto& f : files) add(f, true);
+    } else {
+      add(in, false);
+    }
+  }
+  if (runs.empty()) throw sweep::InputError("report: no run.json records found in the inputs");
+  return runs;
+}
+
+int cmd_report(const ReportArgs& a) {
+  if (!a.out.empty()) check_output_path(a.out, {".html"});
+  if (!a.trace.empty()) check_output_path(a.trace, {".json"});
+  const auto runs = read_runs(a.inputs);
+  analysis::ReportOptions o;
+  if (!a.title.empty()) o.title = a.title;
+  if (!a.image.empty()) {
+    o.image_png = read_file(a.image);
+    if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
+      throw sweep::InputError(a.image + ": not a PNG file");
+  }
+  std::printf("%zu runs\n", runs.size());
+  if (!a.out.empty()) {
+    write_text_file(analysis::html_report(runs, o), a.out);
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  if (!a.trace.empty()) {
+    write_json_file(analysis::chrome_trace(runs.front()), a.trace);
+    std::printf("wrote %s (Chrome trace of the first run; open in Perfetto or chrome://tracing)\n", a.trace.c_str());
+  }
+  return 0;
+}
+
+}  // namespace parz::app
