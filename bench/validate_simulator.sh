@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Simulator validation (docs/simulator.md): for each scene, its profile; then, per policy and
+# tiling, the simulated makespan against real runs (P = 1, 2) and emulated runs (P = 4..64).
+# Prints a Markdown table row per case and JSON lines to $OUT/validation.jsonl.
+# Usage: bench/validate_simulator.sh [PARZSWEEP] [OUT]   (scenes from ../shared/scenes)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cli=${1:-build/default/apps/parzsweep}
+out=${2:-out/validate-sim}
+scenes=${SCENES:-"fuel lobster mri_head"}
+tilings=${TILINGS:-"8x8 16x16"}
+scale=${SCALE:-10}
+mkdir -p "$out"
+: > "$out/validation.jsonl"
+for s in $scenes; do
+  f=../shared/scenes/$s.json
+  [ -f "$f" ] || { echo "SKIPPED: $f not present"; continue; }
+  "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
+  for t in $tilings; do
+    for pol in $("$cli" policies | grep -E '^[a-z-]+$'); do
+      for p in 1 2; do
+        "$cli" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --report "$out/real.json" > /dev/null
+        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
+        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" <<'PY'
+import json, sys, glob
+real = json.load(open(sys.argv[1])); sim = json.load(open(sorted(glob.glob(sys.argv[2] + "/*-%st.json" % sys.argv[6]))[0]))
+err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
+row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
+           measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
+open(sys.argv[8], "a").write(json.dumps(row) + "\n")
+print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
+PY
+        rm -rf "$out/sim"
+      done
+      for p in 4 8 16 32 64; do
+        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --emulate --scale $scale --out "$out/emu" > /dev/null
+        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
+        python3 - "$out/emu" "$out/sim" "$s" "$t" "$pol" $p emulated "$out/validation.jsonl" <<'PY'
+import json, sys, glob
+real = json.load(open(glob.glob(sys.argv[1] + "/*.json")[0])); sim = json.load(open(glob.glob(sys.argv[2] + "/*.json")[0]))
+err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
+row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
+           measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
+open(sys.argv[8], "a").write(json.dumps(row) + "\n")
+print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
+PY
+        rm -rf "$out/sim" "$out/emu"
+      done
+    done
+  done
+done
+python3 - "$out/validation.jsonl" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+for against in ("real", "emulated"):
+    e = sorted(abs(r["rel_err"]) for r in rows if r["against"] == against)
+    if e: print(f"{against}: {len(e)} cases, median |error| {100*e[len(e)//2]:.1f}%, worst {100*e[-1]:.1f}%")
+PY
