@@ -11,6 +11,8 @@
 
 namespace parz::app {
 
+int cmd_demo(const std::string& dir, const std::vector<std::string>& sets);
+
 struct ProfileArgs {
   std::string scene, out;
   std::vector<std::string> sets;

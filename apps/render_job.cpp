@@ -90,6 +90,7 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     result.image = std::move(image);
   }
   json& r = result.report;
+  r["mode"] = "real";
   r["scene"] = scene_.source;
   r["policy"] = policy->name();
   r["params"] = policy->params();

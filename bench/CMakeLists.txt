@@ -8,3 +8,7 @@ add_executable(bench_kernel kernel.cpp)
 target_include_directories(bench_kernel PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_kernel PRIVATE PARZ_DEFAULT_SCENES_DIR="${PARZ_SCENES_DIR_DEFAULT}")
 target_link_libraries(bench_kernel PRIVATE parz::sweep parz::warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(bench_simulator simulator.cpp)
+target_link_libraries(bench_simulator PRIVATE parz::analysis parz::policies parz::warnings CLI11::CLI11
+                      nlohmann_json::nlohmann_json)

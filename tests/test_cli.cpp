@@ -157,7 +157,15 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK_THAT(d.out, Contains("makespan/LB") && Contains("bit-identical"));
   CHECK_FALSE(Catch::contains(d.out, " NO"));
   CHECK(fs::exists(dir / "demo" / "serial.png"));
-  CHECK(count_files(dir / "demo") == 1 + 6 * 2 * 2);
+  CHECK(fs::exists(dir / "demo" / "report.html"));
+  CHECK(fs::exists(dir / "demo" / "profile.json"));
+  CHECK(count_files(dir / "demo") == 1 + 6 * 2 * 2 + 3);  // images, report.html, profile.json, runs/
+  CHECK(count_files(dir / "demo" / "runs") == 6 * 2 * 2 + 6 * 7);  // real runs and simulated P = 4..256
+  CHECK_THAT(d.out, Contains("P=256") && Contains("report.html"));
+  // a failed demo leaves no directory it created
+  const Run bad = run("demo --out '" + (dir / "demo2").string() + "' --set volume.size=5", dir.path());
+  CHECK(bad.code == 1);
+  CHECK_FALSE(fs::exists(dir / "demo2"));
 
   for (const char* help : {"--help", "render --help", "demo --help", "info --help"}) {
     const Run h = run(help, dir.path());
@@ -165,6 +173,64 @@ TEST_CASE("policies, info and demo", "[cli]") {
     CHECK_THAT(h.out, Contains("Usage"));
   }
   CHECK_THAT(run("render --help", dir.path()).out, Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
+}
+
+TEST_CASE("profile, simulate and report: files, keys and agreement with the library", "[cli]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  const std::string scene = (dir / "scene.json").string();
+  const Run p = run("profile '" + scene + "' --repeat 1 --validate --out '" + (dir / "p.json").string() + "'", dir.path());
+  INFO(p.out << p.err);
+  REQUIRE(p.code == 0);
+  CHECK_THAT(p.out, Contains("per point ns") && Contains("8x8 bands of 4 rows") && Contains("work median"));
+  const json prof = json::parse(std::ifstream(dir / "p.json"));
+  CHECK(prof["format"] == "parzsweep-profile");
+  CHECK(prof["calibration"].size() == 3);
+  CHECK(prof["validation"].size() == 8);
+
+  const Run s = run("simulate --profile '" + (dir / "p.json").string() + "' --threads 1,3,64 --tiles 4x4 --out '" +
+                        (dir / "sim").string() + "'",
+                    dir.path());
+  INFO(s.out << s.err);
+  REQUIRE(s.code == 0);
+  CHECK(count_files(dir / "sim") == 6 * 3);
+  // a simulated run.json has the real one's frame keys, with mode "simulated"
+  const Run r = run("render '" + scene + "' --threads 2 --tiles 4x4 --report '" + (dir / "real.json").string() + "'",
+                    dir.path());
+  REQUIRE(r.code == 0);
+  const json real = json::parse(std::ifstream(dir / "real.json"));
+  const json sim = json::parse(std::ifstream(dir / "sim" / "fifo-3t.json"));
+  CHECK(real["mode"] == "real");
+  CHECK(sim["mode"] == "simulated");
+  for (const auto& [key, value] : real.items()) {
+    if (key == "load_s" || key == "classify_s" || key == "active_cells" || key == "error") continue;  // the scene's own
+    INFO("key " << key);
+    CHECK(sim.contains(key));
+  }
+  CHECK(sim["threads"] == 3);
+  CHECK(sim["tasks"].size() == 16);
+
+  const Run e = run("simulate --profile '" + (dir / "p.json").string() +
+                        "' --policies fifo,work-stealing:grain=2 --threads 2,4 --emulate --scale 2 --out '" +
+                        (dir / "emu").string() + "'",
+                    dir.path());
+  INFO(e.out << e.err);
+  REQUIRE(e.code == 0);
+  CHECK(count_files(dir / "emu") == 2 * 2);
+  CHECK(json::parse(std::ifstream(dir / "emu" / "work-stealing_grain_2-4t.json"))["mode"] == "emulated");
+
+  const Run rep = run("report '" + (dir / "sim").string() + "' '" + (dir / "real.json").string() + "' --out '" +
+                          (dir / "r.html").string() + "' --trace '" + (dir / "t.json").string() + "'",
+                      dir.path());
+  INFO(rep.out << rep.err);
+  REQUIRE(rep.code == 0);
+  CHECK_THAT(rep.out, Contains("19 runs"));
+  std::ifstream html(dir / "r.html");
+  std::stringstream ss;
+  ss << html.rdbuf();
+  CHECK_THAT(ss.str(), Contains("class=\"gantt\"") && Contains("class=\"heatmap\"") && Contains("class=\"curves speedup\""));
+  const json trace = json::parse(std::ifstream(dir / "t.json"));
+  CHECK(trace["traceEvents"].is_array());
 }
 
 TEST_CASE("every error is one clear line, a documented exit code and no file left behind", "[cli][errors]") {
@@ -191,6 +257,18 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
   test::write_text(dir / "short_volume.json", short_volume.dump());
   const std::vector<Case> cases = {
       {"frobnicate", 2, "unknown command 'frobnicate' (valid: render, policies, info, demo"},
+      {"simulate '" + scene + "' --policies fifo,nope --out '" + (dir / "out" / "s").string() + "'", 2,
+       "unknown policy 'nope'"},
+      {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'", 2,
+       "unknown parameter 'quantm_ms'"},
+      {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "'0' is not a thread count"},
+      {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give either SCENE or --profile"},
+      {"simulate --profile '" + (dir / "malformed.json").string() + "' --out '" + (dir / "out" / "s").string() + "'", 1,
+       "not JSON"},
+      {"simulate --profile '" + scene + "' --out '" + (dir / "out" / "s").string() + "'", 1, "not a parzsweep profile"},
+      {"simulate '" + scene + "' --emulate --threads 300 --out '" + (dir / "out" / "s").string() + "'", 1, "at most 256"},
+      {"report '" + scene + "' --out '" + (dir / "out" / "r.html").string() + "'", 1, "not a run.json"},
+      {"report '" + scene + "'", 2, "give --out report.html"},
       {"render '" + scene + "' --colour red" + out, 2, "--colour"},
       {"render '" + scene + "' --policy fifoo" + out, 2, "unknown policy 'fifoo' (valid: static, fifo"},
       {"render '" + scene + "' --policy job-sharing:rows=3" + out, 2, "unknown parameter 'rows' (valid: band_rows, min_rows)"},

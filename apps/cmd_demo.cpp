@@ -1,0 +1,118 @@
+// `parzsweep demo`: the evaluation a user came for, on the built-in scene (no ../shared
+// needed): real runs of every policy at 1 and 2 threads checked bit for bit against the serial
+// render, the same policies simulated at P = 4..256 on the frame's cost profile, and
+// report.html with the charts. A failed demo leaves no directory it created.
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "parz/analysis/html_report.hpp"
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/report.hpp"
+#include "parz/analysis/simulator.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/image.hpp"
+#include "parz/sweep/scene.hpp"
+#include "render_job.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
+  json j = sweep::default_scene_json();
+  for (const auto& s : sets) sweep::apply_override(j, s);
+  if (!j.contains("volume") || !j["volume"].contains("size") || !j["volume"]["size"].is_array() ||
+      j["volume"]["size"].size() != 3)
+    throw sweep::InputError("demo: volume.size must be an array of 3 sizes, e.g. [96, 96, 96]");
+  const app::RenderJob job(j, ".", "<built-in scene>");  // before the directory: a bad scene leaves nothing
+  const bool fresh = !fs::exists(dir);
+  fs::create_directories(dir);
+  try {
+    fs::create_directories(fs::path(dir) / "runs");
+    std::printf("parzsweep demo: the built-in scene (an off-centre cluster of Gaussian blobs, %dx%dx%d), every policy\n",
+                j["volume"]["size"][0].get<int>(), j["volume"]["size"][1].get<int>(), j["volume"]["size"][2].get<int>());
+    std::printf("image %dx%d. 1. real runs: each policy at 1 and 2 threads, two tilings, checked against the serial "
+                "render\n\n", job.scene().width, job.scene().height);
+    sweep::write_image(job.serial(), fs::path(dir) / "serial.png");
+    std::printf("%-18s %7s %6s %10s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "makespan/LB", "efficiency",
+                "bit-identical to serial");
+    bool all_same = true;
+    std::vector<json> runs;
+    for (const auto& name : policies::builtin_registry().names())
+      for (int threads : {1, 2})
+        for (const char* tiles : {"4x4", "16x16"}) {
+          app::RenderOptions o;
+          o.policy = name;
+          o.threads = threads;
+          o.tiles = sched::TileSpec::parse(tiles, sched::TileSpec::Kind::count);
+          const auto res = job.run(o);
+          json r = res.report;
+          const bool same = r["error"]["identical"].get<bool>();
+          all_same = all_same && same;
+          std::printf("%-18s %7d %6s %10.2f %13.3f %10.3f  %s\n", name.c_str(), threads, tiles,
+                      1e3 * r["frame_s"].get<double>(), r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
+                      same ? "yes" : "NO");
+          const std::string stem = name + "-" + std::to_string(threads) + "t-" + tiles;
+          sweep::write_image(res.image, fs::path(dir) / (stem + ".png"));
+          app::write_json_file(r, fs::path(dir) / "runs" / (stem + ".json"));
+          if (threads == 2 && std::string(tiles) == "16x16") runs.push_back(std::move(r));
+        }
+    // 2. the same policy objects in virtual time on the scene's measured cost profile
+    std::printf("\n2. simulated: the cost profile of the frame (measured on one thread), every policy at P = 4..256, "
+                "16x16 tiles\n\n");
+    analysis::Profile profile = job.profile({});
+    app::write_json_file(profile.to_json(), fs::path(dir) / "profile.json");
+    const auto tiles = sched::make_tiles(profile.width, profile.height, sched::TileSpec::by_count(16, 16));
+    std::printf("%-18s", "policy  (mksp/LB)");
+    const std::vector<int> ps = {4, 8, 16, 32, 64, 128, 256};
+    for (int p : ps) std::printf(" %7s", ("P=" + std::to_string(p)).c_str());
+    std::printf("   best efficiency at 256\n");
+    std::string best;
+    double best_eff = -1;
+    for (const auto& name : policies::builtin_registry().names()) {
+      std::printf("%-18s", name.c_str());
+      double eff256 = 0;
+      for (int p : ps) {
+        auto policy = policies::builtin_registry().create(name);
+        const auto trace = analysis::simulate(*policy, profile, tiles, p);
+        const auto m = analysis::frame_metrics(trace);
+        json r = analysis::frame_json(trace, m);
+        r["mode"] = "simulated";
+        r["scene"] = "<built-in scene>";
+        r["policy"] = policy->name();
+        r["params"] = policy->params();
+        r["threads"] = p;
+        r["tiles"] = "16x16";
+        r["tile_count"] = tiles.size();
+        r["image"] = {{"width", profile.width}, {"height", profile.height}};
+        std::printf(" %7.3f", m.makespan_over_lb);
+        if (p == 256) eff256 = m.efficiency;
+        app::write_json_file(r, fs::path(dir) / "runs" / (name + "-sim-" + std::to_string(p) + ".json"));
+        runs.push_back(std::move(r));
+      }
+      std::printf("   %.3f\n", eff256);
+      if (eff256 > best_eff) best_eff = eff256, best = name;
+    }
+    analysis::ReportOptions ro;
+    ro.title = "parzsweep demo: every policy on the built-in scene";
+    ro.image_png = app::read_file((fs::path(dir) / "serial.png").string());
+    const fs::path report = fs::path(dir) / "report.html";
+    app::write_text_file(analysis::html_report(runs, ro), report.string());
+    std::printf("\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s keeps "
+                "the highest efficiency (%.3f)\n", all_same ? "yes" : "NO", best.c_str(), best_eff);
+    std::printf("images, run.json files and profile.json in %s/; the report: %s\n", dir.c_str(), report.c_str());
+    if (!all_same) {
+      std::fprintf(stderr, "parzsweep: internal error: a parallel image differs from the serial one\n");
+      return 4;  // internal: the parallel image must equal the serial one
+    }
+  } catch (...) {
+    std::error_code ec;
+    if (fresh) fs::remove_all(dir, ec);  // a failed demo leaves no directory it created
+    throw;
+  }
+  return 0;
+}
+
+}  // namespace parz::app
