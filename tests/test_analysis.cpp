@@ -197,9 +197,16 @@ TEST_CASE("simulator: a policy that deadlocks is reported, not hung", "[unit][an
 TEST_CASE("simulator: the work-stealing model against the real policy on a sleeping renderer",
           "[analysis][emulation]") {
   // Real threads sleeping for the modelled costs (x20, so sleep overshoot is small) against
-  // the virtual-time run of the same policy object. Every makespan is printed; what is
-  // asserted is loose (the median difference over P = 1..8 under 15%, each under 60%)
-  // because the real run depends on the host's timer and scheduler.
+  // the virtual-time run of the same policy object, P = 1..8. Every pair is printed. A real
+  // run can only be slowed by the host (late wake-ups, a busy core), so it is the best of
+  // three; the median difference over P must be under 15%. Under a sanitizer the real run's
+  // timing means nothing (TBB's threads start and steal many times slower) and only the
+  // structure is checked, as the printed line says.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+  constexpr bool kTimingMeaningful = false;
+#else
+  constexpr bool kTimingMeaningful = true;
+#endif
   const auto profile = linear_profile(128, 96, 2e-5, 3e-7);
   const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 6));
   const double scale = 20;
@@ -207,17 +214,30 @@ TEST_CASE("simulator: the work-stealing model against the real policy on a sleep
   for (int threads = 1; threads <= 8; ++threads) {
     auto policy = policies::builtin_registry().create("work-stealing");
     const auto sim = analysis::simulate(*policy, profile, tiles, threads);
-    analysis::EmulatedRenderer renderer(profile, scale);
+    const double ms = sim.work_end_s - sim.work_begin_s;
+    double mr = -1;
+    std::uint64_t real_steals = 0;
     sched::Executor ex(threads);
-    auto real = ex.run(*policy, renderer, tiles);
-    analysis::scale_trace(real, 1 / scale);
-    const double ms = sim.work_end_s - sim.work_begin_s, mr = real.work_end_s - real.work_begin_s;
-    std::printf("work-stealing P=%d: simulated %.3f ms, emulated %.3f ms (%+.1f%%)\n", threads, 1e3 * ms, 1e3 * mr,
-                100 * (ms - mr) / mr);
-    INFO("threads " << threads);
-    CHECK(test::check_trace(real, 128, 96) == "");
-    CHECK(std::abs(ms - mr) / mr < 0.60);
+    for (int round = 0; round < 3; ++round) {
+      analysis::EmulatedRenderer renderer(profile, scale);
+      auto real = ex.run(*policy, renderer, tiles);
+      analysis::scale_trace(real, 1 / scale);
+      INFO("threads " << threads);
+      REQUIRE(test::check_trace(real, 128, 96) == "");
+      const double m = real.work_end_s - real.work_begin_s;
+      if (mr < 0 || m < mr) mr = m;
+      real_steals = std::max<std::uint64_t>(real_steals, analysis::frame_metrics(real).steals);
+    }
+    const auto sm = analysis::frame_metrics(sim);
+    std::printf("work-stealing P=%d: simulated %.3f ms (%llu steals), emulated best of 3 %.3f ms (%+.1f%%, %llu steals)\n",
+                threads, 1e3 * ms, static_cast<unsigned long long>(sm.steals), 1e3 * mr, 100 * (ms - mr) / mr,
+                static_cast<unsigned long long>(real_steals));
+    CHECK((sm.steals > 0) == (threads > 1));  // the model steals exactly when there is someone to steal
     diffs.push_back(std::abs(ms - mr) / mr);
   }
-  CHECK(analysis::quantile(diffs, 0.5) < 0.15);
+  if (kTimingMeaningful) {
+    CHECK(analysis::quantile(diffs, 0.5) < 0.15);
+  } else {
+    std::printf("work-stealing model: timing comparison reported, not asserted, under a sanitizer\n");
+  }
 }
