@@ -1,5 +1,6 @@
 # A separate project that uses the installed parzsweep package with its own tile renderer:
-# it needs only parz::scheduling and parz::policies (oneTBB), never the kernel.
+# it needs only parz::scheduling, parz::policies and parz::analysis (oneTBB, nlohmann_json),
+# never the kernel.
 #   cmake --install build/default --prefix /tmp/parz
 #   cmake -S examples -B /tmp/parz-example -DCMAKE_PREFIX_PATH=/tmp/parz && cmake --build /tmp/parz-example
 cmake_minimum_required(VERSION 3.25)
@@ -7,4 +8,7 @@ project(parzsweep_example LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 find_package(parzsweep 0.1 CONFIG REQUIRED)
 add_executable(mandelbrot_tiles mandelbrot_tiles.cpp)
-target_link_libraries(mandelbrot_tiles PRIVATE parz::scheduling parz::policies)
+if(NOT parzsweep_analysis_FOUND)
+  message(FATAL_ERROR "parz::analysis needs nlohmann_json (Debian: nlohmann-json3-dev)")
+endif()
+target_link_libraries(mandelbrot_tiles PRIVATE parz::scheduling parz::policies parz::analysis)

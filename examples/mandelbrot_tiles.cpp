@@ -1,9 +1,18 @@
-// Another tile renderer scheduled by parzsweep's policies: a Mandelbrot image whose cost is
-// very uneven across tiles. Prints each policy's makespan over its lower bound.
+// Another tile renderer evaluated with parzsweep's policies and analysis module, through the
+// installed package alone (no kernel): a Mandelbrot image whose cost is very uneven across
+// tiles. It runs every policy for real on 2 threads, measures the renderer's cost profile,
+// simulates every policy at 1..256 workers, prints the per-policy table and writes
+// mandelbrot-report.html (table, Gantt charts, tile-cost heat map, speedup curves).
 #include <complex>
 #include <cstdio>
+#include <fstream>
 #include <vector>
 
+#include "parz/analysis/html_report.hpp"
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/profile.hpp"
+#include "parz/analysis/report.hpp"
+#include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 
@@ -29,22 +38,56 @@ class Mandelbrot final : public parz::sched::TileRenderer {
   std::vector<int> iters_;
 };
 
+nlohmann::json run_json(const parz::sched::Trace& trace, const parz::sched::Policy& policy, const char* mode, int w,
+                        int h) {
+  auto j = parz::analysis::frame_json(trace, parz::analysis::frame_metrics(trace));
+  j["mode"] = mode;
+  j["scene"] = "mandelbrot";
+  j["policy"] = policy.name();
+  j["params"] = policy.params();
+  j["threads"] = trace.threads;
+  j["tiles"] = "8x8";
+  j["image"] = {{"width", w}, {"height", h}};
+  return j;
+}
+
 int main() {
   const int w = 320, h = 240;
+  const auto& registry = parz::policies::builtin_registry();
   const auto tiles = parz::sched::make_tiles(w, h, parz::sched::TileSpec::by_count(8, 8));
-  parz::sched::Executor ex(2);
-  for (const auto& name : parz::policies::builtin_registry().names()) {
-    Mandelbrot m(w, h);
-    auto policy = parz::policies::builtin_registry().create(name);
-    const auto trace = ex.run(*policy, m, tiles);
-    double work = 0, longest = 0;
-    for (const auto& t : trace.tasks) {
-      work += t.end_s - t.start_s;
-      longest = std::max(longest, t.end_s - t.start_s);
+  std::vector<nlohmann::json> runs;
+  std::printf("real runs, 2 threads, 8x8 tiles\n%-20s %12s %10s %10s\n", "policy", "makespan ms", "mksp/LB", "efficiency");
+  {
+    parz::sched::Executor ex(2);
+    for (const auto& name : registry.names()) {
+      Mandelbrot m(w, h);
+      auto policy = registry.create(name);
+      const auto trace = ex.run(*policy, m, tiles);
+      const auto metrics = parz::analysis::frame_metrics(trace);
+      std::printf("%-20s %12.2f %10.3f %10.3f\n", name.c_str(), 1e3 * metrics.makespan_s, metrics.makespan_over_lb,
+                  metrics.efficiency);
+      runs.push_back(run_json(trace, *policy, "real", w, h));
     }
-    const double lb = std::max(work / trace.threads, longest);
-    std::printf("%-18s makespan %.2f ms, makespan/LB %.3f, %zu tasks\n", name.c_str(),
-                1e3 * (trace.work_end_s - trace.work_begin_s), (trace.work_end_s - trace.work_begin_s) / lb,
-                trace.tasks.size());
   }
+  Mandelbrot m(w, h);
+  parz::analysis::ProfileOptions po;
+  po.repeat = 1;
+  const auto profile = parz::analysis::measure_profile(m, w, h, po);
+  std::printf("\nsimulated on the measured profile (makespan / lower bound)\n%-20s", "policy");
+  for (int p = 1; p <= 256; p *= 4) std::printf(" %7s", ("P=" + std::to_string(p)).c_str());
+  std::printf("\n");
+  for (const auto& name : registry.names()) {
+    std::printf("%-20s", name.c_str());
+    for (int p = 1; p <= 256; p *= 4) {
+      auto policy = registry.create(name);
+      const auto trace = parz::analysis::simulate(*policy, profile, tiles, p);
+      std::printf(" %7.3f", parz::analysis::frame_metrics(trace).makespan_over_lb);
+      runs.push_back(run_json(trace, *policy, "simulated", w, h));
+    }
+    std::printf("\n");
+  }
+  parz::analysis::ReportOptions ro;
+  ro.title = "Mandelbrot tiles under parzsweep's policies";
+  std::ofstream("mandelbrot-report.html") << parz::analysis::html_report(runs, ro);
+  std::printf("\nwrote mandelbrot-report.html (%zu runs)\n", runs.size());
 }

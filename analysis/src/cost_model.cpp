@@ -193,6 +193,7 @@ void Profile::build_tables() {
   sat_frag_ = make_sat(frag, cols_, rows_);
   sat_seg_ = make_sat(seg, cols_, rows_);
   sat_et_ = make_sat(et, cols_, rows_);
+  sat_time_ = make_sat(fine.time_s, cols_, rows_);
   sat_density_ = density.empty() ? std::vector<double>{} : make_sat(density, width, height);
 }
 
@@ -287,6 +288,7 @@ sched::Counters Profile::predict_counters(const Rect& rect) const {
 }
 
 double Profile::predict_s(const Rect& rect) const {
+  if (density.empty()) return rect.empty() ? 0.0 : sum_cells(sat_time_, rect);  // additive renderer
   double t = 0;
   for (const auto& b : blocks(rect)) t += block_s(b);
   return t;

@@ -18,6 +18,10 @@
 // density (its estimate_costs on single pixels) summed over b grown by `margin` pixels on
 // each side (a vertex's footprint). fragments(b) and segments(b) are additive over pixels
 // and come from the finest calibration grid, area-weighted.
+//
+// A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
+// the finest grid's measured times under it, area-weighted (right for per-pixel work such as
+// a ray caster or a fractal; the per-call cost is then folded into the cells').
 #pragma once
 #include <nlohmann/json.hpp>
 
@@ -95,7 +99,7 @@ class Profile {
 
  private:
   // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells
-  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_;
+  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_;
   int cell_ = 1, cols_ = 0, rows_ = 0;
   double faces_per_point_ = 0;
   double sum_density(double x0, double y0, double x1, double y1) const;
