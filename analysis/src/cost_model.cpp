@@ -170,7 +170,12 @@ double Profile::block_s(const Rect& b) const {
   double f = 0;
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
-  if (pts < 0.5) return mix(&SizeModel::empty);
+  if (pts < 0.5) {
+    const double fine_empty = models.front().empty;
+    const double cells = sum_cells(sat_ones_, b);
+    const double local = fine_empty > 0 && cells > 0 ? sum_cells(sat_time_, b) / cells / fine_empty : 1.0;
+    return mix(&SizeModel::empty) * local;
+  }
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
          mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b);
 }
@@ -194,6 +199,7 @@ void Profile::build_tables() {
   sat_seg_ = make_sat(seg, cols_, rows_);
   sat_et_ = make_sat(et, cols_, rows_);
   sat_time_ = make_sat(fine.time_s, cols_, rows_);
+  sat_ones_ = make_sat(std::vector<double>(fine.time_s.size(), 1.0), cols_, rows_);
   sat_density_ = density.empty() ? std::vector<double>{} : make_sat(density, width, height);
 }
 

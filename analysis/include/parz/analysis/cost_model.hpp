@@ -4,8 +4,10 @@
 // interface (profile.hpp) and read back from JSON. Immutable once built: thread-safe reads.
 //
 // The model (docs/simulator.md): a renderer sweeps a rect in blocks of at most `block`
-// pixels a side (0: in one piece). A block whose shaft holds no point costs `empty` (it
-// still clears its pixels). Any other block b costs
+// pixels a side (0: in one piece). A block whose shaft holds no point costs its size's median
+// empty time (it still clears its pixels and bins the bricks near it), scaled by what the
+// finest grid's cells under it cost against that grid's median empty cell (near the data a
+// shaft's set-up meets bricks that hold no point of the block). Any other block b costs
 //   per_call + per_point * points(b) + per_fragment * fragments(b) + per_segment * segments(b)
 // with coefficients that depend on the block's size: its pixels (per_call; within one grid
 // the pixel count is nearly constant, so a separate per-pixel term could not be told apart
@@ -99,7 +101,7 @@ class Profile {
 
  private:
   // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells
-  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_;
+  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_, sat_ones_;
   int cell_ = 1, cols_ = 0, rows_ = 0;
   double faces_per_point_ = 0;
   double sum_density(double x0, double y0, double x1, double y1) const;
