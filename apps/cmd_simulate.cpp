@@ -100,8 +100,10 @@ int cmd_simulate(const SimulateArgs& a) {
   fs::create_directories(a.out);
   const auto tiles = sched::make_tiles(profile.width, profile.height, a.tiles);
   const char* mode = a.emulate ? "emulated" : "simulated";
+  char scale_note[64] = "";
+  if (a.emulate) std::snprintf(scale_note, sizeof scale_note, ", sleeps scaled x%g", a.scale);
   std::printf("%s: %dx%d, tiles %s (%zu), %s on the cost profile%s\n", source.c_str(), profile.width, profile.height,
-              a.tiles.str().c_str(), tiles.size(), mode, a.emulate ? (", sleeps scaled x" + std::to_string(a.scale)).c_str() : "");
+              a.tiles.str().c_str(), tiles.size(), mode, scale_note);
   std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
               "efficiency", "speedup", "splits", "steals", "shares");
   const auto& reg = policies::builtin_registry();
@@ -112,6 +114,7 @@ int cmd_simulate(const SimulateArgs& a) {
       if (a.emulate) {
         analysis::EmulatedRenderer renderer(profile, a.scale);
         sched::Executor ex(p);
+        ex.run(*policy, renderer, tiles);  // warm-up: the arena's threads start and sleep once
         trace = ex.run(*policy, renderer, tiles);
         analysis::scale_trace(trace, 1.0 / a.scale);
       } else {

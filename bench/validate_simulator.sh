@@ -19,7 +19,7 @@ for s in $scenes; do
   for t in $tilings; do
     for pol in $("$cli" policies | grep -E '^[a-z-]+$'); do
       for p in 1 2; do
-        "$cli" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --report "$out/real.json" > /dev/null
+        "$cli" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat 3 --report "$out/real.json" > /dev/null  # run.json holds the last, warm frame
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
         python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" <<'PY'
 import json, sys, glob

@@ -12,6 +12,10 @@
 
 #include "parz/scheduling/executor.hpp"
 
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
+
 namespace parz::analysis {
 namespace {
 
@@ -280,6 +284,12 @@ sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<c
 }
 
 sched::Counters EmulatedRenderer::render(const Rect& rect) {
+#if defined(__linux__)
+  // Linux lets a sleeping thread wake up to 50 us late by default (timer slack): ask for 1 ns
+  // on every thread that sleeps for us, once.
+  thread_local const bool slack_set = ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) == 0;
+  (void)slack_set;
+#endif
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                             std::chrono::duration<double>(scale_ * profile_.predict_s(rect)));
