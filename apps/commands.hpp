@@ -44,6 +44,12 @@ std::string read_file(const std::string& path);
 /// Write `text` to `path` through a temporary name (nothing half-written).
 void write_text_file(const std::string& text, const std::string& path);
 
+struct SweepArgs {
+  std::string spec, out;
+  bool resume = false, dry_run = false;
+};
+int cmd_sweep(const SweepArgs& a);
+
 /// "all" or "a,b:k=v,k2=v,c": policy specs (a token with '=' and no ':' continues the
 /// previous spec's parameters). Throws sched::PolicyError for an unknown name or parameter.
 std::vector<std::string> parse_policy_list(const std::string& text);

@@ -179,7 +179,15 @@ int main(int argc, char** argv) {
   rep->add_option("--title", ra.title, "the report's title");
   rep->footer(kExitCodes);
 
-  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile", "simulate", "report"};
+  app::SweepArgs swa;
+  auto* swp = app.add_subcommand("sweep", "Run a sweep spec (scenes x policies x threads x tilings x repeats); resumable");
+  swp->add_option("SPEC", swa.spec, "sweep spec (JSON; keys in docs/sweeps.md)")->required();
+  swp->add_option("--out", swa.out, "directory for results.jsonl, results.csv, runs/, report.html");
+  swp->add_flag("--resume", swa.resume, "skip the runs already recorded in DIR/results.jsonl");
+  swp->add_flag("--dry-run", swa.dry_run, "print the run count and an estimated time; run nothing");
+  swp->footer(std::string(kExitCodes) + "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run.");
+
+  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile", "simulate", "report", "sweep"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
@@ -225,6 +233,13 @@ int main(int argc, char** argv) {
     }
     if (*demo) return app::cmd_demo(demo_dir, demo_sets);
     if (*prof) return app::cmd_profile(pa);
+    if (*swp) {
+      if (!swa.dry_run && swa.out.empty()) {
+        std::fprintf(stderr, "parzsweep: error: sweep: give --out DIR (or --dry-run)\n");
+        return kExitUsage;
+      }
+      return app::cmd_sweep(swa);
+    }
     if (*rep) {
       if (ra.out.empty() && ra.trace.empty()) {
         std::fprintf(stderr, "parzsweep: error: report: give --out report.html and/or --trace trace.json\n");

@@ -9,17 +9,30 @@ cli=${1:-build/default/apps/parzsweep}
 out=${2:-out/validate-sim}
 scenes=${SCENES:-"fuel lobster mri_head"}
 tilings=${TILINGS:-"8x8 16x16"}
-scale=${SCALE:-10}
+against=${AGAINST:-both}  # real, emulated or both
+# Emulation scale: sleeps must dwarf the real overhead of a task on this machine (a wake-up, a
+# lock, a few us of policy code on 2 cores shared by up to 64 threads), so a cheap frame gets
+# a large scale: about 1.5 s of sleeping per frame at one worker, and at least 10x.
+scale_for() { python3 -c "import sys; print(max(10, round(1500 / max(float(sys.argv[1]), 1e-3))))" "$1"; }
 mkdir -p "$out"
+pin=(env)
+command -v taskset > /dev/null && pin=(taskset -c 0)
 : > "$out/validation.jsonl"
 for s in $scenes; do
   f=../shared/scenes/$s.json
   [ -f "$f" ] || { echo "SKIPPED: $f not present"; continue; }
-  "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
+  # the host's two vCPUs can differ by tens of per cent: profile and single-thread runs on one
+  "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
+  frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
+             awk '$1 == "fifo" {print $3}')
+  rm -rf "$out/sim1"
+  scale=${SCALE:-$(scale_for "$frame_ms")}
+  echo "<!-- $s: one-worker frame $frame_ms ms in the model, emulation scale $scale -->"
   for t in $tilings; do
-    for pol in $("$cli" policies | grep -E '^[a-z-]+$'); do
-      for p in 1 2; do
-        "$cli" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat 3 --report "$out/real.json" > /dev/null  # run.json holds the last, warm frame
+    for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
+      [ "$against" = emulated ] || for p in 1 2; do
+        run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
+        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat 3 --report "$out/real.json" > /dev/null  # run.json holds the last, warm frame
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
         python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" <<'PY'
 import json, sys, glob
@@ -32,7 +45,7 @@ print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_m
 PY
         rm -rf "$out/sim"
       done
-      for p in 4 8 16 32 64; do
+      [ "$against" = real ] || for p in 4 8 16 32 64; do
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --emulate --scale $scale --out "$out/emu" > /dev/null
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
         python3 - "$out/emu" "$out/sim" "$s" "$t" "$pol" $p emulated "$out/validation.jsonl" <<'PY'

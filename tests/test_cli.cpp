@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "parz/sweep/image.hpp"
@@ -296,5 +298,217 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
     CHECK_THAT(r.err, Contains("parzsweep: error:") || Contains("Error"));
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') <= 2);
     CHECK(fs::is_empty(dir / "out"));  // nothing half-written, no temporary left
+  }
+}
+
+namespace {
+
+std::vector<json> jsonl(const fs::path& p) {
+  std::vector<json> out;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) out.push_back(json::parse(line));
+  return out;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A sweep spec over one generated scene: policies x threads x tilings x repeat.
+json sweep_spec(const std::string& scene, json threads, int repeat) {
+  return {{"scenes", {scene}},
+          {"policies", {"fifo", "timestamp-resplit:quantum_ms=5"}},
+          {"threads", threads},
+          {"tiles", {"4x4", "tile:16x16"}},
+          {"repeat", repeat},
+          {"mode", "real"},
+          {"images", true}};
+}
+
+}  // namespace
+
+TEST_CASE("sweep: a small real sweep writes every documented output", "[cli][sweep]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 2}, 1).dump());
+  const Run dry = run("sweep '" + (dir / "spec.json").string() + "' --dry-run", dir.path());
+  INFO(dry.out << dry.err);
+  CHECK(dry.code == 0);
+  CHECK_THAT(dry.out, Contains("8 runs") && Contains("estimated"));
+  CHECK_FALSE(fs::exists(dir / "out"));
+
+  const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Contains("sweep: 8/8 runs done"));  // plain progress lines off a terminal
+  const auto lines = jsonl(dir / "out" / "results.jsonl");
+  REQUIRE(lines.size() == 8);
+  std::set<std::string> keys;
+  for (const auto& l : lines) {
+    for (const char* k : {"key", "scene", "set", "policy", "params", "threads", "tiles", "mode", "repeat", "frame_s",
+                          "makespan_s", "lower_bound_s", "efficiency", "makespan_over_lb", "counters"})
+      CHECK(l.contains(k));
+    CHECK(l["identical"] == true);
+    keys.insert(l["key"].get<std::string>());
+    CHECK(fs::exists(dir / "out" / "runs" / (l["key"].get<std::string>() + ".json")));
+    CHECK(fs::exists(dir / "out" / "images" / (l["key"].get<std::string>() + ".exr")));
+  }
+  CHECK(keys.size() == 8);
+  CHECK(lines[4]["policy"] == "timestamp-resplit");  // scenes x policies x threads x tiles x repeat, in order
+  CHECK(lines[4]["params"] == "band_rows=4,min_rows=4,quantum_ms=5,ways=0");
+  // CSV: the documented header, then one row per run
+  std::ifstream csv(dir / "out" / "results.csv");
+  std::string header;
+  std::getline(csv, header);
+  CHECK(header == "key,scene,set,policy,params,threads,tiles,mode,repeat,frame_s,makespan_s,lower_bound_s,work_s,"
+                  "efficiency,makespan_over_lb,imbalance_max_over_mean,relative_imbalance,splits,steals,shares,points,"
+                  "faces,fragments,segments,identical");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  CHECK(rows == 8);
+  CHECK_THAT(slurp(dir / "out" / "report.html"), Contains("class=\"gantt\""));
+  // running it again without --resume would mix two sweeps: refused
+  const Run again = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+  CHECK(again.code == 3);
+  CHECK_THAT(again.err, Contains("give --resume"));
+  // an edited spec reruns exactly what changed: threads {1, 2} -> {1, 3}
+  test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 3}, 1).dump());
+  const Run edit = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "' --resume",
+                       dir.path());
+  INFO(edit.out << edit.err);
+  REQUIRE(edit.code == 0);
+  CHECK_THAT(edit.out, Contains("resume: 4 of 8 runs already recorded") && Contains("4 run now"));
+  CHECK(jsonl(dir / "out" / "results.jsonl").size() == 12);
+}
+
+TEST_CASE("sweep: killed midway and resumed equals an uninterrupted sweep", "[cli][sweep]") {
+  test::ScratchDir dir("cli");
+  json scene = small_scene();
+  scene["image"] = {{"width", 160}, {"height", 120}};
+  test::write_text(dir / "scene.json", scene.dump());
+  test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 2}, 3).dump());  // 24 runs
+  const std::string cmd = std::string("'") + PARZ_CLI_PATH + "' sweep '" + (dir / "spec.json").string() + "' --out '";
+  // the uninterrupted reference
+  REQUIRE(run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "full").string() + "'", dir.path()).code == 0);
+  // SIGKILL once a few runs are recorded, then a torn line as a kill mid-write would leave
+  const fs::path part = dir / "part";
+  const std::string kill_script = "bash -c \"" + cmd + part.string() + "' >/dev/null 2>&1 & pid=\\$!; " +
+                                  "for i in \\$(seq 2000); do n=\\$(cat '" + (part / "results.jsonl").string() +
+                                  "' 2>/dev/null | wc -l); [ \\$n -ge 5 ] && break; sleep 0.01; done; kill -9 \\$pid; "
+                                  "wait \\$pid 2>/dev/null; true\"";
+  REQUIRE(std::system(kill_script.c_str()) == 0);
+  const auto before = jsonl(part / "results.jsonl");
+  INFO("recorded before the kill: " << before.size());
+  REQUIRE(before.size() >= 5);
+  REQUIRE(before.size() < 24);
+  { std::ofstream(part / "results.jsonl", std::ios::app) << "{\"key\": \"0123"; }  // torn
+  const Run resumed = run("sweep '" + (dir / "spec.json").string() + "' --out '" + part.string() + "' --resume", dir.path());
+  INFO(resumed.out << resumed.err);
+  REQUIRE(resumed.code == 0);
+  CHECK_THAT(resumed.err, Contains("dropped a torn or malformed line"));
+  CHECK_THAT(resumed.out, Contains("resume: " + std::to_string(before.size()) + " of 24 runs already recorded"));
+  const auto a = jsonl(dir / "full" / "results.jsonl"), b = jsonl(part / "results.jsonl");
+  REQUIRE(b.size() == 24);  // every run recorded exactly once
+  std::map<std::string, json> full, resumed_by_key;
+  for (const auto& l : a) full[l["key"].get<std::string>()] = l;
+  for (const auto& l : b) resumed_by_key[l["key"].get<std::string>()] = l;
+  REQUIRE(resumed_by_key.size() == 24);
+  for (const auto& [key, l] : full) {
+    INFO("run " << key);
+    REQUIRE(resumed_by_key.count(key));
+    for (const char* k : {"scene", "set", "policy", "params", "threads", "tiles", "mode", "repeat"})
+      CHECK(resumed_by_key[key][k] == l[k]);
+    // the EXR header carries a capture date, so compare the pixels, bit for bit
+    const auto a_img = sweep::read_image(dir / "full" / "images" / (key + ".exr"));
+    const auto b_img = sweep::read_image(part / "images" / (key + ".exr"));
+    CHECK(sweep::compare(a_img, b_img).bitwise_equal);
+  }
+}
+
+TEST_CASE("sweep: SIGINT stops after the current run and says how to resume", "[cli][sweep]") {
+  test::ScratchDir dir("cli");
+  json scene = small_scene();
+  scene["image"] = {{"width", 160}, {"height", 120}};
+  test::write_text(dir / "scene.json", scene.dump());
+  test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 2}, 3).dump());
+  const fs::path out = dir / "out";
+  const std::string script = "bash -c \"'" + std::string(PARZ_CLI_PATH) + "' sweep '" + (dir / "spec.json").string() +
+                             "' --out '" + out.string() + "' > '" + (dir / "o.txt").string() + "' 2>&1 & pid=\\$!; " +
+                             "for i in \\$(seq 2000); do n=\\$(cat '" + (out / "results.jsonl").string() +
+                             "' 2>/dev/null | wc -l); [ \\$n -ge 2 ] && break; sleep 0.01; done; kill -INT \\$pid; "
+                             "wait \\$pid; echo \\$? > '" + (dir / "code.txt").string() + "'\"";
+  std::system(script.c_str());
+  const std::string text = slurp(dir / "o.txt");
+  INFO(text);
+  CHECK(std::stoi(slurp(dir / "code.txt")) == 130);
+  CHECK_THAT(text, Contains("interrupted:") && Contains("--resume"));
+  const auto lines = jsonl(out / "results.jsonl");
+  CHECK(lines.size() >= 2);
+  CHECK(lines.size() < 24);
+  CHECK(fs::exists(out / "results.csv"));
+}
+
+TEST_CASE("sweep: every spec error names its JSON path before anything runs", "[cli][sweep][errors]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  auto spec = [&](auto edit) {
+    json s = sweep_spec("scene.json", {1, 2}, 1);
+    edit(s);
+    return s;
+  };
+  struct Case {
+    json spec;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {spec([](json& s) { s["policies"][1] = "timestamp-resplit:quantm_ms=5"; }),
+       "policies[1]: policy 'timestamp-resplit': unknown parameter 'quantm_ms' (valid:"},
+      {spec([](json& s) { s["policies"][0] = "fifoo"; }), "policies[0]: unknown policy 'fifoo'"},
+      {spec([](json& s) { s["policies"][0] = json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 0}}}}}; }),
+       "policies[0]: policy 'job-sharing': band_rows"},
+      {spec([](json& s) { s["threds"] = 2; }), "threds: unknown key (valid: scenes"},
+      {spec([](json& s) { s["threads"][1] = 0; }), "threads[1]: must be an integer in 1..1024"},
+      {spec([](json& s) { s["tiles"][0] = "4by4"; }), "tiles[0]:"},
+      {spec([](json& s) { s["scenes"][0] = "none.json"; }), "scenes[0]: scene file"},
+      {spec([](json& s) { s["scenes"][0] = json{{"file", "scene.json"}, {"sett", 1}}; }), "scenes[0].sett: unknown key"},
+      {spec([](json& s) { s["mode"] = "fast"; }), "mode: unknown mode 'fast' (valid: real, simulated, emulated)"},
+      {spec([](json& s) { s["exclude"] = {{{"polcy", "fifo"}}}; }), "exclude[0].polcy: unknown key"},
+      {spec([](json& s) { s["repeat"] = 0; }), "repeat: must be an integer in 1..1000"},
+      {spec([](json& s) { s.erase("policies"); }), "policies: missing"},
+  };
+  for (const auto& c : cases) {
+    test::write_text(dir / "spec.json", c.spec.dump());
+    const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+    INFO("spec " << c.spec.dump() << "\nstderr: " << r.err);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Contains(c.message));
+    CHECK_FALSE(fs::exists(dir / "out"));
+  }
+  test::write_text(dir / "spec.json", "{\"scenes\": [");
+  CHECK(run("sweep '" + (dir / "spec.json").string() + "' --out x", dir.path()).code == 1);
+}
+
+TEST_CASE("sweep: simulated mode and excludes", "[cli][sweep]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  json s = {{"scenes", {json{{"file", "scene.json"}, {"set", {{"camera.azimuth", 37}}}}}},
+            {"policies", {"static", json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 4}}, {"min_rows", {1, 2}}}}}}},
+            {"threads", {1, 4, 256}},
+            {"tiles", {"8x8"}},
+            {"mode", "simulated"},
+            {"exclude", {{{"policy", "static"}, {"threads", 1}}}}};
+  test::write_text(dir / "spec.json", s.dump());
+  const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  const auto lines = jsonl(dir / "out" / "results.jsonl");
+  CHECK(lines.size() == (1 + 4) * 3 - 1);  // static + a 2x2 grid of job-sharing, 3 P, minus static at 1 thread
+  for (const auto& l : lines) {
+    CHECK(l["mode"] == "simulated");
+    CHECK(l["set"]["camera.azimuth"] == 37);
+    CHECK_FALSE((l["policy"] == "static" && l["threads"] == 1));
   }
 }

@@ -1,0 +1,305 @@
+// `parzsweep sweep SPEC.json --out DIR [--resume] [--dry-run]`: runs a sweep spec (sweep.hpp)
+// in real, simulated or emulated mode. Each scene is loaded and classified once (and profiled
+// once for the simulated modes). Every run appends one line to DIR/results.jsonl as it ends;
+// SIGINT or SIGTERM stops after the current run and says how to resume.
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "parz/analysis/html_report.hpp"
+#include "parz/analysis/metrics.hpp"
+#include "parz/analysis/report.hpp"
+#include "parz/analysis/simulator.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/scene.hpp"
+#include "render_job.hpp"
+#include "sweep.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+extern "C" void on_stop_signal(int) { g_stop = 1; }
+
+std::string clock_text(double s) {
+  const long t = std::lround(std::max(0.0, s));
+  char b[32];
+  std::snprintf(b, sizeof b, "%02ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+/// One line per run on a terminal (a bar redrawn in place), plain lines otherwise.
+class Progress {
+ public:
+  Progress(std::size_t total, std::size_t skipped) : total_(total), done_(skipped), skipped_(skipped), tty_(::isatty(2)) {}
+  void step(const std::string& what) {
+    ++done_;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const std::size_t ran = done_ - skipped_;
+    const double eta = ran ? el / double(ran) * double(total_ - done_) : 0;
+    if (tty_) {
+      const int width = 30, fill = total_ ? static_cast<int>(width * done_ / total_) : width;
+      std::fprintf(stderr, "\r[%s%s] %zu/%zu runs, %s elapsed, ETA %s  %-40.40s", std::string(fill, '#').c_str(),
+                   std::string(width - fill, '.').c_str(), done_, total_, clock_text(el).c_str(), clock_text(eta).c_str(),
+                   what.c_str());
+      if (done_ == total_) std::fprintf(stderr, "\n");
+    } else {
+      std::fprintf(stderr, "sweep: %zu/%zu runs done (%s), %.1f s elapsed, ETA %.1f s\n", done_, total_, what.c_str(), el,
+                   eta);
+    }
+  }
+  void finish_line() {
+    if (tty_ && done_ != total_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::size_t total_, done_, skipped_;
+  bool tty_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+/// results.jsonl: the recorded lines; a torn last line (SIGKILL mid-write) is dropped and cut.
+std::vector<json> load_results(const fs::path& path) {
+  std::vector<json> out;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return out;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  std::size_t pos = 0, good_end = 0;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // no newline: torn
+    try {
+      json j = json::parse(text.substr(pos, nl - pos));
+      if (!j.is_object() || !j.contains("key")) break;
+      out.push_back(std::move(j));
+    } catch (const json::exception&) {
+      break;
+    }
+    pos = nl + 1;
+    good_end = pos;
+  }
+  if (good_end < text.size()) {
+    std::fprintf(stderr, "sweep: %s: dropped a torn or malformed line at byte %zu (an interrupted write)\n",
+                 path.string().c_str(), good_end);
+    if (::truncate(path.c_str(), static_cast<off_t>(good_end)) != 0)
+      throw sweep::OutputError(path.string() + ": cannot cut the torn line");
+  }
+  return out;
+}
+
+std::string csv_field(const json& v) {
+  std::string s = v.is_string() ? v.get<std::string>() : v.is_null() ? "" : v.dump();
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+json result_line(const SweepRun& run, const json& r) {
+  json line = run.config();
+  line["key"] = run.key();
+  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
+                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares", "counters"})
+    line[k] = r.at(k);
+  line["tile_count"] = r.value("tile_count", 0);
+  if (r.contains("error")) line["identical"] = r["error"]["identical"];
+  return line;
+}
+
+struct SceneState {
+  std::unique_ptr<RenderJob> job;
+  std::unique_ptr<analysis::Profile> profile;
+};
+
+}  // namespace
+
+int cmd_sweep(const SweepArgs& a) {
+  json spec_json;
+  try {
+    spec_json = json::parse(read_file(a.spec));
+  } catch (const json::exception& e) {
+    throw sweep::InputError(a.spec + ": malformed JSON: " + e.what());
+  }
+  SweepSpec spec;
+  try {
+    spec = parse_sweep_spec(spec_json, fs::absolute(a.spec).parent_path());
+  } catch (const sweep::InputError& e) {
+    throw sweep::InputError(a.spec + ": " + e.what());
+  }
+  const std::size_t total = spec.runs.size();
+  std::vector<SceneState> scenes(spec.scenes);
+  auto scene_job = [&](const SweepRun& run) -> const RenderJob& {
+    auto& st = scenes[run.scene_index];
+    if (!st.job) {
+      json j = sweep::read_scene_json(run.scene_path);
+      for (const auto& [k, v] : run.set.items()) sweep::apply_override(j, k + "=" + v.dump());
+      st.job = std::make_unique<RenderJob>(j, run.scene_path.parent_path(), run.scene);
+    }
+    return *st.job;
+  };
+  if (a.dry_run) {
+    // the estimate: one timed single-thread frame per scene, divided by the threads a run has
+    // (a real run cannot go faster than the cores), and 10 ms per simulated run
+    std::map<std::size_t, double> frame_s;
+    double est = 0;
+    for (const auto& run : spec.runs) {
+      if (run.mode != "simulated" && !frame_s.count(run.scene_index)) {
+        RenderOptions o;
+        o.policy = "fifo";
+        o.check = false;
+        frame_s[run.scene_index] = scene_job(run).run(o).report["frame_s"].get<double>();
+      }
+      const double cores = std::max(1u, std::thread::hardware_concurrency());
+      if (run.mode == "real") est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
+      else if (run.mode == "emulated") est += 2 * frame_s[run.scene_index] * spec.emulate_scale / run.threads;
+      else est += 0.01;
+    }
+    std::printf("%s: %zu runs (%zu scenes), mode %s; estimated %.1f s (from one timed frame per scene)\n", a.spec.c_str(),
+                total, spec.scenes, spec.runs.empty() ? "-" : spec.runs.front().mode.c_str(), est);
+    return 0;
+  }
+  if (a.out.empty()) throw sweep::OutputError("sweep: give --out DIR");
+  const fs::path dir(a.out), results = dir / "results.jsonl";
+  std::error_code ec;
+  if (fs::exists(results, ec) && !a.resume)
+    throw sweep::OutputError(results.string() + " exists: give --resume to continue that sweep, or another --out");
+  fs::create_directories(dir / "runs");
+  if (spec.images) fs::create_directories(dir / "images");
+  std::set<std::string> done;
+  for (const auto& line : load_results(results)) done.insert(line["key"].get<std::string>());
+  std::size_t skipped = 0;
+  for (const auto& run : spec.runs) skipped += done.count(run.key());
+  if (a.resume) std::printf("resume: %zu of %zu runs already recorded in %s, skipped\n", skipped, total, results.c_str());
+
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {}, old_term {};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  const int fd = ::open(results.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw sweep::OutputError(results.string() + ": cannot open for appending");
+  Progress progress(total, skipped);
+  const auto& reg = policies::builtin_registry();
+  std::size_t ran = 0;
+  bool interrupted = false;
+  for (const auto& run : spec.runs) {
+    if (g_stop) {
+      interrupted = true;
+      break;
+    }
+    const std::string key = run.key();
+    if (done.count(key)) continue;
+    const RenderJob& job = scene_job(run);
+    const std::string policy_spec = run.params.empty() ? run.policy : run.policy + ":" + run.params;
+    json r;
+    if (run.mode == "real") {
+      RenderOptions o;
+      o.policy = policy_spec;
+      o.threads = run.threads;
+      o.tiles = run.tile_spec;
+      auto res = job.run(o);
+      r = std::move(res.report);
+      if (spec.images) sweep::write_image(res.image, dir / "images" / (key + ".exr"));
+    } else {
+      auto& st = scenes[run.scene_index];
+      if (!st.profile) st.profile = std::make_unique<analysis::Profile>(job.profile({}));
+      const auto tiles = sched::make_tiles(st.profile->width, st.profile->height, run.tile_spec);
+      auto policy = reg.create(policy_spec);
+      sched::Trace trace;
+      if (run.mode == "simulated") {
+        trace = analysis::simulate(*policy, *st.profile, tiles, run.threads);
+      } else {
+        analysis::EmulatedRenderer renderer(*st.profile, spec.emulate_scale);
+        sched::Executor ex(run.threads);
+        ex.run(*policy, renderer, tiles);  // warm-up
+        trace = ex.run(*policy, renderer, tiles);
+        analysis::scale_trace(trace, 1 / spec.emulate_scale);
+      }
+      r = analysis::frame_json(trace, analysis::frame_metrics(trace));
+      r["mode"] = run.mode;
+      r["scene"] = run.scene;
+      r["policy"] = policy->name();
+      r["params"] = policy->params();
+      r["threads"] = run.threads;
+      r["tiles"] = run.tile_spec.str();
+      r["tile_count"] = tiles.size();
+      r["image"] = {{"width", st.profile->width}, {"height", st.profile->height}};
+    }
+    r["sweep"] = run.config();
+    r["sweep"]["key"] = key;
+    write_json_file(r, dir / "runs" / (key + ".json"));
+    const std::string line = result_line(run, r).dump() + "\n";
+    if (::write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
+      ::close(fd);
+      throw sweep::OutputError(results.string() + ": append failed (disk full?)");
+    }
+    done.insert(key);
+    ++ran;
+    progress.step(run.policy + ", " + std::to_string(run.threads) + " threads, " + run.tiles);
+  }
+  progress.finish_line();
+  ::close(fd);
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+
+  // results.csv and report.html: the current spec's recorded runs, in spec order
+  std::map<std::string, json> by_key;
+  for (auto& line : load_results(results)) {
+    std::string key = line["key"].get<std::string>();  // before the move: `a[f(x)] = move(x)` reads x last
+    by_key[key] = std::move(line);
+  }
+  std::ostringstream csv;
+  const auto& cols = sweep_csv_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) csv << (i ? "," : "") << cols[i];
+  csv << "\n";
+  std::vector<json> runs;
+  for (const auto& run : spec.runs) {
+    const auto it = by_key.find(run.key());
+    if (it == by_key.end()) continue;
+    const json& l = it->second;
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      const std::string& c = cols[i];
+      json v = l.contains(c) ? l[c] : (l["counters"].contains(c) ? l["counters"][c] : json());
+      csv << (i ? "," : "") << csv_field(v);
+    }
+    csv << "\n";
+    std::ifstream in(dir / "runs" / (run.key() + ".json"));
+    if (in) runs.push_back(json::parse(in));
+  }
+  write_text_file(csv.str(), (dir / "results.csv").string());
+  if (!runs.empty()) {
+    analysis::ReportOptions ro;
+    ro.title = "parzsweep sweep: " + a.spec;
+    write_text_file(analysis::html_report(runs, ro), (dir / "report.html").string());
+  }
+  const std::size_t recorded = runs.size();
+  if (interrupted) {
+    std::printf("interrupted: %zu of %zu runs recorded (%zu this time); resume with:\n  parzsweep sweep %s --out %s --resume\n",
+                recorded, total, ran, a.spec.c_str(), a.out.c_str());
+    return 130;
+  }
+  std::printf("%zu runs (%zu run now, %zu recorded before); results in %s/: results.jsonl, results.csv, runs/, report.html\n",
+              total, ran, skipped, a.out.c_str());
+  return 0;
+}
+
+}  // namespace parz::app

@@ -1,0 +1,260 @@
+// Sweep specs: parsing with JSON-path errors, expansion into runs, run keys.
+#include "sweep.hpp"
+
+#include <cstdio>
+#include <map>
+
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "parz/sweep/error.hpp"
+
+namespace parz::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw sweep::InputError(path + ": " + what);
+}
+
+void known_keys(const json& j, const std::string& path, const std::vector<std::string>& keys) {
+  for (const auto& [k, v] : j.items()) {
+    (void)v;
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) {
+      std::string list;
+      for (const auto& x : keys) list += (list.empty() ? "" : ", ") + x;
+      fail(path.empty() ? k : path + "." + k, "unknown key (valid: " + list + ")");
+    }
+  }
+}
+
+const json& array_of(const json& spec, const char* key, bool required) {
+  static const json empty = json::array();
+  if (!spec.contains(key)) {
+    if (required) fail(key, "missing (give an array)");
+    return empty;
+  }
+  const json& a = spec[key];
+  if (!a.is_array() || (required && a.empty())) fail(key, "must be a non-empty array");
+  return a;
+}
+
+/// "name", "name:k=v,..." or {"policy": name, "params": {k: v}, "grid": {k: [v, ...]}}:
+/// the resolved specs (every parameter, defaults included), in grid order.
+std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, const std::string& path) {
+  const auto& reg = policies::builtin_registry();
+  auto resolve = [&](const std::string& spec) -> std::pair<std::string, std::string> {
+    try {
+      const std::size_t colon = spec.find(':');
+      const std::string name = spec.substr(0, colon);
+      const auto& info = reg.find(name);
+      const auto values = reg.parse_params(info, colon == std::string::npos ? "" : spec.substr(colon + 1));
+      return {name, values.str()};
+    } catch (const sched::PolicyError& e) {
+      fail(path, e.what());
+    }
+  };
+  if (p.is_string()) return {resolve(p.get<std::string>())};
+  if (!p.is_object()) fail(path, "must be a policy spec string or an object {\"policy\", \"params\", \"grid\"}");
+  known_keys(p, path, {"policy", "params", "grid"});
+  if (!p.contains("policy") || !p["policy"].is_string()) fail(path + ".policy", "missing (a policy name)");
+  std::string base = p["policy"].get<std::string>();
+  std::vector<std::string> fixed;
+  auto value_text = [&](const json& v, const std::string& where) {
+    if (v.is_boolean()) return std::string(v.get<bool>() ? "1" : "0");
+    if (!v.is_number()) fail(where, "must be a number or boolean");
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v.get<double>());
+    return std::string(buf);
+  };
+  if (p.contains("params")) {
+    if (!p["params"].is_object()) fail(path + ".params", "must be an object {name: value}");
+    for (const auto& [k, v] : p["params"].items()) fixed.push_back(k + "=" + value_text(v, path + ".params." + k));
+  }
+  std::vector<std::vector<std::string>> axes;
+  if (p.contains("grid")) {
+    if (!p["grid"].is_object()) fail(path + ".grid", "must be an object {name: [values]}");
+    for (const auto& [k, vals] : p["grid"].items()) {
+      if (!vals.is_array() || vals.empty()) fail(path + ".grid." + k, "must be a non-empty array of values");
+      std::vector<std::string> axis;
+      for (std::size_t i = 0; i < vals.size(); ++i)
+        axis.push_back(k + "=" + value_text(vals[i], path + ".grid." + k + "[" + std::to_string(i) + "]"));
+      axes.push_back(std::move(axis));
+    }
+  }
+  std::vector<std::string> combos = {""};
+  for (const auto& axis : axes) {
+    std::vector<std::string> next;
+    for (const auto& c : combos)
+      for (const auto& v : axis) next.push_back(c.empty() ? v : c + "," + v);
+    combos = std::move(next);
+  }
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& c : combos) {
+    std::string params;
+    for (const auto& f : fixed) params += (params.empty() ? "" : ",") + f;
+    if (!c.empty()) params += (params.empty() ? "" : ",") + c;
+    out.push_back(resolve(params.empty() ? base : base + ":" + params));
+  }
+  return out;
+}
+
+bool matches(const json& ex, const SweepRun& r) {
+  for (const auto& [k, v] : ex.items()) {
+    if (k == "scene" && v != r.scene) return false;
+    if (k == "policy" && v != r.policy) return false;
+    if (k == "threads" && v != r.threads) return false;
+    if (k == "tiles" && v != r.tiles) return false;
+    if (k == "mode" && v != r.mode) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+json SweepRun::config() const {
+  return {{"scene", scene}, {"set", set},         {"policy", policy}, {"params", params},
+          {"threads", threads}, {"tiles", tiles}, {"mode", mode},     {"repeat", repeat}};
+}
+
+std::string SweepRun::key() const {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  for (unsigned char c : config().dump()) h = (h ^ c) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+const std::vector<std::string>& sweep_csv_columns() {
+  static const std::vector<std::string> c = {
+      "key", "scene", "set", "policy", "params", "threads", "tiles", "mode", "repeat", "frame_s", "makespan_s",
+      "lower_bound_s", "work_s", "efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance",
+      "splits", "steals", "shares", "points", "faces", "fragments", "segments", "identical"};
+  return c;
+}
+
+SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
+  if (!spec.is_object()) fail("spec", "must be a JSON object");
+  known_keys(spec, "", {"scenes", "policies", "threads", "tiles", "repeat", "mode", "exclude", "images", "emulate_scale"});
+  SweepSpec out;
+  // mode
+  std::string mode = "real";
+  if (spec.contains("mode")) {
+    if (!spec["mode"].is_string()) fail("mode", "must be \"real\", \"simulated\" or \"emulated\"");
+    mode = spec["mode"].get<std::string>();
+    if (mode != "real" && mode != "simulated" && mode != "emulated")
+      fail("mode", "unknown mode '" + mode + "' (valid: real, simulated, emulated)");
+  }
+  if (spec.contains("images")) {
+    if (!spec["images"].is_boolean()) fail("images", "must be true or false");
+    out.images = spec["images"].get<bool>();
+  }
+  if (spec.contains("emulate_scale")) {
+    if (!spec["emulate_scale"].is_number() || spec["emulate_scale"].get<double>() < 1 ||
+        spec["emulate_scale"].get<double>() > 1e6)
+      fail("emulate_scale", "must be a number in 1..1e6");
+    out.emulate_scale = spec["emulate_scale"].get<double>();
+  }
+  int repeat = 1;
+  if (spec.contains("repeat")) {
+    if (!spec["repeat"].is_number_integer() || spec["repeat"].get<long long>() < 1 || spec["repeat"].get<long long>() > 1000)
+      fail("repeat", "must be an integer in 1..1000");
+    repeat = spec["repeat"].get<int>();
+  }
+  // scenes
+  struct SceneEntry {
+    std::string file;
+    fs::path path;
+    json set;
+  };
+  std::vector<SceneEntry> scenes;
+  const json& sc = array_of(spec, "scenes", true);
+  for (std::size_t i = 0; i < sc.size(); ++i) {
+    const std::string path = "scenes[" + std::to_string(i) + "]";
+    SceneEntry e;
+    e.set = json::object();
+    if (sc[i].is_string()) {
+      e.file = sc[i].get<std::string>();
+    } else if (sc[i].is_object()) {
+      known_keys(sc[i], path, {"file", "set"});
+      if (!sc[i].contains("file") || !sc[i]["file"].is_string()) fail(path + ".file", "missing (a scene file)");
+      e.file = sc[i]["file"].get<std::string>();
+      if (sc[i].contains("set")) {
+        if (!sc[i]["set"].is_object()) fail(path + ".set", "must be an object {\"key.path\": value}");
+        e.set = sc[i]["set"];
+      }
+    } else {
+      fail(path, "must be a scene file name or {\"file\", \"set\"}");
+    }
+    e.path = fs::path(e.file).is_absolute() ? fs::path(e.file) : dir / e.file;
+    std::error_code ec;
+    if (!fs::is_regular_file(e.path, ec)) fail(path, "scene file '" + e.path.string() + "' not found");
+    scenes.push_back(std::move(e));
+  }
+  out.scenes = scenes.size();
+  // policies
+  std::vector<std::pair<std::string, std::string>> policies;
+  const json& pl = array_of(spec, "policies", true);
+  for (std::size_t i = 0; i < pl.size(); ++i)
+    for (auto& p : expand_policy(pl[i], "policies[" + std::to_string(i) + "]")) policies.push_back(std::move(p));
+  // threads
+  std::vector<int> threads;
+  const json& th = array_of(spec, "threads", true);
+  for (std::size_t i = 0; i < th.size(); ++i) {
+    const int max = mode == "emulated" ? 256 : sched::Executor::kMaxThreads;
+    if (!th[i].is_number_integer() || th[i].get<long long>() < 1 || th[i].get<long long>() > max)
+      fail("threads[" + std::to_string(i) + "]", "must be an integer in 1.." + std::to_string(max) +
+                                                   (mode == "emulated" ? " (emulation runs real threads)" : ""));
+    if (mode == "real" && th[i].get<int>() > 64)
+      fail("threads[" + std::to_string(i) + "]", "real runs take at most 64 threads; use mode \"simulated\" beyond");
+    threads.push_back(th[i].get<int>());
+  }
+  // tilings
+  std::vector<std::pair<std::string, sched::TileSpec>> tilings;
+  const json& tl = spec.contains("tiles") ? array_of(spec, "tiles", true) : json::array({"8x8"});
+  for (std::size_t i = 0; i < tl.size(); ++i) {
+    const std::string path = "tiles[" + std::to_string(i) + "]";
+    if (!tl[i].is_string()) fail(path, "must be \"CxR\" (tile count) or \"tile:WxH\" (pixel size)");
+    const std::string t = tl[i].get<std::string>();
+    try {
+      if (t.rfind("tile:", 0) == 0)
+        tilings.push_back({t, sched::TileSpec::parse(t.substr(5), sched::TileSpec::Kind::size)});
+      else
+        tilings.push_back({t, sched::TileSpec::parse(t, sched::TileSpec::Kind::count)});
+    } catch (const std::invalid_argument& e) {
+      fail(path, e.what());
+    }
+  }
+  // excludes
+  const json& ex = array_of(spec, "exclude", false);
+  for (std::size_t i = 0; i < ex.size(); ++i) {
+    const std::string path = "exclude[" + std::to_string(i) + "]";
+    if (!ex[i].is_object() || ex[i].empty()) fail(path, "must be a non-empty object of scene, policy, threads, tiles, mode");
+    known_keys(ex[i], path, {"scene", "policy", "threads", "tiles", "mode"});
+  }
+  for (std::size_t s = 0; s < scenes.size(); ++s)
+    for (const auto& [name, params] : policies)
+      for (int t : threads)
+        for (const auto& [tname, tspec] : tilings)
+          for (int r = 0; r < repeat; ++r) {
+            SweepRun run;
+            run.scene = scenes[s].file;
+            run.scene_path = scenes[s].path;
+            run.set = scenes[s].set;
+            run.policy = name;
+            run.params = params;
+            run.threads = t;
+            run.tiles = tname;
+            run.tile_spec = tspec;
+            run.mode = mode;
+            run.repeat = r;
+            run.scene_index = s;
+            bool excluded = false;
+            for (const auto& e : ex) excluded = excluded || matches(e, run);
+            if (!excluded) out.runs.push_back(std::move(run));
+          }
+  return out;
+}
+
+}  // namespace parz::app

@@ -1,0 +1,50 @@
+// Scripted policy sweeps (`parzsweep sweep`): a spec (JSON) expands to a run set, the product
+// of scenes x policies (with parameter grids) x threads x tilings x repetitions, minus
+// excludes; each run is keyed by a hash of its resolved configuration, so a resumed sweep
+// skips exactly the runs already recorded and an edited spec reruns exactly what changed.
+// Results are appended to results.jsonl (one flushed line per run; a torn last line is
+// detected and dropped), rewritten as results.csv, and turned into report.html.
+#pragma once
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "parz/scheduling/rect.hpp"
+
+namespace parz::app {
+
+/// One run of a sweep, resolved.
+struct SweepRun {
+  std::string scene;       ///< the scene file as the spec names it
+  std::filesystem::path scene_path;  ///< resolved against the spec's directory
+  nlohmann::json set = nlohmann::json::object();  ///< --set-style overrides, "key.path": value
+  std::string policy;      ///< registry name
+  std::string params;      ///< resolved parameters, "k=v,..." (every parameter, defaults included)
+  int threads = 1;
+  std::string tiles;       ///< as in the spec: "8x8" (count) or "tile:32x32" (pixel size)
+  sched::TileSpec tile_spec;
+  std::string mode = "real";  ///< real, simulated, emulated
+  int repeat = 0;          ///< repetition index, 0-based
+  std::size_t scene_index = 0;  ///< which scene entry (for loading each scene once)
+  nlohmann::json config() const;  ///< the resolved configuration (what the key hashes)
+  std::string key() const;        ///< 16 hex digits: FNV-1a 64 of config().dump()
+};
+
+struct SweepSpec {
+  std::vector<SweepRun> runs;
+  bool images = false;      ///< write each real run's image
+  double emulate_scale = 20;
+  std::size_t scenes = 0;
+};
+
+/// Parse and expand a spec; every error names its JSON path, e.g.
+/// "policies[2]: unknown parameter 'quantm_ms' of timestamp-resplit; valid: ...". Throws
+/// sweep::InputError (bad spec) before anything runs.
+SweepSpec parse_sweep_spec(const nlohmann::json& spec, const std::filesystem::path& spec_dir);
+
+/// The documented results.csv columns, in order.
+const std::vector<std::string>& sweep_csv_columns();
+
+}  // namespace parz::app
