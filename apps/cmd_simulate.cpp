@@ -2,6 +2,7 @@
 // cost profile (or, with --emulate, on the real executor with a renderer that sleeps for the
 // profile's costs). One run.json per case in --out, a summary table on stdout.
 #include <cstdio>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -64,6 +65,69 @@ std::vector<int> parse_thread_list(const std::string& text) {
   return out;
 }
 
+analysis::Profile read_profile(const std::string& path) {
+  json j;
+  try {
+    j = json::parse(read_file(path));
+  } catch (const json::exception& e) {
+    throw sweep::InputError(path + ": not JSON: " + e.what());
+  }
+  try {
+    return analysis::Profile::from_json(j);
+  } catch (const std::invalid_argument& e) {
+    throw sweep::InputError(path + ": " + e.what());
+  }
+}
+
+json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
+                   const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
+                   std::size_t tile_count) {
+  json r = analysis::frame_json(trace, analysis::frame_metrics(trace));
+  r["mode"] = mode;
+  r["scene"] = source;
+  r["policy"] = policy.name();
+  r["params"] = policy.params();
+  r["threads"] = trace.threads;
+  r["tiles"] = tiles.str();
+  r["tile_count"] = tile_count;
+  r["image"] = {{"width", profile.width}, {"height", profile.height}};
+  return r;
+}
+
+std::vector<json> simulate_runs(const analysis::Profile& profile, const std::string& source,
+                                const std::vector<std::string>& specs, const std::vector<int>& threads,
+                                const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
+                                const std::function<void(const json&)>& each) {
+  if (emulate)
+    for (int p : threads)
+      if (p > 256) throw std::invalid_argument("emulation runs real threads: at most 256, got " + std::to_string(p));
+  const auto tiles = sched::make_tiles(profile.width, profile.height, tile_spec);
+  const auto& reg = policies::builtin_registry();
+  std::vector<json> out;
+  for (const auto& spec : specs)
+    for (int p : threads) {
+      auto policy = reg.create(spec);
+      sched::Trace trace;
+      if (emulate) {
+        analysis::EmulatedRenderer renderer(profile, scale);
+        sched::Executor ex(p);
+        ex.run(*policy, renderer, tiles);  // warm-up: the arena's threads start and sleep once
+        trace = ex.run(*policy, renderer, tiles);
+        analysis::scale_trace(trace, 1.0 / scale);
+      } else {
+        analysis::SimOptions o;
+        o.seed = seed;
+        trace = analysis::simulate(*policy, profile, tiles, p, o);
+      }
+      json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, profile, tile_spec, tiles.size());
+      r["seed"] = seed;
+      if (emulate) r["scale"] = scale;
+      if (each) each(r);
+      out.push_back(std::move(r));
+    }
+  return out;
+}
+
 int cmd_simulate(const SimulateArgs& a) {
   const auto specs = parse_policy_list(a.policies);
   const auto threads = parse_thread_list(a.threads);
@@ -74,19 +138,7 @@ int cmd_simulate(const SimulateArgs& a) {
   analysis::Profile profile;
   std::string source;
   if (!a.profile.empty()) {
-    std::ifstream in(a.profile);
-    if (!in) throw sweep::InputError(a.profile + ": cannot open the profile");
-    json j;
-    try {
-      j = json::parse(in);
-    } catch (const json::exception& e) {
-      throw sweep::InputError(a.profile + ": not JSON: " + e.what());
-    }
-    try {
-      profile = analysis::Profile::from_json(j);
-    } catch (const std::invalid_argument& e) {
-      throw sweep::InputError(a.profile + ": " + e.what());
-    }
+    profile = read_profile(a.profile);
     source = profile.source.empty() ? a.profile : profile.source;
   } else {
     json j = sweep::read_scene_json(a.scene);
@@ -106,45 +158,21 @@ int cmd_simulate(const SimulateArgs& a) {
               a.tiles.str().c_str(), tiles.size(), mode, scale_note);
   std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
               "efficiency", "speedup", "splits", "steals", "shares");
-  const auto& reg = policies::builtin_registry();
-  for (const auto& spec : specs)
-    for (int p : threads) {
-      auto policy = reg.create(spec);
-      sched::Trace trace;
-      if (a.emulate) {
-        analysis::EmulatedRenderer renderer(profile, a.scale);
-        sched::Executor ex(p);
-        ex.run(*policy, renderer, tiles);  // warm-up: the arena's threads start and sleep once
-        trace = ex.run(*policy, renderer, tiles);
-        analysis::scale_trace(trace, 1.0 / a.scale);
-      } else {
-        analysis::SimOptions o;
-        o.seed = a.seed;
-        trace = analysis::simulate(*policy, profile, tiles, p, o);
-      }
-      const auto m = analysis::frame_metrics(trace);
-      json r = analysis::frame_json(trace, m);
-      r["mode"] = mode;
-      r["scene"] = source;
-      r["policy"] = policy->name();
-      r["params"] = policy->params();
-      r["threads"] = p;
-      r["tiles"] = a.tiles.str();
-      r["tile_count"] = tiles.size();
-      r["image"] = {{"width", profile.width}, {"height", profile.height}};
-      r["seed"] = a.seed;
-      if (a.emulate) r["scale"] = a.scale;
-      const std::string label = policy->name() + (policy->params().empty() ? "" : ":" + policy->params());
-      std::string file = label;
-      for (char& c : file)
-        if (c == ':' || c == ',' || c == '=') c = '_';
-      write_json_file(r, fs::path(a.out) / (file + "-" + std::to_string(p) + "t.json"));
-      std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu\n", label.c_str(), p, 1e3 * m.makespan_s,
-                  1e3 * m.lower_bound_s, m.makespan_over_lb, m.efficiency, m.makespan_s > 0 ? m.work_s / m.makespan_s : 0.0,
-                  static_cast<unsigned long long>(m.splits), static_cast<unsigned long long>(m.steals),
-                  static_cast<unsigned long long>(m.shares));
-      std::fflush(stdout);
-    }
+  simulate_runs(profile, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, [&](const json& r) {
+    const std::string params = r["params"].get<std::string>();
+    const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
+    std::string file = label;
+    for (char& c : file)
+      if (c == ':' || c == ',' || c == '=') c = '_';
+    write_json_file(r, fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"));
+    const double mk = r["makespan_s"].get<double>();
+    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu\n", label.c_str(), r["threads"].get<int>(),
+                1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
+                r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,
+                r["splits"].get<unsigned long long>(), r["steals"].get<unsigned long long>(),
+                r["shares"].get<unsigned long long>());
+    std::fflush(stdout);
+  });
   std::printf("wrote %zu run.json files in %s/\n", specs.size() * threads.size(), a.out.c_str());
   return 0;
 }

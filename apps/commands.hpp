@@ -3,10 +3,12 @@
 // exceptions, which main turns into one line and an exit code.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "parz/analysis/cost_model.hpp"
 #include "parz/scheduling/rect.hpp"
 
 namespace parz::app {
@@ -31,6 +33,15 @@ struct SimulateArgs {
   std::uint64_t seed = 1;
 };
 int cmd_simulate(const SimulateArgs& a);
+
+/// A PROFILE.json (throws sweep::InputError naming the file and the key).
+analysis::Profile read_profile(const std::string& path);
+/// Every spec x thread count on `profile`, simulated (or emulated on real threads, P <= 256):
+/// run.json records with "mode" set; `each` (optional) sees every record as it is made.
+std::vector<nlohmann::json> simulate_runs(const analysis::Profile& profile, const std::string& source,
+                                          const std::vector<std::string>& specs, const std::vector<int>& threads,
+                                          const sched::TileSpec& tiles, bool emulate, double scale, std::uint64_t seed,
+                                          const std::function<void(const nlohmann::json&)>& each = {});
 
 struct ReportArgs {
   std::vector<std::string> inputs;  ///< run.json files or directories of them

@@ -63,3 +63,14 @@ add_dependencies(cli_tests parzsweep)
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
 set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser")
+
+# The Python module's binding tests (pytest), when the module is built.
+if(TARGET _parzsweep)
+  add_test(NAME python_tests COMMAND ${PARZ_PYTHON_EXE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_tests PROPERTIES TIMEOUT 600 LABELS "python"
+    ENVIRONMENT "PYTHONPATH=${PARZ_PYTHON_DIR};PARZSWEEP_CLI=$<TARGET_FILE:parzsweep>;PARZ_SOURCE_DIR=${PROJECT_SOURCE_DIR};${PARZ_TEST_ENV}")
+else()
+  add_test(NAME python_tests COMMAND ${CMAKE_COMMAND} -E echo
+           "SKIPPED: the Python module is not built here (a sanitizer build, or pybind11 not found: scripts/bootstrap installs pybind11-dev)")
+  set_tests_properties(python_tests PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS "python")
+endif()

@@ -1,0 +1,31 @@
+#!/usr/bin/env python3
+"""Sweep every policy x worker count on a scene in simulation (to 256 workers) and plot
+efficiency against P. Usage: python3 examples/sweep.py [SCENE.json] [--out efficiency.png]"""
+import argparse
+
+import matplotlib
+import matplotlib.pyplot as plt
+
+import parzsweep
+
+ap = argparse.ArgumentParser(description=__doc__)
+ap.add_argument("scene", nargs="?", help="scene file (default: a generated volume of Gaussian blobs)")
+ap.add_argument("--out", default="efficiency.png")
+ap.add_argument("--small", action="store_true", help="a 128x128 image, for a quick check")
+args = ap.parse_args()
+size = 128 if args.small else 384
+scene = args.scene or {"volume": {"generator": "blobs", "size": [96, 96, 96]},
+                       "transfer_function": {"preset": "threshold", "threshold": 0.08, "max_opacity": 0.35},
+                       "image": {"width": size, "height": size}}
+threads = [1, 2, 4, 8, 16, 32, 64, 128, 256]
+runs = parzsweep.simulate(scene, policies="all", threads=threads, tiles="16x16")
+for name in [p["name"] for p in parzsweep.policies()]:
+    mine = [r for r in runs if r["policy"] == name]
+    plt.plot([r["threads"] for r in mine], [r["efficiency"] for r in mine], marker="o", label=name)
+plt.xscale("log", base=2)
+plt.xlabel("workers P (simulated)")
+plt.ylabel("efficiency = work / (P makespan)")
+plt.title("policies on " + (args.scene or "generated blobs") + ", 16x16 tiles")
+plt.legend()
+plt.savefig(args.out, dpi=100)
+print(f"wrote {args.out} ({len(runs)} simulated runs, matplotlib {matplotlib.__version__})")

@@ -1,0 +1,238 @@
+// `import parzsweep`: a thin pybind11 layer over the same C++ the CLI runs (apps/). It only
+// converts types and releases the GIL around work; every behaviour lives in C++ and is tested
+// there. Errors: a bad scene, spec, profile or value raises ValueError, an output that cannot
+// be written OSError, each with the CLI's message.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "commands.hpp"
+#include "parz/policies/builtin.hpp"
+#include "parz/scheduling/executor.hpp"
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/scene.hpp"
+#include "render_job.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace parz;
+
+namespace {
+
+// JSON <-> Python through the json module: exact for the numbers and strings run.json holds.
+py::object to_py(const json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+json from_py(const py::handle& o) {
+  return json::parse(py::module_::import("json").attr("dumps")(o).cast<std::string>());
+}
+
+/// A scene given as a path or a dict, with overrides: the loaded job.
+std::unique_ptr<app::RenderJob> load_scene(const py::object& scene, const py::dict& set) {
+  json j;
+  fs::path base = fs::current_path();
+  std::string source = "<dict>";
+  if (py::isinstance<py::str>(scene) || py::hasattr(scene, "__fspath__")) {
+    source = py::str(scene).cast<std::string>();
+    j = sweep::read_scene_json(source);
+    base = fs::absolute(source).parent_path();
+  } else if (py::isinstance<py::dict>(scene)) {
+    j = from_py(scene);
+  } else {
+    throw sweep::InputError("scene: give a scene file path or a dict");
+  }
+  for (const auto& [k, v] : set) sweep::apply_override(j, py::str(k).cast<std::string>() + "=" + from_py(v).dump());
+  return std::make_unique<app::RenderJob>(j, base, source);
+}
+
+sched::TileSpec tiles_of(const std::string& tiles) {
+  if (tiles.rfind("tile:", 0) == 0) return sched::TileSpec::parse(tiles.substr(5), sched::TileSpec::Kind::size);
+  return sched::TileSpec::parse(tiles, sched::TileSpec::Kind::count);
+}
+
+py::tuple render(const py::object& scene, const std::string& policy, int threads, const std::string& tiles,
+                 const py::dict& set, bool check) {
+  auto job = load_scene(scene, set);
+  app::RenderOptions o;
+  o.policy = policy;
+  o.threads = threads;
+  o.tiles = tiles_of(tiles);
+  o.check = check;
+  policies::builtin_registry().create(policy.empty() ? policies::builtin_registry().default_policy : policy);
+  app::RenderResult res;
+  {
+    py::gil_scoped_release release;
+    res = job->run(o);
+  }
+  const auto& img = res.image;
+  py::array_t<float> arr({img.height, img.width, 4});
+  std::memcpy(arr.mutable_data(), img.rgba.data(), img.rgba.size() * sizeof(float));
+  return py::make_tuple(arr, to_py(res.report));
+}
+
+py::list policies_list() {
+  py::list out;
+  for (const auto& p : policies::builtin_registry().all()) {
+    py::list params;
+    for (const auto& s : p.params) {
+      py::dict d;
+      d["name"] = s.name;
+      d["type"] = s.type == sched::ParamType::integer ? "integer" : s.type == sched::ParamType::real ? "real" : "boolean";
+      d["default"] = s.default_value;
+      d["min"] = s.min;
+      d["max"] = s.max;
+      d["help"] = s.help;
+      params.append(d);
+    }
+    py::dict d;
+    d["name"] = p.name;
+    d["description"] = p.description;
+    d["parameters"] = params;
+    d["granularity"] = p.granularity;
+    d["determinism"] = p.determinism;
+    d["locking"] = p.locking;
+    d["origin"] = p.origin;
+    d["default"] = p.name == policies::builtin_registry().default_policy;
+    out.append(d);
+  }
+  return out;
+}
+
+py::object profile(const py::object& scene, const py::dict& set, std::vector<int> sizes, int repeat) {
+  auto job = load_scene(scene, set);
+  analysis::ProfileOptions o;
+  if (!sizes.empty()) o.sizes = sizes;
+  o.repeat = repeat;
+  json j;
+  {
+    py::gil_scoped_release release;
+    j = job->profile(o).to_json();
+  }
+  return to_py(j);
+}
+
+py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
+                    const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set) {
+  analysis::Profile prof;
+  std::string source;
+  json maybe;
+  bool is_profile = false;
+  if (py::isinstance<py::dict>(scene_or_profile)) {
+    maybe = from_py(scene_or_profile);
+    is_profile = maybe.value("format", "") == "parzsweep-profile";
+  } else if (py::isinstance<py::str>(scene_or_profile) || py::hasattr(scene_or_profile, "__fspath__")) {
+    const std::string path = py::str(scene_or_profile).cast<std::string>();
+    try {
+      maybe = json::parse(app::read_file(path));
+    } catch (const json::exception& e) {
+      throw sweep::InputError(path + ": not JSON: " + e.what());
+    }
+    is_profile = maybe.is_object() && maybe.value("format", "") == "parzsweep-profile";
+    source = path;
+  }
+  if (is_profile) {
+    try {
+      prof = analysis::Profile::from_json(maybe);
+    } catch (const std::invalid_argument& e) {
+      throw sweep::InputError(std::string("profile: ") + e.what());
+    }
+    if (!prof.source.empty()) source = prof.source;
+  } else {
+    auto job = load_scene(scene_or_profile, set);
+    py::gil_scoped_release release;
+    prof = job->profile({});
+    if (source.empty()) source = "<dict>";
+  }
+  std::vector<std::string> specs;
+  if (py::isinstance<py::str>(policies)) specs = app::parse_policy_list(policies.cast<std::string>());
+  else
+    for (const auto& p : policies) {
+      const std::string s = py::str(p).cast<std::string>();
+      policies::builtin_registry().create(s);
+      specs.push_back(s);
+    }
+  for (int p : threads)
+    if (p < 1 || p > sched::Executor::kMaxThreads) throw std::invalid_argument("threads: " + std::to_string(p) + " is not in 1..1024");
+  std::vector<json> runs;
+  {
+    py::gil_scoped_release release;
+    runs = app::simulate_runs(prof, source, specs, threads, tiles_of(tiles), emulate, scale, seed);
+  }
+  py::list out;
+  for (const auto& r : runs) out.append(to_py(r));
+  return out;
+}
+
+py::object sweep_run(const py::object& spec, const std::string& out_dir, bool resume) {
+  app::SweepArgs a;
+  a.out = out_dir;
+  a.resume = resume;
+  if (py::isinstance<py::dict>(spec)) {
+    fs::create_directories(out_dir);
+    a.spec = (fs::path(out_dir) / "spec.json").string();  // scene paths in a dict are relative to the cwd
+    json j = from_py(spec);
+    if (j.contains("scenes") && j["scenes"].is_array())
+      for (auto& s : j["scenes"]) {
+        auto fix = [](json& f) {
+          if (f.is_string() && fs::path(f.get<std::string>()).is_relative()) f = fs::absolute(f.get<std::string>()).string();
+        };
+        if (s.is_object() && s.contains("file")) fix(s["file"]);
+        else fix(s);
+      }
+    std::ofstream(a.spec) << j.dump(2) << "\n";
+  } else {
+    a.spec = py::str(spec).cast<std::string>();
+  }
+  int code;
+  {
+    py::gil_scoped_release release;
+    code = app::cmd_sweep(a);
+  }
+  if (code == 130) {  // SIGINT stopped it after a run; the CLI's resume line has been printed
+    PyErr_SetString(PyExc_KeyboardInterrupt, ("sweep interrupted; resume with parzsweep.sweep(spec, '" + out_dir +
+                                              "', resume=True)").c_str());
+    throw py::error_already_set();
+  }
+  py::list out;
+  std::ifstream in(fs::path(out_dir) / "results.jsonl");
+  for (std::string line; std::getline(in, line);) out.append(to_py(json::parse(line)));
+  return out;
+}
+
+py::array_t<float> read_image(const std::string& path) {
+  const auto img = sweep::read_image(path);
+  py::array_t<float> arr({img.height, img.width, 4});
+  std::memcpy(arr.mutable_data(), img.rgba.data(), img.rgba.size() * sizeof(float));
+  return arr;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_parzsweep, m) {
+  m.doc() = "parzsweep: RZSweep volume rendering under pluggable tile-scheduling policies, their simulation and sweeps";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const sweep::InputError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const sweep::OutputError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    }
+  });
+  m.def("render", &render, py::arg("scene"), py::arg("policy") = "fifo", py::arg("threads") = 2,
+        py::arg("tiles") = "8x8", py::arg("set") = py::dict(), py::arg("check") = true,
+        "Render a scene (path or dict) under a policy; returns (image float32 HxWx4 premultiplied RGBA, run dict).");
+  m.def("policies", &policies_list, "Every registered policy: name, description, parameters, notes.");
+  m.def("profile", &profile, py::arg("scene"), py::arg("set") = py::dict(), py::arg("sizes") = std::vector<int>{},
+        py::arg("repeat") = 2, "Measure a scene's cost profile on one thread; returns the profile dict.");
+  m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
+        py::arg("threads") = std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}, py::arg("tiles") = "16x16",
+        py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
+        "Simulate policies at many worker counts on a profile (dict or file) or a scene; returns run dicts.");
+  m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
+        "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");
+  m.def("read_image", &read_image, py::arg("path"), "Read an image (EXR, PNG, ...) as float32 HxWx4.");
+}

@@ -1,0 +1,131 @@
+"""The Python binding only (every behaviour is tested in C++): the module's results equal the
+CLI's for the same run, errors raise with the CLI's messages, the GIL is released while
+rendering, and simulate / profile / sweep return what the CLI writes."""
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import parzsweep
+
+CLI = os.environ["PARZSWEEP_CLI"]
+SOURCE = os.environ["PARZ_SOURCE_DIR"]
+SCENE = {"volume": {"generator": "marschner-lobb", "size": [24, 24, 24]},
+         "transfer_function": {"preset": "threshold", "threshold": 0.3, "max_opacity": 0.6},
+         "camera": {"azimuth": 30, "elevation": 20},
+         "image": {"width": 64, "height": 48}}
+
+
+def cli(*args):
+    return subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    p = tmp_path / "scene.json"
+    p.write_text(json.dumps(SCENE))
+    return p
+
+
+def test_render_equals_the_cli(scene_file, tmp_path):
+    r = cli("render", scene_file, "--policy", "job-sharing:band_rows=1,min_rows=1", "--threads", 2, "--tiles", "4x4",
+            "--out", tmp_path / "x.exr", "--report", tmp_path / "r.json")
+    assert r.returncode == 0, r.stderr
+    image, run = parzsweep.render(str(scene_file), policy="job-sharing:band_rows=1,min_rows=1", threads=2, tiles="4x4")
+    assert image.dtype == np.float32 and image.shape == (48, 64, 4)
+    exr = parzsweep.read_image(str(tmp_path / "x.exr"))
+    assert np.array_equal(image.view(np.uint32), exr.view(np.uint32))  # the same bits
+    cli_run = json.loads((tmp_path / "r.json").read_text())
+    assert set(run) == set(cli_run)
+    assert run["policy"] == "job-sharing" and run["threads"] == 2 and run["error"]["identical"]
+    # a dict scene with overrides gives the same frame as the file
+    image2, _ = parzsweep.render(SCENE, policy="fifo", threads=1, tiles="2x2", set={"camera.azimuth": 30})
+    assert np.array_equal(image.view(np.uint32), image2.view(np.uint32))
+
+
+def test_errors_raise_with_the_cli_messages(scene_file, tmp_path):
+    with pytest.raises(ValueError, match="unknown policy 'fifoo'"):
+        parzsweep.render(str(scene_file), policy="fifoo")
+    with pytest.raises(ValueError, match="cannot open scene file"):
+        parzsweep.render(str(tmp_path / "none.json"))
+    bad = dict(SCENE, camera={"azimut": 3})
+    with pytest.raises(ValueError, match="camera.azimut: unknown key"):
+        parzsweep.render(bad)
+    cli_err = cli("render", scene_file, "--set", "camera.zoom=-1").stderr
+    with pytest.raises(ValueError) as e:
+        parzsweep.render(str(scene_file), set={"camera.zoom": -1})
+    assert str(e.value) in cli_err
+    with pytest.raises(ValueError, match="unknown parameter 'quantm_ms'"):
+        parzsweep.simulate(SCENE, policies=["timestamp-resplit:quantm_ms=5"], threads=[2])
+    with pytest.raises(ValueError, match="not a parzsweep profile|cannot open"):
+        parzsweep.simulate(str(scene_file) + ".missing")
+
+
+def test_the_gil_is_released_while_rendering():
+    big = dict(SCENE, image={"width": 384, "height": 384}, volume={"generator": "marschner-lobb", "size": [96, 96, 96]})
+    ticks = []
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    start = time.perf_counter()
+    parzsweep.render(big, policy="fifo", threads=1, tiles="1x1", check=False)
+    end = time.perf_counter()
+    done.set()
+    t.join()
+    during = [x for x in ticks if start < x < end]
+    # a held GIL would leave the counter thread still for the whole render
+    assert end - start > 0.05, "render too quick to tell"
+    assert len(during) >= 10, f"{len(during)} ticks in {end - start:.3f} s"
+
+
+def test_policies_lists_the_registry():
+    names = [p["name"] for p in parzsweep.policies()]
+    assert names == ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit"]
+    ts = next(p for p in parzsweep.policies() if p["name"] == "timestamp-resplit")
+    assert {q["name"] for q in ts["parameters"]} == {"quantum_ms", "min_rows", "band_rows", "ways"}
+
+
+def test_profile_and_simulate_equal_the_cli(tmp_path):
+    prof = parzsweep.profile(SCENE, repeat=1)
+    assert prof["format"] == "parzsweep-profile"
+    (tmp_path / "p.json").write_text(json.dumps(prof))
+    runs = parzsweep.simulate(prof, policies=["fifo", "work-stealing"], threads=[1, 4, 256], tiles="8x8")
+    assert [(r["policy"], r["threads"], r["mode"]) for r in runs] == [
+        (p, n, "simulated") for p in ("fifo", "work-stealing") for n in (1, 4, 256)]
+    r = cli("simulate", "--profile", tmp_path / "p.json", "--policies", "fifo,work-stealing", "--threads", "1,4,256",
+            "--tiles", "8x8", "--out", tmp_path / "sim")
+    assert r.returncode == 0, r.stderr
+    for run in runs:  # virtual time is deterministic: the same makespans, to the bit
+        f = tmp_path / "sim" / f"{run['policy'] + ('_grain_1' if run['policy'] == 'work-stealing' else '')}-{run['threads']}t.json"
+        assert json.loads(f.read_text())["makespan_s"] == run["makespan_s"]
+    from_file = parzsweep.simulate(str(tmp_path / "p.json"), policies="all", threads=[2])
+    assert len(from_file) == 6
+
+
+def test_sweep_and_resume(tmp_path, scene_file):
+    spec = {"scenes": [str(scene_file)], "policies": ["fifo", "static"], "threads": [1, 2], "tiles": ["4x4"]}
+    first = parzsweep.sweep(spec, str(tmp_path / "out"))
+    assert len(first) == 4 and all(r["identical"] for r in first)
+    again = parzsweep.sweep(spec, str(tmp_path / "out"), resume=True)
+    assert [r["key"] for r in again] == [r["key"] for r in first]  # nothing rerun, nothing lost
+    assert (tmp_path / "out" / "results.csv").exists()
+
+
+def test_the_example_script_plots_efficiency(tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    out = tmp_path / "efficiency.png"
+    r = subprocess.run([sys.executable, os.path.join(SOURCE, "examples", "sweep.py"), "--out", str(out), "--small"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert out.stat().st_size > 1000 and out.read_bytes()[:4] == b"\x89PNG"
