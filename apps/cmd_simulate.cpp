@@ -109,11 +109,7 @@ std::vector<json> simulate_runs(const analysis::Profile& profile, const std::str
       auto policy = reg.create(spec);
       sched::Trace trace;
       if (emulate) {
-        analysis::EmulatedRenderer renderer(profile, scale);
-        sched::Executor ex(p);
-        ex.run(*policy, renderer, tiles);  // warm-up: the arena's threads start and sleep once
-        trace = ex.run(*policy, renderer, tiles);
-        analysis::scale_trace(trace, 1.0 / scale);
+        trace = analysis::emulate(*policy, profile, tiles, p, scale);
       } else {
         analysis::SimOptions o;
         o.seed = seed;

@@ -157,15 +157,17 @@ int cmd_sweep(const SweepArgs& a) {
   };
   if (a.dry_run) {
     // the estimate: one timed single-thread frame per scene, divided by the threads a run has
-    // (a real run cannot go faster than the cores), and 10 ms per simulated run
+    // (a real run cannot go faster than the cores); a profile (about 8 frames: 3 calibration
+    // grids, 2 passes, smaller shafts) per scene for the simulated modes; 10 ms a simulated run
     std::map<std::size_t, double> frame_s;
     double est = 0;
     for (const auto& run : spec.runs) {
-      if (run.mode != "simulated" && !frame_s.count(run.scene_index)) {
+      if (!frame_s.count(run.scene_index)) {
         RenderOptions o;
         o.policy = "fifo";
         o.check = false;
         frame_s[run.scene_index] = scene_job(run).run(o).report["frame_s"].get<double>();
+        if (run.mode != "real") est += 8 * frame_s[run.scene_index];
       }
       const double cores = std::max(1u, std::thread::hardware_concurrency());
       if (run.mode == "real") est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
@@ -228,11 +230,7 @@ int cmd_sweep(const SweepArgs& a) {
       if (run.mode == "simulated") {
         trace = analysis::simulate(*policy, *st.profile, tiles, run.threads);
       } else {
-        analysis::EmulatedRenderer renderer(*st.profile, spec.emulate_scale);
-        sched::Executor ex(run.threads);
-        ex.run(*policy, renderer, tiles);  // warm-up
-        trace = ex.run(*policy, renderer, tiles);
-        analysis::scale_trace(trace, 1 / spec.emulate_scale);
+        trace = analysis::emulate(*policy, *st.profile, tiles, run.threads, spec.emulate_scale);
       }
       r = analysis::frame_json(trace, analysis::frame_metrics(trace));
       r["mode"] = run.mode;

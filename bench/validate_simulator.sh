@@ -12,8 +12,8 @@ tilings=${TILINGS:-"8x8 16x16"}
 against=${AGAINST:-both}  # real, emulated or both
 # Emulation scale: sleeps must dwarf the real overhead of a task on this machine (a wake-up, a
 # lock, a few us of policy code on 2 cores shared by up to 64 threads), so a cheap frame gets
-# a large scale: about 1.5 s of sleeping per frame at one worker, and at least 10x.
-scale_for() { python3 -c "import sys; print(max(10, round(1500 / max(float(sys.argv[1]), 1e-3))))" "$1"; }
+# a large scale: about 4 s of sleeping per frame at one worker, and at least 10x.
+scale_for() { python3 -c "import sys; print(max(10, round(4000 / max(float(sys.argv[1]), 1e-3))))" "$1"; }
 mkdir -p "$out"
 pin=(env)
 command -v taskset > /dev/null && pin=(taskset -c 0)
@@ -45,21 +45,23 @@ print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_m
 PY
         rm -rf "$out/sim"
       done
-      [ "$against" = real ] || for p in 4 8 16 32 64; do
-        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --emulate --scale $scale --out "$out/emu" > /dev/null
-        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
-        python3 - "$out/emu" "$out/sim" "$s" "$t" "$pol" $p emulated "$out/validation.jsonl" <<'PY'
-import json, sys, glob
-real = json.load(open(glob.glob(sys.argv[1] + "/*.json")[0])); sim = json.load(open(glob.glob(sys.argv[2] + "/*.json")[0]))
-err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
-row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
-           measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
-open(sys.argv[8], "a").write(json.dumps(row) + "\n")
-print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
-PY
-        rm -rf "$out/sim" "$out/emu"
-      done
     done
+    if [ "$against" != real ]; then  # every policy at P = 4..64: one emulated and one simulated invocation
+      "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads 4,8,16,32,64 --tiles $t --emulate \
+        --scale $scale --out "$out/emu" > /dev/null
+      "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads 4,8,16,32,64 --tiles $t --out "$out/sim" > /dev/null
+      python3 - "$out/emu" "$out/sim" "$s" "$t" "$out/validation.jsonl" <<'PY'
+import json, sys, glob, os
+for f in sorted(glob.glob(sys.argv[1] + "/*.json")):
+    real = json.load(open(f)); sim = json.load(open(os.path.join(sys.argv[2], os.path.basename(f))))
+    err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
+    row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=real["policy"], P=real["threads"], against="emulated",
+               measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
+    open(sys.argv[5], "a").write(json.dumps(row) + "\n")
+    print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
+PY
+      rm -rf "$out/sim" "$out/emu"
+    fi
   done
 done
 python3 - "$out/validation.jsonl" <<'PY'

@@ -218,10 +218,10 @@ TEST_CASE("simulator: the work-stealing model against the real policy on a sleep
     double mr = -1;
     std::uint64_t real_steals = 0;
     sched::Executor ex(threads);
+    ex.set_clock_scale(scale);  // the trace reads in model seconds
     for (int round = 0; round < 3; ++round) {
       analysis::EmulatedRenderer renderer(profile, scale);
       auto real = ex.run(*policy, renderer, tiles);
-      analysis::scale_trace(real, 1 / scale);
       INFO("threads " << threads);
       REQUIRE(test::check_trace(real, 128, 96) == "");
       const double m = real.work_end_s - real.work_begin_s;

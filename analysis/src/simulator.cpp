@@ -301,11 +301,15 @@ std::vector<double> EmulatedRenderer::estimate_costs(std::span<const Rect> rects
   return profile_.estimate_points(rects);
 }
 
-void scale_trace(sched::Trace& t, double f) {
-  t.frame_s *= f, t.prepare_s *= f, t.work_begin_s *= f, t.work_end_s *= f, t.failure_s *= f;
-  for (auto& task : t.tasks) task.start_s *= f, task.end_s *= f;
-  for (auto& e : t.events) e.t_s *= f;
-  for (auto& s : t.idle) s.start_s *= f, s.end_s *= f;
+sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
+                     double scale) {
+  if (threads < 1 || threads > 256)
+    throw std::invalid_argument("emulation runs real threads: 1..256, got " + std::to_string(threads));
+  EmulatedRenderer renderer(profile, scale);
+  sched::Executor ex(threads);
+  ex.set_clock_scale(scale);
+  ex.run(policy, renderer, tiles);  // warm-up
+  return ex.run(policy, renderer, tiles);
 }
 
 }  // namespace parz::analysis

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -24,13 +25,15 @@ class TaskBands;
 
 class ExecutorContext final : public FrameContext {
  public:
-  ExecutorContext(int threads, std::span<const Rect> tiles, TileRenderer& renderer, Observer* observer)
-      : threads_(threads), tiles_(tiles), renderer_(renderer), log_(threads, observer), t0_(Clock::now()) {}
+  ExecutorContext(int threads, std::span<const Rect> tiles, TileRenderer& renderer, Observer* observer,
+                  double clock_scale)
+      : threads_(threads), tiles_(tiles), renderer_(renderer), log_(threads, observer), t0_(Clock::now()),
+        inv_scale_(1 / clock_scale) {}
 
   int threads() const override { return threads_; }
   std::span<const Rect> tiles() const override { return tiles_; }
   bool cancelled() const override { return cancelled_.load(std::memory_order_seq_cst); }
-  double now() const override { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  double now() const override { return std::chrono::duration<double>(Clock::now() - t0_).count() * inv_scale_; }
 
   const std::vector<double>& cost_estimates() override {
     if (!costs_ready_) {
@@ -137,6 +140,7 @@ class ExecutorContext final : public FrameContext {
   TileRenderer& renderer_;
   FrameLog log_;
   Clock::time_point t0_;
+  double inv_scale_;  // frame seconds per real second (Executor::set_clock_scale)
 
   std::atomic<bool> cancelled_{false};
   std::mutex fail_mu_;  // guards failure_, failure_s_, failure_what_
@@ -222,6 +226,12 @@ Executor::Executor(int threads) : threads_(threads) {
 }
 Executor::~Executor() = default;
 
+void Executor::set_clock_scale(double scale) {
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw std::invalid_argument("clock scale must be a finite number > 0, got " + std::to_string(scale));
+  clock_scale_ = scale;
+}
+
 Trace Executor::run(Policy& policy, TileRenderer& renderer, std::span<const Rect> tiles, Observer* observer) {
   Trace t;
   run(policy, renderer, tiles, t, observer);
@@ -231,7 +241,7 @@ Trace Executor::run(Policy& policy, TileRenderer& renderer, std::span<const Rect
 void Executor::run(Policy& policy, TileRenderer& renderer, std::span<const Rect> tiles, Trace& trace,
                    Observer* observer) {
   if (observer) observer->on_frame_begin(threads_, tiles.size());
-  ExecutorContext ctx(threads_, tiles, renderer, observer);
+  ExecutorContext ctx(threads_, tiles, renderer, observer, clock_scale_);
   tsan::release();
   impl_->arena.execute([&] {
     tsan::acquire();

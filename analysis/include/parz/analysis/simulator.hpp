@@ -38,8 +38,9 @@ sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<c
 
 /// A renderer for emulation: it sleeps `scale` times the profile's predicted cost of each band
 /// (to an absolute deadline, so that sleep overshoot does not accumulate) and returns the
-/// predicted counters. Run under the real executor; divide the trace's times by `scale`
-/// (scale_trace) to read them in the profile's seconds.
+/// predicted counters. Run it under an executor whose clock runs `scale` times slower
+/// (Executor::set_clock_scale), as emulate() does, so that policies' time stamps and the
+/// trace read in the profile's seconds.
 class EmulatedRenderer final : public sched::TileRenderer {
  public:
   EmulatedRenderer(const Profile& profile, double scale) : profile_(profile), scale_(scale) {}
@@ -51,7 +52,10 @@ class EmulatedRenderer final : public sched::TileRenderer {
   double scale_;
 };
 
-/// Multiply every time in `trace` by `factor`.
-void scale_trace(sched::Trace& trace, double factor);
+/// Emulation (design §5): the real executor and `policy` on `threads` real threads (1..256)
+/// with an EmulatedRenderer, its clock slowed by `scale`; one warm-up frame (the arena's threads
+/// start and sleep once), then the measured one, whose trace is returned in model seconds.
+sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const sched::Rect> tiles, int threads,
+                     double scale);
 
 }  // namespace parz::analysis

@@ -27,6 +27,13 @@ class Executor {
 
   static constexpr int kMaxThreads = 1024;
   int threads() const { return threads_; }
+  /// Run the frame clock `scale` times slower than real time (default 1): every time a policy
+  /// sees (FrameContext::now, a band rule's elapsed time) and the trace records is real time
+  /// divided by `scale`. For emulation, where a renderer sleeps `scale` times a modelled cost:
+  /// then time stamps, traces and metrics all read in the model's seconds. Throws
+  /// std::invalid_argument unless scale > 0. Not thread-safe against a running frame.
+  void set_clock_scale(double scale);
+  double clock_scale() const { return clock_scale_; }
 
   /// Render one frame. `trace` is filled in full whether or not the frame fails; on failure
   /// the renderer's exception is rethrown after all workers have stopped.
@@ -38,6 +45,7 @@ class Executor {
  private:
   struct Impl;
   int threads_;
+  double clock_scale_ = 1;
   std::unique_ptr<Impl> impl_;
 };
 
