@@ -33,6 +33,7 @@ struct SimWorker {
   double t = 0;  // virtual time
   std::binary_semaphore go{0};
   std::deque<std::function<void(int)>> spawned;  // own newest at the back, stolen from the front
+  std::function<bool()> wake_if;  // while blocked: the condition that makes waking it worth a switch
   bool blocked = false, in_loop = true, done = false;
 };
 
@@ -105,24 +106,34 @@ class SimContext final : public sched::FrameContext {
     SimWorker& me = self(-1);
     while (!(cancelled_ || ready())) {
       lock.unlock();
-      block(me);
+      block(me, [&] { return cancelled_ || ready(); });
       lock.lock();
     }
   }
 
+  // Wakes the blocked workers whose condition now holds. Checking it here, on the notifier's
+  // turn, is what a woken waiter would do first; it saves the turn hand-overs of a thundering
+  // herd (1023 idle workers woken per task end at P = 1024). Reading the policy's state
+  // without its mutex is safe: only the worker holding the turn runs.
   void notify_all() override {
     const double t = now();
+    std::size_t kept = 0;
     for (SimWorker* w : blocked_) {
-      w->blocked = false;
-      w->t = std::max(w->t, t);
-      ready_.push({w->t, seq_++, w});
+      if (!w->wake_if || w->wake_if()) {
+        w->blocked = false;
+        w->t = std::max(w->t, t);
+        ready_.push({w->t, seq_++, w});
+      } else {
+        blocked_[kept++] = w;
+      }
     }
-    blocked_.clear();
+    blocked_.resize(kept);
   }
 
   void spawn(int worker, std::function<void(int)> task) override {
     self(worker).spawned.push_back(std::move(task));
     ++outstanding_;
+    ++queued_;
     notify_all();  // idle thieves look again
   }
 
@@ -184,18 +195,20 @@ class SimContext final : public sched::FrameContext {
       if (!me.spawned.empty()) {
         task = std::move(me.spawned.back());
         me.spawned.pop_back();
+        --queued_;
       } else {
+        if (queued_ == 0) {  // nothing anywhere to steal: sleep until a spawn or the end
+          block(me, [&] { return cancelled_ || queued_ > 0 || finished(); });
+          continue;
+        }
         std::vector<SimWorker*> victims;
         for (auto& w : workers_)
           if (w.get() != &me && !w->spawned.empty()) victims.push_back(w.get());
-        if (victims.empty()) {
-          block(me);
-          continue;
-        }
         rng_ = mix64(rng_);
         SimWorker* v = victims[rng_ % victims.size()];
         task = std::move(v->spawned.front());
         v->spawned.pop_front();
+        --queued_;
         advance(me, opt_.steal_s);
       }
       try {
@@ -214,10 +227,12 @@ class SimContext final : public sched::FrameContext {
     switch_from(me);
   }
 
-  void block(SimWorker& me) {
+  void block(SimWorker& me, std::function<bool()> wake_if) {
     me.blocked = true;
+    me.wake_if = std::move(wake_if);
     blocked_.push_back(&me);
     switch_from(me);
+    me.wake_if = nullptr;
   }
 
   void switch_from(SimWorker& me) {
@@ -238,12 +253,23 @@ class SimContext final : public sched::FrameContext {
       if (!(all_idle_thieves && outstanding_ == 0 && loops_left_ == 0))
         fail("simulator: the policy deadlocked: every worker is blocked in FrameContext::wait with no runnable "
              "worker left");
+      for (SimWorker* w : blocked_) w->wake_if = nullptr;  // cancelled or finished: everyone wakes
       notify_all();
     }
-    if (ready_.empty()) return nullptr;
-    SimWorker* w = ready_.top().w;
-    ready_.pop();
-    return w;
+    while (!ready_.empty()) {
+      SimWorker* w = ready_.top().w;
+      ready_.pop();
+      // a woken waiter whose condition no longer holds (another took the work first) would
+      // only check it and block again: do that here, without handing it the turn
+      if (w->wake_if && !cancelled_ && !w->wake_if()) {
+        w->blocked = true;
+        blocked_.push_back(w);
+        continue;
+      }
+      return w;
+    }
+    if (!blocked_.empty()) return pick_next();  // all re-blocked: the checks above decide
+    return nullptr;
   }
 
   void fail(const std::string& what) {
@@ -261,7 +287,8 @@ class SimContext final : public sched::FrameContext {
   std::priority_queue<Ready, std::vector<Ready>, std::greater<>> ready_;
   std::vector<SimWorker*> blocked_;
   std::uint64_t seq_ = 0, rng_;
-  std::int64_t outstanding_ = 0;
+  std::int64_t outstanding_ = 0;  // spawned and not finished
+  std::int64_t queued_ = 0;       // spawned and not yet taken from a deque
   int loops_left_ = 0;
   bool cancelled_ = false, started_ = false, costs_ready_ = false;
   std::vector<double> costs_;
