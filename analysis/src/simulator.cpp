@@ -28,6 +28,57 @@ std::uint64_t mix64(std::uint64_t x) {  // splitmix64
   return x ^ (x >> 31);
 }
 
+/// Threads kept across simulations (one pool per calling thread): creating and joining 1024
+/// threads per run cost more than the simulation itself at P = 1024. Each pool thread runs
+/// one job at a time, handed over through its own semaphores.
+class ThreadPool {
+ public:
+  ~ThreadPool() {
+    for (auto& s : slots_) {
+      s->stop = true;
+      s->start.release();
+    }
+    for (auto& s : slots_) s->thread.join();
+  }
+  /// Run `job` on pool thread i (created on first use).
+  void run(std::size_t i, std::function<void()> job) {
+    while (slots_.size() <= i) {
+      auto slot = std::make_unique<Slot>();
+      Slot* raw = slot.get();
+      slot->thread = std::thread([raw] {
+        while (true) {
+          raw->start.acquire();
+          if (raw->stop) return;
+          raw->job();
+          raw->job = nullptr;
+          raw->finished.release();
+        }
+      });
+      slots_.push_back(std::move(slot));
+    }
+    slots_[i]->job = std::move(job);
+    slots_[i]->start.release();
+  }
+  /// Wait until the jobs of threads 0..n-1 have returned (as join would).
+  void wait(std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) slots_[i]->finished.acquire();
+  }
+
+ private:
+  struct Slot {
+    std::thread thread;
+    std::function<void()> job;
+    std::binary_semaphore start{0}, finished{0};
+    bool stop = false;
+  };
+  std::vector<std::unique_ptr<Slot>> slots_;
+};
+
+ThreadPool& pool() {
+  thread_local ThreadPool p;
+  return p;
+}
+
 struct SimWorker {
   int id = 0;
   double t = 0;  // virtual time
@@ -65,16 +116,14 @@ class SimContext final : public sched::FrameContext {
     if (started_) throw std::logic_error("FrameContext::run_workers called twice in one frame");
     started_ = true;
     loops_left_ = threads();
-    std::vector<std::thread> threads;
-    threads.reserve(workers_.size());
     for (auto& w : workers_) {
       ready_.push({0.0, seq_++, w.get()});
-      threads.emplace_back([this, &loop, w = w.get()] { body(*w, loop); });
+      pool().run(static_cast<std::size_t>(w->id), [this, &loop, w = w.get()] { body(*w, loop); });
     }
     SimWorker* first = pick_next();
     first->go.release();
     driver_.acquire();
-    for (auto& th : threads) th.join();
+    pool().wait(workers_.size());
     for (auto& w : workers_) end_s_ = std::max(end_s_, w->t);
     if (!error_.empty()) throw std::logic_error(error_);
   }

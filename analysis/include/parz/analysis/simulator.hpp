@@ -3,9 +3,9 @@
 // model instead of rendering. Nothing is rewritten for simulation: a new policy that keeps the
 // FrameContext contract (waits through wait(), hand-offs through spawn()) is simulated as is.
 //
-// How it runs: each virtual worker is an OS thread, but only one runs at a time: the one with
-// the earliest virtual time holds the turn (a baton passed through semaphores), so the
-// policy's own mutexes are never contended and every run is deterministic for a seed. A
+// How it runs: each virtual worker is an OS thread (from a pool kept across runs), but only
+// one runs at a time: the one with the earliest virtual time holds the turn (a baton passed
+// through semaphores), so the policy's own mutexes are never contended and every run is deterministic for a seed. A
 // worker gives up the turn when it charges time (a band of a task), blocks in wait(), or has
 // nothing to steal. spawn() follows a model of TBB's work stealing (docs/simulator.md): each
 // worker has a deque, takes its own newest task, and when out of work steals the oldest task
