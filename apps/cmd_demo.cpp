@@ -78,15 +78,8 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
         auto policy = policies::builtin_registry().create(name);
         const auto trace = analysis::simulate(*policy, profile, tiles, p);
         const auto m = analysis::frame_metrics(trace);
-        json r = analysis::frame_json(trace, m);
-        r["mode"] = "simulated";
-        r["scene"] = "<built-in scene>";
-        r["policy"] = policy->name();
-        r["params"] = policy->params();
-        r["threads"] = p;
-        r["tiles"] = "16x16";
-        r["tile_count"] = tiles.size();
-        r["image"] = {{"width", profile.width}, {"height", profile.height}};
+        json r = simulated_run(trace, *policy, "simulated", "<built-in scene>", profile,
+                               sched::TileSpec::by_count(16, 16), tiles.size());
         std::printf(" %7.3f", m.makespan_over_lb);
         if (p == 256) eff256 = m.efficiency;
         app::write_json_file(r, fs::path(dir) / "runs" / (name + "-sim-" + std::to_string(p) + ".json"));

@@ -232,15 +232,7 @@ int cmd_sweep(const SweepArgs& a) {
       } else {
         trace = analysis::emulate(*policy, *st.profile, tiles, run.threads, spec.emulate_scale);
       }
-      r = analysis::frame_json(trace, analysis::frame_metrics(trace));
-      r["mode"] = run.mode;
-      r["scene"] = run.scene;
-      r["policy"] = policy->name();
-      r["params"] = policy->params();
-      r["threads"] = run.threads;
-      r["tiles"] = run.tile_spec.str();
-      r["tile_count"] = tiles.size();
-      r["image"] = {{"width", st.profile->width}, {"height", st.profile->height}};
+      r = simulated_run(trace, *policy, run.mode, run.scene, *st.profile, run.tile_spec, tiles.size());
     }
     r["sweep"] = run.config();
     r["sweep"]["key"] = key;

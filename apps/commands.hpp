@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "parz/analysis/cost_model.hpp"
+#include "parz/scheduling/policy.hpp"
 #include "parz/scheduling/rect.hpp"
 
 namespace parz::app {
@@ -34,6 +35,11 @@ struct SimulateArgs {
 };
 int cmd_simulate(const SimulateArgs& a);
 
+/// The run.json record of a simulated or emulated frame: frame metrics and the keys a real
+/// run has (mode, scene, policy, params, threads, tiles, tile_count, image).
+nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
+                             const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
+                             std::size_t tile_count);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
 /// Every spec x thread count on `profile`, simulated (or emulated on real threads, P <= 256):
