@@ -98,9 +98,6 @@ std::vector<json> simulate_runs(const analysis::Profile& profile, const std::str
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
                                 const std::function<void(const json&)>& each) {
-  if (emulate)
-    for (int p : threads)
-      if (p > 256) throw std::invalid_argument("emulation runs real threads: at most 256, got " + std::to_string(p));
   const auto tiles = sched::make_tiles(profile.width, profile.height, tile_spec);
   const auto& reg = policies::builtin_registry();
   std::vector<json> out;
@@ -129,7 +126,9 @@ int cmd_simulate(const SimulateArgs& a) {
   const auto threads = parse_thread_list(a.threads);
   if (a.emulate)
     for (int p : threads)
-      if (p > 256) throw std::invalid_argument("--emulate runs real threads: at most 256, got " + std::to_string(p));
+      if (p > analysis::kMaxEmulatedThreads)  // before the profile is measured, not after
+        throw std::invalid_argument("--emulate runs real threads: at most " + std::to_string(analysis::kMaxEmulatedThreads) +
+                                    ", got " + std::to_string(p));
   if (a.out.empty()) throw sweep::OutputError("simulate: give --out DIR for the run.json files");
   analysis::Profile profile;
   std::string source;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <map>
 
+#include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
@@ -202,7 +203,7 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   std::vector<int> threads;
   const json& th = array_of(spec, "threads", true);
   for (std::size_t i = 0; i < th.size(); ++i) {
-    const int max = mode == "emulated" ? 256 : sched::Executor::kMaxThreads;
+    const int max = mode == "emulated" ? analysis::kMaxEmulatedThreads : sched::Executor::kMaxThreads;
     if (!th[i].is_number_integer() || th[i].get<long long>() < 1 || th[i].get<long long>() > max)
       fail("threads[" + std::to_string(i) + "]", "must be an integer in 1.." + std::to_string(max) +
                                                    (mode == "emulated" ? " (emulation runs real threads)" : ""));

@@ -154,7 +154,7 @@ std::string curves_svg(const std::vector<json>& runs, const std::string& metric)
   // per policy label: P -> value (speedup = work / makespan, efficiency as reported)
   std::map<std::string, std::map<int, double>> series;
   int pmax = 1;
-  double vmax = metric == "efficiency" ? 1.0 : 1.0;
+  double vmax = 1.0;  // efficiency tops at 1; speedup grows from 1
   for (const auto& r : runs) {
     const int p = static_cast<int>(num(r, "threads", 1));
     const double mk = num(r, "makespan_s");

@@ -88,7 +88,6 @@ struct SimWorker {
   bool blocked = false, in_loop = true, done = false;
 };
 
-class SimContext;
 thread_local SimWorker* t_current = nullptr;
 
 class SimContext final : public sched::FrameContext {
@@ -379,8 +378,9 @@ std::vector<double> EmulatedRenderer::estimate_costs(std::span<const Rect> rects
 
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
                      double scale) {
-  if (threads < 1 || threads > 256)
-    throw std::invalid_argument("emulation runs real threads: 1..256, got " + std::to_string(threads));
+  if (threads < 1 || threads > kMaxEmulatedThreads)
+    throw std::invalid_argument("emulation runs real threads: 1.." + std::to_string(kMaxEmulatedThreads) + ", got " +
+                                std::to_string(threads));
   EmulatedRenderer renderer(profile, scale);
   sched::Executor ex(threads);
   ex.set_clock_scale(scale);

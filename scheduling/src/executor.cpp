@@ -21,8 +21,6 @@
 namespace parz::sched {
 namespace {
 
-class TaskBands;
-
 class ExecutorContext final : public FrameContext {
  public:
   ExecutorContext(int threads, std::span<const Rect> tiles, TileRenderer& renderer, Observer* observer,
@@ -134,7 +132,6 @@ class ExecutorContext final : public FrameContext {
   FrameLog& log() override { return log_; }
 
  private:
-  friend class TaskBands;
   int threads_;
   std::span<const Rect> tiles_;
   TileRenderer& renderer_;

@@ -52,6 +52,9 @@ class EmulatedRenderer final : public sched::TileRenderer {
   double scale_;
 };
 
+/// Emulation runs one real thread per worker, all sleeping: at most this many.
+inline constexpr int kMaxEmulatedThreads = 256;
+
 /// Emulation (design §5): the real executor and `policy` on `threads` real threads (1..256)
 /// with an EmulatedRenderer, its clock slowed by `scale`; one warm-up frame (the arena's threads
 /// start and sleep once), then the measured one, whose trace is returned in model seconds.
