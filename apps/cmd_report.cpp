@@ -11,6 +11,8 @@
 #include "commands.hpp"
 #include "parz/analysis/html_report.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
+#include "parz/sweep/output.hpp"
 #include "render_job.hpp"
 
 namespace parz::app {
@@ -25,36 +27,17 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
-void write_text_file(const std::string& text, const std::string& path) {
-  const fs::path p(path);
-  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw sweep::OutputError(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw sweep::OutputError(path + ": cannot move into place: " + ec.message());
-  }
-}
+void write_text_file(const std::string& text, const std::string& path) { sweep::write_file_atomically(path, text); }
 
 std::vector<json> read_runs(const std::vector<std::string>& inputs) {
   std::vector<json> runs;
   auto add = [&](const fs::path& f, bool from_dir) {
     json j;
     try {
-      j = json::parse(read_file(f.string()));
-    } catch (const json::exception& e) {
+      j = sweep::read_json_file(f);
+    } catch (const sweep::InputError&) {
       if (from_dir) return;  // other JSON files may share the directory
-      throw sweep::InputError(f.string() + ": not JSON: " + e.what());
+      throw;
     }
     if (!j.is_object() || !j.contains("makespan_s") || !j.contains("tasks")) {
       if (from_dir) return;

@@ -14,6 +14,7 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 
@@ -66,12 +67,7 @@ std::vector<int> parse_thread_list(const std::string& text) {
 }
 
 analysis::Profile read_profile(const std::string& path) {
-  json j;
-  try {
-    j = json::parse(read_file(path));
-  } catch (const json::exception& e) {
-    throw sweep::InputError(path + ": not JSON: " + e.what());
-  }
+  const json j = sweep::read_json_file(path);
   try {
     return analysis::Profile::from_json(j);
   } catch (const std::invalid_argument& e) {
@@ -98,6 +94,7 @@ std::vector<json> simulate_runs(const analysis::Profile& profile, const std::str
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
                                 const std::function<void(const json&)>& each) {
+  sched::check_tile_grid(profile.width, profile.height, tile_spec);
   const auto tiles = sched::make_tiles(profile.width, profile.height, tile_spec);
   const auto& reg = policies::builtin_registry();
   std::vector<json> out;
@@ -145,6 +142,7 @@ int cmd_simulate(const SimulateArgs& a) {
     source = a.scene;
   }
   fs::create_directories(a.out);
+  sched::check_tile_grid(profile.width, profile.height, a.tiles);
   const auto tiles = sched::make_tiles(profile.width, profile.height, a.tiles);
   const char* mode = a.emulate ? "emulated" : "simulated";
   char scale_note[64] = "";

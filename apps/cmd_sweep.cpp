@@ -24,6 +24,7 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 #include "sweep.hpp"
@@ -87,10 +88,10 @@ std::vector<json> load_results(const fs::path& path) {
     const std::size_t nl = text.find('\n', pos);
     if (nl == std::string::npos) break;  // no newline: torn
     try {
-      json j = json::parse(text.substr(pos, nl - pos));
+      json j = sweep::parse_json(std::string_view(text).substr(pos, nl - pos), path.string());
       if (!j.is_object() || !j.contains("key")) break;
       out.push_back(std::move(j));
-    } catch (const json::exception&) {
+    } catch (const sweep::InputError&) {
       break;
     }
     pos = nl + 1;
@@ -132,12 +133,7 @@ struct SceneState {
 }  // namespace
 
 int cmd_sweep(const SweepArgs& a) {
-  json spec_json;
-  try {
-    spec_json = json::parse(read_file(a.spec));
-  } catch (const json::exception& e) {
-    throw sweep::InputError(a.spec + ": malformed JSON: " + e.what());
-  }
+  const json spec_json = sweep::read_json_file(a.spec);
   SweepSpec spec;
   try {
     spec = parse_sweep_spec(spec_json, fs::absolute(a.spec).parent_path());
@@ -224,6 +220,7 @@ int cmd_sweep(const SweepArgs& a) {
     } else {
       auto& st = scenes[run.scene_index];
       if (!st.profile) st.profile = std::make_unique<analysis::Profile>(job.profile({}));
+      sched::check_tile_grid(st.profile->width, st.profile->height, run.tile_spec);
       const auto tiles = sched::make_tiles(st.profile->width, st.profile->height, run.tile_spec);
       auto policy = reg.create(policy_spec);
       sched::Trace trace;
@@ -237,7 +234,7 @@ int cmd_sweep(const SweepArgs& a) {
     r["sweep"] = run.config();
     r["sweep"]["key"] = key;
     write_json_file(r, dir / "runs" / (key + ".json"));
-    const std::string line = result_line(run, r).dump() + "\n";
+    const std::string line = sweep::dump_for_file(result_line(run, r), -1) + "\n";
     if (::write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
       ::close(fd);
       throw sweep::OutputError(results.string() + ": append failed (disk full?)");
@@ -272,8 +269,9 @@ int cmd_sweep(const SweepArgs& a) {
       csv << (i ? "," : "") << csv_field(v);
     }
     csv << "\n";
-    std::ifstream in(dir / "runs" / (run.key() + ".json"));
-    if (in) runs.push_back(json::parse(in));
+    const fs::path run_file = dir / "runs" / (run.key() + ".json");
+    std::error_code ec;
+    if (fs::exists(run_file, ec)) runs.push_back(sweep::read_json_file(run_file));
   }
   write_text_file(csv.str(), (dir / "results.csv").string());
   if (!runs.empty()) {

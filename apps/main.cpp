@@ -6,12 +6,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "parz/policies/builtin.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/generators.hpp"
+#include "parz/sweep/json_input.hpp"
+#include "parz/sweep/memory.hpp"
+#include "parz/sweep/output.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "commands.hpp"
 #include "render_job.hpp"
@@ -59,8 +63,34 @@ sched::TileSpec tile_spec(const std::string& tiles, const std::string& tile_size
   return sched::TileSpec::parse(tiles.empty() ? "8x8" : tiles, sched::TileSpec::Kind::count);
 }
 
+// One line for stderr: control bytes (a NUL in a path, a newline in a value) escaped, and a
+// message quoting a huge value cut in its middle, so that the file name and the reason at its
+// two ends both show.
+std::string one_line(std::string_view m) {
+  std::string s;
+  for (unsigned char c : m) {
+    if (c < 0x20 || c == 0x7f) {
+      static const char* hex = "0123456789abcdef";
+      s += "\\x";
+      s += hex[c >> 4];
+      s += hex[c & 15];
+    } else {
+      s += static_cast<char>(c);
+    }
+  }
+  constexpr std::size_t kHead = 1200, kTail = 400;
+  if (s.size() > kHead + kTail + 64)
+    s = s.substr(0, kHead) + " [... " + std::to_string(s.size() - kHead - kTail) + " bytes cut ...] " +
+        s.substr(s.size() - kTail);
+  return s;
+}
+
+void error_line(const char* kind, std::string_view what) {
+  std::fprintf(stderr, "parzsweep: %s: %s\n", kind, one_line(what).c_str());
+}
+
 int cmd_render(const std::string& scene_path, const std::vector<std::string>& sets, app::RenderOptions opts,
-               const std::string& out, const std::string& report) {
+               const std::string& out, const std::string& report, bool png_alpha) {
   if (!out.empty()) app::check_output_path(out, {".png", ".exr"});
   if (!report.empty()) app::check_output_path(report, {".json"});
   json j = sweep::read_scene_json(scene_path);
@@ -82,14 +112,22 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
     std::printf("image vs serial render: %s (max abs %.3g, rmse %.3g)\n",
                 r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
                 r["error"]["max_abs"].get<double>(), r["error"]["rmse"].get<double>());
+  // Both outputs are written in full before either is put in place: a failed report leaves
+  // no image behind, and a signal meanwhile leaves neither.
+  std::optional<sweep::StagedFile> image_file, report_file;
   if (!out.empty()) {
-    sweep::write_image(result.image, out);
-    std::printf("wrote %s\n", out.c_str());
+    sweep::ImageWriteOptions wo;
+    wo.background = job.scene().background;
+    wo.straight_alpha = png_alpha;
+    image_file.emplace(sweep::stage_image(result.image, out, wo));
   }
   if (!report.empty()) {
-    app::write_json_file(r, report);
-    std::printf("wrote %s\n", report.c_str());
+    report_file.emplace(fs::path(report));
+    report_file->write(sweep::dump_for_file(r) + "\n");
   }
+  sweep::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
+  if (!out.empty()) std::printf("wrote %s\n", out.c_str());
+  if (!report.empty()) std::printf("wrote %s\n", report.c_str());
   if (r.contains("error") && !r["error"]["identical"].get<bool>()) {
     std::fprintf(stderr, "parzsweep: internal error: the parallel image differs from the serial one\n");
     return kExitInternal;
@@ -100,6 +138,7 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
 }  // namespace
 
 int main(int argc, char** argv) {
+  sweep::install_cleanup_handlers();
   CLI::App app{"parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies."};
   app.footer(kExitCodes);
   app.require_subcommand(1);
@@ -110,7 +149,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   app::RenderOptions ropts;
   ropts.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  bool no_check = false;
+  bool no_check = false, png_alpha = false;
   render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
   render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
                                               policies::builtin_registry().default_policy + ")");
@@ -118,7 +157,8 @@ int main(int argc, char** argv) {
   auto* tiles_opt = render->add_option("--tiles", tiles, "tile grid by count, CxR (default 8x8)");
   render->add_option("--tile-size", tile_size, "tile grid by pixel size, WxH (ragged last row/column)")->excludes(tiles_opt);
   render->add_option("--set", sets, "override a scene key, e.g. --set camera.azimuth=37 (value read as JSON)");
-  render->add_option("--out", out, "write the image (.png 8-bit, .exr float)");
+  render->add_option("--out", out, "write the image (.png 8-bit RGB over image.background, .exr premultiplied float RGBA)");
+  render->add_flag("--png-alpha", png_alpha, "write the PNG as straight-alpha RGBA instead of RGB over image.background");
   render->add_option("--report", report, "write run.json (timing, per-worker balance, tasks, counters, image error)");
   render->add_option("--repeat", ropts.repeat, "render K frames; report each, min and median")->check(CLI::Range(1, 100000));
   render->add_flag("--no-check", no_check, "skip the serial render used for the image-error check");
@@ -204,7 +244,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    error_line("error", e.what());
     return kExitUsage;
   }
 
@@ -216,10 +256,10 @@ int main(int argc, char** argv) {
         ropts.tiles = tile_spec(tiles, tile_size);
         policies::builtin_registry().create(policy.empty() ? policies::builtin_registry().default_policy : policy);
       } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+        error_line("error", e.what());
         return kExitUsage;
       }
-      return cmd_render(scene, sets, ropts, out, report);
+      return cmd_render(scene, sets, ropts, out, report, png_alpha);
     }
     if (*pol) {
       std::printf("%s", policies::builtin_registry().help().c_str());
@@ -255,25 +295,33 @@ int main(int argc, char** argv) {
         app::parse_policy_list(sa.policies);
         app::parse_thread_list(sa.threads);
       } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+        error_line("error", e.what());
         return kExitUsage;
       }
       return app::cmd_simulate(sa);
     }
   } catch (const sweep::InputError& e) {
-    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    error_line("error", e.what());
     return kExitInput;
+  } catch (const sched::TileGridError& e) {
+    error_line("error", e.what());
+    return kExitUsage;
   } catch (const std::invalid_argument& e) {  // a malformed profile, or a bad value the libraries refused
-    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    error_line("error", e.what());
     return kExitInput;
   } catch (const sweep::OutputError& e) {
-    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    error_line("error", e.what());
     return kExitOutput;
   } catch (const fs::filesystem_error& e) {
-    std::fprintf(stderr, "parzsweep: error: %s\n", e.what());
+    error_line("error", e.what());
     return kExitOutput;
+  } catch (const std::bad_alloc&) {
+    const char* what = sweep::current_allocation();
+    error_line("error", std::string("out of memory") + (what ? std::string(" while ") + what : std::string()) +
+                            " (the estimate before it passed: the system is short of memory, or ulimit -v is tight)");
+    return kExitInput;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "parzsweep: internal error: %s\n", e.what());
+    error_line("internal error", e.what());
     return kExitInternal;
   }
   return 0;

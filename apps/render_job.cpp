@@ -13,6 +13,9 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
+#include "parz/sweep/memory.hpp"
+#include "parz/sweep/output.hpp"
 
 namespace parz::app {
 namespace fs = std::filesystem;
@@ -27,19 +30,56 @@ json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr
 
 RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::string& source) {
   scene_ = sweep::parse_scene(scene, base_dir, source);
-  const auto t0 = std::chrono::steady_clock::now();
-  volume_ = sweep::load_volume(scene_);
-  load_s_ = since(t0);
-  tf_ = std::make_unique<sweep::TransferFunction>(sweep::make_transfer_function(scene_, volume_));
-  const auto t1 = std::chrono::steady_clock::now();
-  cls_ = std::make_unique<sweep::Classification>(volume_, *tf_);
-  classify_s_ = since(t1);
-  const auto b = sweep::bounds(volume_);
-  camera_ = std::make_unique<sweep::Camera>(scene_.camera, b[0], b[1], scene_.width, scene_.height);
+  // Errors below come from the volume reader, the transfer function, the camera and the
+  // kernel, which do not know the scene: name it in front of theirs.
+  try {
+    const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
+    if (!scene_.volume.generator.empty()) {
+      const auto& sz = scene_.volume.size;
+      sweep::require_memory(static_cast<std::uint64_t>(sz[0] * sz[1] * sz[2]) * sizeof(float),
+                            "volume.size " + std::to_string(sz[0]) + "x" + std::to_string(sz[1]) + "x" + std::to_string(sz[2]),
+                            "the generated samples");
+    }
+    sweep::require_memory(pixels * 4 * sizeof(float),
+                          "image.width x image.height = " + std::to_string(scene_.width) + "x" + std::to_string(scene_.height),
+                          "one frame (4 floats per pixel)");
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+      const sweep::AllocationScope scope("loading the volume");
+      volume_ = sweep::load_volume(scene_);
+    }
+    load_s_ = since(t0);
+    for (int a = 0; a < 3; ++a)
+      if (volume_.dims[a] > sweep::Frame::kMaxAxisSamples)
+        throw sweep::InputError(volume_.origin + ": " + std::to_string(volume_.dims[a]) + " samples along axis " +
+                                std::to_string(a) + "; the kernel handles at most " +
+                                std::to_string(sweep::Frame::kMaxAxisSamples) + " per axis");
+    tf_ = std::make_unique<sweep::TransferFunction>(sweep::make_transfer_function(scene_, volume_));
+    const auto t1 = std::chrono::steady_clock::now();
+    {
+      const sweep::AllocationScope scope("classifying the volume's cells");
+      cls_ = std::make_unique<sweep::Classification>(volume_, *tf_);
+    }
+    classify_s_ = since(t1);
+    const auto b = sweep::bounds(volume_);
+    camera_ = std::make_unique<sweep::Camera>(scene_.camera, b[0], b[1], scene_.width, scene_.height);
+  } catch (const sweep::InputError& e) {
+    throw sweep::InputError(source + ": " + e.what());
+  }
+}
+
+void RenderJob::require_images(int count, bool exact_serial) const {
+  const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
+  sweep::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(count + (exact_serial && !serial_)),
+                        scene_.source + ": image.width x image.height = " + std::to_string(scene_.width) + "x" +
+                            std::to_string(scene_.height),
+                        std::to_string(count + (exact_serial && !serial_)) +
+                            " frame buffers (4 floats per pixel; --no-check saves the serial one)");
 }
 
 const sweep::Image& RenderJob::serial() const {
   if (!serial_) {
+    const sweep::AllocationScope scope("the serial image of the error check");
     serial_ = std::make_unique<sweep::Image>(scene_.width, scene_.height);
     sweep::Frame frame(*cls_, *camera_, scene_.render);
     frame.render({0, 0, scene_.width, scene_.height}, *serial_);
@@ -70,7 +110,10 @@ std::vector<analysis::ValidationResult> RenderJob::validate(const analysis::Prof
 RenderResult RenderJob::run(const RenderOptions& o) const {
   const auto& reg = policies::builtin_registry();
   auto policy = reg.create(o.policy.empty() ? reg.default_policy : o.policy);
+  sched::check_tile_grid(scene_.width, scene_.height, o.tiles);
   const auto tiles = sched::make_tiles(scene_.width, scene_.height, o.tiles);
+  require_images(2, o.check);  // the frame, the previous frame's until it is moved, the serial one
+  const sweep::AllocationScope scope("rendering the frame");
   sched::Executor executor(o.threads);
   RenderResult result;
   json frames = json::array();
@@ -132,23 +175,6 @@ void check_output_path(const fs::path& path, const std::vector<std::string>& ext
   if (fs::is_directory(path, ec)) throw sweep::OutputError(path.string() + ": is a directory");
 }
 
-void write_json_file(const json& j, const fs::path& path) {
-  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw sweep::OutputError(path.string() + ": write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw sweep::OutputError(path.string() + ": cannot move into place: " + ec.message());
-  }
-}
+void write_json_file(const json& j, const fs::path& path) { sweep::write_file_atomically(path, sweep::dump_for_file(j) + "\n"); }
 
 }  // namespace parz::app

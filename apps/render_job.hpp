@@ -44,6 +44,10 @@ class RenderJob {
   std::vector<analysis::ValidationResult> validate(const analysis::Profile& profile, int repeat = 2) const;
 
  private:
+  /// InputError naming image.width/height when `count` frame buffers (and the serial image
+  /// when `exact_serial` and not yet made) do not fit the memory this process can allocate.
+  void require_images(int count, bool exact_serial) const;
+
   sweep::Scene scene_;
   sweep::Volume volume_;
   std::unique_ptr<sweep::TransferFunction> tf_;

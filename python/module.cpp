@@ -14,6 +14,8 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
+#include "parz/sweep/output.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 
@@ -25,9 +27,9 @@ using namespace parz;
 namespace {
 
 // JSON <-> Python through the json module: exact for the numbers and strings run.json holds.
-py::object to_py(const json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+py::object to_py(const json& j) { return py::module_::import("json").attr("loads")(sweep::dump_for_file(j, -1)); }
 json from_py(const py::handle& o) {
-  return json::parse(py::module_::import("json").attr("dumps")(o).cast<std::string>());
+  return sweep::parse_json(py::module_::import("json").attr("dumps")(o).cast<std::string>(), "argument");
 }
 
 /// A scene given as a path or a dict, with overrides: the loaded job.
@@ -125,11 +127,7 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     is_profile = maybe.value("format", "") == "parzsweep-profile";
   } else if (py::isinstance<py::str>(scene_or_profile) || py::hasattr(scene_or_profile, "__fspath__")) {
     const std::string path = py::str(scene_or_profile).cast<std::string>();
-    try {
-      maybe = json::parse(app::read_file(path));
-    } catch (const json::exception& e) {
-      throw sweep::InputError(path + ": not JSON: " + e.what());
-    }
+    maybe = sweep::read_json_file(path);
     is_profile = maybe.is_object() && maybe.value("format", "") == "parzsweep-profile";
     source = path;
   }
@@ -182,7 +180,7 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
         if (s.is_object() && s.contains("file")) fix(s["file"]);
         else fix(s);
       }
-    std::ofstream(a.spec) << j.dump(2) << "\n";
+    sweep::write_file_atomically(a.spec, sweep::dump_for_file(j) + "\n");
   } else {
     a.spec = py::str(spec).cast<std::string>();
   }
@@ -198,7 +196,7 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
   }
   py::list out;
   std::ifstream in(fs::path(out_dir) / "results.jsonl");
-  for (std::string line; std::getline(in, line);) out.append(to_py(json::parse(line)));
+  for (std::string line; std::getline(in, line);) out.append(to_py(sweep::parse_json(line, "results.jsonl")));
   return out;
 }
 

@@ -7,7 +7,7 @@ if(PARZ_X86_64_V2)
   set(_sweep_arch -march=x86-64-v2)
 endif()
 parz_add_module(sweep
-  SOURCES src/volume.cpp src/volume_io.cpp src/generators.cpp src/image.cpp
+  SOURCES src/json_input.cpp src/memory.cpp src/output.cpp src/volume.cpp src/volume_io.cpp src/generators.cpp src/image.cpp
           src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp src/kernel.cpp
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::OIIO PkgConfig::CERF ZLIB::ZLIB

@@ -59,6 +59,12 @@ parz_add_tests(cli_tests
 target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
 add_dependencies(cli_tests parzsweep)
 
+parz_add_tests(hostile_tests
+  SOURCES test_hostile.cpp
+  LIBS parz::sweep parz::scheduling parz::policies nlohmann_json::nlohmann_json)
+target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
+add_dependencies(hostile_tests parzsweep)
+
 # The HTML report in a real browser (headless Chromium) and its SVG/trace parsed as XML/JSON.
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)

@@ -24,26 +24,8 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct Run {
-  int code;
-  std::string out, err;
-};
-
-Run run(const std::string& args, const fs::path& dir) {
-  const fs::path o = dir / "stdout.txt", e = dir / "stderr.txt";
-  const std::string cmd = std::string("'") + PARZ_CLI_PATH + "' " + args + " >'" + o.string() + "' 2>'" + e.string() + "'";
-  const int status = std::system(cmd.c_str());
-  auto slurp = [](const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(o), slurp(e)};
-  fs::remove(o);
-  fs::remove(e);
-  return r;
-}
+using test::Run;
+Run run(const std::string& args, const fs::path& dir) { return test::run_program(PARZ_CLI_PATH, args, dir); }
 
 json small_scene() {
   return {{"volume", {{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}}},
@@ -75,8 +57,10 @@ TEST_CASE("render writes PNG, EXR and run.json that agree with the library", "[c
   CHECK(sweep::compare(lib, sweep::read_image(dir / "a.exr")).bitwise_equal);
   REQUIRE(run("render '" + (dir / "scene.json").string() + "' --threads 2 --out '" + (dir / "a.png").string() + "'",
               dir.path()).code == 0);
+  // the PNG is RGB over image.background (black here), i.e. the premultiplied colour, opaque
   const sweep::Image png = sweep::read_image(dir / "a.png");
-  for (std::size_t i = 0; i < lib.rgba.size(); ++i) REQUIRE(std::lround(png.rgba[i] * 255.0f) == sweep::quantize8(lib.rgba[i]));
+  for (std::size_t i = 0; i < lib.rgba.size(); ++i)
+    REQUIRE(std::lround(png.rgba[i] * 255.0f) == (i % 4 == 3 ? 255 : sweep::quantize8(lib.rgba[i])));
 
   std::ifstream in(dir / "run.json");
   const json j = json::parse(in);
@@ -266,7 +250,7 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
       {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "'0' is not a thread count"},
       {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give either SCENE or --profile"},
       {"simulate --profile '" + (dir / "malformed.json").string() + "' --out '" + (dir / "out" / "s").string() + "'", 1,
-       "not JSON"},
+       "malformed JSON"},
       {"simulate --profile '" + scene + "' --out '" + (dir / "out" / "s").string() + "'", 1, "not a parzsweep profile"},
       {"simulate '" + scene + "' --emulate --threads 300 --out '" + (dir / "out" / "s").string() + "'", 1, "at most 256"},
       {"report '" + scene + "' --out '" + (dir / "out" / "r.html").string() + "'", 1, "not a run.json"},

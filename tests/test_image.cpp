@@ -32,12 +32,13 @@ TEST_CASE("EXR round trip is exact, PNG round trip is the 8-bit quantisation", "
   const Image e = read_image(dir / "a.exr");
   CHECK(compare(img, e).bitwise_equal);
 
+  // PNG: RGB composited over the background (black by default: the premultiplied colour)
   write_image(img, dir / "a.png");
   const Image p = read_image(dir / "a.png");
   REQUIRE(p.width == 37);
   REQUIRE(p.height == 21);
   for (std::size_t i = 0; i < img.rgba.size(); ++i)
-    REQUIRE(std::lround(p.rgba[i] * 255.0f) == quantize8(img.rgba[i]));
+    REQUIRE(std::lround(p.rgba[i] * 255.0f) == (i % 4 == 3 ? 255 : quantize8(img.rgba[i])));
   // only the final files remain: the temporary names were renamed away
   std::size_t files = 0;
   for ([[maybe_unused]] auto& f : std::filesystem::directory_iterator(dir.path())) ++files;
@@ -85,4 +86,34 @@ TEST_CASE("image writers fail cleanly and leave nothing behind", "[unit][image][
   CHECK_THROWS_AS(write_image(Image(0, 0), dir / "e.png"), OutputError);
   CHECK(std::filesystem::is_empty(dir.path()));
   CHECK_THROWS_WITH(read_image(dir / "nope.png"), Contains("nope.png"));
+}
+
+TEST_CASE("PNG holds what viewers expect: RGB over image.background, or straight alpha", "[unit][image]") {
+  parz::test::ScratchDir dir("png");
+  Image img(3, 1);
+  const float px[3][4] = {{0.25f, 0.1f, 0.0f, 0.5f}, {0.0f, 0.0f, 0.0f, 0.0f}, {0.3f, 0.6f, 0.9f, 1.0f}};
+  for (int x = 0; x < 3; ++x)
+    for (int c = 0; c < 4; ++c) img.pixel(x, 0)[c] = px[x][c];
+
+  ImageWriteOptions white;
+  white.background = {1.0f, 1.0f, 1.0f};
+  write_image(img, dir / "white.png", white);
+  const Image w = read_image(dir / "white.png");
+  auto byte = [](float v) { return std::lround(v * 255.0f); };
+  CHECK(byte(w.pixel(0, 0)[0]) == quantize8(0.25f + 0.5f));  // c + (1 - a) * background
+  CHECK(byte(w.pixel(0, 0)[1]) == quantize8(0.1f + 0.5f));
+  CHECK(byte(w.pixel(0, 0)[2]) == quantize8(0.5f));
+  CHECK(byte(w.pixel(1, 0)[0]) == 255);  // empty: the background
+  CHECK(byte(w.pixel(2, 0)[2]) == quantize8(0.9f));  // opaque: the colour itself
+  CHECK(byte(w.pixel(0, 0)[3]) == 255);  // no alpha channel: opaque
+
+  ImageWriteOptions straight;
+  straight.straight_alpha = true;
+  write_image(img, dir / "straight.png", straight);
+  const Image s = read_image(dir / "straight.png");
+  CHECK(byte(s.pixel(0, 0)[0]) == quantize8(0.25f / 0.5f));  // colour divided by alpha
+  CHECK(byte(s.pixel(0, 0)[3]) == quantize8(0.5f));
+  CHECK(byte(s.pixel(1, 0)[0]) == 0);
+  CHECK(byte(s.pixel(1, 0)[3]) == 0);
+  CHECK(byte(s.pixel(2, 0)[1]) == quantize8(0.6f));
 }

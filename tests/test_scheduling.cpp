@@ -117,7 +117,7 @@ TEST_CASE("registry: names, parameters, defaults and loud rejection", "[unit][sc
                     Contains("unknown parameter 'quantum'") && Contains("quantum_ms") && Contains("min_rows"));
   CHECK_THROWS_WITH(reg.create("timestamp-resplit:min_rows=0"), Contains("min_rows=0 is out of range 1.."));
   CHECK_THROWS_WITH(reg.create("timestamp-resplit:min_rows=2.5"), Contains("must be an integer"));
-  CHECK_THROWS_WITH(reg.create("timestamp-resplit:quantum_ms=abc"), Contains("'abc' is not a number"));
+  CHECK_THROWS_WITH(reg.create("timestamp-resplit:quantum_ms=abc"), Contains("'abc' is not a decimal number"));
   CHECK_THROWS_WITH(reg.create("timestamp-resplit:min_rows=2,min_rows=3"), Contains("given twice"));
   CHECK_THROWS_WITH(reg.create("fifo:x=1"), Contains("unknown parameter 'x'") && Contains("takes no parameters"));
   CHECK_THROWS_WITH(reg.create("job-sharing:band_rows"), Contains("is not key=value"));

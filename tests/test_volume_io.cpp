@@ -193,7 +193,7 @@ TEST_CASE("bad volume input gives a clear error naming the file and the fault", 
     write_text(p("ne.nhdr"), "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("ne.nhdr")), Contains("missing field 'endian'"));
     write_text(p("sp.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nencoding: raw\ndata file: x.raw\n");
-    CHECK_THROWS_WITH(read_volume(p("sp.nhdr")), Contains("must be positive"));
+    CHECK_THROWS_WITH(read_volume(p("sp.nhdr")), Contains("must lie in"));
   }
   SECTION("detached data problems") {
     write_text(p("md.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: absent.raw\n");

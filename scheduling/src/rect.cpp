@@ -1,5 +1,6 @@
 #include "parz/scheduling/rect.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <stdexcept>
 
@@ -40,14 +41,24 @@ std::string TileSpec::str() const {
   return std::to_string(a) + "x" + std::to_string(b) + (kind == Kind::size ? "px" : "");
 }
 
+void check_tile_grid(int width, int height, const TileSpec& spec) {
+  if (spec.kind == TileSpec::Kind::count && width > 0 && height > 0 && (spec.a > width || spec.b > height))
+    throw TileGridError("tile grid " + spec.str() + " on a " + std::to_string(width) + "x" + std::to_string(height) +
+                        " image: more tile " + (spec.a > width ? "columns than pixels across" : "rows than pixels down") +
+                        " (at most " + std::to_string(width) + "x" + std::to_string(height) + ")");
+}
+
 std::vector<Rect> make_tiles(int width, int height, const TileSpec& spec) {
   if (width < 0 || height < 0)
     throw std::invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
                                 " is negative");
   std::vector<int> xs, ys;
   if (spec.kind == TileSpec::Kind::count) {
-    for (int i = 0; i <= spec.a; ++i) xs.push_back(static_cast<int>(std::int64_t{i} * width / spec.a));
-    for (int j = 0; j <= spec.b; ++j) ys.push_back(static_cast<int>(std::int64_t{j} * height / spec.b));
+    // More columns than pixels gives one column per pixel (the rest are empty and dropped):
+    // the same tiles as `width` columns, so build those, in time and memory bounded by the image.
+    const int a = std::max(1, std::min(spec.a, width)), b = std::max(1, std::min(spec.b, height));
+    for (int i = 0; i <= a; ++i) xs.push_back(static_cast<int>(std::int64_t{i} * width / a));
+    for (int j = 0; j <= b; ++j) ys.push_back(static_cast<int>(std::int64_t{j} * height / b));
   } else {
     for (int x = 0; x < width; x += spec.a) xs.push_back(x);
     xs.push_back(width);

@@ -28,6 +28,34 @@ std::string type_name(ParamType t) {
   return "?";
 }
 
+// A decimal number as people write it: [-+]digits[.digits][e[-+]digits]. strtod alone would
+// also take hex ("0x10"), "inf", "nan" and leading blanks.
+bool is_decimal(std::string_view v) {
+  std::size_t i = 0;
+  auto digits = [&] {
+    const std::size_t b = i;
+    while (i < v.size() && v[i] >= '0' && v[i] <= '9') ++i;
+    return i - b;
+  };
+  if (i < v.size() && (v[i] == '-' || v[i] == '+')) ++i;
+  std::size_t n = digits();
+  if (i < v.size() && v[i] == '.') {
+    ++i;
+    n += digits();
+  }
+  if (n == 0) return false;
+  if (i < v.size() && (v[i] == 'e' || v[i] == 'E')) {
+    ++i;
+    if (i < v.size() && (v[i] == '-' || v[i] == '+')) ++i;
+    if (digits() == 0) return false;
+  }
+  return i == v.size();
+}
+
+std::string cut(std::string_view s) {
+  return s.size() <= 60 ? std::string(s) : std::string(s.substr(0, 60)) + "... (" + std::to_string(s.size()) + " bytes)";
+}
+
 }  // namespace
 
 std::string ParamSpec::describe() const {
@@ -66,7 +94,7 @@ std::vector<std::string> Registry::names() const {
 const PolicyInfo& Registry::find(std::string_view name) const {
   for (const auto& e : entries_)
     if (e.name == name) return e;
-  throw PolicyError("unknown policy '" + std::string(name) + "' (valid: " + join(names()) + ")");
+  throw PolicyError("unknown policy '" + cut(name) + "' (valid: " + join(names()) + ")");
 }
 
 ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text) const {
@@ -76,20 +104,24 @@ ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text
   for (const auto& p : info.params) valid.push_back(p.name);
   const std::string valid_list = valid.empty() ? "it takes no parameters" : "valid: " + join(valid);
   std::vector<std::string> seen;
+  // The grammar (the same everywhere a policy spec is read): NAME[:key=value(,key=value)*];
+  // no empty item, no trailing comma, decimal numbers only.
   std::size_t pos = 0;
   while (pos < text.size()) {
     auto comma = text.find(',', pos);
     if (comma == std::string_view::npos) comma = text.size();
     const std::string item(text.substr(pos, comma - pos));
+    if (item.empty() || comma + 1 == text.size())
+      throw PolicyError("policy '" + info.name + "': empty parameter in '" + cut(text) + "' (a stray or trailing comma)");
     pos = comma + 1;
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw PolicyError("policy '" + info.name + "': parameter '" + item + "' is not key=value (" + valid_list + ")");
+      throw PolicyError("policy '" + info.name + "': parameter '" + cut(item) + "' is not key=value (" + valid_list + ")");
     const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
     const ParamSpec* spec = nullptr;
     for (const auto& p : info.params)
       if (p.name == key) spec = &p;
-    if (!spec) throw PolicyError("policy '" + info.name + "': unknown parameter '" + key + "' (" + valid_list + ")");
+    if (!spec) throw PolicyError("policy '" + info.name + "': unknown parameter '" + cut(key) + "' (" + valid_list + ")");
     for (const auto& s : seen)
       if (s == key) throw PolicyError("policy '" + info.name + "': parameter '" + key + "' given twice");
     seen.push_back(key);
@@ -97,16 +129,16 @@ ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text
     if (spec->type == ParamType::boolean) {
       if (value == "true" || value == "1") v = 1;
       else if (value == "false" || value == "0") v = 0;
-      else throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' is not a boolean (true/false)");
+      else throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) + "' is not a boolean (true/false)");
     } else {
-      char* end = nullptr;
-      v = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(v))
-        throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' is not a number");
+      v = is_decimal(value) ? std::strtod(value.c_str(), nullptr) : std::nan("");
+      if (!std::isfinite(v))
+        throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) +
+                          "' is not a decimal number (e.g. 4, 0.5, 1e-3)");
       if (spec->type == ParamType::integer && v != std::floor(v))
-        throw PolicyError("policy '" + info.name + "': " + key + "='" + value + "' must be an integer");
+        throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) + "' must be an integer");
       if (v < spec->min || v > spec->max)
-        throw PolicyError("policy '" + info.name + "': " + key + "=" + value + " is out of range " + fmt(spec->min) +
+        throw PolicyError("policy '" + info.name + "': " + key + "=" + cut(value) + " is out of range " + fmt(spec->min) +
                           ".." + fmt(spec->max));
     }
     out.set(key, v);
@@ -119,6 +151,8 @@ std::unique_ptr<Policy> Registry::create(std::string_view spec) const {
   const std::string_view name = spec.substr(0, colon);
   const PolicyInfo& info = find(name);
   const std::string_view params = colon == std::string_view::npos ? std::string_view{} : spec.substr(colon + 1);
+  if (colon != std::string_view::npos && params.empty())
+    throw PolicyError("policy '" + info.name + "': nothing after ':' (give key=value,... or no ':')");
   return info.make(parse_params(info, params));
 }
 

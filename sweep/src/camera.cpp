@@ -1,6 +1,7 @@
 #include "parz/sweep/camera.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -32,9 +33,15 @@ void basis(const Vec3& eye, const Vec3& focal, const Vec3& up, Vec3& right, Vec3
   const Vec3 r = cross(up, n);
   const double len = std::sqrt(dot(r, r));
   if (!(len > 1e-12))
-    throw InputError("camera: the view direction is parallel to view-up (elevation of +/-90 degrees?)");
+    throw InputError("camera.elevation: the view direction is parallel to view-up (an elevation of +/-90 degrees); use 89.9");
   right = mul(r, 1.0 / len);
   up_out = cross(n, right);
+}
+
+std::string gfmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 void check(bool ok, const std::string& what) {
@@ -47,9 +54,9 @@ Camera::Camera(const CameraSpec& spec, const Vec3& lo, const Vec3& hi, int width
     : perspective_(spec.perspective), w_(width), h_(height) {
   check(std::isfinite(spec.azimuth) && std::isfinite(spec.elevation) && std::isfinite(spec.roll),
         "azimuth/elevation/roll: must be finite");
-  check(std::isfinite(spec.zoom) && spec.zoom > 0, "zoom: must be positive, got " + std::to_string(spec.zoom));
+  check(std::isfinite(spec.zoom) && spec.zoom > 0, "zoom: must be positive, got " + gfmt(spec.zoom));
   check(std::isfinite(spec.view_angle) && spec.view_angle > 0 && spec.view_angle < 180,
-        "view_angle: must be in (0, 180) degrees, got " + std::to_string(spec.view_angle));
+        "view_angle: must be in (0, 180) degrees, got " + gfmt(spec.view_angle));
   if (width < 1 || height < 1) throw InputError("image: width and height must be >= 1");
   focal_ = mul(add(lo, hi), 0.5);
   const Vec3 diag = sub(hi, lo);
@@ -59,7 +66,11 @@ Camera::Camera(const CameraSpec& spec, const Vec3& lo, const Vec3& hi, int width
   double dist = 4 * radius;
   if (perspective_) {
     dist = spec.distance ? *spec.distance : radius / std::sin(half);
-    check(std::isfinite(dist) && dist > 0, "distance: must be positive, got " + std::to_string(dist));
+    check(std::isfinite(dist) && dist > 0, "distance: must be positive, got " + gfmt(dist));
+    // Outside these bounds the eye's position swallows the volume's coordinates (or lies
+    // inside them), and the basis below would report a misleading degenerate view.
+    check(dist >= 1e-6 * radius && dist <= 1e6 * radius,
+          "distance: " + gfmt(dist) + " must lie within 1e-6..1e6 times the volume's bounding radius " + gfmt(radius));
   }
   // vtkCamera: position on +z, view-up +y, Azimuth, Elevation, OrthogonalizeViewUp, Roll.
   Vec3 up{0, 1, 0};
@@ -81,9 +92,9 @@ Camera::Camera(const CameraSpec& spec, const Vec3& lo, const Vec3& hi, int width
     // every corner must lie in front of the eye, or projections fold over
     for (int c = 0; c < 8; ++c) {
       const Vec3 p{(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
-      check(depth(p) > 1e-9 * dist, "distance: " + std::to_string(dist) +
+      check(depth(p) > 1e-9 * dist, "distance: " + gfmt(dist) +
                                         " puts the eye inside or in front of part of the volume; it must exceed " +
-                                        std::to_string(radius) + " (the bounding radius)");
+                                        gfmt(radius) + " (the bounding radius)");
     }
   } else {
     scale_ = radius / spec.zoom;

@@ -14,7 +14,7 @@ namespace {
 /// (vertex 0 at -1, vertex n-1 at +1; a 1-vertex axis sits at 0).
 template <class F>
 Volume generate(const std::string& name, Dims size, F&& f) {
-  checked_sample_count("generator " + name, size, LoadOptions{});
+  checked_sample_count("generator " + name + " (volume.size)", size, LoadOptions{});
   Volume v;
   v.dims = size;
   v.type = VoxelType::float32;

@@ -1,5 +1,6 @@
 #include "parz/sweep/image.hpp"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
@@ -25,7 +26,26 @@ unsigned char quantize8(float v) {
   return static_cast<unsigned char>(std::lround(static_cast<double>(v) * 255.0));
 }
 
-void write_image(const Image& image, const fs::path& path) {
+std::vector<unsigned char> png_pixels(const Image& image, const ImageWriteOptions& options, int& channels) {
+  channels = options.straight_alpha ? 4 : 3;
+  const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+  std::vector<unsigned char> q(n * static_cast<std::size_t>(channels));
+  for (std::size_t p = 0; p < n; ++p) {
+    const float* s = &image.rgba[p * 4];
+    unsigned char* d = &q[p * static_cast<std::size_t>(channels)];
+    const float a = s[3];
+    if (options.straight_alpha) {
+      for (int c = 0; c < 3; ++c) d[c] = a > 0.0f ? quantize8(s[c] / a) : 0;
+      d[3] = quantize8(a);
+    } else {
+      const float t = a >= 1.0f ? 0.0f : (a > 0.0f ? 1.0f - a : 1.0f);  // NaN alpha: background only
+      for (int c = 0; c < 3; ++c) d[c] = quantize8(s[c] + t * options.background[c]);
+    }
+  }
+  return q;
+}
+
+std::string encode_image(const Image& image, const fs::path& path, const ImageWriteOptions& options) {
   const std::string ext = path.extension().string();
   const bool png = ext == ".png";
   if (!png && ext != ".exr")
@@ -33,43 +53,43 @@ void write_image(const Image& image, const fs::path& path) {
   if (image.width <= 0 || image.height <= 0)
     throw OutputError(path.string() + ": cannot write an empty " + std::to_string(image.width) + "x" +
                       std::to_string(image.height) + " image");
-  // Temporary name in the same directory keeps the extension (OpenImageIO picks the format by it)
-  // and makes the final rename atomic.
-  static std::atomic<unsigned> counter{0};
-  const fs::path tmp = path.parent_path() / ("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
-                                             "_" + std::to_string(counter++) + ext);
-  auto out = OIIO::ImageOutput::create(tmp.string());
-  if (!out) throw OutputError(path.string() + ": no image writer for '" + ext + "': " + OIIO::geterror());
-  OIIO::ImageSpec spec(image.width, image.height, 4, png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-  spec.alpha_channel = 3;
-  // Our buffer is premultiplied and must reach the PNG verbatim (design §3.8): telling OIIO the
-  // data is "unassociated" stops it from dividing by alpha on the way out.
+  // Encoded in memory (OIIO's IOVecOutput): the bytes then go through our checked writes,
+  // because OpenImageIO's PNG writer does not report a short write.
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  auto out = OIIO::ImageOutput::create(ext.substr(1));  // by format name: "png", "exr"
+  if (!out || !out->supports("ioproxy"))
+    throw OutputError(path.string() + ": no in-memory image writer for '" + ext + "': " + OIIO::geterror());
+  int channels = 4;
+  std::vector<unsigned char> q;
+  if (png) q = png_pixels(image, options, channels);
+  OIIO::ImageSpec spec(image.width, image.height, channels, png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+  if (channels == 4) spec.alpha_channel = 3;
+  // The data we hand over is already what the file must hold (straight alpha in a PNG, the
+  // premultiplied buffer in an EXR): "unassociated" stops OIIO from converting it.
   spec.attribute("oiio:UnassociatedAlpha", 1);
   if (!png) spec.attribute("compression", "zip");
-  if (!out->open(tmp.string(), spec)) {
+  out->set_ioproxy(&proxy);
+  if (!out->open(path.string(), spec)) {
     const std::string err = out->geterror();
-    throw OutputError(path.string() + ": cannot open for writing: " + err);
+    throw OutputError(path.string() + ": cannot encode: " + err);
   }
-  bool ok = true;
-  if (png) {
-    std::vector<unsigned char> q(image.rgba.size());
-    for (std::size_t i = 0; i < q.size(); ++i) q[i] = quantize8(image.rgba[i]);
-    ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
-  } else {
-    ok = out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
-  }
+  bool ok = png ? out->write_image(OIIO::TypeDesc::UINT8, q.data()) : out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
   const std::string err = ok ? std::string() : out->geterror();
   ok = out->close() && ok;
-  std::error_code ec;
-  if (!ok) {
-    fs::remove(tmp, ec);
-    throw OutputError(path.string() + ": write failed: " + err);
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw OutputError(path.string() + ": cannot move the finished image into place: " + ec.message());
-  }
+  if (!ok) throw OutputError(path.string() + ": cannot encode: " + err);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+StagedFile stage_image(const Image& image, const fs::path& path, const ImageWriteOptions& options) {
+  const std::string bytes = encode_image(image, path, options);
+  StagedFile f(path);
+  f.write(bytes);
+  return f;
+}
+
+void write_image(const Image& image, const fs::path& path, const ImageWriteOptions& options) {
+  stage_image(image, path, options).commit();
 }
 
 Image read_image(const fs::path& path) {

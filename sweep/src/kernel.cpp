@@ -81,6 +81,7 @@ constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
 constexpr int kCoordBits = 20;       // per axis in a packed vertex key
 constexpr std::int64_t kCoordMask = (std::int64_t{1} << kCoordBits) - 1;
+static_assert(kCoordMask == Frame::kMaxAxisSamples);
 
 /// (i, j, k) as k:j:i bit fields: ordered like the linear index i + nx (j + ny k), and
 /// decoded with shifts instead of divisions.

@@ -6,6 +6,7 @@
 
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/generators.hpp"
+#include "parz/sweep/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {
@@ -20,21 +21,23 @@ struct Ctx {
     throw InputError(source + ": " + path + ": " + what);
   }
   void keys(const json& obj, const std::string& path, const std::vector<std::string>& valid) const {
-    if (!obj.is_object()) fail(path, "expected an object, got " + obj.dump());
+    if (!obj.is_object()) fail(path, "expected an object, got " + short_dump(obj));
     for (const auto& [k, v] : obj.items()) {
       bool ok = false;
       for (const auto& name : valid) ok = ok || name == k;
       if (!ok) {
         std::string list;
         for (const auto& name : valid) list += (list.empty() ? "" : ", ") + name;
-        fail(path.empty() ? k : path + "." + k, "unknown key (valid: " + list + ")");
+        fail(path.empty() ? short_text(k) : path + "." + short_text(k), "unknown key (valid: " + list + ")");
       }
     }
   }
-  double number(const json& obj, const std::string& path, const std::string& key, double def) const {
-    if (!obj.contains(key) || obj[key].is_null()) return def;
+  /// A number, or `def` when absent; null is an error unless `null_ok` (it then means `def`).
+  double number(const json& obj, const std::string& path, const std::string& key, double def,
+                bool null_ok = false) const {
+    if (!obj.contains(key) || (null_ok && obj[key].is_null())) return def;
     const json& v = obj[key];
-    if (!v.is_number()) fail(path + "." + key, "expected a number, got " + v.dump());
+    if (!v.is_number()) fail(path + "." + key, "expected a number, got " + short_dump(v));
     const double d = v.get<double>();
     if (!std::isfinite(d)) fail(path + "." + key, "must be finite");
     return d;
@@ -44,28 +47,28 @@ struct Ctx {
     if (!obj.contains(key)) return def;
     const json& v = obj[key];
     if (!v.is_number_integer() && !(v.is_number() && v.get<double>() == std::floor(v.get<double>())))
-      fail(path + "." + key, "expected an integer, got " + v.dump());
+      fail(path + "." + key, "expected an integer, got " + short_dump(v));
     const double d = v.get<double>();
     if (d < static_cast<double>(lo) || d > static_cast<double>(hi))
-      fail(path + "." + key, v.dump() + " is out of range " + std::to_string(lo) + ".." + std::to_string(hi));
+      fail(path + "." + key, short_dump(v) + " is out of range " + std::to_string(lo) + ".." + std::to_string(hi));
     return static_cast<std::int64_t>(d);
   }
   bool boolean(const json& obj, const std::string& path, const std::string& key, bool def) const {
     if (!obj.contains(key)) return def;
-    if (!obj[key].is_boolean()) fail(path + "." + key, "expected true or false, got " + obj[key].dump());
+    if (!obj[key].is_boolean()) fail(path + "." + key, "expected true or false, got " + short_dump(obj[key]));
     return obj[key].get<bool>();
   }
   std::string string(const json& obj, const std::string& path, const std::string& key, const std::string& def) const {
     if (!obj.contains(key)) return def;
-    if (!obj[key].is_string()) fail(path + "." + key, "expected a string, got " + obj[key].dump());
+    if (!obj[key].is_string()) fail(path + "." + key, "expected a string, got " + short_dump(obj[key]));
     return obj[key].get<std::string>();
   }
   std::vector<double> numbers(const json& v, const std::string& path, std::size_t n) const {
-    if (!v.is_array() || v.size() != n) fail(path, "expected an array of " + std::to_string(n) + " numbers, got " + v.dump());
+    if (!v.is_array() || v.size() != n) fail(path, "expected an array of " + std::to_string(n) + " numbers, got " + short_dump(v));
     std::vector<double> out;
     for (std::size_t i = 0; i < n; ++i) {
       if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        fail(path + "[" + std::to_string(i) + "]", "expected a finite number, got " + v[i].dump());
+        fail(path + "[" + std::to_string(i) + "]", "expected a finite number, got " + short_dump(v[i]));
       out.push_back(v[i].get<double>());
     }
     return out;
@@ -94,7 +97,7 @@ void parse_tf(const Ctx& c, const json& tf) {
     const std::string p = c.string(tf, "transfer_function", "preset", "");
     if (p != "threshold") c.fail("transfer_function.preset", "unknown preset '" + p + "' (valid: threshold)");
     if (!tf.contains("threshold")) c.fail("transfer_function.threshold", "required by the threshold preset");
-    c.number(tf, "transfer_function", "threshold", 0);
+    c.number(tf, "transfer_function", "threshold", 0, /*null_ok=*/true);  // null: the data's minimum
     const double mo = c.number(tf, "transfer_function", "max_opacity", 0.5);
     if (mo < 0 || mo > 1) c.fail("transfer_function.max_opacity", "must be in [0, 1]");
   } else {
@@ -111,17 +114,39 @@ void parse_tf(const Ctx& c, const json& tf) {
   if (!(unit > 0)) c.fail("transfer_function.unit_distance", "must be positive");
 }
 
+// volume.dims/type/endian/byte_offset: the layout of a raw file whose name does not carry it.
+void parse_raw_layout(const Ctx& c, const json& v, VolumeSpec& spec) {
+  const bool any = v.contains("dims") || v.contains("type") || v.contains("endian") || v.contains("byte_offset");
+  if (!any) return;
+  const std::string ext = spec.path.extension().string();
+  if (ext == ".nhdr" || ext == ".nrrd")
+    c.fail("volume", "dims, type, endian and byte_offset are for raw files; a NRRD header gives its own");
+  spec.has_layout = true;
+  if (v.contains("dims")) {
+    const auto d = c.numbers(v["dims"], "volume.dims", 3);
+    std::array<std::int64_t, 3> dims{};
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] < 1 || d[a] > 1e9 || d[a] != std::floor(d[a]))
+        c.fail("volume.dims[" + std::to_string(a) + "]", "must be an integer in 1..1e9");
+      dims[a] = static_cast<std::int64_t>(d[a]);
+    }
+    spec.layout.dims = dims;
+  }
+  if (v.contains("type")) {
+    const std::string t = c.string(v, "volume", "type", "");
+    const auto type = parse_voxel_type(t);
+    if (!type) c.fail("volume.type", "'" + short_text(t) + "' (valid: uint8, uint16, int16, float32)");
+    spec.layout.type = *type;
+  }
+  const std::string e = c.string(v, "volume", "endian", "little");
+  if (e != "little" && e != "big") c.fail("volume.endian", "'" + short_text(e) + "' (valid: little, big)");
+  spec.layout.endian = e == "big" ? Endian::big : Endian::little;
+  spec.layout.byte_offset = static_cast<std::uint64_t>(c.integer(v, "volume", "byte_offset", 0, 0, std::int64_t{1} << 50));
+}
+
 }  // namespace
 
-json read_scene_json(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open scene file");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string() + ": malformed JSON: " + e.what());
-  }
-}
+json read_scene_json(const fs::path& path) { return read_json_file(path, "scene file"); }
 
 Scene load_scene(const fs::path& path) {
   return parse_scene(read_scene_json(path), fs::absolute(path).parent_path(), path.string());
@@ -138,13 +163,15 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
   if (!v.is_object()) c.fail("volume", "expected an object");
   if (v.contains("path") == v.contains("generator")) c.fail("volume", "give exactly one of \"path\" or \"generator\"");
   if (v.contains("path")) {
-    c.keys(v, "volume", {"path", "spacing", "non_finite"});
+    c.keys(v, "volume", {"path", "spacing", "non_finite", "dims", "type", "endian", "byte_offset"});
     const std::string p = c.string(v, "volume", "path", "");
     if (p.empty()) c.fail("volume.path", "must not be empty");
+    if (p.find('\0') != std::string::npos) c.fail("volume.path", "contains a NUL byte");
     s.volume.path = fs::path(p).is_absolute() ? fs::path(p) : base_dir / p;
     const std::string nf = c.string(v, "volume", "non_finite", "reject");
-    if (nf != "reject" && nf != "transparent") c.fail("volume.non_finite", "'" + nf + "' (valid: reject, transparent)");
+    if (nf != "reject" && nf != "transparent") c.fail("volume.non_finite", "'" + short_text(nf) + "' (valid: reject, transparent)");
     s.volume.non_finite = nf == "transparent" ? NonFinitePolicy::transparent : NonFinitePolicy::reject;
+    parse_raw_layout(c, v, s.volume);
   } else {
     const std::string g = c.string(v, "volume", "generator", "");
     bool known = false;
@@ -182,7 +209,8 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
   if (v.contains("spacing")) {
     const auto sp = c.numbers(v["spacing"], "volume.spacing", 3);
     for (int a = 0; a < 3; ++a) {
-      if (!(sp[a] > 0)) c.fail("volume.spacing[" + std::to_string(a) + "]", "must be positive");
+      if (!(sp[a] >= kMinSpacing && sp[a] <= kMaxSpacing))
+        c.fail("volume.spacing[" + std::to_string(a) + "]", "must lie in 1e-12..1e12");
       s.volume.spacing[a] = sp[a];
     }
     s.volume.has_spacing = true;
@@ -197,7 +225,7 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     c.keys(cam, "camera", {"projection", "azimuth", "elevation", "roll", "zoom", "view_angle", "distance"});
     const std::string proj = c.string(cam, "camera", "projection", "orthographic");
     if (proj != "orthographic" && proj != "perspective")
-      c.fail("camera.projection", "'" + proj + "' (valid: orthographic, perspective)");
+      c.fail("camera.projection", "'" + short_text(proj) + "' (valid: orthographic, perspective)");
     s.camera.perspective = proj == "perspective";
     s.camera.azimuth = c.number(cam, "camera", "azimuth", 0);
     s.camera.elevation = c.number(cam, "camera", "elevation", 0);
@@ -212,7 +240,14 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     }
   }
   if (j.contains("image")) {
-    c.keys(j["image"], "image", {"width", "height"});
+    c.keys(j["image"], "image", {"width", "height", "background"});
+    if (j["image"].contains("background")) {
+      const auto bg = c.numbers(j["image"]["background"], "image.background", 3);
+      for (int k = 0; k < 3; ++k) {
+        if (bg[k] < 0 || bg[k] > 1) c.fail("image.background[" + std::to_string(k) + "]", "must be in [0, 1]");
+        s.background[k] = static_cast<float>(bg[k]);
+      }
+    }
     s.width = static_cast<int>(c.integer(j["image"], "image", "width", 512, 1, kMaxImageSide));
     s.height = static_cast<int>(c.integer(j["image"], "image", "height", 512, 1, kMaxImageSide));
   }
@@ -229,21 +264,23 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
 void apply_override(json& j, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw InputError("--set " + assignment + ": expected key.path=value (e.g. camera.azimuth=37)");
+    throw InputError("--set " + short_text(assignment) + ": expected key.path=value (e.g. camera.azimuth=37)");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   json value;
-  try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
+  if (!json::accept(text)) {
     value = text;  // not JSON: a plain string
+  } else {
+    value = parse_json(text, "--set " + short_text(key));  // depth, duplicates and 1e999 refused with the key
   }
   json* node = &j;
   std::size_t pos = 0;
   while (true) {
     const auto dot = key.find('.', pos);
     const std::string part = key.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos);
-    if (part.empty()) throw InputError("--set " + assignment + ": empty key in '" + key + "'");
-    if (!node->is_object()) throw InputError("--set " + assignment + ": '" + key.substr(0, pos ? pos - 1 : 0) + "' is not an object");
+    if (part.empty()) throw InputError("--set " + short_text(assignment) + ": empty key in '" + short_text(key) + "'");
+    if (!node->is_object())
+      throw InputError("--set " + short_text(assignment) + ": '" + short_text(key.substr(0, pos ? pos - 1 : 0)) +
+                       "' is not an object");
     if (dot == std::string::npos) {
       (*node)[part] = value;
       return;
@@ -260,7 +297,7 @@ Volume load_volume(const Scene& s) {
   if (!spec.path.empty()) {
     LoadOptions opts;
     opts.non_finite = spec.non_finite;
-    v = read_volume(spec.path, opts);
+    v = spec.has_layout ? read_raw(spec.path, spec.layout, opts) : read_volume(spec.path, opts);
   } else {
     const json& p = spec.params;
     auto num = [&](const char* k, double d) { return p.contains(k) ? p[k].get<double>() : d; };

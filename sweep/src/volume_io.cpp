@@ -14,13 +14,18 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <regex>
+#include <cctype>
+#include <optional>
+#include <string_view>
 #include <sstream>
 
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
+#include "parz/sweep/memory.hpp"
 
 namespace parz::sweep {
 namespace fs = std::filesystem;
@@ -29,6 +34,12 @@ namespace {
 
 [[noreturn]] void fail(const std::string& what, const std::string& msg) {
   throw InputError(what + ": " + msg);
+}
+
+std::string gfmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 std::string trim(std::string_view s) {
@@ -49,8 +60,8 @@ std::int64_t parse_int(const std::string& what, const std::string& field, const 
   std::int64_t v = 0;
   const auto* end = tok.data() + tok.size();
   const auto [p, ec] = std::from_chars(tok.data(), end, v);
-  if (ec == std::errc::result_out_of_range) fail(what, field + ": '" + tok + "' is too large");
-  if (ec != std::errc() || p != end) fail(what, field + ": '" + tok + "' is not an integer");
+  if (ec == std::errc::result_out_of_range) fail(what, field + ": '" + short_text(tok) + "' is too large");
+  if (ec != std::errc() || p != end) fail(what, field + ": '" + short_text(tok) + "' is not an integer");
   return v;
 }
 
@@ -58,7 +69,7 @@ double parse_double(const std::string& what, const std::string& field, const std
   // strtod accepts "nan"/"inf"; the callers reject non-finite values explicitly.
   char* end = nullptr;
   const double v = std::strtod(tok.c_str(), &end);
-  if (tok.empty() || end != tok.c_str() + tok.size()) fail(what, field + ": '" + tok + "' is not a number");
+  if (tok.empty() || end != tok.c_str() + tok.size()) fail(what, field + ": '" + short_text(tok) + "' is not a number");
   return v;
 }
 
@@ -93,59 +104,129 @@ void check_exact_size(const std::string& what, std::uint64_t expected, std::uint
                    std::to_string(found) + " (" + std::to_string(found - expected) + " extra)");
 }
 
-/// Inflate a gzip (or zlib) stream to exactly `expected` bytes.
+/// Inflate a gzip (or zlib) stream to exactly `expected` bytes. The output grows as data
+/// arrives (a 100-byte header may declare gigabytes over a 20 KB stream), and what is wrong
+/// is said precisely: a stream cut short, one without its trailer, or bytes after it.
 std::vector<unsigned char> gunzip_exact(const std::string& what, const std::vector<unsigned char>& in,
                                         std::uint64_t expected) {
-  std::vector<unsigned char> out(expected);
+  std::vector<unsigned char> out;
+  out.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(expected, std::uint64_t{64} << 20)));
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) fail(what, "zlib initialisation failed");  // 32: auto gzip/zlib
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(std::min<std::uint64_t>(in.size(), UINT32_MAX));
-  std::uint64_t in_left = in.size() - zs.avail_in;
-  std::uint64_t produced = 0;
-  unsigned char scratch[4096];
+  std::uint64_t consumed = 0;  // input bytes handed to zlib so far
+  auto feed = [&] {
+    const auto chunk = static_cast<uInt>(std::min<std::uint64_t>(in.size() - consumed, UINT32_MAX));
+    zs.next_in = const_cast<Bytef*>(in.data() + consumed);
+    zs.avail_in = chunk;
+    consumed += chunk;
+  };
+  auto finish = [&](const std::string& msg) {
+    inflateEnd(&zs);
+    fail(what, msg);
+  };
+  feed();
+  std::vector<unsigned char> chunk(1 << 16);
   bool ended = false;
+  int members = 0;
   while (true) {
-    const bool full = produced >= expected;
-    zs.next_out = full ? scratch : out.data() + produced;
-    zs.avail_out = full ? sizeof scratch
-                        : static_cast<uInt>(std::min<std::uint64_t>(expected - produced, UINT32_MAX));
-    const uInt before = zs.avail_out;
+    zs.next_out = chunk.data();
+    zs.avail_out = static_cast<uInt>(chunk.size());
     const int rc = inflate(&zs, Z_NO_FLUSH);
-    const std::uint64_t got = before - zs.avail_out;
-    if (full && got > 0) {
-      inflateEnd(&zs);
-      fail(what, "trailing bytes: gzip data decompresses to more than the expected " +
-                     std::to_string(expected) + " bytes");
-    }
-    produced += got;
-    if (zs.avail_in == 0 && in_left > 0) {
-      const auto chunk = static_cast<uInt>(std::min<std::uint64_t>(in_left, UINT32_MAX));
-      zs.avail_in = chunk;
-      in_left -= chunk;
-    }
+    const std::size_t got = chunk.size() - zs.avail_out;
+    if (out.size() + got > expected)
+      finish("trailing bytes: gzip data decompresses to more than the expected " + std::to_string(expected) + " bytes");
+    out.insert(out.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(got));
+    if (zs.avail_in == 0 && consumed < in.size()) feed();
     if (rc == Z_STREAM_END) {
-      if (zs.avail_in == 0 && in_left == 0) { ended = true; break; }
-      inflateReset(&zs);  // another gzip member follows
+      ++members;
+      const std::uint64_t left = zs.avail_in + (in.size() - consumed);
+      if (left == 0) { ended = true; break; }
+      const std::uint64_t at = in.size() - left;
+      // Another gzip member may follow (concatenated gzip files are valid); anything else is junk.
+      if (left < 2 || in[at] != 0x1f || in[at + 1] != 0x8b) {
+        finish(std::to_string(left) + " bytes of trailing junk after the compressed data (at offset " +
+               std::to_string(at) + " of the data, after gzip member " + std::to_string(members) + ")");
+      }
+      inflateReset(&zs);
       continue;
     }
-    if (rc == Z_BUF_ERROR && zs.avail_in == 0 && in_left == 0) break;  // input ran out
+    if (rc == Z_BUF_ERROR && zs.avail_in == 0 && consumed == in.size()) break;  // input ran out
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
       const std::string m = zs.msg ? zs.msg : "unknown error";
-      inflateEnd(&zs);
-      fail(what, "corrupt gzip data: " + m);
+      finish("corrupt gzip data: " + m + " (after " + std::to_string(out.size()) + " decompressed bytes)");
     }
   }
   inflateEnd(&zs);
-  if (!ended || produced != expected)
-    fail(what, "truncated data: expected " + std::to_string(expected) +
-                   " bytes after gzip decoding, found " + std::to_string(produced));
+  if (!ended && out.size() == expected)
+    fail(what, "gzip stream ends without its trailer (the last 8 bytes: CRC and length); the file was cut short");
+  if (!ended || out.size() != expected)
+    fail(what, "truncated data: expected " + std::to_string(expected) + " bytes after gzip decoding, found " +
+                   std::to_string(out.size()) + (ended ? "" : " before the compressed stream was cut off"));
   return out;
 }
 
-const std::regex& raw_name_regex() {
-  static const std::regex re(R"(^.*_(\d+)x(\d+)x(\d+)_([A-Za-z0-9]+)\.raw$)");
-  return re;
+// name_XxYxZ_type.raw, scanned by hand: std::regex's matcher recurses per character and
+// overflows the stack on long names (a 60,000-character path).
+struct RawName {
+  std::array<std::string, 3> dims;
+  std::string type;
+};
+std::optional<RawName> parse_raw_name(std::string_view name) {
+  constexpr std::string_view ext = ".raw";
+  if (name.size() < ext.size() || name.substr(name.size() - ext.size()) != ext) return std::nullopt;
+  name.remove_suffix(ext.size());
+  const auto us_type = name.rfind('_');
+  if (us_type == std::string_view::npos) return std::nullopt;
+  RawName r;
+  r.type = std::string(name.substr(us_type + 1));
+  if (r.type.empty()) return std::nullopt;
+  for (char c : r.type)
+    if (!std::isalnum(static_cast<unsigned char>(c))) return std::nullopt;
+  const std::string_view head = name.substr(0, us_type);
+  const auto us_dims = head.rfind('_');
+  if (us_dims == std::string_view::npos) return std::nullopt;
+  const std::string_view dims = head.substr(us_dims + 1);
+  std::size_t pos = 0;
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t end = a < 2 ? dims.find('x', pos) : dims.size();
+    if (end == std::string_view::npos || end == pos) return std::nullopt;
+    const std::string_view d = dims.substr(pos, end - pos);
+    for (char c : d)
+      if (c < '0' || c > '9') return std::nullopt;
+    r.dims[a] = std::string(d);
+    pos = end + 1;
+  }
+  return r;
+}
+
+// "(a,b,c) (d,e,f) (g,h,i)" of NRRD's space directions, scanned by hand (no recursive regex
+// on a line of unbounded length).
+std::vector<std::array<std::string, 3>> parse_vectors(std::string_view s, bool& ok) {
+  std::vector<std::array<std::string, 3>> out;
+  ok = true;
+  std::size_t i = 0;
+  auto skip_ws = [&] {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+  };
+  while (true) {
+    skip_ws();
+    if (i == s.size()) break;
+    if (s[i] != '(') { ok = false; return out; }
+    ++i;
+    std::array<std::string, 3> v;
+    for (int c = 0; c < 3; ++c) {
+      skip_ws();
+      const std::size_t b = i;
+      while (i < s.size() && s[i] != ',' && s[i] != ')' && s[i] != ' ' && s[i] != '\t' && s[i] != '(') ++i;
+      v[c] = std::string(s.substr(b, i - b));
+      skip_ws();
+      const char want = c < 2 ? ',' : ')';
+      if (v[c].empty() || i == s.size() || s[i] != want) { ok = false; return out; }
+      ++i;
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
 }
 
 }  // namespace
@@ -167,7 +248,7 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name) {
 }
 
 std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims,
-                                  const LoadOptions& options) {
+                                  const LoadOptions& options, std::size_t file_voxel_bytes) {
   for (int a = 0; a < 3; ++a)
     if (dims[a] <= 0)
       fail(what, "dimension " + std::to_string(a) + " is " + std::to_string(dims[a]) +
@@ -183,6 +264,10 @@ std::int64_t checked_sample_count(const std::string& what, std::array<std::int64
                    std::to_string(dims[2]) + " need " + std::to_string(bytes) +
                    " bytes, more than the memory limit of " + std::to_string(options.max_bytes) +
                    " bytes");
+  // The file's bytes and the float samples are held at once while decoding.
+  require_memory(static_cast<std::uint64_t>(bytes) + static_cast<std::uint64_t>(n) * file_voxel_bytes,
+                 what + ": dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]),
+                 "the samples");
   return n;
 }
 
@@ -191,9 +276,9 @@ Volume decode_samples(const std::string& what, const unsigned char* data, std::s
                       std::array<double, 3> spacing, const LoadOptions& options) {
   const std::int64_t n = checked_sample_count(what, dims, options);
   for (int a = 0; a < 3; ++a)
-    if (!(std::isfinite(spacing[a]) && spacing[a] > 0))
-      fail(what, "spacing " + std::to_string(a) + " is " + std::to_string(spacing[a]) +
-                     "; spacings must be positive and finite");
+    if (!(spacing[a] >= kMinSpacing && spacing[a] <= kMaxSpacing))
+      fail(what, "spacing " + std::to_string(a) + " is " + gfmt(spacing[a]) + "; spacings must lie in " +
+                     gfmt(kMinSpacing) + ".." + gfmt(kMaxSpacing));
   const std::size_t vb = voxel_bytes(type);
   check_exact_size(what, static_cast<std::uint64_t>(n) * vb, size);
 
@@ -235,29 +320,33 @@ Volume read_raw(const fs::path& path, const RawLayout& layout, const LoadOptions
   const std::string what = path.string();
   std::array<std::int64_t, 3> dims{};
   VoxelType type{};
-  std::smatch m;
   const std::string name = path.filename().string();
-  const bool named = std::regex_match(name, m, raw_name_regex());
+  const auto named = parse_raw_name(name);
   if (layout.dims) {
     dims = *layout.dims;
   } else if (named) {
-    for (int a = 0; a < 3; ++a) dims[a] = parse_int(what, "dimension in file name", m[a + 1].str());
+    for (int a = 0; a < 3; ++a) dims[a] = parse_int(what, "dimension in file name", named->dims[a]);
   } else {
-    fail(what, "raw file name does not follow name_XxYxZ_type.raw; give dims and type explicitly");
+    fail(what, "a raw file's name must read name_XxYxZ_type.raw (e.g. head_256x256x113_uint16.raw); "
+               "rename it, give volume.dims and volume.type in the scene, or write a .nhdr header");
   }
   if (layout.type) {
     type = *layout.type;
   } else if (named) {
-    const auto t = parse_voxel_type(m[4].str());
-    if (!t) fail(what, "unknown voxel type '" + m[4].str() + "' in file name (valid: uint8, uint16, int16, float32)");
+    const auto t = parse_voxel_type(named->type);
+    if (!t) fail(what, "unknown voxel type '" + short_text(named->type) + "' in file name (valid: uint8, uint16, int16, float32)");
     type = *t;
   } else {
-    fail(what, "no voxel type: the file name has none and none was given");
+    fail(what, "no voxel type: the file name has none; give volume.type in the scene (uint8, uint16, int16, float32)");
   }
-  const std::int64_t n = checked_sample_count(what, dims, options);
-  const std::uint64_t size = file_size_or_fail(what, path);
+  const std::int64_t n = checked_sample_count(what, dims, options, voxel_bytes(type));
+  const std::uint64_t file_size = file_size_or_fail(what, path);
+  if (layout.byte_offset > file_size)
+    fail(what, "byte offset " + std::to_string(layout.byte_offset) + " is past the end of the file (" +
+                   std::to_string(file_size) + " bytes)");
+  const std::uint64_t size = file_size - layout.byte_offset;
   check_exact_size(what, static_cast<std::uint64_t>(n) * voxel_bytes(type), size);
-  const auto bytes = read_file_range(what, path, 0, size);
+  const auto bytes = read_file_range(what, path, layout.byte_offset, size);
   return decode_samples(what, bytes.data(), bytes.size(), dims, type, layout.endian, layout.spacing, options);
 }
 
@@ -302,14 +391,22 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     if (line.find(":=") != std::string::npos) continue;  // key/value pair: free-form, ignored
     const auto colon = line.find(": ");
     if (colon == std::string::npos)
-      fail(what, "line " + std::to_string(lineno) + ": malformed header line '" + line + "' (expected 'field: value')");
+      fail(what, "line " + std::to_string(lineno) + ": malformed header line '" + short_text(line) + "' (expected 'field: value')");
     const std::string key = line.substr(0, colon);
     const auto c = canonical.find(key);
     if (c == canonical.end())
-      fail(what, "line " + std::to_string(lineno) + ": unknown NRRD field '" + key + "'");
+      fail(what, "line " + std::to_string(lineno) + ": unknown NRRD field '" + short_text(key) + "'");
     if (fields.count(c->second))
-      fail(what, "line " + std::to_string(lineno) + ": field '" + key + "' given twice");
+      fail(what, "line " + std::to_string(lineno) + ": field '" + short_text(key) + "' given twice");
     fields[c->second] = {trim(line.substr(colon + 2)), lineno};
+    // "data file: LIST" is followed by one file name per line up to the end of the file:
+    // say so here, not "malformed header line" at the first name.
+    if (c->second == "data file") {
+      const std::string& df = fields[c->second].first;
+      if (df == "LIST" || df.rfind("LIST ", 0) == 0)
+        fail(what, "line " + std::to_string(lineno) +
+                       ": 'data file: LIST' (one slice file per line) is not supported; join the slices into one raw file");
+    }
   }
   const std::uint64_t header_end = consumed;
   auto field = [&](const std::string& k) -> const std::string* {
@@ -339,25 +436,28 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     if (toks.size() != 3) fail(what, at("spacings") + ": expected 3 values, found " + std::to_string(toks.size()));
     for (int a = 0; a < 3; ++a) {
       spacing[a] = parse_double(what, at("spacings"), toks[a]);
-      if (!(std::isfinite(spacing[a]) && spacing[a] > 0))
-        fail(what, at("spacings") + ": '" + toks[a] + "' must be positive and finite");
+      if (!(spacing[a] >= kMinSpacing && spacing[a] <= kMaxSpacing))
+        fail(what, at("spacings") + ": '" + short_text(toks[a]) + "' must lie in " + gfmt(kMinSpacing) + ".." +
+                       gfmt(kMaxSpacing));
     }
   }
   if (const auto* s = field("space directions")) {
-    static const std::regex vec(R"(\(\s*([^,()\s]+)\s*,\s*([^,()\s]+)\s*,\s*([^,()\s]+)\s*\))");
+    bool ok = true;
     std::vector<std::array<double, 3>> dirs;
-    std::string rest = *s;
-    for (std::sregex_iterator it(s->begin(), s->end(), vec), end; it != end; ++it)
-      dirs.push_back({parse_double(what, at("space directions"), (*it)[1]),
-                      parse_double(what, at("space directions"), (*it)[2]),
-                      parse_double(what, at("space directions"), (*it)[3])});
+    for (const auto& v : parse_vectors(*s, ok))
+      dirs.push_back({parse_double(what, at("space directions"), v[0]), parse_double(what, at("space directions"), v[1]),
+                      parse_double(what, at("space directions"), v[2])});
+    if (!ok) dirs.clear();
     if (dirs.size() != 3)
-      fail(what, at("space directions") + ": expected three 3-vectors like (1,0,0), got '" + *s + "'");
+      fail(what, at("space directions") + ": expected three 3-vectors like (1,0,0), got '" + short_text(*s) + "'");
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) {
         const double d = dirs[a][b];
+        if (a == b && std::isfinite(d) && d > 0 && !(d >= kMinSpacing && d <= kMaxSpacing))
+          fail(what, at("space directions") + ": step " + gfmt(d) + " of axis " + std::to_string(a) + " must lie in " +
+                         gfmt(kMinSpacing) + ".." + gfmt(kMaxSpacing));
         if ((a == b && !(std::isfinite(d) && d > 0)) || (a != b && d != 0))
-          fail(what, at("space directions") + ": '" + *s +
+          fail(what, at("space directions") + ": '" + short_text(*s) +
                          "' is not axis-aligned with positive steps; only diagonal space directions are supported");
       }
     for (int a = 0; a < 3; ++a) spacing[a] = dirs[a][a];
@@ -366,11 +466,11 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
   const std::string enc = *field("encoding");
   const bool gzip = enc == "gzip" || enc == "gz";
   if (!gzip && enc != "raw")
-    fail(what, at("encoding") + ": unsupported encoding '" + enc + "' (valid: raw, gzip)");
+    fail(what, at("encoding") + ": unsupported encoding '" + short_text(enc) + "' (valid: raw, gzip)");
   Endian endian = Endian::little;
   if (const auto* e = field("endian")) {
     if (*e == "big") endian = Endian::big;
-    else if (*e != "little") fail(what, at("endian") + ": '" + *e + "' (valid: little, big)");
+    else if (*e != "little") fail(what, at("endian") + ": '" + short_text(*e) + "' (valid: little, big)");
   } else if (voxel_bytes(*type) > 1) {
     fail(what, "missing field 'endian' (required for multi-byte types)");
   }
@@ -381,7 +481,7 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
   if (byte_skip < -1) fail(what, at("byte skip") + ": must be >= -1");
   if (byte_skip == -1 && gzip) fail(what, at("byte skip") + ": -1 is only valid with raw encoding");
 
-  const std::int64_t n = checked_sample_count(what, dims, options);
+  const std::int64_t n = checked_sample_count(what + ": " + at("sizes"), dims, options, voxel_bytes(*type));
   const std::uint64_t expected = static_cast<std::uint64_t>(n) * voxel_bytes(*type);
 
   fs::path data_path = path;
@@ -390,7 +490,7 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
   std::string data_what = what;
   if (const auto* df = field("data file")) {
     if (*df == "LIST" || df->find(' ') != std::string::npos || df->find('%') != std::string::npos)
-      fail(what, at("data file") + ": multi-file data ('" + *df + "') is not supported");
+      fail(what, at("data file") + ": multi-file data ('" + short_text(*df) + "') is not supported");
     data_path = fs::path(*df).is_absolute() ? fs::path(*df) : path.parent_path() / *df;
     data_what = data_path.string() + " (data file of " + what + ")";
     data_size = file_size_or_fail(data_what, data_path);

@@ -1,5 +1,6 @@
 #include "support.hpp"
 
+#include <sys/wait.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace parz::test {
@@ -108,6 +110,25 @@ std::vector<unsigned char> gzip(const std::vector<unsigned char>& bytes) {
   out.resize(zs.total_out);
   deflateEnd(&zs);
   return out;
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Run run_program(const std::string& exe, const std::string& args, const std::filesystem::path& dir,
+                const std::string& prefix) {
+  const auto o = dir / ".stdout.txt", e = dir / ".stderr.txt";
+  const std::string cmd = prefix + " '" + exe + "' " + args + " >'" + o.string() +
+                          "' 2>'" + e.string() + "'";
+  const int status = std::system(cmd.c_str());
+  Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(o), read_text(e)};
+  std::filesystem::remove(o);
+  std::filesystem::remove(e);
+  return r;
 }
 
 }  // namespace parz::test

@@ -33,5 +33,16 @@ class ScratchDir {
 void write_bytes(const std::filesystem::path& p, const std::vector<unsigned char>& bytes);
 void write_text(const std::filesystem::path& p, const std::string& text);
 std::vector<unsigned char> gzip(const std::vector<unsigned char>& bytes);
+std::string read_text(const std::filesystem::path& p);
+
+/// A finished program run: exit code (-1 when killed by a signal), stdout and stderr.
+struct Run {
+  int code;
+  std::string out, err;
+};
+/// Run `exe args` through /bin/sh (args are shell words; `prefix` goes before, e.g.
+/// "ulimit -f 8;"), capturing both streams in files under `dir` that are removed again.
+Run run_program(const std::string& exe, const std::string& args, const std::filesystem::path& dir,
+                const std::string& prefix = "");
 
 }  // namespace parz::test

@@ -2,6 +2,7 @@
 // A frame is a set of disjoint rects covering the image; make_tiles never returns an empty rect.
 #pragma once
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -23,6 +24,13 @@ std::string to_string(const Rect& r);  ///< "[x0,y0,x1,y1)"
 
 /// How to cut an image into tiles: by count ("CxR": C columns, R rows, sizes differing by at
 /// most one pixel) or by pixel size ("WxH": ragged last column and row).
+/// A tile grid that does not fit its image (more columns or rows than pixels): a usage
+/// error, refused before anything is allocated.
+class TileGridError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
 struct TileSpec {
   enum class Kind { count, size };
   Kind kind = Kind::count;
@@ -36,6 +44,9 @@ struct TileSpec {
 
 /// Tiles of a width x height image in row-major order, empty tiles dropped
 /// (so more tiles than rows simply gives one row of tiles per pixel row).
+/// TileGridError when a grid by count has more columns or rows than the image has pixels
+/// (make_tiles accepts it, dropping the empty tiles; the command line refuses it).
+void check_tile_grid(int width, int height, const TileSpec& spec);
 std::vector<Rect> make_tiles(int width, int height, const TileSpec& spec);
 
 }  // namespace parz::sched

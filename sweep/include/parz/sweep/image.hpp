@@ -1,11 +1,15 @@
 // RGBA float image buffer (premultiplied alpha, row 0 at the top), PNG/EXR output through
-// OpenImageIO and image comparison metrics. Writers go to a temporary name and rename, so a
-// failed write leaves nothing behind. Image is a plain value; distinct pixels may be written
+// OpenImageIO and image comparison metrics. Images are encoded in memory and written through
+// a StagedFile (output.hpp): a failed write leaves nothing behind. Image is a plain value; distinct pixels may be written
 // concurrently by different threads.
 #pragma once
 #include <cstddef>
+#include <array>
 #include <filesystem>
+#include <string>
 #include <vector>
+
+#include "parz/sweep/output.hpp"
 
 namespace parz::sweep {
 
@@ -22,9 +26,25 @@ struct Image {
   }
 };
 
-/// Write by extension: .png (8-bit, linear value * 255 rounded, clamped; no sRGB curve) or
-/// .exr (32-bit float). Throws OutputError naming the path.
-void write_image(const Image& image, const std::filesystem::path& path);
+/// How a PNG shows the premultiplied buffer. PNG stores straight (unassociated) alpha, so
+/// writing the buffer verbatim would show every semi-transparent pixel too dark: by default
+/// it is composited over `background` (the scene's image.background, black as in VTK and
+/// ParaView) and stored as RGB; `straight_alpha` stores RGBA with the colour divided by alpha.
+/// EXR always keeps the premultiplied float RGBA (its own convention).
+struct ImageWriteOptions {
+  std::array<float, 3> background{0.0f, 0.0f, 0.0f};
+  bool straight_alpha = false;
+};
+
+/// The file's bytes by extension: .png (8-bit, linear value * 255 rounded, clamped; no sRGB
+/// curve) or .exr (32-bit float, zip). Throws OutputError naming `path`.
+std::string encode_image(const Image& image, const std::filesystem::path& path, const ImageWriteOptions& options = {});
+/// Encode and write to a staged temporary; commit() (or commit_all) puts it in place.
+StagedFile stage_image(const Image& image, const std::filesystem::path& path, const ImageWriteOptions& options = {});
+/// Encode, write and commit.
+void write_image(const Image& image, const std::filesystem::path& path, const ImageWriteOptions& options = {});
+/// The 8-bit RGB (or straight RGBA) values a PNG stores for `image` under `options`.
+std::vector<unsigned char> png_pixels(const Image& image, const ImageWriteOptions& options, int& channels);
 /// Read any format OpenImageIO reads, as float RGBA (missing channels: alpha 1, grey copied).
 Image read_image(const std::filesystem::path& path);
 

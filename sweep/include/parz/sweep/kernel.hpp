@@ -93,6 +93,8 @@ class Frame {
   SweepCounters render(const PixelRect& rect, Image& image, std::vector<double>* exact = nullptr) const;
   /// The block side render() sweeps large rects in (cost models split rects the same way).
   static constexpr int kBlockPixels = 64;
+  /// Samples per axis the kernel handles (its packed vertex keys have 20 bits per axis).
+  static constexpr std::int64_t kMaxAxisSamples = (std::int64_t{1} << 20) - 1;
   /// Independent 3D-DDA ray caster sharing the crossing and integration functions: must give
   /// the same bits as render().
   SweepCounters render_oracle(const PixelRect& rect, Image& image) const;

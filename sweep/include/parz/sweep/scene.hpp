@@ -1,10 +1,12 @@
 // Scene: volume, transfer function, camera, image size and render settings, loadable from
 // JSON with fixed keys (issue "kernel"; ../shared/scenes and the VTK peer script use them):
-//   volume             {"path", "spacing"?, "non_finite"?} or {"generator", "size", params..., "spacing"?}
+//   volume             {"path", "spacing"?, "non_finite"?, raw layout?} or {"generator", "size", params..., "spacing"?}
+//                      raw layout (a raw file not named name_XxYxZ_type.raw):
+//                      "dims": [x,y,z], "type", "endian" (little|big), "byte_offset"
 //   transfer_function  {"color": [[s,r,g,b]...], "opacity": [[s,a]...], "unit_distance"?}
 //                      or {"preset": "threshold", "threshold", "max_opacity"?, "unit_distance"?}
 //   camera             {"projection", "azimuth", "elevation", "roll", "zoom", "view_angle", "distance"}
-//   image              {"width", "height"}
+//   image              {"width", "height", "background"?: [r,g,b] in 0..1, default black}
 //   render             {"early_termination", "skip_empty"}
 // Paths are relative to the scene file. Unknown keys and bad values are InputErrors naming
 // the file and the JSON path of the key, and listing the valid keys.
@@ -18,6 +20,7 @@
 #include "parz/sweep/camera.hpp"
 #include "parz/sweep/transfer_function.hpp"
 #include "parz/sweep/volume.hpp"
+#include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {
 
@@ -29,6 +32,8 @@ struct VolumeSpec {
   bool has_spacing = false;
   std::array<double, 3> spacing{1, 1, 1};
   NonFinitePolicy non_finite = NonFinitePolicy::reject;
+  bool has_layout = false;  ///< volume.dims/type/endian/byte_offset given for a raw file
+  RawLayout layout;
 };
 
 struct RenderSettings {
@@ -41,6 +46,7 @@ struct Scene {
   nlohmann::json transfer_function;  ///< validated; built against the data range by make_transfer_function
   CameraSpec camera;
   int width = 512, height = 512;
+  std::array<float, 3> background{0, 0, 0};  ///< image.background: what a PNG is composited over
   RenderSettings render;
   std::string source;  ///< file name or "<built-in>", used in messages
 };

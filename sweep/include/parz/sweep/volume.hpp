@@ -11,6 +11,11 @@
 
 namespace parz::sweep {
 
+/// Accepted grid spacings. Outside them the camera's coordinates overflow or lose every
+/// digit (a spacing of 1e300 makes the extent infinite); any physical unit, metres for
+/// electron microscopy to parsecs, fits with room to spare.
+constexpr double kMinSpacing = 1e-12, kMaxSpacing = 1e12;
+
 enum class VoxelType { uint8, uint16, int16, float32 };
 
 std::string_view to_string(VoxelType t);
@@ -22,7 +27,7 @@ enum class NonFinitePolicy { reject, transparent };
 
 struct Volume {
   std::array<std::int64_t, 3> dims{0, 0, 0};
-  std::array<double, 3> spacing{1.0, 1.0, 1.0};
+  std::array<double, 3> spacing{1.0, 1.0, 1.0};  ///< in [kMinSpacing, kMaxSpacing]
   VoxelType type = VoxelType::float32;
   std::vector<float> samples;  ///< nx*ny*nz values, x fastest
   double value_min = 0.0;      ///< over finite samples

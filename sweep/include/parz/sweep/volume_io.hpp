@@ -26,6 +26,7 @@ struct RawLayout {
   std::optional<VoxelType> type;
   Endian endian = Endian::little;
   std::array<double, 3> spacing{1.0, 1.0, 1.0};
+  std::uint64_t byte_offset = 0;  ///< bytes before the samples (a header to skip)
 };
 
 /// Parse a voxel type name: uint8/uchar, uint16/ushort, int16/short, float32/float (NRRD spellings too).
@@ -43,8 +44,10 @@ Volume decode_samples(const std::string& what, const unsigned char* data, std::s
                       std::array<std::int64_t, 3> dims, VoxelType type, Endian endian,
                       std::array<double, 3> spacing, const LoadOptions& options);
 
-/// Checked nx*ny*nz and its float storage against options.max_bytes; throws InputError.
+/// Checked nx*ny*nz and its float storage against options.max_bytes and the memory this
+/// process can allocate (with `file_voxel_bytes` per sample of file data held beside it);
+/// throws InputError.
 std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims,
-                                  const LoadOptions& options);
+                                  const LoadOptions& options, std::size_t file_voxel_bytes = 0);
 
 }  // namespace parz::sweep

@@ -1,0 +1,34 @@
+// Reading JSON a user wrote: scene files, --set values, sweep specs, profiles, run.json.
+// nlohmann's parser is iterative, but copying or destroying a value is recursive, and it
+// keeps the last of duplicate keys without a word. parse_json is the one entry point:
+// nesting is capped at parse time (kMaxJsonDepth), a duplicate key is refused with its path,
+// a number outside double's range ("1e999") is an error, and every message names the source
+// and is cut to a readable length (short_text) however long the offending text was.
+#pragma once
+#include <cstddef>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+namespace parz::sweep {
+
+/// Deepest nesting accepted; a scene needs 4 levels, a sweep spec 6, a run.json 5.
+constexpr int kMaxJsonDepth = 64;
+
+/// Parse `text` strictly; InputError "`source`: ..." with the line, column or key path.
+nlohmann::json parse_json(std::string_view text, const std::string& source);
+/// Read and parse a JSON file (InputError for a directory, a missing file, bad JSON);
+/// `kind` names it in messages ("cannot open scene file").
+nlohmann::json read_json_file(const std::filesystem::path& path, const std::string& kind = "JSON file");
+
+/// `s` cut to at most `max` bytes for an error line ("abc... (12345 bytes)"); bytes that
+/// are not printable ASCII are written as \xNN so that a message is always one clean line.
+std::string short_text(std::string_view s, std::size_t max = 80);
+/// A JSON value as text, cut like short_text.
+std::string short_dump(const nlohmann::json& v, std::size_t max = 80);
+/// Serialise for a file: invalid UTF-8 in strings (a path with Latin-1 bytes) becomes U+FFFD
+/// instead of throwing.
+std::string dump_for_file(const nlohmann::json& v, int indent = 2);
+
+}  // namespace parz::sweep

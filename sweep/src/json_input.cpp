@@ -1,0 +1,116 @@
+#include "parz/sweep/json_input.hpp"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "parz/sweep/error.hpp"
+
+namespace parz::sweep {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::string short_text(std::string_view s, std::size_t max) {
+  std::string out;
+  std::size_t i = 0;
+  for (; i < s.size() && out.size() < max; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      static const char* hex = "0123456789abcdef";
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  if (i < s.size()) out += "... (" + std::to_string(s.size()) + " bytes)";
+  return out;
+}
+
+std::string short_dump(const json& v, std::size_t max) {
+  return short_text(v.dump(-1, ' ', false, json::error_handler_t::replace), max);
+}
+
+std::string dump_for_file(const json& v, int indent) { return v.dump(indent, ' ', false, json::error_handler_t::replace); }
+
+namespace {
+
+// One open container while parsing: its keys so far (objects) or its element count (arrays).
+struct Frame {
+  bool object = false;
+  std::set<std::string> keys;
+  std::string key;  // the member being parsed
+  std::size_t index = 0;
+};
+
+std::string path_of(const std::vector<Frame>& stack) {
+  std::string p;
+  for (const Frame& f : stack) {
+    if (f.object) p += (p.empty() ? "" : ".") + f.key;
+    else p += "[" + std::to_string(f.index) + "]";
+  }
+  return p;
+}
+
+}  // namespace
+
+json parse_json(std::string_view text, const std::string& source) {
+  std::vector<Frame> stack;
+  auto element_done = [&] {
+    if (!stack.empty() && !stack.back().object) ++stack.back().index;
+  };
+  const json::parser_callback_t cb = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        if (stack.size() >= static_cast<std::size_t>(kMaxJsonDepth))
+          throw InputError(source + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels" +
+                           (stack.empty() ? "" : " at " + short_text(path_of(stack), 200)) +
+                           " (nothing this program reads needs more)");
+        stack.push_back(Frame{event == json::parse_event_t::object_start, {}, {}, 0});
+        break;
+      case json::parse_event_t::key: {
+        Frame& f = stack.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second)
+          throw InputError(source + ": " + short_text(path_of(stack), 200) +
+                           ": key given twice (JSON objects need unique keys)");
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        stack.pop_back();
+        element_done();
+        break;
+      case json::parse_event_t::value:
+        element_done();
+        break;
+    }
+    return true;
+  };
+  try {
+    return json::parse(text.begin(), text.end(), cb);
+  } catch (const json::parse_error& e) {
+    // e.what() quotes the text last read, which can be megabytes: cut it.
+    throw InputError(source + ": malformed JSON: " + short_text(e.what(), 240));
+  } catch (const json::out_of_range& e) {
+    throw InputError(source + ": " + short_text(e.what(), 160) + " (numbers must be finite and fit a double)");
+  } catch (const json::exception& e) {
+    throw InputError(source + ": malformed JSON: " + short_text(e.what(), 240));
+  }
+}
+
+json read_json_file(const fs::path& path, const std::string& kind) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(short_text(path.string(), 400) + ": is a directory, not a " + kind);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(short_text(path.string(), 400) + ": cannot open " + kind);
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) throw InputError(short_text(path.string(), 400) + ": read error");
+  return parse_json(s.str(), short_text(path.string(), 400));
+}
+
+}  // namespace parz::sweep
