@@ -77,6 +77,16 @@ if(PARZ_SANITIZE)
   add_link_options(-fsanitize=${_san_flags})
 endif()
 
+# --- libFuzzer targets (tests/fuzz): clang only; every target instrumented for coverage ----
+option(PARZ_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+if(PARZ_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PARZ_BUILD_FUZZ needs clang (cmake --preset fuzz uses clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 include(cmake/ParzModule.cmake)
 set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
 set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
@@ -101,6 +111,9 @@ if(PARZ_BUILD_TESTS)
 endif()
 if(PARZ_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PARZ_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # --- install: headers, libraries, package config + version -------------------------------

@@ -710,7 +710,9 @@ SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<
     for (int a = 0; a < 3; ++a)
       centre_offsets[a] = {owner_offsets[a].x0 - kFacePad - 0.5, owner_offsets[a].x1 + kFacePad - 0.5,
                            owner_offsets[a].y0 - kFacePad - 0.5, owner_offsets[a].y1 + kFacePad - 0.5};
-    for (const auto& [d_owner, key] : verts) {
+    for (const auto& vertex : verts) {
+      const double d_owner = vertex.first;  // named copies: clang 14 cannot capture structured bindings
+      const std::int64_t key = vertex.second;
       std::int64_t vi[3];
       unpack_vertex(key >> 3, vi);
       const std::array<double, 2> pv = ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
