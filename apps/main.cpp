@@ -168,9 +168,17 @@ int main(int argc, char** argv) {
 
   std::string info_path, non_finite = "reject";
   auto* info = app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
-  info->add_option("VOLUME", info_path, "a .nhdr/.nrrd file or a raw file named name_XxYxZ_type.raw")->required();
+  info->add_option("VOLUME", info_path, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
   info->add_option("--non-finite", non_finite, "NaN/Inf samples: reject (error) or transparent (count and continue)")
       ->check(CLI::IsMember({"reject", "transparent"}));
+
+  std::string convert_in, convert_out, convert_non_finite = "reject";
+  auto* conv = app.add_subcommand("convert", "Read a volume in any supported format and write it as NRRD (.nhdr + .raw, or .nrrd)");
+  conv->add_option("IN", convert_in, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
+  conv->add_option("OUT", convert_out, "OUT.nhdr (with OUT.raw beside it) or OUT.nrrd")->required();
+  conv->add_option("--non-finite", convert_non_finite, "NaN/Inf samples: reject (error) or transparent (keep them)")
+      ->check(CLI::IsMember({"reject", "transparent"}));
+  conv->footer(kExitCodes);
 
   std::string demo_dir = "demo-out";
   std::vector<std::string> demo_sets;
@@ -227,7 +235,7 @@ int main(int argc, char** argv) {
   swp->add_flag("--dry-run", swa.dry_run, "print the run count and an estimated time; run nothing");
   swp->footer(std::string(kExitCodes) + "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run.");
 
-  const std::vector<std::string> commands = {"render", "policies", "info", "demo", "profile", "simulate", "report", "sweep"};
+  const std::vector<std::string> commands = {"render", "policies", "info", "convert", "demo", "profile", "simulate", "report", "sweep"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
@@ -269,6 +277,16 @@ int main(int argc, char** argv) {
       sweep::LoadOptions opts;
       opts.non_finite = non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
       print_summary(sweep::read_volume(info_path, opts));
+      return 0;
+    }
+    if (*conv) {
+      sweep::LoadOptions opts;
+      opts.non_finite = convert_non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
+      const auto v = sweep::read_volume(convert_in, opts);
+      sweep::write_nrrd(v, convert_out);
+      std::printf("wrote %s (%lld x %lld x %lld %s, spacing %g %g %g)\n", convert_out.c_str(), static_cast<long long>(v.nx()),
+                  static_cast<long long>(v.ny()), static_cast<long long>(v.nz()), std::string(to_string(v.type)).c_str(),
+                  v.spacing[0], v.spacing[1], v.spacing[2]);
       return 0;
     }
     if (*demo) return app::cmd_demo(demo_dir, demo_sets);

@@ -6,10 +6,18 @@ set(_sweep_arch "")
 if(PARZ_X86_64_V2)
   set(_sweep_arch -march=x86-64-v2)
 endif()
+# Volume formats: pugixml for VTK's XML, Debian's libnifti2 (and its znz gzip layer) for
+# NIfTI. NIfTI's own CMake config names tools the -dev package does not ship, so find the
+# library and header directly.
+pkg_check_modules(PUGIXML REQUIRED IMPORTED_TARGET GLOBAL pugixml)
+find_library(PARZ_NIFTI2_LIB nifti2 REQUIRED)
+find_library(PARZ_ZNZ_LIB znz REQUIRED)
+find_path(PARZ_NIFTI_INCLUDE nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 parz_add_module(sweep
-  SOURCES src/json_input.cpp src/memory.cpp src/output.cpp src/volume.cpp src/volume_io.cpp src/generators.cpp src/image.cpp
+  SOURCES src/json_input.cpp src/io_util.cpp src/memory.cpp src/output.cpp src/volume.cpp src/volume_io.cpp src/metaimage.cpp src/vti.cpp src/nifti.cpp src/nrrd_writer.cpp src/generators.cpp src/image.cpp
           src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp src/kernel.cpp
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::OIIO PkgConfig::CERF ZLIB::ZLIB
+  PRIVATE PkgConfig::OIIO PkgConfig::CERF ZLIB::ZLIB PkgConfig::PUGIXML ${PARZ_NIFTI2_LIB} ${PARZ_ZNZ_LIB}
   COMPILE_OPTIONS -ffp-contract=off -fno-fast-math ${_sweep_arch}
   EXPORT ${PARZ_EXPORT_SWEEP})
+target_include_directories(parz_sweep PRIVATE ${PARZ_NIFTI_INCLUDE})

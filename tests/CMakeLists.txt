@@ -38,8 +38,9 @@ include(\"${PROJECT_SOURCE_DIR}/cmake/CatchTagLabels.cmake\")
 endfunction()
 
 parz_add_tests(sweep_tests
-  SOURCES test_volume_io.cpp test_generators.cpp test_image.cpp
+  SOURCES test_volume_io.cpp test_generators.cpp test_image.cpp test_formats.cpp
   LIBS parz::sweep nlohmann_json::nlohmann_json)
+target_compile_definitions(sweep_tests PRIVATE PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 parz_add_tests(scheduling_tests
   SOURCES test_scheduling.cpp
@@ -62,7 +63,8 @@ add_dependencies(cli_tests parzsweep)
 parz_add_tests(hostile_tests
   SOURCES test_hostile.cpp
   LIBS parz::sweep parz::scheduling parz::policies nlohmann_json::nlohmann_json)
-target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
+target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>" PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 add_dependencies(hostile_tests parzsweep)
 
 # The HTML report in a real browser (headless Chromium) and its SVG/trace parsed as XML/JSON.

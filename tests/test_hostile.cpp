@@ -176,6 +176,10 @@ TEST_CASE("null, a directory as the scene and a number where an array belongs na
 }
 
 TEST_CASE("sizes the memory cannot hold are refused before allocating, naming the key", "[hostile]") {
+  if (PARZ_SANITIZED) {  // ASan reserves terabytes of shadow address space: no program starts under ulimit -v
+    test::skip("ulimit -v cases need an uninstrumented build (the default build runs them)");
+    return;
+  }
   test::ScratchDir dir("hostile");
   json s = small_scene();
   s["image"] = {{"width", 16384}, {"height", 16384}};
@@ -472,4 +476,30 @@ TEST_CASE("policy specs have one strict grammar everywhere", "[hostile]") {
     CHECK(r.code == 2);
   }
   CHECK(leftovers(dir.path(), {"scene.json"}).empty());
+}
+
+TEST_CASE("info, convert and scenes take MetaImage, VTI and NIfTI", "[hostile][formats]") {
+  test::ScratchDir dir("hostile");
+  const fs::path formats = fs::path(PARZ_SOURCE_DIR) / "tests" / "data" / "formats";
+  for (const char* f : {"mha_int16_z.mha", "vti_appended_raw_z.vti", "nifti1_uint16.nii.gz"}) {
+    auto r = cli("info " + q(formats / f), dir.path());
+    INFO(f << ": " << r.err);
+    CHECK(r.code == 0);
+    CHECK_THAT(r.out, Contains("5 x 4 x 3"));
+    r = cli("convert " + q(formats / f) + " " + q(dir / "out.nhdr"), dir.path());
+    CHECK(r.code == 0);
+    CHECK(sweep::read_volume(dir / "out.nhdr").samples == sweep::read_volume(formats / f).samples);
+    json s = small_scene();
+    s["volume"] = {{"path", (formats / f).string()}};
+    test::write_text(dir / "scene.json", s.dump());
+    r = cli("render " + q(dir / "scene.json") + " --threads 2 --tiles 4x4", dir.path());
+    CHECK(r.code == 0);
+    CHECK_THAT(r.out, Contains("bit-identical"));
+  }
+  auto r = cli("convert " + q(formats / "mha_uint8.mha") + " " + q(dir / "out.vtk"), dir.path());
+  CHECK(r.code == 3);
+  CHECK_THAT(r.err, Contains("valid: .nhdr"));
+  r = cli("convert " + q(dir / "none.mha") + " " + q(dir / "o.nhdr"), dir.path());
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Contains("file not found"));
 }

@@ -35,8 +35,22 @@ std::optional<VoxelType> parse_voxel_type(std::string_view name);
 Volume read_raw(const std::filesystem::path& path, const RawLayout& layout = {},
                 const LoadOptions& options = {});
 Volume read_nrrd(const std::filesystem::path& path, const LoadOptions& options = {});
-/// Dispatch on the extension: .nrrd/.nhdr as NRRD, anything else as raw by name.
+/// MetaImage: .mhd (header, data in ElementDataFile) or .mha (data attached); scalar 3-D,
+/// MET_UCHAR/USHORT/SHORT/FLOAT, raw or zlib-compressed, identity TransformMatrix.
+Volume read_metaimage(const std::filesystem::path& path, const LoadOptions& options = {});
+/// VTK XML ImageData (.vti): one piece, scalar point data (UInt8/UInt16/Int16/Float32) as
+/// ascii, base64 binary or appended (raw or base64), optionally zlib-compressed.
+Volume read_vti(const std::filesystem::path& path, const LoadOptions& options = {});
+/// NIfTI-1/2 (.nii, .nii.gz, .hdr/.img) through libnifti2: 3-D scalar UINT8/UINT16/INT16/
+/// FLOAT32; scl_slope/scl_inter applied (then float32); orientation matrices not applied
+/// (the grid is rendered in index order with pixdim spacings).
+Volume read_nifti(const std::filesystem::path& path, const LoadOptions& options = {});
+/// Dispatch on the extension: .nrrd/.nhdr NRRD, .mhd/.mha MetaImage, .vti VTK ImageData,
+/// .nii/.nii.gz/.hdr NIfTI, anything else raw by name.
 Volume read_volume(const std::filesystem::path& path, const LoadOptions& options = {});
+/// Write NRRD: .nhdr (header, with a .raw beside it) or .nrrd (attached); the volume's own
+/// type, little-endian, its spacings. Nothing half-written (OutputError naming the path).
+void write_nrrd(const Volume& volume, const std::filesystem::path& path);
 
 /// Decode a sample buffer (file bytes) into a volume, with the same checks as the readers.
 /// `what` names the source in error messages.
