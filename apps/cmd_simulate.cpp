@@ -93,23 +93,26 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
 std::vector<json> simulate_runs(const analysis::Profile& profile, const std::string& source,
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
-                                const std::function<void(const json&)>& each) {
+                                int frames, const std::function<void(const json&)>& each) {
   sched::check_tile_grid(profile.width, profile.height, tile_spec);
   const auto tiles = sched::make_tiles(profile.width, profile.height, tile_spec);
   const auto& reg = policies::builtin_registry();
   std::vector<json> out;
   for (const auto& spec : specs)
     for (int p : threads) {
-      auto policy = reg.create(spec);
+      auto policy = reg.create(spec);  // one object for all frames: policies may learn from the last
       sched::Trace trace;
-      if (emulate) {
-        trace = analysis::emulate(*policy, profile, tiles, p, scale);
-      } else {
-        analysis::SimOptions o;
-        o.seed = seed;
-        trace = analysis::simulate(*policy, profile, tiles, p, o);
+      for (int f = 0; f < std::max(frames, 1); ++f) {
+        if (emulate) {
+          trace = analysis::emulate(*policy, profile, tiles, p, scale);
+        } else {
+          analysis::SimOptions o;
+          o.seed = seed;
+          trace = analysis::simulate(*policy, profile, tiles, p, o);
+        }
       }
       json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, profile, tile_spec, tiles.size());
+      if (frames > 1) r["frames"] = frames;  // the record is the last frame's
       r["seed"] = seed;
       if (emulate) r["scale"] = scale;
       if (each) each(r);
@@ -151,7 +154,7 @@ int cmd_simulate(const SimulateArgs& a) {
               a.tiles.str().c_str(), tiles.size(), mode, scale_note);
   std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
               "efficiency", "speedup", "splits", "steals", "shares");
-  simulate_runs(profile, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, [&](const json& r) {
+  simulate_runs(profile, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, a.frames, [&](const json& r) {
     const std::string params = r["params"].get<std::string>();
     const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
     std::string file = label;

@@ -32,6 +32,7 @@ struct SimulateArgs {
   bool emulate = false;
   double scale = 20;
   std::uint64_t seed = 1;
+  int frames = 1;  ///< frames per case on one policy object; the last is recorded
 };
 int cmd_simulate(const SimulateArgs& a);
 
@@ -42,12 +43,13 @@ nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& pol
                              std::size_t tile_count);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
-/// Every spec x thread count on `profile`, simulated (or emulated on real threads, P <= 256):
-/// run.json records with "mode" set; `each` (optional) sees every record as it is made.
+/// Every spec x thread count on `profile`, simulated (or emulated on real threads, P <= 256),
+/// `frames` frames each on one policy object (the last recorded, for policies that learn from
+/// the previous frame): run.json records with "mode" set; `each` (optional) sees every record.
 std::vector<nlohmann::json> simulate_runs(const analysis::Profile& profile, const std::string& source,
                                           const std::vector<std::string>& specs, const std::vector<int>& threads,
                                           const sched::TileSpec& tiles, bool emulate, double scale, std::uint64_t seed,
-                                          const std::function<void(const nlohmann::json&)>& each = {});
+                                          int frames = 1, const std::function<void(const nlohmann::json&)>& each = {});
 
 struct ReportArgs {
   std::vector<std::string> inputs;  ///< run.json files or directories of them

@@ -215,6 +215,8 @@ int main(int argc, char** argv) {
   sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
       ->check(CLI::Range(1.0, 1e6));
   sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice (default 1)");
+  sim->add_option("--frames", sa.frames, "frames per case on one policy object, the last recorded (previous-frame learns from the one before)")
+      ->check(CLI::Range(1, 1000));
   sim->footer(kExitCodes);
 
   app::ReportArgs ra;

@@ -241,3 +241,26 @@ TEST_CASE("simulator: the work-stealing model against the real policy on a sleep
     std::printf("work-stealing model: timing comparison reported, not asserted, under a sanitizer\n");
   }
 }
+
+TEST_CASE("previous-frame: the next frame is cut and ordered by this frame's measured tile times", "[unit][analysis]") {
+  // a hot spot in one corner: at 8 workers on 4x4 tiles one tile holds far more than 1/8
+  const auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(4, 4));
+  const auto& reg = policies::builtin_registry();
+  auto policy = reg.create("previous-frame:max_share=0.5,min_rows=2");
+  const auto first = analysis::simulate(*policy, profile, tiles, 8);
+  const auto second = analysis::simulate(*policy, profile, tiles, 8);
+  REQUIRE(test::check_trace(first, 128, 96) == "");
+  REQUIRE(test::check_trace(second, 128, 96) == "");
+  const auto m1 = analysis::frame_metrics(first), m2 = analysis::frame_metrics(second);
+  CHECK(second.tasks.size() > tiles.size());  // the hot tiles were cut into pieces
+  // measured costs price the hot tiles at least as well as the point estimates did
+  CHECK(m2.makespan_s <= m1.makespan_s * (1 + 1e-9));
+  auto lpt = reg.create("priority-points");
+  const auto m_lpt = analysis::frame_metrics(analysis::simulate(*lpt, profile, tiles, 8));
+  CHECK(m2.makespan_s < m_lpt.makespan_s);  // whole tiles cannot beat the hot tile's length
+  CHECK(m2.makespan_over_lb < 1.25);
+  // a different tiling: the history does not apply, the estimates are used, nothing breaks
+  const auto other = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 6));
+  CHECK(test::check_trace(analysis::simulate(*policy, profile, other, 8), 128, 96) == "");
+}

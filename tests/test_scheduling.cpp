@@ -99,7 +99,7 @@ TEST_CASE("tile grids by count and by pixel size", "[unit][scheduling]") {
 TEST_CASE("registry: names, parameters, defaults and loud rejection", "[unit][scheduling][errors]") {
   const auto& reg = policies::builtin_registry();
   const std::vector<std::string> expected = {"static", "fifo", "priority-points", "work-stealing", "job-sharing",
-                                             "timestamp-resplit"};
+                                             "timestamp-resplit", "previous-frame"};
   CHECK(reg.names() == expected);
   CHECK_NOTHROW(reg.find(reg.default_policy));
   for (const auto& info : reg.all()) {

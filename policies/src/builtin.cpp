@@ -11,6 +11,7 @@ void register_builtin(sched::Registry& registry) {
   registry.add(detail::work_stealing_info());
   registry.add(detail::job_sharing_info());
   registry.add(detail::timestamp_resplit_info());
+  registry.add(detail::previous_frame_info());
   if (registry.default_policy.empty()) registry.default_policy = "work-stealing";
 }
 

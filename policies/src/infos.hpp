@@ -9,4 +9,5 @@ sched::PolicyInfo priority_points_info();
 sched::PolicyInfo work_stealing_info();
 sched::PolicyInfo job_sharing_info();
 sched::PolicyInfo timestamp_resplit_info();
+sched::PolicyInfo previous_frame_info();
 }  // namespace parz::policies::detail

@@ -91,7 +91,8 @@ def test_the_gil_is_released_while_rendering():
 
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
-    assert names == ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit"]
+    assert names == ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
+                     "previous-frame"]
     ts = next(p for p in parzsweep.policies() if p["name"] == "timestamp-resplit")
     assert {q["name"] for q in ts["parameters"]} == {"quantum_ms", "min_rows", "band_rows", "ways"}
 
