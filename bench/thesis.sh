@@ -4,7 +4,7 @@
 # (every policy, 1x1..16x16 tiles, 3 repeats), simulated runs at P = 1..1024 (every policy,
 # 2x2..64x64) and emulated runs at P = 3, 4 as the simulator's check; then bench/thesis.py
 # writes the document. Results go to OUT (default build/thesis); an interrupted run resumes
-# where it stopped. About 12 minutes on the project's 2-core machine; run it with nothing else
+# where it stopped. About 8 minutes on the project's 2-core machine; run it with nothing else
 # running, the real runs are timings.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -56,7 +56,7 @@ parz_add_tests(analysis_tests
 
 parz_add_tests(cli_tests
   SOURCES test_cli.cpp
-  LIBS parz::sweep nlohmann_json::nlohmann_json)
+  LIBS parz::sweep parz::policies nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
 add_dependencies(cli_tests parzsweep)
 

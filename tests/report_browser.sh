@@ -23,9 +23,10 @@ JSON
   --report "$work/runs/real.json" --out "$work/frame.png" > /dev/null
 "$cli" report "$work/runs" --out "$work/report.html" --image "$work/frame.png" --trace "$work/trace.json" > /dev/null
 
-python3 - "$work" <<'PY'
+npol=$("$cli" policies | grep -c '^[a-z]')   # policy names start their lines
+python3 - "$work" "$npol" <<'PY'
 import json, sys, xml.etree.ElementTree as ET
-work = sys.argv[1]
+work, policies = sys.argv[1], int(sys.argv[2])
 root = ET.parse(f"{work}/report.html").getroot()          # XHTML: must parse as XML
 ns = {"h": "http://www.w3.org/1999/xhtml", "s": "http://www.w3.org/2000/svg"}
 svgs = root.findall(".//s:svg", ns)
@@ -34,7 +35,7 @@ assert any(c.startswith("gantt") for c in classes), classes
 assert any(c.startswith("heatmap") for c in classes), classes
 assert sum(c.startswith("curves") for c in classes) == 2, classes
 rows = root.findall(".//h:table[@class='runs']/h:tr", ns)
-assert len(rows) == 1 + 6 * 3 + 1, len(rows)                 # header, 6 policies x 3 P, the real run
+assert len(rows) == 1 + policies * 3 + 1, len(rows)          # header, every policy x 3 P, the real run
 t = json.load(open(f"{work}/trace.json"))
 slices = [e for e in t["traceEvents"] if e["ph"] == "X"]
 first = json.load(open(sorted(__import__("glob").glob(f"{work}/runs/*.json"))[0]))

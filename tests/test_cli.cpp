@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "parz/policies/builtin.hpp"
 #include "parz/sweep/image.hpp"
 #include "support/kernel_setup.hpp"
 #include "support/support.hpp"
@@ -145,8 +146,9 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK(fs::exists(dir / "demo" / "serial.png"));
   CHECK(fs::exists(dir / "demo" / "report.html"));
   CHECK(fs::exists(dir / "demo" / "profile.json"));
-  CHECK(count_files(dir / "demo") == 1 + 6 * 2 * 2 + 3);  // images, report.html, profile.json, runs/
-  CHECK(count_files(dir / "demo" / "runs") == 6 * 2 * 2 + 6 * 7);  // real runs and simulated P = 4..256
+  const std::size_t n_pol = policies::builtin_registry().names().size();  // a new policy changes no test
+  CHECK(count_files(dir / "demo") == 1 + n_pol * 2 * 2 + 3);  // images, report.html, profile.json, runs/
+  CHECK(count_files(dir / "demo" / "runs") == n_pol * 2 * 2 + n_pol * 7);  // real runs and simulated P = 4..256
   CHECK_THAT(d.out, Contains("P=256") && Contains("report.html"));
   // a failed demo leaves no directory it created
   const Run bad = run("demo --out '" + (dir / "demo2").string() + "' --set volume.size=5", dir.path());
@@ -179,7 +181,7 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
                     dir.path());
   INFO(s.out << s.err);
   REQUIRE(s.code == 0);
-  CHECK(count_files(dir / "sim") == 6 * 3);
+  CHECK(count_files(dir / "sim") == policies::builtin_registry().names().size() * 3);
   // a simulated run.json has the real one's frame keys, with mode "simulated"
   const Run r = run("render '" + scene + "' --threads 2 --tiles 4x4 --report '" + (dir / "real.json").string() + "'",
                     dir.path());
@@ -210,7 +212,7 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
                       dir.path());
   INFO(rep.out << rep.err);
   REQUIRE(rep.code == 0);
-  CHECK_THAT(rep.out, Contains("19 runs"));
+  CHECK_THAT(rep.out, Contains(std::to_string(policies::builtin_registry().names().size() * 3 + 1) + " runs"));
   std::ifstream html(dir / "r.html");
   std::stringstream ss;
   ss << html.rdbuf();

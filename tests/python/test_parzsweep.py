@@ -111,7 +111,7 @@ def test_profile_and_simulate_equal_the_cli(tmp_path):
         f = tmp_path / "sim" / f"{run['policy'] + ('_grain_1' if run['policy'] == 'work-stealing' else '')}-{run['threads']}t.json"
         assert json.loads(f.read_text())["makespan_s"] == run["makespan_s"]
     from_file = parzsweep.simulate(str(tmp_path / "p.json"), policies="all", threads=[2])
-    assert len(from_file) == 6
+    assert len(from_file) == len(parzsweep.policies())
 
 
 def test_sweep_and_resume(tmp_path, scene_file):
