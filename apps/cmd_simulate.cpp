@@ -94,8 +94,7 @@ std::vector<json> simulate_runs(const analysis::Profile& profile, const std::str
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
                                 int frames, const std::function<void(const json&)>& each) {
-  sched::check_tile_grid(profile.width, profile.height, tile_spec);
-  const auto tiles = sched::make_tiles(profile.width, profile.height, tile_spec);
+  const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, tile_spec);
   const auto& reg = policies::builtin_registry();
   std::vector<json> out;
   for (const auto& spec : specs)
@@ -145,8 +144,7 @@ int cmd_simulate(const SimulateArgs& a) {
     source = a.scene;
   }
   fs::create_directories(a.out);
-  sched::check_tile_grid(profile.width, profile.height, a.tiles);
-  const auto tiles = sched::make_tiles(profile.width, profile.height, a.tiles);
+  const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, a.tiles);
   const char* mode = a.emulate ? "emulated" : "simulated";
   char scale_note[64] = "";
   if (a.emulate) std::snprintf(scale_note, sizeof scale_note, ", sleeps scaled x%g", a.scale);

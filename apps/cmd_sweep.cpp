@@ -220,8 +220,7 @@ int cmd_sweep(const SweepArgs& a) {
     } else {
       auto& st = scenes[run.scene_index];
       if (!st.profile) st.profile = std::make_unique<analysis::Profile>(job.profile({}));
-      sched::check_tile_grid(st.profile->width, st.profile->height, run.tile_spec);
-      const auto tiles = sched::make_tiles(st.profile->width, st.profile->height, run.tile_spec);
+      const auto tiles = sched::make_fitting_tiles(st.profile->width, st.profile->height, run.tile_spec);
       auto policy = reg.create(policy_spec);
       sched::Trace trace;
       if (run.mode == "simulated") {

@@ -70,11 +70,11 @@ RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::str
 
 void RenderJob::require_images(int count, bool exact_serial) const {
   const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
-  sweep::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(count + (exact_serial && !serial_)),
+  const int buffers = count + (exact_serial && !serial_ ? 1 : 0);
+  sweep::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(buffers),
                         scene_.source + ": image.width x image.height = " + std::to_string(scene_.width) + "x" +
                             std::to_string(scene_.height),
-                        std::to_string(count + (exact_serial && !serial_)) +
-                            " frame buffers (4 floats per pixel; --no-check saves the serial one)");
+                        std::to_string(buffers) + " frame buffers (4 floats per pixel; --no-check saves the serial one)");
 }
 
 const sweep::Image& RenderJob::serial() const {
@@ -110,8 +110,7 @@ std::vector<analysis::ValidationResult> RenderJob::validate(const analysis::Prof
 RenderResult RenderJob::run(const RenderOptions& o) const {
   const auto& reg = policies::builtin_registry();
   auto policy = reg.create(o.policy.empty() ? reg.default_policy : o.policy);
-  sched::check_tile_grid(scene_.width, scene_.height, o.tiles);
-  const auto tiles = sched::make_tiles(scene_.width, scene_.height, o.tiles);
+  const auto tiles = sched::make_fitting_tiles(scene_.width, scene_.height, o.tiles);
   require_images(2, o.check);  // the frame, the previous frame's until it is moved, the serial one
   const sweep::AllocationScope scope("rendering the frame");
   sched::Executor executor(o.threads);

@@ -41,11 +41,12 @@ std::string TileSpec::str() const {
   return std::to_string(a) + "x" + std::to_string(b) + (kind == Kind::size ? "px" : "");
 }
 
-void check_tile_grid(int width, int height, const TileSpec& spec) {
+std::vector<Rect> make_fitting_tiles(int width, int height, const TileSpec& spec) {
   if (spec.kind == TileSpec::Kind::count && width > 0 && height > 0 && (spec.a > width || spec.b > height))
     throw TileGridError("tile grid " + spec.str() + " on a " + std::to_string(width) + "x" + std::to_string(height) +
                         " image: more tile " + (spec.a > width ? "columns than pixels across" : "rows than pixels down") +
                         " (at most " + std::to_string(width) + "x" + std::to_string(height) + ")");
+  return make_tiles(width, height, spec);
 }
 
 std::vector<Rect> make_tiles(int width, int height, const TileSpec& spec) {

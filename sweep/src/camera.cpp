@@ -1,14 +1,15 @@
 #include "parz/sweep/camera.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 #include <string>
 
+#include "io_util.hpp"
 #include "parz/sweep/error.hpp"
 
 namespace parz::sweep {
 namespace {
+using io::gfmt;
 
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
@@ -36,12 +37,6 @@ void basis(const Vec3& eye, const Vec3& focal, const Vec3& up, Vec3& right, Vec3
     throw InputError("camera.elevation: the view direction is parallel to view-up (an elevation of +/-90 degrees); use 89.9");
   right = mul(r, 1.0 / len);
   up_out = cross(n, right);
-}
-
-std::string gfmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
 }
 
 void check(bool ok, const std::string& what) {

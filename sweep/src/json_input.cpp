@@ -38,16 +38,16 @@ std::string dump_for_file(const json& v, int indent) { return v.dump(indent, ' '
 namespace {
 
 // One open container while parsing: its keys so far (objects) or its element count (arrays).
-struct Frame {
+struct Container {
   bool object = false;
   std::set<std::string> keys;
   std::string key;  // the member being parsed
   std::size_t index = 0;
 };
 
-std::string path_of(const std::vector<Frame>& stack) {
+std::string path_of(const std::vector<Container>& stack) {
   std::string p;
-  for (const Frame& f : stack) {
+  for (const Container& f : stack) {
     if (f.object) p += (p.empty() ? "" : ".") + f.key;
     else p += "[" + std::to_string(f.index) + "]";
   }
@@ -57,7 +57,7 @@ std::string path_of(const std::vector<Frame>& stack) {
 }  // namespace
 
 json parse_json(std::string_view text, const std::string& source) {
-  std::vector<Frame> stack;
+  std::vector<Container> stack;
   auto element_done = [&] {
     if (!stack.empty() && !stack.back().object) ++stack.back().index;
   };
@@ -69,10 +69,10 @@ json parse_json(std::string_view text, const std::string& source) {
           throw InputError(source + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels" +
                            (stack.empty() ? "" : " at " + short_text(path_of(stack), 200)) +
                            " (nothing this program reads needs more)");
-        stack.push_back(Frame{event == json::parse_event_t::object_start, {}, {}, 0});
+        stack.push_back(Container{event == json::parse_event_t::object_start, {}, {}, 0});
         break;
       case json::parse_event_t::key: {
-        Frame& f = stack.back();
+        Container& f = stack.back();
         f.key = parsed.get<std::string>();
         if (!f.keys.insert(f.key).second)
           throw InputError(source + ": " + short_text(path_of(stack), 200) +

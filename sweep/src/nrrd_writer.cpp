@@ -47,12 +47,13 @@ void write_nrrd(const Volume& v, const fs::path& path) {
   const bool detached = ext == ".nhdr";
   fs::path raw = path;
   raw.replace_extension(".raw");
-  std::string header = "NRRD0004\n# written by parzsweep convert from " + v.origin + "\ntype: " + nrrd_type(v.type) +
+  std::string origin = v.origin;  // a comment line: a newline in the source path must not end it
+  for (char& c : origin)
+    if (c == '\n' || c == '\r') c = ' ';
+  std::string header = "NRRD0004\n# written by parzsweep convert from " + origin + "\ntype: " + nrrd_type(v.type) +
                        "\ndimension: 3\nsizes: " + std::to_string(v.dims[0]) + " " + std::to_string(v.dims[1]) + " " +
                        std::to_string(v.dims[2]) + "\nspacings: " + io::gfmt(v.spacing[0]) + " " + io::gfmt(v.spacing[1]) +
                        " " + io::gfmt(v.spacing[2]) + "\nencoding: raw\n";
-  for (char& c : header)
-    if (c == '\r') c = ' ';
   if (voxel_bytes(v.type) > 1) header += "endian: little\n";
   if (detached) header += "data file: " + raw.filename().string() + "\n";
   header += "\n";

@@ -1,5 +1,6 @@
 // For the file-format targets: the input written to a file on tmpfs (/dev/shm) under the
-// extension its reader expects (libnifti picks its code path by the name), rewritten per input.
+// extension its reader expects (libnifti picks its code path by the name), rewritten per
+// input, and handed to the reader with a bounded memory limit.
 #pragma once
 #include <unistd.h>
 
@@ -7,6 +8,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+
+#include "parz/sweep/error.hpp"
+#include "parz/sweep/volume_io.hpp"
 
 namespace parz::fuzz {
 
@@ -18,6 +22,19 @@ inline std::string input_file(const std::uint8_t* data, std::size_t size, const 
     std::fclose(f);
   }
   return path;
+}
+
+/// Run `reader(path, options)` on the input saved as a file with extension `ext`; a clean
+/// InputError is the expected outcome for most inputs, anything else is a finding.
+template <class Reader>
+int read_volume_file(const std::uint8_t* data, std::size_t size, const char* ext, Reader reader) {
+  sweep::LoadOptions options;
+  options.max_bytes = std::uint64_t{64} << 20;  // inputs declare any size: keep memory bounded
+  try {
+    reader(input_file(data, size, ext), options);
+  } catch (const sweep::InputError&) {
+  }
+  return 0;
 }
 
 }  // namespace parz::fuzz

@@ -1,17 +1,8 @@
 // libFuzzer target: the vti reader (read_vti) on one .vti file per input.
-#include <cstddef>
-#include <cstdint>
-
 #include "fuzz_file.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  parz::sweep::LoadOptions options;
-  options.max_bytes = std::uint64_t{64} << 20;  // inputs declare any size: keep memory bounded
-  try {
-    parz::sweep::read_vti(parz::fuzz::input_file(data, size, ".vti"), options);
-  } catch (const parz::sweep::InputError&) {
-  }
-  return 0;
+  return parz::fuzz::read_volume_file(data, size, ".vti", [](const std::string& p, const parz::sweep::LoadOptions& o) {
+    parz::sweep::read_vti(p, o);
+  });
 }

@@ -44,9 +44,10 @@ struct TileSpec {
 
 /// Tiles of a width x height image in row-major order, empty tiles dropped
 /// (so more tiles than rows simply gives one row of tiles per pixel row).
-/// TileGridError when a grid by count has more columns or rows than the image has pixels
-/// (make_tiles accepts it, dropping the empty tiles; the command line refuses it).
-void check_tile_grid(int width, int height, const TileSpec& spec);
 std::vector<Rect> make_tiles(int width, int height, const TileSpec& spec);
+/// make_tiles for a grid the user asked for: TileGridError when a grid by count has more
+/// columns or rows than the image has pixels (make_tiles accepts such a grid, dropping the
+/// empty tiles; the command line and the sweeps refuse it).
+std::vector<Rect> make_fitting_tiles(int width, int height, const TileSpec& spec);
 
 }  // namespace parz::sched
