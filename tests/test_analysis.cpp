@@ -4,6 +4,7 @@
 // the work-stealing model against the real policy on a sleeping renderer.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -125,7 +126,10 @@ TEST_CASE("a profile survives JSON and malformed ones are refused by key", "[uni
 
 TEST_CASE("simulator: every policy renders each rect once, conserves work and respects the bound",
           "[invariant][analysis]") {
-  const auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  const bool shared = GENERATE(false, true);
+  profile.shared_bands = shared;  // bands priced alone, or as what they add to their task
+  INFO("shared_bands " << shared);
   const auto& reg = policies::builtin_registry();
   double total_points = 0;
   for (double d : profile.density) total_points += d;
@@ -140,9 +144,10 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
         REQUIRE(test::check_trace(trace, 128, 96) == "");
         const auto m = analysis::frame_metrics(trace);
         // the work is the model's price of what was rendered (virtual time has no noise);
-        // banded tasks pay one block call per band on top
-        if (m.splits == 0 && m.shares == 0 && spec.find("sharing") == std::string::npos &&
-            spec.find("resplit") == std::string::npos)
+        // banded tasks pay one block call per band on top, unless bands share their task's
+        // set-up: then a task's bands add up to the task
+        if (shared || (m.splits == 0 && m.shares == 0 && spec.find("sharing") == std::string::npos &&
+                       spec.find("resplit") == std::string::npos))
           CHECK(m.work_s == Approx(sum_costs(profile, trace)).epsilon(1e-9));
         else
           CHECK(m.work_s >= sum_costs(profile, trace) * (1 - 1e-9));
@@ -153,6 +158,64 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
         ++runs;
       }
   std::printf("simulator contract: %d runs checked\n", runs);
+}
+
+namespace {
+/// Spins `s` seconds (a cost the profile can time without sleep's coarse wake-ups).
+void spin(double s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
+  while (std::chrono::steady_clock::now() < end) {
+  }
+}
+/// Pays a set-up of 200 us per call plus 20 ns per pixel; with `share`, a task's bands pay
+/// the set-up once.
+class SetupRenderer final : public sched::TileRenderer {
+ public:
+  explicit SetupRenderer(bool share) : share_(share) {}
+  sched::Counters render(const Rect& r) override {
+    spin(2e-4 + 2e-8 * double(r.area()));
+    sched::Counters k;
+    k.points = static_cast<std::uint64_t>(r.area());  // what estimate_costs predicts
+    return k;
+  }
+  sched::Counters render_bands(const Rect& r, sched::BandSource& bands) override {
+    if (!share_) return TileRenderer::render_bands(r, bands);
+    spin(2e-4);
+    while (const auto b = bands.next_band()) spin(2e-8 * double(b->area()));
+    return {};
+  }
+  std::vector<double> estimate_costs(std::span<const Rect> rects) override {  // a density: 1 per pixel
+    std::vector<double> out;
+    for (const auto& r : rects) out.push_back(double(r.area()));
+    return out;
+  }
+
+ private:
+  bool share_;
+};
+}  // namespace
+
+TEST_CASE("a profile measures whether a renderer's bands share their task's set-up", "[unit][analysis]") {
+  for (const bool share : {false, true}) {
+    SetupRenderer r(share);
+    analysis::ProfileOptions o;
+    o.sizes = {16, 32, 64};
+    o.repeat = 1;
+    const auto p = analysis::measure_profile(r, 128, 128, o);
+    INFO("renderer shares: " << share << "; whole " << p.band_check.whole_s << " s, banded " << p.band_check.banded_s
+                             << " s, separate " << p.band_check.separate_s << " s");
+    CHECK(p.shared_bands == share);
+    CHECK(p.band_check.tiles == 16);  // the middle grid (32 px) has 16 tiles, all taken
+    // a 32x32 tile in 4-row bands: the task's price, or 8 rects' prices
+    const Rect tile{0, 0, 32, 32};
+    double bands = 0;
+    for (int y = 0; y < 32; y += 4) bands += p.predict_band_s(tile, y, y + 4);
+    // shared: the bands add up to the tile, up to where the fitted per-size models make a
+    // longer prefix cheaper than a shorter one (a band then costs 0, not less): a few per cent
+    if (share) CHECK(bands == Approx(p.predict_s(tile)).epsilon(0.1));
+    else CHECK(bands > 4 * p.predict_s(tile));
+    CHECK(analysis::Profile::from_json(p.to_json()).shared_bands == share);
+  }
 }
 
 TEST_CASE("simulator: the same seed gives the same schedule", "[invariant][analysis]") {

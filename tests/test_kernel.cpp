@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <tuple>
 
 #include "parz/adapter/kernel_tile_renderer.hpp"
@@ -28,6 +29,32 @@ std::vector<PixelRect> to_pixel(const std::vector<sched::Rect>& t) {
 std::vector<PixelRect> grid(int w, int h, int c, int r) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_count(c, r))); }
 std::vector<PixelRect> pixels(int w, int h, int tw, int th) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_size(tw, th))); }
 std::vector<PixelRect> bands(int w, int h, int rows) { return pixels(w, h, w, rows); }
+
+/// Render each task as Frame::render_bands with band heights cycling through `heights`; a
+/// task stops after `stop_after` bands (0: never) and its remaining rows go to a second
+/// render_bands call, as rows a banded policy gives away. Counters summed into `total`.
+Image render_banded(const test::KernelSetup& k, const std::vector<PixelRect>& tasks, const std::vector<int>& heights,
+                    int stop_after = 0, sweep::SweepCounters* total = nullptr) {
+  Image img = k.blank();
+  for (const auto& task : tasks) {
+    int y = task.y0;
+    while (y < task.y1) {
+      std::size_t i = 0;
+      int given = 0;
+      const PixelRect rest{task.x0, y, task.x1, task.y1};
+      const auto c = k.frame->render_bands(rest, img, [&]() -> std::optional<PixelRect> {
+        if (y >= task.y1 || (stop_after && given == stop_after)) return std::nullopt;
+        const int y1 = std::min(task.y1, y + heights[i++ % heights.size()]);
+        ++given;
+        const PixelRect b{task.x0, y, task.x1, y1};
+        y = y1;
+        return b;
+      });
+      if (total) *total += c;
+    }
+  }
+  return img;
+}
 
 bool same(const Image& a, const Image& b) {
   return a.width == b.width && a.height == b.height &&
@@ -63,6 +90,11 @@ void check_invariance(const json& scene, const std::string& what, bool one_pixel
     CHECK(same(whole, k->render(pixels(w, h, 16, 16))));
     if (one_pixel_tiles) CHECK(same(whole, k->render(pixels(w, h, 1, 1))));
     for (int rows : {1, 3, 8}) CHECK(same(whole, k->render(bands(w, h, rows))));
+    // bands sharing their task's shaft: uneven heights, tasks stopped and resumed, and a task
+    // of several 64-pixel blocks (the whole image)
+    CHECK(same(whole, render_banded(*k, grid(w, h, 2, 2), {1, 3, 2, 8})));
+    CHECK(same(whole, render_banded(*k, grid(w, h, 3, 2), {4}, 2)));
+    CHECK(same(whole, render_banded(*k, {{0, 0, w, h}}, {5, 1, 70})));
     auto off = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.skip_empty=false"); return s; }());
     CHECK(same(whole, off->render_whole()));
     Image oracle = k->blank();
@@ -100,7 +132,34 @@ TEST_CASE("an odd 301x157 image in 7x13 tiles and 64x64-pixel tiles", "[invarian
     CHECK(same(whole, k->render(grid(301, 157, 7, 13))));
     CHECK(same(whole, k->render(pixels(301, 157, 64, 64))));
     CHECK(same(whole, k->render(bands(301, 157, 8))));
+    // one task of 5x3 blocks in bands that cross block rows; points count once per block
+    sweep::SweepCounters banded, tiles, per_band;
+    CHECK(same(whole, render_banded(*k, {{0, 0, 301, 157}}, {7, 60, 1}, 0, &banded)));
+    Image scratch = k->blank();
+    tiles = k->frame->render({0, 0, 301, 157}, scratch);
+    for (const auto& b : bands(301, 157, 8)) per_band += k->frame->render(b, scratch);
+    CHECK(banded.points == tiles.points);
+    CHECK(banded.fragments == tiles.fragments);
+    CHECK(banded.segments == tiles.segments);
+    CHECK(per_band.points > tiles.points);  // what sharing the shaft saves
   }
+}
+
+TEST_CASE("render_bands refuses bands that are not rows of its task going down", "[unit][kernel][errors]") {
+  auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {9, 9, 9}}},
+                                       {{"preset", "threshold"}, {"threshold", 0.3}}, 20, 20));
+  Image img = k->blank();
+  auto feed = [](std::vector<PixelRect> v) {
+    return [v, i = std::size_t{0}]() mutable -> std::optional<PixelRect> {
+      if (i == v.size()) return std::nullopt;
+      return v[i++];
+    };
+  };
+  const PixelRect task{0, 0, 20, 20};
+  CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 0, 10, 4}})), Catch::Contains("full-width rows"));
+  CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 4, 20, 8}, {0, 0, 20, 4}})), Catch::Contains("below the last band"));
+  CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 10, 20, 24}})), Catch::Contains("rows 10..24"));
+  CHECK_NOTHROW(k->frame->render_bands(task, img, feed({})));
 }
 
 TEST_CASE("pixel centres exactly on grid planes", "[invariant][kernel]") {

@@ -293,6 +293,26 @@ sched::Counters Profile::predict_counters(const Rect& rect) const {
   return k;
 }
 
+double Profile::predict_band_s(const Rect& task, int y0, int y1) const {
+  if (y1 <= y0) return 0;
+  if (!shared_bands) return predict_s(task.rows(y0, y1));
+  // what the band adds; the prefix's price is not monotone everywhere (its blocks change as
+  // it grows), so a band never costs less than nothing
+  const double before = y0 > task.y0 ? predict_s(task.rows(task.y0, y0)) : 0.0;
+  return std::max(0.0, predict_s(task.rows(task.y0, y1)) - before);
+}
+
+sched::Counters Profile::predict_band_counters(const Rect& task, int y0, int y1) const {
+  const Rect band = task.rows(y0, y1);
+  if (!shared_bands || y0 <= task.y0) return predict_counters(band);
+  // points and faces: those the band's rows add to the shaft; the rest is additive per pixel
+  sched::Counters k = predict_counters(band);
+  const sched::Counters upto = predict_counters(task.rows(task.y0, y1)), before = predict_counters(task.rows(task.y0, y0));
+  k.points = upto.points > before.points ? upto.points - before.points : 0;
+  k.faces = upto.faces > before.faces ? upto.faces - before.faces : 0;
+  return k;
+}
+
 double Profile::predict_s(const Rect& rect) const {
   if (density.empty()) return rect.empty() ? 0.0 : sum_cells(sat_time_, rect);  // additive renderer
   double t = 0;

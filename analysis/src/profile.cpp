@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 
@@ -25,6 +26,36 @@ double time_render(sched::TileRenderer& r, const Rect& rect, sched::Counters* co
   return s;
 }
 
+/// Hands out a rect's rows `rows` at a time (what a banded policy does to a task).
+class FixedBands final : public sched::BandSource {
+ public:
+  FixedBands(const Rect& r, int rows) : r_(r), rows_(std::max(rows, 1)), y_(r.y0) {}
+  std::optional<Rect> next_band() override {
+    if (y_ >= r_.y1) return std::nullopt;
+    const Rect b = r_.rows(y_, std::min(y_ + rows_, r_.y1));
+    y_ = b.y1;
+    return b;
+  }
+
+ private:
+  Rect r_;
+  int rows_, y_;
+};
+
+/// Seconds to render `rect` through render_bands in bands of `rows` rows.
+double time_bands(sched::TileRenderer& r, const Rect& rect, int rows) {
+  FixedBands bands(rect, rows);
+  const auto t0 = Clock::now();
+  r.render_bands(rect, bands);
+  return seconds_since(t0);
+}
+
+/// Seconds to render `rect`'s bands of `rows` rows as rects of their own.
+double time_separate_bands(sched::TileRenderer& r, const Rect& rect, int rows) {
+  double s = 0;
+  for (int y = rect.y0; y < rect.y1; y += rows) s += time_render(r, rect.rows(y, std::min(y + rows, rect.y1)), nullptr);
+  return s;
+}
 
 class NullRenderer final : public sched::TileRenderer {
  public:
@@ -96,6 +127,35 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   bool any = false;
   for (double d : p.density) any = any || d != 0;
   if (!any) p.density.clear();
+  // Do the renderer's bands share their task's set-up? Its costliest tiles of the middle grid
+  // in 4-row bands through render_bands, against the same tiles whole and as band rects of
+  // their own: whichever the banded time is closer to decides (Profile::shared_bands).
+  {
+    const Calibration& mid = p.calibration[p.calibration.size() / 2];
+    const auto rects = p.grid(mid.size);
+    std::vector<std::size_t> order(rects.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return mid.time_s[a] > mid.time_s[b]; });
+    order.resize(std::min<std::size_t>(order.size(), 16));
+    auto& bc = p.band_check;
+    bc.rows = 4;
+    bc.tiles = static_cast<int>(order.size());
+    for (const std::size_t i : order) {
+      double whole = -1, banded = -1, separate = -1;
+      for (int pass = 0; pass < o.repeat; ++pass) {
+        const double w = time_render(renderer, rects[i], nullptr), b = time_bands(renderer, rects[i], bc.rows),
+                     s = time_separate_bands(renderer, rects[i], bc.rows);
+        whole = whole < 0 ? w : std::min(whole, w);
+        banded = banded < 0 ? b : std::min(banded, b);
+        separate = separate < 0 ? s : std::min(separate, s);
+      }
+      bc.whole_s += whole;
+      bc.banded_s += banded;
+      bc.separate_s += separate;
+    }
+    p.shared_bands = std::abs(bc.banded_s - bc.whole_s) < std::abs(bc.banded_s - bc.separate_s);
+    if (o.progress) o.progress(total, total);
+  }
   p.fit_model();
   p.measure_s = seconds_since(t0);
   return p;
@@ -108,12 +168,7 @@ std::vector<ValidationCase> validation_cases(int width, int height) {
     out.push_back({std::to_string(n) + "x" + std::to_string(n), sched::make_tiles(width, height, TileSpec::by_count(n, n))});
   out.push_back({"64x64px", sched::make_tiles(width, height, TileSpec::by_size(64, 64))});
   const auto tiles = sched::make_tiles(width, height, TileSpec::by_count(8, 8));
-  for (int rows : {1, 4, 16}) {
-    ValidationCase vc{"8x8 bands of " + std::to_string(rows) + " rows", {}};
-    for (const auto& t : tiles)
-      for (int y = t.y0; y < t.y1; y += rows) vc.rects.push_back(t.rows(y, std::min(y + rows, t.y1)));
-    out.push_back(std::move(vc));
-  }
+  for (int rows : {1, 4, 16}) out.push_back({"8x8 bands of " + std::to_string(rows) + " rows", tiles, rows});
   return out;
 }
 
@@ -128,12 +183,18 @@ std::vector<ValidationResult> validate_profile(const Profile& profile, sched::Ti
     res.measured_s.assign(vc.rects.size(), 0.0);
     for (int pass = 0; pass < std::max(repeat, 1); ++pass)
       for (std::size_t i = 0; i < vc.rects.size(); ++i) {
-        const double s = time_render(renderer, vc.rects[i], nullptr);
+        const double s = vc.band_rows > 0 ? time_bands(renderer, vc.rects[i], vc.band_rows)
+                                          : time_render(renderer, vc.rects[i], nullptr);
         if (pass == 0 || s < res.measured_s[i]) res.measured_s[i] = s;
       }
     std::vector<double> rel;
     for (std::size_t i = 0; i < vc.rects.size(); ++i) {
-      const double pred = profile.predict_s(vc.rects[i]);
+      const Rect& r = vc.rects[i];
+      double pred = 0;
+      if (vc.band_rows > 0)
+        for (int y = r.y0; y < r.y1; y += vc.band_rows) pred += profile.predict_band_s(r, y, std::min(y + vc.band_rows, r.y1));
+      else
+        pred = profile.predict_s(r);
       res.predicted_s.push_back(pred);
       res.measured_total_s += res.measured_s[i];
       res.predicted_total_s += pred;
@@ -179,6 +240,9 @@ nlohmann::json Profile::to_json() const {
   j["block"] = block;
   j["task_overhead_s"] = task_overhead_s;
   j["measure_s"] = measure_s;
+  j["shared_bands"] = shared_bands;
+  j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"whole_s", band_check.whole_s},
+                     {"banded_s", band_check.banded_s}, {"separate_s", band_check.separate_s}};
   json fitted = {{"margin_px", margin}, {"fit", fit_json(fit)}, {"sizes", json::array()}};
   for (const auto& m : models)
     fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
@@ -255,6 +319,16 @@ Profile Profile::from_json(const nlohmann::json& j) {
   p.block = integer(j, "block", "", 0, kMaxSide);
   p.task_overhead_s = num(j, "task_overhead_s", "");
   p.measure_s = j.value("measure_s", 0.0);
+  if (j.contains("shared_bands")) {  // absent in profiles older than shared shafts: bands priced alone
+    if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
+    p.shared_bands = j["shared_bands"].get<bool>();
+  }
+  if (j.contains("band_check")) {
+    const auto& bc = j["band_check"];
+    p.band_check = {num(bc, "whole_s", "band_check."), num(bc, "banded_s", "band_check."),
+                    num(bc, "separate_s", "band_check."), integer(bc, "tiles", "band_check.", 0, 1 << 30),
+                    integer(bc, "rows", "band_check.", 0, 1 << 16)};
+  }
   const auto& grids = need(j, "calibration", "");
   if (!grids.is_array() || grids.empty()) throw std::invalid_argument("profile: 'calibration' must be a non-empty array");
   for (std::size_t g = 0; g < grids.size(); ++g) {

@@ -137,9 +137,8 @@ class SimContext final : public sched::FrameContext {
       int end = rect.y1;
       if (rule) end = std::min(rule(cursor, me.t - rec.start_s), rect.y1);
       if (end <= cursor) break;
-      const Rect band = rect.rows(cursor, end);
-      rec.counters += profile_.predict_counters(band);
-      advance(me, pending + profile_.predict_s(band));
+      rec.counters += profile_.predict_band_counters(rect, cursor, end);
+      advance(me, pending + profile_.predict_band_s(rect, cursor, end));
       pending = 0;
       cursor = end;
     }
@@ -358,18 +357,35 @@ sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<c
   return ctx.finish(policy.name());
 }
 
-sched::Counters EmulatedRenderer::render(const Rect& rect) {
+namespace {
+/// Linux lets a sleeping thread wake up to 50 us late by default (timer slack): ask for 1 ns
+/// on every thread that sleeps for us, once.
+void tight_timer_slack() {
 #if defined(__linux__)
-  // Linux lets a sleeping thread wake up to 50 us late by default (timer slack): ask for 1 ns
-  // on every thread that sleeps for us, once.
   thread_local const bool slack_set = ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) == 0;
   (void)slack_set;
 #endif
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(scale_ * profile_.predict_s(rect)));
-  std::this_thread::sleep_until(deadline);
+}
+std::chrono::steady_clock::duration model_time(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
+}
+}  // namespace
+
+sched::Counters EmulatedRenderer::render(const Rect& rect) {
+  tight_timer_slack();
+  std::this_thread::sleep_until(std::chrono::steady_clock::now() + model_time(scale_ * profile_.predict_s(rect)));
   return profile_.predict_counters(rect);
+}
+
+sched::Counters EmulatedRenderer::render_bands(const Rect& rect, sched::BandSource& bands) {
+  tight_timer_slack();
+  sched::Counters k;
+  while (const auto band = bands.next_band()) {  // what the framework spends between bands is not slept off
+    std::this_thread::sleep_until(std::chrono::steady_clock::now() +
+                                  model_time(scale_ * profile_.predict_band_s(rect, band->y0, band->y1)));
+    k += profile_.predict_band_counters(rect, band->y0, band->y1);
+  }
+  return k;
 }
 
 std::vector<double> EmulatedRenderer::estimate_costs(std::span<const Rect> rects) {

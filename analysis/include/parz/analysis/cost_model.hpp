@@ -21,6 +21,14 @@
 // each side (a vertex's footprint). fragments(b) and segments(b) are additive over pixels
 // and come from the finest calibration grid, area-weighted.
 //
+// Bands. A task a banded policy renders as row bands costs, per band, either what that band
+// costs as a rect of its own (a renderer whose render_bands is the default: each band sets
+// up again), or, when the renderer's bands share their task's set-up (`shared_bands`, the
+// kernel's shared shaft), what the band adds to the rows above it in its task: the price of
+// the task's rows down to the band's end less the price of those down to its start, so
+// that a task's bands add up to the task as one rect. Which of the two a renderer does is
+// measured (measure_profile), not declared.
+//
 // A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
 // the finest grid's measured times under it, area-weighted (right for per-pixel work such as
 // a ray caster or a fractal; the per-call cost is then folded into the cells').
@@ -73,6 +81,14 @@ class Profile {
   std::vector<Calibration> calibration;
   std::vector<double> density;  ///< points per pixel (width*height), or empty
   double task_overhead_s = 0;   ///< framework time per task outside the renderer (executor, policy)
+  /// The renderer's bands of one task share its set-up (see the top of this file), and the
+  /// measurement that decided it: tiles in 4-row bands through render_bands against the
+  /// same tiles whole and as separate band rects (seconds; 0 when not measured).
+  bool shared_bands = false;
+  struct BandCheck {
+    double whole_s = 0, banded_s = 0, separate_s = 0;
+    int tiles = 0, rows = 0;
+  } band_check;
   double measure_s = 0;         ///< wall time the measurement took
 
   // --- fitted by fit_model() ---
@@ -90,6 +106,10 @@ class Profile {
   double predict_s(const sched::Rect& rect) const;
   /// Predicted counters of `rect` (points per block, as the renderer counts them).
   sched::Counters predict_counters(const sched::Rect& rect) const;
+  /// Predicted seconds and counters of rows [y0, y1) of `task`, rendered as a band after
+  /// rows [task.y0, y0) of the same task (see Bands above).
+  double predict_band_s(const sched::Rect& task, int y0, int y1) const;
+  sched::Counters predict_band_counters(const sched::Rect& task, int y0, int y1) const;
   /// Points that project into each rect (what the renderer's estimate_costs would say).
   std::vector<double> estimate_points(std::span<const sched::Rect> rects) const;
   /// The blocks the renderer sweeps `rect` in.

@@ -22,7 +22,8 @@ struct ProfileOptions {
 };
 
 /// Render every rect of each calibration grid of a width x height frame, timed, with its
-/// counters; ask the renderer for a point density (estimate_costs on single pixels); fit.
+/// counters; ask the renderer for a point density (estimate_costs on single pixels); measure
+/// whether its bands share their task's set-up (Profile::shared_bands); fit.
 Profile measure_profile(sched::TileRenderer& renderer, int width, int height, const ProfileOptions& options);
 
 /// Seconds the framework spends per task outside the renderer (run_task's bookkeeping and a
@@ -33,6 +34,9 @@ double measure_task_overhead(int tasks = 20000);
 struct ValidationCase {
   std::string name;  ///< "8x8", "64x64px", "8x8 bands of 4 rows"
   std::vector<sched::Rect> rects;
+  /// > 0: each rect is a task rendered in bands of this many rows through render_bands (as a
+  /// banded policy does), priced band by band (Profile::predict_band_s).
+  int band_rows = 0;
 };
 struct ValidationResult {
   std::string name;
@@ -47,7 +51,7 @@ struct ValidationResult {
 };
 
 /// The validation tilings of docs/simulator.md for a width x height image: 4x4, 8x8, 16x16,
-/// 32x32 tiles, 64x64-pixel tiles, and 8x8 tiles cut into bands of 1, 4 and 16 rows.
+/// 32x32 tiles, 64x64-pixel tiles, and 8x8 tiles rendered in bands of 1, 4 and 16 rows.
 std::vector<ValidationCase> validation_cases(int width, int height);
 
 /// Render each case's rects (best of `repeat`) and compare with the profile's predictions.

@@ -45,6 +45,8 @@ class EmulatedRenderer final : public sched::TileRenderer {
  public:
   EmulatedRenderer(const Profile& profile, double scale) : profile_(profile), scale_(scale) {}
   sched::Counters render(const sched::Rect& rect) override;
+  /// Each band sleeps the profile's price of that band in its task (Profile::predict_band_s).
+  sched::Counters render_bands(const sched::Rect& rect, sched::BandSource& bands) override;
   std::vector<double> estimate_costs(std::span<const sched::Rect> rects) override;
 
  private:

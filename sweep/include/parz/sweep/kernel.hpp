@@ -14,6 +14,8 @@
 // render_oracle() and render_reference() may run concurrently on disjoint rects of one Image.
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -91,6 +93,16 @@ class Frame {
   /// A rect wider or taller than 64 pixels is swept in blocks of at most 64x64, so that its
   /// working set stays in the cache; the bits are those of any tiling.
   SweepCounters render(const PixelRect& rect, Image& image, std::vector<double>* exact = nullptr) const;
+  /// Hands out the bands of one task: full-width row ranges of its rect, top to bottom, or
+  /// nullopt when there are no more. Called again only after the last band is written.
+  using BandFeed = std::function<std::optional<PixelRect>()>;
+  /// Render the bands `next` hands out, all inside `task`, with the bits render() gives each
+  /// band, but sharing the task's shaft: each of its blocks (those render(task) would sweep)
+  /// finds and sorts its shaft once, when the first band reaches it, and each band projects
+  /// only the vertices whose faces reach its rows. Points count once per block, as for
+  /// render(task). Throws std::invalid_argument for a band that is not full-width rows of
+  /// `task` below the previous band.
+  SweepCounters render_bands(const PixelRect& task, Image& image, const BandFeed& next) const;
   /// The block side render() sweeps large rects in (cost models split rects the same way).
   static constexpr int kBlockPixels = 64;
   /// Samples per axis the kernel handles (its packed vertex keys have 20 bits per axis).

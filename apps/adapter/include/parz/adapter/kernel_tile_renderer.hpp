@@ -26,6 +26,14 @@ class KernelTileRenderer final : public sched::TileRenderer {
   sched::Counters render(const sched::Rect& rect) override {
     return to_counters(frame_.render(to_pixel_rect(rect), image_));
   }
+  /// The bands of one task share its shaft (Frame::render_bands): same bits as render() per band.
+  sched::Counters render_bands(const sched::Rect& rect, sched::BandSource& bands) override {
+    return to_counters(frame_.render_bands(to_pixel_rect(rect), image_, [&bands]() -> std::optional<sweep::PixelRect> {
+      const auto b = bands.next_band();
+      if (!b) return std::nullopt;
+      return to_pixel_rect(*b);
+    }));
+  }
   std::vector<double> estimate_costs(std::span<const sched::Rect> rects) override {
     std::vector<sweep::PixelRect> p;
     p.reserve(rects.size());

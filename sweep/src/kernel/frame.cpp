@@ -1,0 +1,89 @@
+// A frame's set-up (bricks binned on screen, footprint offsets: Frame::Impl's constructor is
+// in frame_impl.hpp) and the public Frame: render in blocks, the oracle, point estimates.
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+#include "frame_impl.hpp"
+
+namespace parz::sweep {
+
+SweepCounters& SweepCounters::operator+=(const SweepCounters& o) {
+  points += o.points; faces += o.faces; fragments += o.fragments; segments += o.segments;
+  early_terminated += o.early_terminated;
+  peak_pending = std::max(peak_pending, o.peak_pending);
+  pending_capacity = std::max(pending_capacity, o.pending_capacity);
+  return *this;
+}
+
+Frame::Frame(const Classification& cls, const Camera& camera, const RenderSettings& settings)
+    : cls_(&cls), cam_(&camera), settings_(settings) {
+  const auto t0 = std::chrono::steady_clock::now();
+  impl_ = new Impl(cls, camera, settings);
+  setup_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+Frame::~Frame() { delete impl_; }
+
+
+SweepCounters Frame::render(const PixelRect& rect, Image& image, std::vector<double>* exact) const {
+  check_rect(rect, image, *cam_);
+  if (exact && exact->size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
+    throw std::invalid_argument("exact buffer must hold width*height*4 doubles");
+  if (rect.empty()) return {};
+  // A large rect is swept in blocks of at most kBlock x kBlock pixels: one block's pixel state
+  // and fragments stay in the cache (a 512x512 rect in one sweep holds 50 MB of them), and
+  // tile invariance makes the bits the same. The counters add up over the blocks (points on
+  // block edges count once per block).
+  const int nx = (rect.width() + kBlock - 1) / kBlock, ny = (rect.height() + kBlock - 1) / kBlock;
+  if (nx * ny == 1) return impl_->sweep(rect, image, exact);
+  SweepCounters k;
+  for (int by = 0; by < ny; ++by)
+    for (int bx = 0; bx < nx; ++bx) {
+      const PixelRect b{rect.x0 + static_cast<int>(static_cast<std::int64_t>(rect.width()) * bx / nx),
+                        rect.y0 + static_cast<int>(static_cast<std::int64_t>(rect.height()) * by / ny),
+                        rect.x0 + static_cast<int>(static_cast<std::int64_t>(rect.width()) * (bx + 1) / nx),
+                        rect.y0 + static_cast<int>(static_cast<std::int64_t>(rect.height()) * (by + 1) / ny)};
+      k += impl_->sweep(b, image, exact);
+    }
+  return k;
+}
+
+SweepCounters Frame::render_oracle(const PixelRect& rect, Image& image) const {
+  check_rect(rect, image, *cam_);
+  if (rect.empty()) return {};
+  return impl_->oracle(rect, image);
+}
+
+std::vector<double> Frame::estimate_points(std::span<const PixelRect> rects) const {
+  const Impl& m = *impl_;
+  const int w = cam_->width(), h = cam_->height();
+  // one pass over the vertices of live cells: a count per pixel, then a summed-area table
+  std::vector<double> sat(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
+  if (cls_->has_cells()) {
+    for (std::int64_t k = 0; k < m.n[2]; ++k)
+      for (std::int64_t j = 0; j < m.n[1]; ++j)
+        for (std::int64_t i = 0; i < m.n[0]; ++i) {
+          // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
+          // without skipping every vertex of a volume with cells is swept
+          if (m.set.skip_empty && !cls_->block_active(i - 1, j - 1, k - 1)) continue;
+          const auto p = m.project(i, j, k);
+          const double fx = std::floor(p[0]), fy = std::floor(p[1]);
+          if (fx < 0 || fy < 0 || fx >= w || fy >= h) continue;
+          sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
+        }
+    for (int y = 1; y <= h; ++y)
+      for (int x = 1; x <= w; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * (w + 1) + x;
+        sat[i] += sat[i - 1] + sat[i - (w + 1)] - sat[i - (w + 1) - 1];
+      }
+  }
+  std::vector<double> out;
+  out.reserve(rects.size());
+  for (const auto& r : rects) {
+    auto at = [&](int x, int y) { return sat[static_cast<std::size_t>(y) * (w + 1) + x]; };
+    out.push_back(r.empty() ? 0.0 : at(r.x1, r.y1) - at(r.x0, r.y1) - at(r.x1, r.y0) + at(r.x0, r.y0));
+  }
+  return out;
+}
+
+}  // namespace parz::sweep

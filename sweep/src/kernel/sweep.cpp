@@ -1,0 +1,149 @@
+// The sweep proper (design §3.4-§3.5): the shaft's vertices in sweep order each project the
+// faces they own onto the rect; fragments are kept per pixel in the strict order (depth,
+// axis, face id) and composited as soon as they are final (target-z).
+#include <cstddef>
+
+#include "frame_impl.hpp"
+
+namespace parz::sweep {
+
+void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Image& img, std::vector<double>* exact,
+                          SweepCounters& k) const {
+  Workspace& ws = workspace();
+  const int w = rect.width(), h = rect.height();
+  const Pixels rpx(rect);
+  const std::size_t npix = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  if (ws.px.size() < npix) {
+    ws.px.resize(npix);
+    ws.rays.resize(npix);
+  }
+  ws.touched.assign(npix, 0);
+
+  if (cls.has_cells()) {
+    // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
+    //    strict order and composited as soon as they are final (target-z)
+    std::size_t K = ws.K;
+    if (ws.pend.size() < npix * K) ws.pend.resize(npix * K);
+    std::uint64_t pending_now = 0;
+    auto grow = [&] {  // re-lay out in place, last pixel first (its new slots lie beyond its old ones)
+      const std::size_t K2 = 2 * K;
+      if (ws.pend.size() < npix * K2) ws.pend.resize(npix * K2);
+      for (std::size_t p = npix; p-- > 0;)
+        if (ws.touched[p] && ws.px[p].count)
+          std::copy_backward(ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K),
+                             ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K + ws.px[p].count),
+                             ws.pend.begin() + static_cast<std::ptrdiff_t>(p * K2 + ws.px[p].count));
+      K = K2;
+      ws.K = K2;
+    };
+    // one face with normal axis A, owned by vertex vi at depth d_owner, over the pixel
+    // centres x in [xa, xb], y in [ya, yb] of its box
+    auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
+                                   int xa, int xb, int ya, int yb) {
+      constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+      const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
+      const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
+      FaceGeom f;
+      bool have_f = false;  // its samples are read at its first pixel that is not done
+      for (int y = ya; y <= yb; ++y)
+        for (int x = xa; x <= xb; ++x) {
+          const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
+          // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
+          if (ws.touched[p] == 2) continue;
+          if (!have_f) {
+            f = face_geom<A>(vi[A], jb, jc, d_owner);
+            have_f = true;
+            ++k.faces;
+          }
+          if (!ws.touched[p]) {
+            ws.touched[p] = 1;
+            ws.px[p] = PixelState{};
+            ws.rays[p] = cam.ray(x, y);
+          }
+          Frag fr;
+          if (!hit<A>(ws.rays[p], f, fr)) continue;
+          PixelState& st = ws.px[p];
+          ++k.fragments;
+          if (st.count == K) {
+            // Full: composite what is final. Everything in front of this face's owner is: no
+            // later face can precede it. Compositing waits until a pixel's slots are full, so
+            // that it runs a few fragments at a time; the order it goes in is the same.
+            Frag* q = ws.pend.data() + p * K;
+            std::uint32_t used = 0;
+            while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
+            if (st.done) {
+              pending_now -= st.count;
+              st.count = 0;
+              ws.touched[p] = 2;
+              continue;
+            }
+            if (used) {
+              std::copy(q + used, q + st.count, q);
+              st.count -= used;
+              pending_now -= used;
+            }
+            if (st.count == K) grow();
+          }
+          Frag* q = ws.pend.data() + p * K;
+          std::uint32_t m = st.count++;
+          while (m > 0 && before(fr, q[m - 1])) {  // insertion from the back: arrivals are nearly sorted
+            q[m] = q[m - 1];
+            --m;
+          }
+          q[m] = fr;
+          ++pending_now;
+          k.peak_pending = std::max(k.peak_pending, pending_now);
+        }
+    };
+    // Which faces it projects was decided in the shaft walk. The pixel ranges are found here,
+    // so that the faces whose box holds no pixel centre (about a third, when cells project
+    // to about a pixel) cost no call. Orthographic: a fixed offset from the owner's position
+    // (centre_offsets).
+    const bool ortho = !cam.perspective();
+    // a local copy: the member would be re-read after every store to pixel state (both are
+    // doubles, so the compiler must assume they may alias)
+    const Box2 centre[3] = {centre_offsets[0], centre_offsets[1], centre_offsets[2]};
+    for (const Vert& vertex : verts) {
+      const double d_owner = vertex.first;  // named copies: clang 14 cannot capture structured bindings
+      const std::int64_t key = vertex.second;
+      std::int64_t vi[3];
+      unpack_vertex(key >> 3, vi);
+      const std::array<double, 2> pv = ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
+      auto each = [&]<int A>(std::integral_constant<int, A> axis) {
+        int xa, xb, ya, yb;
+        if (ortho) {
+          const Box2& o = centre[A];
+          if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, xa, xb, ya, yb)) return;
+        } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
+          return;
+        }
+        project_face(axis, vi, d_owner, xa, xb, ya, yb);
+      };
+      if (key & 1) each(std::integral_constant<int, 0>{});
+      if (key & 2) each(std::integral_constant<int, 1>{});
+      if (key & 4) each(std::integral_constant<int, 2>{});
+    }
+    for (std::size_t p = 0; p < npix; ++p) {
+      if (!ws.touched[p]) continue;
+      const Frag* q = ws.pend.data() + p * K;
+      for (std::uint32_t m = 0; m < ws.px[p].count && !ws.px[p].done; ++m) composite(ws.px[p], q[m], ws.rays[p], k);
+    }
+    k.pending_capacity = npix * K;
+  }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y) * w + x;
+      if (ws.touched[p]) write_pixel(ws.px[p], img, rect.x0 + x, rect.y0 + y, exact);
+      else write_pixel(PixelState{}, img, rect.x0 + x, rect.y0 + y, exact);
+    }
+}
+
+SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const {
+  SweepCounters k;
+  Workspace& ws = workspace();
+  build_shaft(rect, ws.verts, k);
+  project(rect, ws.verts, img, exact, k);
+  return k;
+}
+
+}  // namespace parz::sweep
