@@ -18,7 +18,10 @@ int cmd_profile(const ProfileArgs& a) {
   analysis::ProfileOptions o;
   if (!a.sizes.empty()) o.sizes = a.sizes;
   o.repeat = a.repeat;
-  o.progress = [](int done, int total) { std::fprintf(stderr, "profile: grid pass %d of %d done\n", done, total); };
+  o.progress = [](int done, int total) {
+    std::fprintf(stderr, "profile: grid pass %d of %d done%s\n", done, total,
+                 done == total ? "; timing bands against whole tiles" : "");
+  };
   const analysis::Profile p = job.profile(o);
   std::printf("%s: %dx%d, calibrated on", a.scene.c_str(), p.width, p.height);
   for (const auto& c : p.calibration) std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
@@ -32,6 +35,11 @@ int cmd_profile(const ProfileArgs& a) {
   std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
               "median %.1f%%, p90 %.1f%%\n",
               p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);
+  const auto& bc = p.band_check;
+  std::printf("bands %s their task's set-up: %d costliest tiles in %d-row bands %.2f ms, whole %.2f ms, "
+              "as separate rects %.2f ms\n",
+              p.shared_bands ? "share" : "do not share", bc.tiles, bc.rows, 1e3 * bc.banded_s, 1e3 * bc.whole_s,
+              1e3 * bc.separate_s);
   nlohmann::json out = p.to_json();
   if (a.validate) {
     std::printf("\nvalidation: predicted against measured single-thread task times (tilings not fitted on)\n");

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """What row bands cost on the real kernel (issue 11 §1; docs/policies.md).
 
-    bench/bands.py [--base OLD_PARZSWEEP] [--rounds 3] [--scenes mri_head,lobster,cthead]
+    bench/bands.py [--base OLD_PARZSWEEP] [--rounds 3] [--threads 2] [--scenes mri_head,lobster,cthead]
 
-Renders each shared scene at 2 threads, 8x8 tiles, under the policies that keep tiles whole
+Renders each shared scene at 2 threads (--threads 1: one thread pinned to core 0, where no
+policy splits or shares, so that the cost of bands alone shows), 8x8 tiles, under the policies that keep tiles whole
 (fifo, work-stealing) and the banded ones (job-sharing, timestamp-resplit at 4 and 16 rows),
 in alternating rounds (each round runs every case once, in turn, so that the host's busy
 spells fall on all of them alike), `--repeat 3` frames per run. With --base, each case also
@@ -24,9 +25,10 @@ CASES = ["fifo", "work-stealing", "job-sharing", "job-sharing:band_rows=16,min_r
 WHOLE = ("fifo", "work-stealing")
 
 
-def run(binary, scene, policy, tmp):
+def run(binary, scene, policy, tmp, threads):
     report = os.path.join(tmp, "run.json")
-    cmd = [binary, "render", scene, "--threads", "2", "--tiles", "8x8", "--policy", policy,
+    pin = ["taskset", "-c", "0"] if threads == 1 else []
+    cmd = pin + [binary, "render", scene, "--threads", str(threads), "--tiles", "8x8", "--policy", policy,
            "--repeat", "3", "--no-check", "--report", report]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     with open(report) as f:
@@ -40,6 +42,7 @@ def main():
     ap.add_argument("--binary", default=os.path.join(ROOT, "build/default/apps/parzsweep"))
     ap.add_argument("--base", help="an older parzsweep to compare with, in the same rounds")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--scenes", default="mri_head,lobster,cthead")
     a = ap.parse_args()
     scenes_dir = os.path.join(ROOT, "..", "shared", "scenes")
@@ -54,8 +57,8 @@ def main():
             for rnd in range(a.rounds):
                 for policy in CASES:
                     for tag, binary in bins:
-                        r = run(binary, path, policy, tmp)
-                        line = {"bench": "bands", "scene": scene, "binary": tag, "policy": policy, "round": rnd, **r}
+                        r = run(binary, path, policy, tmp, a.threads)
+                        line = {"bench": "bands", "threads": a.threads, "scene": scene, "binary": tag, "policy": policy, "round": rnd, **r}
                         print(json.dumps(line), flush=True)
                         k = (scene, tag, policy)
                         if k not in best or r["frame_s_min"] < best[k]["frame_s_min"]:

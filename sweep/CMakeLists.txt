@@ -17,7 +17,7 @@ parz_add_module(sweep
   SOURCES src/json_input.cpp src/io_util.cpp src/memory.cpp src/output.cpp src/volume.cpp src/volume_io.cpp src/metaimage.cpp src/vti.cpp src/nifti.cpp src/nrrd_writer.cpp src/generators.cpp src/image.cpp
           src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp
           src/kernel/classification.cpp src/kernel/frame.cpp src/kernel/shaft.cpp src/kernel/sweep.cpp
-          src/kernel/bands.cpp src/kernel/oracle.cpp src/kernel/reference.cpp
+          src/kernel/bands.cpp src/kernel/rays.cpp src/kernel/oracle.cpp src/kernel/reference.cpp
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::OIIO PkgConfig::CERF ZLIB::ZLIB PkgConfig::PUGIXML ${PARZ_NIFTI2_LIB} ${PARZ_ZNZ_LIB}
   COMPILE_OPTIONS -ffp-contract=off -fno-fast-math ${_sweep_arch}

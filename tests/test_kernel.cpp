@@ -100,6 +100,13 @@ void check_invariance(const json& scene, const std::string& what, bool one_pixel
     Image oracle = k->blank();
     k->frame->render_oracle({0, 0, w, h}, oracle);
     CHECK(same(whole, oracle));
+    // the ray traversal: skipping on and off, whole and in tiles
+    for (const char* skip : {"render.skip_empty=true", "render.skip_empty=false"}) {
+      auto rays = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.traversal=\"rays\""); s.push_back(skip); return s; }());
+      INFO("rays, " << skip);
+      CHECK(same(whole, rays->render_whole()));
+      CHECK(same(whole, rays->render(grid(w, h, 7, 13))));
+    }
   }
 }
 

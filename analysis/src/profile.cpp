@@ -154,7 +154,6 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
       bc.separate_s += separate;
     }
     p.shared_bands = std::abs(bc.banded_s - bc.whole_s) < std::abs(bc.banded_s - bc.separate_s);
-    if (o.progress) o.progress(total, total);
   }
   p.fit_model();
   p.measure_s = seconds_since(t0);

@@ -154,6 +154,10 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
                                   std::to_string(b.x0) + ".." + std::to_string(b.x1) +
                                   " are not full-width rows of the task below the last band");
     below = b.y1;
+    if (settings_.traversal == Traversal::rays) {  // per pixel: nothing to share
+      k += impl_->rays(b, image, nullptr);
+      continue;
+    }
     for (int y = b.y0; y < b.y1;) {
       while (row(group + 1) <= y) {  // bands go down: a block row, once left, is not met again
         ++group;

@@ -30,6 +30,7 @@ SweepCounters Frame::render(const PixelRect& rect, Image& image, std::vector<dou
   if (exact && exact->size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
     throw std::invalid_argument("exact buffer must hold width*height*4 doubles");
   if (rect.empty()) return {};
+  if (settings_.traversal == Traversal::rays) return impl_->rays(rect, image, exact);  // per pixel: no blocks
   // A large rect is swept in blocks of at most kBlock x kBlock pixels: one block's pixel state
   // and fragments stay in the cache (a 512x512 rect in one sweep holds 50 MB of them), and
   // tile invariance makes the bits the same. The counters add up over the blocks (points on
@@ -54,35 +55,38 @@ SweepCounters Frame::render_oracle(const PixelRect& rect, Image& image) const {
   return impl_->oracle(rect, image);
 }
 
-std::vector<double> Frame::estimate_points(std::span<const PixelRect> rects) const {
-  const Impl& m = *impl_;
-  const int w = cam_->width(), h = cam_->height();
-  // one pass over the vertices of live cells: a count per pixel, then a summed-area table
-  std::vector<double> sat(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
-  if (cls_->has_cells()) {
-    for (std::int64_t k = 0; k < m.n[2]; ++k)
-      for (std::int64_t j = 0; j < m.n[1]; ++j)
-        for (std::int64_t i = 0; i < m.n[0]; ++i) {
+double Frame::Impl::points_in(const PixelRect& r) const {
+  const int w = cam.width(), h = cam.height();
+  std::call_once(points_once, [&] {
+    // one pass over the vertices of live cells: a count per pixel, then a summed-area table
+    points_sat.assign(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
+    if (!cls.has_cells()) return;
+    for (std::int64_t k = 0; k < n[2]; ++k)
+      for (std::int64_t j = 0; j < n[1]; ++j)
+        for (std::int64_t i = 0; i < n[0]; ++i) {
           // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
           // without skipping every vertex of a volume with cells is swept
-          if (m.set.skip_empty && !cls_->block_active(i - 1, j - 1, k - 1)) continue;
-          const auto p = m.project(i, j, k);
+          if (set.skip_empty && !cls.block_active(i - 1, j - 1, k - 1)) continue;
+          const auto p = project(i, j, k);
           const double fx = std::floor(p[0]), fy = std::floor(p[1]);
           if (fx < 0 || fy < 0 || fx >= w || fy >= h) continue;
-          sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
+          points_sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
         }
     for (int y = 1; y <= h; ++y)
       for (int x = 1; x <= w; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * (w + 1) + x;
-        sat[i] += sat[i - 1] + sat[i - (w + 1)] - sat[i - (w + 1) - 1];
+        points_sat[i] += points_sat[i - 1] + points_sat[i - (w + 1)] - points_sat[i - (w + 1) - 1];
       }
-  }
+  });
+  if (r.empty()) return 0;
+  auto at = [&](int x, int y) { return points_sat[static_cast<std::size_t>(y) * (w + 1) + x]; };
+  return at(r.x1, r.y1) - at(r.x0, r.y1) - at(r.x1, r.y0) + at(r.x0, r.y0);
+}
+
+std::vector<double> Frame::estimate_points(std::span<const PixelRect> rects) const {
   std::vector<double> out;
   out.reserve(rects.size());
-  for (const auto& r : rects) {
-    auto at = [&](int x, int y) { return sat[static_cast<std::size_t>(y) * (w + 1) + x]; };
-    out.push_back(r.empty() ? 0.0 : at(r.x1, r.y1) - at(r.x0, r.y1) - at(r.x1, r.y0) + at(r.x0, r.y0));
-  }
+  for (const auto& r : rects) out.push_back(impl_->points_in(r));
   return out;
 }
 

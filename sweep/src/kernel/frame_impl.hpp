@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <mutex>
 #include <span>
 #include <type_traits>
 #include <stdexcept>
@@ -105,6 +106,13 @@ inline Workspace& workspace() {
   thread_local Workspace ws;
   return ws;
 }
+
+/// One axis's grid planes along a ray (rays.cpp): the next plane to look at and the last.
+struct PlaneWalk {
+  std::int64_t ia = 0, last = 0, step = 0;  // step 0: the ray never crosses this axis's planes
+  bool has = false;                          // `next` holds this axis's next fragment
+  Frag next{0, 0, 0};
+};
 
 /// The rect must lie inside the image, which must have the camera's size.
 inline void check_rect(const PixelRect& r, const Image& img, const Camera& cam) {
@@ -227,6 +235,60 @@ struct Frame::Impl {
           }
           brick_box[id] = {bx.x0 - 1, bx.x1 + 1, bx.y0 - 1, bx.y1 + 1};  // generous: a bound, not an answer
         }
+    if (set.traversal == Traversal::rays && set.skip_empty) {
+      brick_clear.assign(nbricks, 1);
+      for (std::int64_t bk = 0; bk < nb[2]; ++bk)
+        for (std::int64_t bj = 0; bj < nb[1]; ++bj)
+          for (std::int64_t bi = 0; bi < nb[0]; ++bi) {
+            if (!cls.brick_active(static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk)))) continue;
+            for (std::int64_t z = std::max<std::int64_t>(bk - 1, 0); z <= std::min(bk + 1, nb[2] - 1); ++z)
+              for (std::int64_t y = std::max<std::int64_t>(bj - 1, 0); y <= std::min(bj + 1, nb[1] - 1); ++y)
+                for (std::int64_t x = std::max<std::int64_t>(bi - 1, 0); x <= std::min(bi + 1, nb[0] - 1); ++x)
+                  brick_clear[static_cast<std::size_t>(x + nb[0] * (y + nb[1] * z))] = 0;
+          }
+    }
+    if (set.traversal == Traversal::rays) {
+      // Per 32-pixel screen bin, the depths where a projected face can be: a projected face
+      // touches a live cell, so it lies in a live brick grown by one cell each side. The
+      // rays clip their walk to their bin's range (and skip bins with none).
+      bins_x = (cam.width() + kBin - 1) / kBin;
+      bins_y = (cam.height() + kBin - 1) / kBin;
+      bin_depth.assign(static_cast<std::size_t>(bins_x) * static_cast<std::size_t>(bins_y),
+                       {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
+      for (std::int64_t bk = 0; bk < nb[2]; ++bk)
+        for (std::int64_t bj = 0; bj < nb[1]; ++bj)
+          for (std::int64_t bi = 0; bi < nb[0]; ++bi) {
+            if (!brick_live[static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk))]) continue;
+            const std::int64_t lo[3] = {bi * kBrick - 1, bj * kBrick - 1, bk * kBrick - 1};
+            const std::int64_t hi[3] = {std::min((bi + 1) * kBrick, nc[0]) + 1, std::min((bj + 1) * kBrick, nc[1]) + 1,
+                                        std::min((bk + 1) * kBrick, nc[2]) + 1};
+            Box2 bx{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+            double d0 = std::numeric_limits<double>::infinity(), d1 = -d0;
+            for (int q = 0; q < 8; ++q) {
+              const std::int64_t c[3] = {q & 1 ? hi[0] : lo[0], q & 2 ? hi[1] : lo[1], q & 4 ? hi[2] : lo[2]};
+              const auto p = project(c[0], c[1], c[2]);
+              bx = {std::min(bx.x0, p[0]), std::max(bx.x1, p[0]), std::min(bx.y0, p[1]), std::max(bx.y1, p[1])};
+              const double d = vdepth(c[0], c[1], c[2]);
+              d0 = std::min(d0, d);
+              d1 = std::max(d1, d);
+            }
+            const double pad = 1e-9 * (1 + std::max(std::abs(d0), std::abs(d1)));  // rounding of the corners' depths
+            d0 -= pad;
+            d1 += pad;
+            if (!(bx.x1 >= -1 && bx.y1 >= -1 && bx.x0 <= cam.width() + 1 && bx.y0 <= cam.height() + 1)) continue;
+            const int x0 = std::clamp(static_cast<int>(std::floor((bx.x0 - 1) / kBin)), 0, bins_x - 1);
+            const int x1 = std::clamp(static_cast<int>(std::floor((bx.x1 + 1) / kBin)), 0, bins_x - 1);
+            const int y0 = std::clamp(static_cast<int>(std::floor((bx.y0 - 1) / kBin)), 0, bins_y - 1);
+            const int y1 = std::clamp(static_cast<int>(std::floor((bx.y1 + 1) / kBin)), 0, bins_y - 1);
+            for (int y = y0; y <= y1; ++y)
+              for (int x = x0; x <= x1; ++x) {
+                auto& r = bin_depth[static_cast<std::size_t>(y) * bins_x + x];
+                r = {std::min(r.first, d0), std::max(r.second, d1)};
+              }
+          }
+      return;  // the rays need no brick lists
+    }
     bins_x = (cam.width() + kBin - 1) / kBin;
     bins_y = (cam.height() + kBin - 1) / kBin;
     bins.resize(static_cast<std::size_t>(bins_x) * static_cast<std::size_t>(bins_y));
@@ -459,6 +521,22 @@ struct Frame::Impl {
   SweepCounters sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
   /// bands.cpp: the pixel rows a vertex's projected faces can reach (for project's filter).
   RowSpan row_span(std::int64_t key) const;
+  /// rays.cpp: each pixel's fragments generated along its ray (render.traversal "rays").
+  SweepCounters rays(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
+  void trace(const Ray& r, const std::pair<double, double>& depths, PixelState& st, SweepCounters& k) const;
+  template <int A>
+  bool next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const;
+  bool next_crossing(int a, const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const;
+  /// Bricks with no live cell in them or their 26 neighbours (rays step over them); empty
+  /// unless the traversal is rays and skipping is on.
+  std::vector<std::uint8_t> brick_clear;
+  /// Per screen bin, the depth range a ray must walk (rays only; empty range: nothing there).
+  std::vector<std::pair<double, double>> bin_depth;
+  /// frame.cpp: the points (vertices of live cells) that project into `rect`, from a
+  /// per-pixel summed-area table built on first use.
+  double points_in(const PixelRect& rect) const;
+  mutable std::once_flag points_once;
+  mutable std::vector<double> points_sat;
   /// oracle.cpp: per-pixel 3D-DDA over dilated cells, every candidate face tested.
   SweepCounters oracle(const PixelRect& rect, Image& img) const;
 };

@@ -36,9 +36,16 @@ struct VolumeSpec {
   RawLayout layout;
 };
 
+/// How a frame finds each pixel's fragments; both give the same bits (docs/kernel.md).
+enum class Traversal {
+  sweep,  ///< RZSweep: shafts, a depth-sorted vertex sweep, faces projected (the thesis's)
+  rays,   ///< each pixel's ray walks the grid planes it crosses, axis by axis, merged in order
+};
+
 struct RenderSettings {
   double early_termination = 1e-4;  ///< stop a pixel once transmittance < this; 0 disables
   bool skip_empty = true;           ///< exact empty-space skipping (no pixel changes)
+  Traversal traversal = Traversal::sweep;  ///< render.traversal: "sweep" | "rays"
 };
 
 struct Scene {

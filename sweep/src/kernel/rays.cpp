@@ -1,0 +1,134 @@
+// The ray traversal (render.traversal = "rays"; issue 11 §3, docs/kernel.md §4b): the sweep's
+// fragments generated along each pixel's own ray. On each grid plane of axis A the ray
+// crosses, at most one face can pass hit()'s half-open test, and its in-plane indices follow
+// from the crossing point (the proof is in docs/kernel.md). So a pixel walks the planes of
+// each axis in the order its ray meets them, which is depth order; the three streams are
+// merged by before(), the strict order, and composited with the same functions as the sweep:
+// the same fragments in the same order, so the same bits, with no shaft, sort or pending
+// lists, and the walk stops when the pixel terminates. Empty space is stepped over a brick
+// at a time where the brick and its 26 neighbours hold no live cell (no projected face can
+// lie in it).
+#include "frame_impl.hpp"
+
+namespace parz::sweep {
+
+template <int A>
+bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const {
+  constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+  for (; w.step != 0 && (w.step > 0 ? w.ia <= w.last : w.ia >= w.last); w.ia += w.step) {
+    const std::int64_t ia = w.ia;
+    // the crossing, in the arithmetic of hit()
+    const double t = (static_cast<double>(ia) * sp[A] - r.o[A]) / r.d[A];
+    const double xb = (r.o[B] + t * r.d[B]) * inv_sp[B], xc = (r.o[C] + t * r.d[C]) * inv_sp[C];
+    if (!(xb >= -1 && xb <= static_cast<double>(nc[B]) + 1 && xc >= -1 && xc <= static_cast<double>(nc[C]) + 1))
+      continue;  // outside the grid on this plane (and a NaN)
+    // the face whose half-open range holds the crossing: closed on the owner's side, and on
+    // the far side only at the volume's boundary
+    std::int64_t jb = static_cast<std::int64_t>(fwd[B] > 0 ? std::floor(xb) : std::ceil(xb) - 1);
+    std::int64_t jc = static_cast<std::int64_t>(fwd[C] > 0 ? std::floor(xc) : std::ceil(xc) - 1);
+    if (fwd[B] > 0 ? jb == nc[B] && xb == static_cast<double>(nc[B]) : jb == -1 && xb == 0) jb = fwd[B] > 0 ? jb - 1 : 0;
+    if (fwd[C] > 0 ? jc == nc[C] && xc == static_cast<double>(nc[C]) : jc == -1 && xc == 0) jc = fwd[C] > 0 ? jc - 1 : 0;
+    if (set.skip_empty && !brick_clear.empty()) {
+      std::int64_t cell[3];
+      cell[A] = std::clamp<std::int64_t>(ia, 0, nc[A] - 1);
+      cell[B] = std::clamp<std::int64_t>(jb, 0, nc[B] - 1);
+      cell[C] = std::clamp<std::int64_t>(jc, 0, nc[C] - 1);
+      const std::int64_t bi[3] = {cell[0] / kBrick, cell[1] / kBrick, cell[2] / kBrick};
+      if (brick_clear[static_cast<std::size_t>(bi[0] + nb[0] * (bi[1] + nb[1] * bi[2]))]) {
+        // No face in this brick is projected: jump to about where the ray leaves it. Landing a
+        // plane or so off is harmless: the brick's neighbours hold no live cell either, so
+        // no projected face lies within 8 cells of it.
+        double t_exit = std::numeric_limits<double>::infinity();
+        for (int e = 0; e < 3; ++e) {
+          if (r.d[e] == 0) continue;
+          const double lo = static_cast<double>(bi[e] * kBrick) * sp[e];
+          const double hi = static_cast<double>(std::min((bi[e] + 1) * kBrick, nc[e])) * sp[e];
+          t_exit = std::min(t_exit, ((r.d[e] > 0 ? hi : lo) - r.o[e]) / r.d[e]);
+        }
+        const double u = (r.o[A] + t_exit * r.d[A]) * inv_sp[A];
+        if (std::isfinite(u)) {
+          const auto to = static_cast<std::int64_t>(w.step > 0 ? std::floor(u) : std::ceil(u));
+          if ((to - ia) * w.step > 1) w.ia = to - w.step;  // the loop's step lands on `to`
+        }
+        continue;
+      }
+    }
+    if (jb < 0 || jb >= nc[B] || jc < 0 || jc >= nc[C]) continue;
+    if (!face_projected(A, ia, jb, jc)) continue;
+    std::int64_t v[3];
+    owner_of(A, ia, jb, jc, v);
+    const FaceGeom f = face_geom<A>(ia, jb, jc, vdepth(v[0], v[1], v[2]));
+    ++k.faces;
+    if (hit<A>(r, f, out)) {
+      ++k.fragments;
+      w.ia += w.step;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool Frame::Impl::next_crossing(int a, const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const {
+  return a == 0 ? next_crossing<0>(r, w, out, k) : (a == 1 ? next_crossing<1>(r, w, out, k) : next_crossing<2>(r, w, out, k));
+}
+
+void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, PixelState& st, SweepCounters& k) const {
+  // the line's stretch inside the grid's box, as the oracle finds it, clipped to where its
+  // screen bin holds live bricks (a fragment's depth is its ray parameter)
+  double t0 = depths.first, t1 = depths.second;
+  for (int a = 0; a < 3; ++a) {
+    const double hi = static_cast<double>(nc[a]) * sp[a];
+    if (r.d[a] == 0) {
+      if (r.o[a] < 0 || r.o[a] > hi) return;
+      continue;
+    }
+    double ta = -r.o[a] / r.d[a], tb = (hi - r.o[a]) / r.d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 <= t1)) return;
+  PlaneWalk w[3];
+  for (int a = 0; a < 3; ++a) {
+    if (r.d[a] == 0) continue;  // parallel to this axis's planes: hit() takes none of them
+    // the planes met between t0 and t1, one more each side against rounding (extra planes
+    // cross outside the grid, or hold faces the ray really crosses)
+    const double u0 = (r.o[a] + t0 * r.d[a]) * inv_sp[a], u1 = (r.o[a] + t1 * r.d[a]) * inv_sp[a];
+    const double lo = std::clamp(std::floor(std::min(u0, u1)) - 1, 0.0, static_cast<double>(n[a] - 1));
+    const double hi = std::clamp(std::ceil(std::max(u0, u1)) + 1, 0.0, static_cast<double>(n[a] - 1));
+    w[a].step = r.d[a] > 0 ? 1 : -1;
+    w[a].ia = static_cast<std::int64_t>(r.d[a] > 0 ? lo : hi);
+    w[a].last = static_cast<std::int64_t>(r.d[a] > 0 ? hi : lo);
+  }
+  for (int a = 0; a < 3; ++a) w[a].has = next_crossing(a, r, w[a], w[a].next, k);
+  while (!st.done) {
+    int best = -1;
+    for (int a = 0; a < 3; ++a)
+      if (w[a].has && (best < 0 || before(w[a].next, w[best].next))) best = a;
+    if (best < 0) break;
+    const Frag f = w[best].next;
+    composite(st, f, r, k);
+    w[best].has = next_crossing(best, r, w[best], w[best].next, k);
+    // each axis's crossings come in ray order, which is the strict order: a fragment's depth
+    // is its ray parameter clamped into its face's range, and planes of one axis lie whole
+    // plane spacings apart along the ray, far beyond that rounding. Checked, never assumed.
+    if (w[best].has && !before(f, w[best].next)) throw std::logic_error("rays: an axis's crossings out of depth order");
+  }
+}
+
+SweepCounters Frame::Impl::rays(const PixelRect& rect, Image& img, std::vector<double>* exact) const {
+  SweepCounters k;
+  k.points = static_cast<std::uint64_t>(std::llround(points_in(rect)));  // the sweep's points it stands for
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      PixelState st;
+      if (cls.has_cells()) {
+        const auto& depths = bin_depth[static_cast<std::size_t>(y / kBin) * bins_x + x / kBin];
+        if (depths.first <= depths.second) trace(cam.ray(x, y), depths, st, k);
+      }
+      write_pixel(st, img, x, y, exact);
+    }
+  return k;
+}
+
+}  // namespace parz::sweep
