@@ -37,9 +37,11 @@ int cmd_profile(const ProfileArgs& a) {
               p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);
   const auto& bc = p.band_check;
   std::printf("bands %s their task's set-up: %d costliest tiles in %d-row bands %.2f ms, whole %.2f ms, "
-              "as separate rects %.2f ms\n",
+              "as separate rects %.2f ms",
               p.shared_bands ? "share" : "do not share", bc.tiles, bc.rows, 1e3 * bc.banded_s, 1e3 * bc.whole_s,
               1e3 * bc.separate_s);
+  if (p.shared_bands) std::printf("; each band after a task's first repeats %.2f rows' worth of its work", p.band_rows_repeated());
+  std::printf("\n");
   nlohmann::json out = p.to_json();
   if (a.validate) {
     std::printf("\nvalidation: predicted against measured single-thread task times (tilings not fitted on)\n");

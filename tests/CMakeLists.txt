@@ -49,6 +49,7 @@ parz_add_tests(scheduling_tests
 parz_add_tests(kernel_tests
   SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
   LIBS parz::sweep parz::scheduling parz::policies parz::kernel_adapter)
+target_compile_definitions(kernel_tests PRIVATE PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 
 parz_add_tests(analysis_tests
   SOURCES test_analysis.cpp

@@ -205,14 +205,16 @@ TEST_CASE("a profile measures whether a renderer's bands share their task's set-
     INFO("renderer shares: " << share << "; whole " << p.band_check.whole_s << " s, banded " << p.band_check.banded_s
                              << " s, separate " << p.band_check.separate_s << " s");
     CHECK(p.shared_bands == share);
-    CHECK(p.band_check.tiles == 16);  // the middle grid (32 px) has 16 tiles, all taken
+    CHECK(p.band_check.tiles == 4);  // the largest grid (64 px) has 4 tiles, all taken
     // a 32x32 tile in 4-row bands: the task's price, or 8 rects' prices
     const Rect tile{0, 0, 32, 32};
     double bands = 0;
     for (int y = 0; y < 32; y += 4) bands += p.predict_band_s(tile, y, y + 4);
-    // shared: the bands add up to the tile, up to where the fitted per-size models make a
-    // longer prefix cheaper than a shorter one (a band then costs 0, not less): a few per cent
-    if (share) CHECK(bands == Approx(p.predict_s(tile)).epsilon(0.1));
+    // shared: the bands add up to the tile, plus the measured repeated rows per band, plus
+    // where the fitted per-size models make a longer prefix cheaper than a shorter one (a
+    // band then costs 0, not less): within a quarter, against 8 times for separate bands
+    if (share) CHECK(bands < 1.25 * p.predict_s(tile));
+    if (share) CHECK(bands >= p.predict_s(tile) * (1 - 1e-9));
     else CHECK(bands > 4 * p.predict_s(tile));
     CHECK(analysis::Profile::from_json(p.to_json()).shared_bands == share);
   }

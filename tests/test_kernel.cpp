@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <optional>
 #include <tuple>
 
@@ -199,6 +200,38 @@ TEST_CASE("tilings, bands, skipping and the oracle give the same bits: fuel and 
                   {"transfer_function", {{"preset", "threshold"}, {"threshold", threshold}, {"max_opacity", 0.5}}},
                   {"image", {{"width", 72}, {"height", 61}}}};
     check_invariance(scene, std::string(file) + ", threshold " + std::to_string(threshold) + ", 72x61", false);
+  }
+}
+
+TEST_CASE("the ray traversal is the full-size oracle: the four shared scenes", "[invariant][kernel][data]") {
+  const auto dir = test::data_dir();
+  const auto scenes = dir ? dir->parent_path() / "scenes" : std::filesystem::path();
+  if (!dir || !std::filesystem::is_directory(scenes)) {
+    test::skip("no scene directory beside the dataset directory " + std::string(PARZ_DEFAULT_DATA_DIR) + " (set PARZ_DATA_DIR)");
+    return;
+  }
+  // Full size (512x512); the sanitizer builds, 10-20 times slower, check a 160x160 frame
+  const std::vector<std::string> size =
+      PARZ_SANITIZED ? std::vector<std::string>{"image.width=160", "image.height=160"} : std::vector<std::string>{};
+  for (const char* name : {"fuel", "lobster", "mri_head", "cthead"}) {
+    const auto path = scenes / (std::string(name) + ".json");
+    if (!std::filesystem::exists(path)) {
+      test::skip(path.string() + " not found");
+      continue;
+    }
+    const json scene = sweep::read_scene_json(path.string());
+    for (const auto& view : {std::vector<std::string>{}, std::vector<std::string>{"camera.azimuth=-50", "camera.elevation=35"},
+                             std::vector<std::string>{"camera.projection=\"perspective\""}}) {
+      auto set = size;
+      set.insert(set.end(), view.begin(), view.end());
+      auto sweep_k = test::make_kernel(scene, set, scenes.string());
+      set.push_back("render.traversal=\"rays\"");
+      auto rays_k = test::make_kernel(scene, set, scenes.string());
+      INFO("reproduce: " << path.string() << " " << (view.empty() ? "as given" : view[0]) << ", sweep in 8x8 tiles against rays");
+      const Image swept = sweep_k->render(grid(sweep_k->width(), sweep_k->height(), 8, 8));
+      CHECK(coverage(swept) > 0.01);
+      CHECK(same(swept, rays_k->render_whole()));
+    }
   }
 }
 

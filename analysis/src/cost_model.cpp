@@ -293,13 +293,16 @@ sched::Counters Profile::predict_counters(const Rect& rect) const {
   return k;
 }
 
+double Profile::band_rows_repeated() const { return band_rows_repeated_; }
+
 double Profile::predict_band_s(const Rect& task, int y0, int y1) const {
   if (y1 <= y0) return 0;
   if (!shared_bands) return predict_s(task.rows(y0, y1));
   // what the band adds; the prefix's price is not monotone everywhere (its blocks change as
   // it grows), so a band never costs less than nothing
-  const double before = y0 > task.y0 ? predict_s(task.rows(task.y0, y0)) : 0.0;
-  return std::max(0.0, predict_s(task.rows(task.y0, y1)) - before);
+  if (y0 <= task.y0) return predict_s(task.rows(task.y0, y1));
+  const double repeated = band_rows_repeated_ > 0 ? band_rows_repeated_ * predict_s(task) / task.height() : 0.0;
+  return std::max(0.0, predict_s(task.rows(task.y0, y1)) - predict_s(task.rows(task.y0, y0))) + repeated;
 }
 
 sched::Counters Profile::predict_band_counters(const Rect& task, int y0, int y1) const {

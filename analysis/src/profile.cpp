@@ -127,17 +127,18 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   bool any = false;
   for (double d : p.density) any = any || d != 0;
   if (!any) p.density.clear();
-  // Do the renderer's bands share their task's set-up? Its costliest tiles of the middle grid
+  // Do the renderer's bands share their task's set-up? Its costliest tiles of the largest grid
   // in 4-row bands through render_bands, against the same tiles whole and as band rects of
   // their own: whichever the banded time is closer to decides (Profile::shared_bands).
   {
-    const Calibration& mid = p.calibration[p.calibration.size() / 2];
+    const Calibration& mid = p.calibration.back();  // the largest tiles: tasks as policies see them
     const auto rects = p.grid(mid.size);
     std::vector<std::size_t> order(rects.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return mid.time_s[a] > mid.time_s[b]; });
     order.resize(std::min<std::size_t>(order.size(), 16));
     auto& bc = p.band_check;
+    double row_work = 0;  // sum over the tiles of (bands - 1) * (whole time / rows)
     bc.rows = 4;
     bc.tiles = static_cast<int>(order.size());
     for (const std::size_t i : order) {
@@ -149,11 +150,15 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
         banded = banded < 0 ? b : std::min(banded, b);
         separate = separate < 0 ? s : std::min(separate, s);
       }
+      const int nbands = (rects[i].height() + bc.rows - 1) / bc.rows;
+      bc.bands += nbands;
+      row_work += double(nbands - 1) * whole / rects[i].height();
       bc.whole_s += whole;
       bc.banded_s += banded;
       bc.separate_s += separate;
     }
     p.shared_bands = std::abs(bc.banded_s - bc.whole_s) < std::abs(bc.banded_s - bc.separate_s);
+    p.band_rows_repeated_ = row_work > 0 ? std::max(0.0, (bc.banded_s - bc.whole_s) / row_work) : 0.0;
   }
   p.fit_model();
   p.measure_s = seconds_since(t0);
@@ -240,7 +245,9 @@ nlohmann::json Profile::to_json() const {
   j["task_overhead_s"] = task_overhead_s;
   j["measure_s"] = measure_s;
   j["shared_bands"] = shared_bands;
-  j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"whole_s", band_check.whole_s},
+  j["band_rows_repeated"] = band_rows_repeated_;
+  j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"bands", band_check.bands},
+                     {"whole_s", band_check.whole_s},
                      {"banded_s", band_check.banded_s}, {"separate_s", band_check.separate_s}};
   json fitted = {{"margin_px", margin}, {"fit", fit_json(fit)}, {"sizes", json::array()}};
   for (const auto& m : models)
@@ -322,11 +329,17 @@ Profile Profile::from_json(const nlohmann::json& j) {
     if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
     p.shared_bands = j["shared_bands"].get<bool>();
   }
+  if (j.contains("band_rows_repeated")) {
+    p.band_rows_repeated_ = num(j, "band_rows_repeated", "");
+    if (p.band_rows_repeated_ < 0 || p.band_rows_repeated_ > 1e6)
+      throw std::invalid_argument("profile: 'band_rows_repeated' must be in 0..1e6");
+  }
   if (j.contains("band_check")) {
     const auto& bc = j["band_check"];
     p.band_check = {num(bc, "whole_s", "band_check."), num(bc, "banded_s", "band_check."),
                     num(bc, "separate_s", "band_check."), integer(bc, "tiles", "band_check.", 0, 1 << 30),
-                    integer(bc, "rows", "band_check.", 0, 1 << 16)};
+                    integer(bc, "rows", "band_check.", 0, 1 << 16),
+                    bc.contains("bands") ? integer(bc, "bands", "band_check.", 0, 1 << 30) : 0};
   }
   const auto& grids = need(j, "calibration", "");
   if (!grids.is_array() || grids.empty()) throw std::invalid_argument("profile: 'calibration' must be a non-empty array");

@@ -26,8 +26,9 @@
 // up again), or, when the renderer's bands share their task's set-up (`shared_bands`, the
 // kernel's shared shaft), what the band adds to the rows above it in its task: the price of
 // the task's rows down to the band's end less the price of those down to its start, so
-// that a task's bands add up to the task as one rect. Which of the two a renderer does is
-// measured (measure_profile), not declared.
+// that a task's bands add up to the task as one rect, plus, for each band after the first,
+// a measured fraction of a row's worth of the task (band_rows_repeated). Which of the two a renderer does is measured (measure_profile), not
+// declared.
 //
 // A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
 // the finest grid's measured times under it, area-weighted (right for per-pixel work such as
@@ -88,7 +89,14 @@ class Profile {
   struct BandCheck {
     double whole_s = 0, banded_s = 0, separate_s = 0;
     int tiles = 0, rows = 0;
+    int bands = 0;  ///< bands those tiles were rendered in
   } band_check;
+  /// With shared_bands: what each band after a task's first costs beyond its share of the
+  /// task, in rows' worth of that task's work (the kernel repeats the face-level work of the
+  /// faces that reach over a band's edge, about a quarter of a row). Fitted from band_check:
+  /// (banded - whole) / sum over its tiles of (bands - 1) * whole / rows, never below 0.
+  double band_rows_repeated() const;
+  double band_rows_repeated_ = 0;  ///< set by measure_profile / from_json (band_check)
   double measure_s = 0;         ///< wall time the measurement took
 
   // --- fitted by fit_model() ---
