@@ -43,27 +43,14 @@ BandWorkspace& band_workspace() {
   return ws;
 }
 
-int to_row(double c, bool up) {  // a pixel-centre bound as a row index, saturated (NaN: none)
-  constexpr double kFar = 1 << 30;
-  if (!(c == c)) return up ? -(1 << 30) : 1 << 30;
-  return static_cast<int>(std::clamp(up ? std::floor(c) : std::ceil(c), -kFar, kFar));
-}
-
 }  // namespace
 
 RowSpan Frame::Impl::row_span(std::int64_t key) const {
   std::int64_t vi[3];
   unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
   // the same bounds sweep.cpp tests each face against, so no face that would reach a pixel
-  // of a band is left out of its list. Orthographic: the union of the faces' offsets for the
-  // vertex's face mask, added once (rounding is monotone, so the sum of the smallest offset
-  // is the smallest of the sums).
-  if (!cam.perspective()) {
-    const double y = project(vi[0], vi[1], vi[2])[1];
-    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
-    if (!(lo <= hi)) return {1, 0};
-    return {to_row(lo, false), to_row(hi, true)};
-  }
+  // of a band is left out of its list
+  if (!cam.perspective()) return row_span_ortho(key);
   double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
   auto face = [&]<int A>(std::integral_constant<int, A>) {
     const Box2 bx = face_box<A>(vi);
@@ -86,8 +73,9 @@ void bucket(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sorted
   b.nstrips = (gy1 - gy0 + kStrip - 1) / kStrip;
   if (b.strips.size() < static_cast<std::size_t>(b.nstrips)) b.strips.resize(static_cast<std::size_t>(b.nstrips));
   for (int s = 0; s < b.nstrips; ++s) b.strips[static_cast<std::size_t>(s)].clear();
+  const bool ortho = !f.cam.perspective();
   for (const Vert& v : sorted) {
-    const RowSpan r = f.row_span(v.second);
+    const RowSpan r = ortho ? f.row_span_ortho(v.second) : f.row_span(v.second);
     if (!(r.y0 <= r.y1 && r.y1 >= gy0 && r.y0 < gy1)) continue;
     b.strips[static_cast<std::size_t>((std::max(r.y0, gy0) - gy0) / kStrip)].push_back({v, r.y1});
   }

@@ -114,6 +114,14 @@ struct PlaneWalk {
   Frag next{0, 0, 0};
 };
 
+/// A pixel-centre bound as a row index: the first row at or after it (up = false) or the last
+/// at or before it, saturated; NaN reaches no row.
+inline int to_row(double c, bool up) {
+  constexpr double kFar = 1 << 30;
+  if (!(c == c)) return up ? -(1 << 30) : 1 << 30;
+  return static_cast<int>(std::clamp(up ? std::floor(c) : std::ceil(c), -kFar, kFar));
+}
+
 /// The rect must lie inside the image, which must have the camera's size.
 inline void check_rect(const PixelRect& r, const Image& img, const Camera& cam) {
   if (img.width != cam.width() || img.height != cam.height())
@@ -521,6 +529,17 @@ struct Frame::Impl {
   SweepCounters sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
   /// bands.cpp: the pixel rows a vertex's projected faces can reach (for project's filter).
   RowSpan row_span(std::int64_t key) const;
+  /// The same for orthographic views, inline: the union of the faces' offsets for the
+  /// vertex's face mask, added once (rounding is monotone, so the sum with the smallest
+  /// offset is the smallest of the sums).
+  RowSpan row_span_ortho(std::int64_t key) const {
+    std::int64_t vi[3];
+    unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
+    const double y = project(vi[0], vi[1], vi[2])[1];
+    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
+    if (!(lo <= hi)) return {1, 0};
+    return {to_row(lo, false), to_row(hi, true)};
+  }
   /// rays.cpp: each pixel's fragments generated along its ray (render.traversal "rays").
   SweepCounters rays(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
   void trace(const Ray& r, const std::pair<double, double>& depths, PixelState& st, SweepCounters& k) const;
