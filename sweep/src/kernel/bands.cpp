@@ -7,8 +7,9 @@
 // its rows: the shaft is bucketed by the first row a vertex reaches (strips of kStrip rows,
 // each in sweep order), and a band's list is the previous band's, less the vertices that
 // reach no row below it, merged with the strips it enters. Merging sublists of one sorted
-// list keeps its order, so every band sweeps in the order the whole shaft had. A pixel gets the fragments of the faces that cross its ray, in the strict order,
-// whichever shaft holds them (design §3.7): the bits are those of render() on each band.
+// list keeps its order, so every band sweeps in the order the whole shaft had. A pixel gets
+// the fragments of the faces that cross its ray, in the strict order, whichever shaft holds
+// them (design §3.7): the bits are those of render() on each band.
 #include "frame_impl.hpp"
 
 namespace parz::sweep {
