@@ -134,7 +134,9 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
   double total_points = 0;
   for (double d : profile.density) total_points += d;
   int runs = 0;
-  for (const auto& spec : policy_specs())
+  for (const auto& spec : policy_specs()) {
+    // shared bands change only the banded policies' prices: the others hand out whole tasks
+    if (shared && spec.find("sharing") == std::string::npos && spec.find("resplit") == std::string::npos) continue;
     for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
       for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? 1024 : 5}) {
         const auto tiles = sched::make_tiles(128, 96, grid);
@@ -157,6 +159,7 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
         if (threads == 1) CHECK(m.makespan_s == Approx(m.work_s).epsilon(1e-9));
         ++runs;
       }
+  }
   std::printf("simulator contract: %d runs checked\n", runs);
 }
 

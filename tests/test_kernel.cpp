@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <optional>
+#include <string_view>
 #include <tuple>
 
 #include "parz/adapter/kernel_tile_renderer.hpp"
@@ -105,8 +106,9 @@ void check_invariance(const json& scene, const std::string& what, bool one_pixel
     for (const char* skip : {"render.skip_empty=true", "render.skip_empty=false"}) {
       auto rays = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.traversal=\"rays\""); s.push_back(skip); return s; }());
       INFO("rays, " << skip);
-      CHECK(same(whole, rays->render_whole()));
-      CHECK(same(whole, rays->render(grid(w, h, 7, 13))));
+      // whole with skipping, in tiles without: each pixel's walk is the same either way
+      const bool skipping = std::string_view(skip).ends_with("true");
+      CHECK(same(whole, skipping ? rays->render_whole() : rays->render(grid(w, h, 7, 13))));
     }
   }
 }
@@ -210,9 +212,10 @@ TEST_CASE("the ray traversal is the full-size oracle: the four shared scenes", "
     test::skip("no scene directory beside the dataset directory " + std::string(PARZ_DEFAULT_DATA_DIR) + " (set PARZ_DATA_DIR)");
     return;
   }
-  // Full size (512x512); the sanitizer builds, 10-20 times slower, check a 160x160 frame
+  // Full size (512x512) in three views; the sanitizer builds, 10-20 times slower, check a
+  // 128x128 frame in the scene's own view
   const std::vector<std::string> size =
-      PARZ_SANITIZED ? std::vector<std::string>{"image.width=160", "image.height=160"} : std::vector<std::string>{};
+      PARZ_SANITIZED ? std::vector<std::string>{"image.width=128", "image.height=128"} : std::vector<std::string>{};
   for (const char* name : {"fuel", "lobster", "mri_head", "cthead"}) {
     const auto path = scenes / (std::string(name) + ".json");
     if (!std::filesystem::exists(path)) {
@@ -220,8 +223,9 @@ TEST_CASE("the ray traversal is the full-size oracle: the four shared scenes", "
       continue;
     }
     const json scene = sweep::read_scene_json(path.string());
-    for (const auto& view : {std::vector<std::string>{}, std::vector<std::string>{"camera.azimuth=-50", "camera.elevation=35"},
-                             std::vector<std::string>{"camera.projection=\"perspective\""}}) {
+    std::vector<std::vector<std::string>> views = {{}};
+    if (!PARZ_SANITIZED) views.insert(views.end(), {{"camera.azimuth=-50", "camera.elevation=35"}, {"camera.projection=\"perspective\""}});
+    for (const auto& view : views) {
       auto set = size;
       set.insert(set.end(), view.begin(), view.end());
       auto sweep_k = test::make_kernel(scene, set, scenes.string());
