@@ -285,10 +285,8 @@ struct Frame::Impl {
             d0 -= pad;
             d1 += pad;
             if (!(bx.x1 >= -1 && bx.y1 >= -1 && bx.x0 <= cam.width() + 1 && bx.y0 <= cam.height() + 1)) continue;
-            const int x0 = std::clamp(static_cast<int>(std::floor((bx.x0 - 1) / kBin)), 0, bins_x - 1);
-            const int x1 = std::clamp(static_cast<int>(std::floor((bx.x1 + 1) / kBin)), 0, bins_x - 1);
-            const int y0 = std::clamp(static_cast<int>(std::floor((bx.y0 - 1) / kBin)), 0, bins_y - 1);
-            const int y1 = std::clamp(static_cast<int>(std::floor((bx.y1 + 1) / kBin)), 0, bins_y - 1);
+            int x0, x1, y0, y1;
+            bin_range({bx.x0 - 1, bx.x1 + 1, bx.y0 - 1, bx.y1 + 1}, x0, x1, y0, y1);
             for (int y = y0; y <= y1; ++y)
               for (int x = x0; x <= x1; ++x) {
                 auto& r = bin_depth[static_cast<std::size_t>(y) * bins_x + x];
@@ -304,13 +302,20 @@ struct Frame::Impl {
       if (!brick_live[id]) continue;
       const Box2& bx = brick_box[id];
       if (bx.x1 < 0 || bx.y1 < 0 || bx.x0 > cam.width() || bx.y0 > cam.height()) continue;
-      const int x0 = std::clamp(static_cast<int>(std::floor(bx.x0 / kBin)), 0, bins_x - 1);
-      const int x1 = std::clamp(static_cast<int>(std::floor(bx.x1 / kBin)), 0, bins_x - 1);
-      const int y0 = std::clamp(static_cast<int>(std::floor(bx.y0 / kBin)), 0, bins_y - 1);
-      const int y1 = std::clamp(static_cast<int>(std::floor(bx.y1 / kBin)), 0, bins_y - 1);
+      int x0, x1, y0, y1;
+      bin_range(bx, x0, x1, y0, y1);
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) bins[static_cast<std::size_t>(y) * bins_x + x].push_back(static_cast<std::uint32_t>(id));
     }
+  }
+
+  /// The screen bins a box covers (clamped to the image's), for the sweep's brick lists and
+  /// the rays' depth ranges alike.
+  void bin_range(const Box2& bx, int& x0, int& x1, int& y0, int& y1) const {
+    x0 = std::clamp(static_cast<int>(std::floor(bx.x0 / kBin)), 0, bins_x - 1);
+    x1 = std::clamp(static_cast<int>(std::floor(bx.x1 / kBin)), 0, bins_x - 1);
+    y0 = std::clamp(static_cast<int>(std::floor(bx.y0 / kBin)), 0, bins_y - 1);
+    y1 = std::clamp(static_cast<int>(std::floor(bx.y1 / kBin)), 0, bins_y - 1);
   }
 
   // --- per-vertex helpers (the same arithmetic everywhere) -----------------------------
