@@ -4,17 +4,23 @@
 //   integral   cost (ns per call) and worst relative error against a long-double reference,
 //              per regime of the segment integral
 //   error      (with --reference) RMSE / max abs of our image against the converged reference
+//   --reference-out REF.exr --scene S --sizes N [--set K=V]... [--step H]: write the converged
+//              reference of one frame as float EXR (rows over all cores), for bench/error_time
+//   --compare IMAGE REFERENCE [--quantize]: the colour error of IMAGE (8-bit first, as a PNG
+//              writer would store it, with --quantize) against REFERENCE
 // The VTK peer (../shared/peers/vtk_render.py) is run separately on the same scene files;
 // docs/kernel.md shows how to put the two side by side.
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <thread>
 
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/integrate.hpp"
@@ -113,6 +119,34 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
   }
 }
 
+/// The converged reference of one frame, rows split over the cores (render_reference is a
+/// pure per-pixel function, so the split changes nothing), written as float EXR.
+void write_reference(const fs::path& path, int size, const std::vector<std::string>& sets, double step, const fs::path& out) {
+  json j = sweep::read_scene_json(path);
+  sweep::apply_override(j, "image.width=" + std::to_string(size));
+  sweep::apply_override(j, "image.height=" + std::to_string(size));
+  for (const auto& s : sets) sweep::apply_override(j, s);
+  const sweep::Scene scene = sweep::parse_scene(j, fs::absolute(path).parent_path(), path.string());
+  const sweep::Volume vol = sweep::load_volume(scene);
+  const sweep::TransferFunction tf = sweep::make_transfer_function(scene, vol);
+  const sweep::Classification cls(vol, tf);
+  const auto b = sweep::bounds(vol);
+  const sweep::Camera cam(scene.camera, b[0], b[1], size, size);
+  sweep::Image ref(size, size);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int nt = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  std::atomic<int> next_row{0};
+  for (int t = 0; t < nt; ++t)
+    pool.emplace_back([&] {
+      for (int y; (y = next_row.fetch_add(1)) < size;) sweep::render_reference(cls, cam, {0, y, size, y + 1}, ref, step);
+    });
+  for (auto& th : pool) th.join();
+  sweep::write_image(ref, out);
+  emit({{"case", "reference"}, {"scene", path.filename().string()}, {"size", size}, {"step", step},
+        {"threads", nt}, {"seconds", seconds_since(t0)}, {"out", out.string()}});
+}
+
 void bench_integral() {
   struct Regime {
     const char* name;
@@ -162,8 +196,17 @@ int main(int argc, char** argv) {
   bool reference = false;
   std::string which = "all";
   std::vector<std::string> compare_png;
+  bool quantize = false;
+  std::string reference_out;
+  std::vector<std::string> sets;
+  double step = 1.0 / 16;
   app.add_option("--compare", compare_png, "IMAGE REFERENCE: print the error of IMAGE against REFERENCE and exit")
       ->expected(2);
+  app.add_flag("--quantize", quantize, "with --compare: quantise IMAGE to 8 bits per channel first (as a PNG stores it)");
+  app.add_option("--reference-out", reference_out, "write the converged reference of --scene at --sizes as EXR and exit");
+  app.add_option("--set", sets, "with --reference-out: override a scene key (key.path=value)");
+  app.add_option("--step", step, "with --reference-out: reference sample step in cells (default 1/16)")
+      ->check(CLI::Range(1e-4, 1.0));
   app.add_option("--scene", scene_args, "scene files (default: ../shared/scenes/{fuel,lobster,cthead,mri_head}.json)");
   app.add_option("--sizes", sizes, "square image sizes")->check(CLI::Range(1, 16384));
   app.add_option("--rounds", rounds, "timed frames per case (after one warm-up)")->check(CLI::Range(1, 1000));
@@ -178,9 +221,17 @@ int main(int argc, char** argv) {
       sweep::Image a = sweep::read_image(compare_png[0]), r = sweep::read_image(compare_png[1]);
       for (auto* img : {&a, &r})
         for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;
+      if (quantize)
+        for (std::size_t i = 0; i < a.rgba.size(); ++i) a.rgba[i] = static_cast<float>(sweep::quantize8(a.rgba[i])) / 255.0f;
       const auto d = sweep::compare(a, r);
-      emit({{"case", "compare"}, {"image", compare_png[0]}, {"reference", compare_png[1]}, {"same_size", d.same_size},
+      emit({{"case", "compare"}, {"image", compare_png[0]}, {"reference", compare_png[1]}, {"quantized", quantize}, {"same_size", d.same_size},
             {"rmse", d.rmse}, {"max_abs", d.max_abs}, {"differing_pixels", d.differing_pixels}});
+      return 0;
+    }
+    if (!reference_out.empty()) {
+      if (scene_args.size() != 1 || sizes.size() != 1)
+        throw std::invalid_argument("--reference-out needs exactly one --scene and one --sizes value");
+      write_reference(scene_args[0], sizes[0], sets, step, reference_out);
       return 0;
     }
     std::vector<fs::path> scenes;

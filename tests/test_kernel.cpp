@@ -268,6 +268,15 @@ TEST_CASE("every policy at every thread count gives the serial image", "[invaria
 }
 
 TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
+  // every case under both traversals, and with the trilinear field sampled inside segments
+  const std::string traversal = GENERATE(std::string("sweep"), std::string("rays"));
+  const int samples = GENERATE(1, 3);
+  INFO("render.traversal " << traversal << ", render.segment_samples " << samples);
+  auto make = [&](const json& scene, std::vector<std::string> set = {}) {
+    set.push_back("render.traversal=\"" + traversal + "\"");
+    set.push_back("render.segment_samples=" + std::to_string(samples));
+    return test::make_kernel(scene, set);
+  };
   auto finite = [](const Image& img) {
     for (float v : img.rgba)
       if (!std::isfinite(v) || v < 0 || v > 1.0001f) return false;
@@ -275,14 +284,14 @@ TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
   };
   const json opaque_tf = {{"color", {{0, 1, 1, 1}, {2, 1, 1, 1}}}, {"opacity", {{0, 1}, {2, 1}}}};
   SECTION("a 2x2x2 volume (one cell)") {
-    auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {2, 2, 2}}},
+    auto k = make(generated({{"generator", "marschner-lobb"}, {"size", {2, 2, 2}}},
                                          {{"preset", "threshold"}, {"threshold", 0}}, 16, 16));
     const Image img = k->render_whole();
     CHECK(finite(img));
     CHECK(coverage(img) > 0.2);
   }
   SECTION("a 1-voxel-thick slab has no cells: empty image, no error") {
-    auto k = test::make_kernel(generated({{"generator", "constant"}, {"size", {8, 8, 1}}, {"value", 1}}, opaque_tf, 16, 16));
+    auto k = make(generated({{"generator", "constant"}, {"size", {8, 8, 1}}, {"value", 1}}, opaque_tf, 16, 16));
     const Image img = k->render_whole();
     CHECK(finite(img));
     CHECK(coverage(img) == 0);
@@ -290,7 +299,7 @@ TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
   SECTION("one cell covering about 1000 pixels") {
     json s = generated({{"generator", "constant"}, {"size", {2, 2, 2}}, {"value", 1}},
                        {{"color", {{0, 1, 0.5, 0.25}, {2, 1, 0.5, 0.25}}}, {"opacity", {{0, 0.3}, {2, 0.3}}}}, 40, 40);
-    auto k = test::make_kernel(s, {"camera.zoom=1.3"});
+    auto k = make(s, {"camera.zoom=1.3"});
     const Image img = k->render_whole();
     CHECK(finite(img));
     std::size_t covered = 0;
@@ -300,19 +309,19 @@ TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
     CHECK(same(img, k->render(pixels(40, 40, 1, 1))));
   }
   SECTION("the whole volume inside one pixel") {
-    auto k = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}},
+    auto k = make(generated({{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}},
                                          {{"preset", "threshold"}, {"threshold", 0.2}, {"max_opacity", 0.9}}, 1, 1));
     const Image img = k->render_whole();
     CHECK(finite(img));
     CHECK(img.rgba[3] > 0);
   }
   SECTION("all transparent and all opaque") {
-    auto t = test::make_kernel(generated({{"generator", "marschner-lobb"}, {"size", {12, 12, 12}}},
+    auto t = make(generated({{"generator", "marschner-lobb"}, {"size", {12, 12, 12}}},
                                          {{"preset", "threshold"}, {"threshold", 5}}, 16, 16));
     const Image ti = t->render_whole();
     CHECK(finite(ti));
     CHECK(coverage(ti) == 0);
-    auto o = test::make_kernel(generated({{"generator", "constant"}, {"size", {6, 6, 6}}, {"value", 1}}, opaque_tf, 16, 16),
+    auto o = make(generated({{"generator", "constant"}, {"size", {6, 6, 6}}, {"value", 1}}, opaque_tf, 16, 16),
                                {"render.early_termination=0"});
     const Image oi = o->render_whole();
     CHECK(finite(oi));
@@ -339,8 +348,11 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
                                             std::tuple{std::string("orthographic"), huge, big},
                                             std::tuple{std::string("perspective"), huge, big}}) {
     INFO("projection " << proj << ", world scale " << scale);
+    // segment_samples = 4 samples the (constant) field inside each segment: still exact
+    const int samples = GENERATE(1, 4);
+    INFO("render.segment_samples " << samples);
     auto k = test::make_kernel(scene, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
-                                       "render.early_termination=0"});
+                                       "render.early_termination=0", "render.segment_samples=" + std::to_string(samples)});
     Image img = k->blank();
     std::vector<double> exact(static_cast<std::size_t>(23 * 19 * 4));
     k->frame->render({0, 0, 23, 19}, img, &exact);
@@ -366,6 +378,67 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
         ++checked;
       }
     CHECK(checked > 100);
+  }
+}
+
+TEST_CASE("segment_samples: tilings, shared bands and both traversals give the same bits", "[invariant][kernel]") {
+  const json scene = generated({{"generator", "blobs"}, {"size", {20, 16, 12}}, {"spacing", {1, 1.5, 2}}},
+                               {{"color", {{0, 1, 0.2, 0}, {0.5, 0, 1, 0.3}, {1, 1, 1, 1}}},
+                                {"opacity", {{0, 0}, {0.2, 0}, {0.5, 0.8}, {0.8, 0.1}, {1.2, 0.9}}}},
+                               61, 47);
+  for (const auto& view : views()) {
+    INFO("reproduce: blobs 20x16x12, 61x47, render.segment_samples=3, view " << view.name);
+    auto with = [&](std::vector<std::string> extra) {
+      auto s = view.set;
+      s.push_back("render.segment_samples=3");
+      s.insert(s.end(), extra.begin(), extra.end());
+      return test::make_kernel(scene, s);
+    };
+    auto k = with({});
+    const int w = k->width(), h = k->height();
+    const Image whole = k->render_whole();
+    CHECK(coverage(whole) > 0.01);
+    // the knob changes the image, except along an axis, where the trilinear field is linear
+    // on every ray (the samples then lie on the line, and differ from it only in double rounding)
+    if (std::string_view(view.name) != "axis-aligned") CHECK_FALSE(same(whole, test::make_kernel(scene, view.set)->render_whole()));
+    CHECK(same(whole, k->render(grid(w, h, 7, 13))));
+    CHECK(same(whole, k->render(pixels(w, h, 16, 16))));
+    CHECK(same(whole, render_banded(*k, grid(w, h, 2, 2), {1, 3, 2, 8})));
+    Image oracle = k->blank();
+    k->frame->render_oracle({0, 0, w, h}, oracle);
+    CHECK(same(whole, oracle));
+    CHECK(same(whole, with({"render.skip_empty=false"})->render(grid(w, h, 3, 5))));
+    CHECK(same(whole, with({"render.traversal=\"rays\""})->render_whole()));
+    CHECK(same(whole, with({"render.traversal=\"rays\"", "render.skip_empty=false"})->render(grid(w, h, 7, 13))));
+  }
+}
+
+TEST_CASE("segment_samples converges to the reference as it grows", "[stability][kernel]") {
+  // Sampling the trilinear field (a cubic along the ray) n - 1 times inside each segment and
+  // integrating the pieces linearly is a second-order rule: each doubling of n should divide
+  // the error by about 4 (3.6-4.1 measured on the shared scenes). The bar is 2.5, so it fails
+  // if the samples are misplaced (first order, 2x) or ignored (1x). The reference (step 1/64
+  // cell, midpoint rule, second order too) is 16x finer than n = 4 on a cell-long segment.
+  const json scene = generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}},
+                               {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, 48, 40);
+  for (const auto& view : {views()[2], views()[3]}) {
+    INFO("view " << view.name);
+    auto set = view.set;
+    set.push_back("render.early_termination=0");
+    auto k = test::make_kernel(scene, set);
+    Image ref = k->blank();
+    sweep::render_reference(*k->cls, *k->camera, {0, 0, k->width(), k->height()}, ref, 1.0 / 64);
+    double err[4];
+    for (int i = 0; i < 4; ++i) {
+      auto s = set;
+      s.push_back("render.segment_samples=" + std::to_string(1 << i));
+      err[i] = sweep::compare(test::make_kernel(scene, s)->render_whole(), ref).rmse;
+    }
+    INFO("rmse at 1, 2, 4, 8 samples: " << err[0] << " " << err[1] << " " << err[2] << " " << err[3]);
+    CHECK(err[0] > 1e-4);  // the linear model's error is visible on this field
+    CHECK(err[1] < err[0] / 2.5);
+    CHECK(err[2] < err[1] / 2.5);
+    CHECK(err[3] < err[2]);
   }
 }
 

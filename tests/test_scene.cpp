@@ -45,6 +45,14 @@ TEST_CASE("scene keys are validated with the JSON path of the bad key", "[unit][
   j = base();
   j["render"] = {{"skip_empty", 1}};
   CHECK_THROWS_WITH(parse(j), Contains("render.skip_empty: expected true or false"));
+  j["render"] = {{"segment_samples", 0}};
+  CHECK_THROWS_WITH(parse(j), Contains("render.segment_samples: 0 is out of range 1..64"));
+  j["render"] = {{"segment_samples", 2.5}};
+  CHECK_THROWS_WITH(parse(j), Contains("render.segment_samples: expected an integer"));
+  j["render"] = {{"traversal", "beams"}};
+  CHECK_THROWS_WITH(parse(j), Contains("render.traversal: 'beams' (valid: sweep, rays)"));
+  j["render"] = {{"segment_samples", 4}, {"traversal", "rays"}};
+  CHECK(parse(j).render.segment_samples == 4);
   j = base();
   j["camera"] = {{"projection", "fisheye"}};
   CHECK_THROWS_WITH(parse(j), Contains("'fisheye' (valid: orthographic, perspective)"));

@@ -252,7 +252,7 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     s.height = static_cast<int>(c.integer(j["image"], "image", "height", 512, 1, kMaxImageSide));
   }
   if (j.contains("render")) {
-    c.keys(j["render"], "render", {"early_termination", "skip_empty", "traversal"});
+    c.keys(j["render"], "render", {"early_termination", "skip_empty", "traversal", "segment_samples"});
     s.render.early_termination = c.number(j["render"], "render", "early_termination", 1e-4);
     if (s.render.early_termination < 0 || s.render.early_termination >= 1)
       c.fail("render.early_termination", "must be in [0, 1)");
@@ -260,6 +260,7 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     const std::string tr = c.string(j["render"], "render", "traversal", "sweep");
     if (tr != "sweep" && tr != "rays") c.fail("render.traversal", "'" + short_text(tr) + "' (valid: sweep, rays)");
     s.render.traversal = tr == "rays" ? Traversal::rays : Traversal::sweep;
+    s.render.segment_samples = static_cast<int>(c.integer(j["render"], "render", "segment_samples", 1, 1, 64));
   }
   return s;
 }
@@ -349,7 +350,7 @@ json default_scene_json() {
               {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.08}, {"max_opacity", 0.35}}},
               {"camera", {{"projection", "orthographic"}, {"azimuth", 30}, {"elevation", 20}}},
               {"image", {{"width", 384}, {"height", 384}}},
-              {"render", {{"early_termination", 1e-4}, {"skip_empty", true}, {"traversal", "sweep"}}}};
+              {"render", {{"early_termination", 1e-4}, {"skip_empty", true}, {"traversal", "sweep"}, {"segment_samples", 1}}}};
 }
 
 }  // namespace parz::sweep

@@ -422,6 +422,37 @@ struct Frame::Impl {
     return f.a == 0 ? hit<0>(r, f, out) : (f.a == 1 ? hit<1>(r, f, out) : hit<2>(r, f, out));
   }
 
+  /// render.segment_samples = n > 1: the trilinear field of `cell` sampled at n - 1 equally
+  /// spaced depths inside the segment from the front fragment to `f`, and the n pieces between
+  /// consecutive samples integrated as linear pieces, front to back. Along a ray the trilinear
+  /// field is a cubic; the pieces converge to it as n grows (design §3.5's linear segment is
+  /// n = 1). Per pixel and in fragment order, so every traversal and tiling gives the same bits.
+  void composite_sampled(PixelState& px, const Frag& f, const Ray& r, const std::int64_t* cell, double dz) const {
+    const int ns = set.segment_samples;
+    const std::int64_t sx = 1, sy = n[0], sz = n[0] * n[1];
+    const float* c0 = vol.samples.data() + (cell[0] * sx + cell[1] * sy + cell[2] * sz);
+    const double v[8] = {c0[0], c0[sx], c0[sy], c0[sx + sy], c0[sz], c0[sx + sz], c0[sy + sz], c0[sx + sy + sz]};
+    const double piece = dz / ns * r.d_length;
+    double s_prev = px.front.s;
+    for (int q = 1; q <= ns; ++q) {
+      double s_next = f.s;
+      if (q < ns) {
+        const double t = px.front.z + dz * (static_cast<double>(q) / ns);
+        double u[3];
+        for (int a = 0; a < 3; ++a)
+          u[a] = std::clamp((r.o[a] + t * r.d[a]) * inv_sp[a] - static_cast<double>(cell[a]), 0.0, 1.0);
+        const double x00 = v[0] + u[0] * (v[1] - v[0]), x10 = v[2] + u[0] * (v[3] - v[2]);
+        const double x01 = v[4] + u[0] * (v[5] - v[4]), x11 = v[6] + u[0] * (v[7] - v[6]);
+        const double y0 = x00 + u[1] * (x10 - x00), y1 = x01 + u[1] * (x11 - x01);
+        s_next = y0 + u[2] * (y1 - y0);
+      }
+      const SegmentColor sc = integrate_segment(tf, s_prev, s_next, piece);
+      for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
+      px.T *= sc.zeta;
+      s_prev = s_next;
+    }
+  }
+
   /// Composite the segment from the pixel's front fragment to `f`, then make `f` the front.
   void composite(PixelState& px, const Frag& f, const Ray& r, SweepCounters& k) const {
     if (px.has_front) {
@@ -436,9 +467,13 @@ struct Frame::Impl {
           cell[a] = std::clamp(static_cast<std::int64_t>(u), std::int64_t{0}, nc[a] - 1);
         }
         if (cls.active(cell[0], cell[1], cell[2])) {
-          const SegmentColor sc = integrate_segment(tf, px.front.s, f.s, dz * r.d_length);
-          for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
-          px.T *= sc.zeta;
+          if (set.segment_samples <= 1) {
+            const SegmentColor sc = integrate_segment(tf, px.front.s, f.s, dz * r.d_length);
+            for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
+            px.T *= sc.zeta;
+          } else {
+            composite_sampled(px, f, r, cell, dz);
+          }
           ++k.segments;
           if (px.T < set.early_termination) {
             px.done = true;

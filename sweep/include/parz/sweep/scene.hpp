@@ -7,7 +7,7 @@
 //                      or {"preset": "threshold", "threshold", "max_opacity"?, "unit_distance"?}
 //   camera             {"projection", "azimuth", "elevation", "roll", "zoom", "view_angle", "distance"}
 //   image              {"width", "height", "background"?: [r,g,b] in 0..1, default black}
-//   render             {"early_termination", "skip_empty"}
+//   render             {"early_termination", "skip_empty", "traversal", "segment_samples"}
 // Paths are relative to the scene file. Unknown keys and bad values are InputErrors naming
 // the file and the JSON path of the key, and listing the valid keys.
 #pragma once
@@ -46,6 +46,9 @@ struct RenderSettings {
   double early_termination = 1e-4;  ///< stop a pixel once transmittance < this; 0 disables
   bool skip_empty = true;           ///< exact empty-space skipping (no pixel changes)
   Traversal traversal = Traversal::sweep;  ///< render.traversal: "sweep" | "rays"
+  /// render.segment_samples: 1 = the scalar linear between a segment's two crossings (the
+  /// thesis's model); n > 1 = the trilinear field sampled at n - 1 depths inside it (1..64)
+  int segment_samples = 1;
 };
 
 struct Scene {
