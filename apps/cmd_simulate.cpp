@@ -5,6 +5,7 @@
 #include <functional>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -90,27 +91,46 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   return r;
 }
 
-std::vector<json> simulate_runs(const analysis::Profile& profile, const std::string& source,
+std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
-                                int frames, const std::function<void(const json&)>& each) {
-  const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, tile_spec);
+                                int laps, const std::function<void(const json&)>& each,
+                                const std::function<void(const json&)>& each_frame) {
+  if (sequence.empty()) throw std::invalid_argument("simulate: no profile");
+  const auto tiles = sched::make_fitting_tiles(sequence[0].width, sequence[0].height, tile_spec);
+  // what the tiles cost as one task each, per frame: no schedule of these tiles does less work
+  std::vector<double> tiles_work(sequence.size(), 0.0);
+  for (std::size_t i = 0; i < sequence.size(); ++i)
+    for (const auto& t : tiles) tiles_work[i] += sequence[i].predict_s(t);
   const auto& reg = policies::builtin_registry();
   std::vector<json> out;
   for (const auto& spec : specs)
     for (int p : threads) {
       auto policy = reg.create(spec);  // one object for all frames: policies may learn from the last
       sched::Trace trace;
-      for (int f = 0; f < std::max(frames, 1); ++f) {
-        if (emulate) {
-          trace = analysis::emulate(*policy, profile, tiles, p, scale);
-        } else {
-          analysis::SimOptions o;
-          o.seed = seed;
-          trace = analysis::simulate(*policy, profile, tiles, p, o);
+      for (int lap = 0; lap < std::max(laps, 1); ++lap)
+        for (std::size_t i = 0; i < sequence.size(); ++i) {
+          if (emulate) {
+            trace = analysis::emulate(*policy, sequence[i], tiles, p, scale);
+          } else {
+            analysis::SimOptions o;
+            o.seed = seed;
+            trace = analysis::simulate(*policy, sequence[i], tiles, p, o);
+          }
+          if (each_frame && lap + 1 == std::max(laps, 1)) {
+            const auto m = analysis::frame_metrics(trace);
+            const double bound = tiles_work[i] / p;
+            each_frame({{"frame", i}, {"scene", sequence[i].source}, {"policy", policy->name()},
+                        {"params", policy->params()}, {"threads", p}, {"tiles", tile_spec.str()},
+                        {"makespan_s", m.makespan_s}, {"lower_bound_s", m.lower_bound_s}, {"work_s", m.work_s},
+                        {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
+                        {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
+                        {"steals", m.steals}, {"shares", m.shares}, {"mode", emulate ? "emulated" : "simulated"}});
+          }
         }
-      }
-      json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, profile, tile_spec, tiles.size());
+      json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, sequence.back(), tile_spec,
+                             tiles.size());
+      const int frames = std::max(laps, 1) * static_cast<int>(sequence.size());
       if (frames > 1) r["frames"] = frames;  // the record is the last frame's
       r["seed"] = seed;
       if (emulate) r["scale"] = scale;
@@ -129,20 +149,28 @@ int cmd_simulate(const SimulateArgs& a) {
         throw std::invalid_argument("--emulate runs real threads: at most " + std::to_string(analysis::kMaxEmulatedThreads) +
                                     ", got " + std::to_string(p));
   if (a.out.empty()) throw sweep::OutputError("simulate: give --out DIR for the run.json files");
-  analysis::Profile profile;
+  std::vector<analysis::Profile> sequence;
   std::string source;
-  if (!a.profile.empty()) {
-    profile = read_profile(a.profile);
-    source = profile.source.empty() ? a.profile : profile.source;
+  if (!a.profiles.empty()) {
+    for (const auto& path : a.profiles) {
+      sequence.push_back(read_profile(path));
+      if (sequence.back().width != sequence[0].width || sequence.back().height != sequence[0].height)
+        throw sweep::InputError(path + ": image is " + std::to_string(sequence.back().width) + "x" +
+                                std::to_string(sequence.back().height) + ", the sequence's first profile " +
+                                std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
+    }
+    source = sequence[0].source.empty() ? a.profiles[0] : sequence[0].source;
+    if (sequence.size() > 1) source += " (+" + std::to_string(sequence.size() - 1) + " more frames)";
   } else {
     json j = sweep::read_scene_json(a.scene);
     for (const auto& s : a.sets) sweep::apply_override(j, s);
     const RenderJob job(j, fs::absolute(a.scene).parent_path(), a.scene);
     std::fprintf(stderr, "simulate: profiling %s on one thread first (parzsweep profile --out saves it for reuse)\n",
                  a.scene.c_str());
-    profile = job.profile({});
+    sequence.push_back(job.profile({}));
     source = a.scene;
   }
+  const analysis::Profile& profile = sequence[0];
   fs::create_directories(a.out);
   const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, a.tiles);
   const char* mode = a.emulate ? "emulated" : "simulated";
@@ -152,7 +180,21 @@ int cmd_simulate(const SimulateArgs& a) {
               a.tiles.str().c_str(), tiles.size(), mode, scale_note);
   std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
               "efficiency", "speedup", "splits", "steals", "shares");
-  simulate_runs(profile, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, a.frames, [&](const json& r) {
+  // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
+  std::ofstream frames_out;
+  const fs::path frames_path = fs::path(a.out) / "frames.jsonl";
+  if (sequence.size() > 1) {
+    frames_out.open(frames_path.string() + ".part");
+    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": cannot write");
+    std::printf("%zu frames in sequence, played %d time%s on one policy object per case; every frame of the last in %s\n",
+                sequence.size(), a.frames, a.frames > 1 ? "s" : "", frames_path.string().c_str());
+  }
+  auto each_frame = [&](json f) {
+    f["profile"] = a.profiles[f["frame"].get<std::size_t>()];
+    frames_out << f.dump() << "\n";
+    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": write failed");
+  };
+  simulate_runs(sequence, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, a.frames, [&](const json& r) {
     const std::string params = r["params"].get<std::string>();
     const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
     std::string file = label;
@@ -166,7 +208,12 @@ int cmd_simulate(const SimulateArgs& a) {
                 r["splits"].get<unsigned long long>(), r["steals"].get<unsigned long long>(),
                 r["shares"].get<unsigned long long>());
     std::fflush(stdout);
-  });
+  }, sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
+  if (sequence.size() > 1) {
+    frames_out.close();
+    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": write failed");
+    fs::rename(frames_path.string() + ".part", frames_path);
+  }
   std::printf("wrote %zu run.json files in %s/\n", specs.size() * threads.size(), a.out.c_str());
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,13 +27,14 @@ struct ProfileArgs {
 int cmd_profile(const ProfileArgs& a);
 
 struct SimulateArgs {
-  std::string scene, profile, out, policies = "all", threads = "1,2,4,8,16,32,64,128,256,512,1024";
+  std::string scene, out, policies = "all", threads = "1,2,4,8,16,32,64,128,256,512,1024";
+  std::vector<std::string> profiles;  ///< --profile, repeatable: a sequence of frames (e.g. a camera orbit)
   std::vector<std::string> sets;
   sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);
   bool emulate = false;
   double scale = 20;
   std::uint64_t seed = 1;
-  int frames = 1;  ///< frames per case on one policy object; the last is recorded
+  int frames = 1;  ///< times the sequence is played per case on one policy object; the last frame is recorded
 };
 int cmd_simulate(const SimulateArgs& a);
 
@@ -43,13 +45,18 @@ nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& pol
                              std::size_t tile_count);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
-/// Every spec x thread count on `profile`, simulated (or emulated on real threads, P <= 256),
-/// `frames` frames each on one policy object (the last recorded, for policies that learn from
-/// the previous frame): run.json records with "mode" set; `each` (optional) sees every record.
-std::vector<nlohmann::json> simulate_runs(const analysis::Profile& profile, const std::string& source,
+/// Every spec x thread count on a sequence of profiles (one profile: a still frame; several:
+/// an animation or camera orbit, same image size), simulated (or emulated on real threads,
+/// P <= 256). Each case plays the sequence `laps` times on one policy object (policies may
+/// learn from the previous frame) and returns the last frame's run.json record, with "mode"
+/// set; `each` (optional) sees every record, `each_frame` (optional) one summary per frame of
+/// the last lap: makespan, the run's lower bound, and bound_s, the tiles' modelled work as one
+/// task each over P (no schedule of these tiles does less work).
+std::vector<nlohmann::json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
                                           const std::vector<std::string>& specs, const std::vector<int>& threads,
                                           const sched::TileSpec& tiles, bool emulate, double scale, std::uint64_t seed,
-                                          int frames = 1, const std::function<void(const nlohmann::json&)>& each = {});
+                                          int laps = 1, const std::function<void(const nlohmann::json&)>& each = {},
+                                          const std::function<void(const nlohmann::json&)>& each_frame = {});
 
 struct ReportArgs {
   std::vector<std::string> inputs;  ///< run.json files or directories of them

@@ -204,7 +204,9 @@ int main(int argc, char** argv) {
   auto* sim = app.add_subcommand("simulate",
                                  "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
   sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile");
-  sim->add_option("--profile", sa.profile, "a PROFILE.json from `parzsweep profile`");
+  sim->add_option("--profile", sa.profiles,
+                  "a PROFILE.json from `parzsweep profile`; repeat it for a sequence of frames (a camera orbit), "
+                  "simulated in order on one policy object per case, each frame summarised in OUT/frames.jsonl");
   sim->add_option("--set", sa.sets, "override a scene key (with SCENE)");
   sim->add_option("--policies", sa.policies, "all, or NAME[:k=v,...],NAME,... (default all)");
   sim->add_option("--threads", sa.threads, "worker counts, e.g. 1,2,4,...,1024 (default 1..1024 by doubling)");
@@ -215,7 +217,9 @@ int main(int argc, char** argv) {
   sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
       ->check(CLI::Range(1.0, 1e6));
   sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice (default 1)");
-  sim->add_option("--frames", sa.frames, "frames per case on one policy object, the last recorded (previous-frame learns from the one before)")
+  sim->add_option("--frames", sa.frames,
+                  "times the frame (or the --profile sequence) is played per case on one policy object, the last "
+                  "frame recorded (previous-frame learns from the one before)")
       ->check(CLI::Range(1, 1000));
   sim->footer(kExitCodes);
 
@@ -309,7 +313,7 @@ int main(int argc, char** argv) {
     }
     if (*sim) {
       try {
-        if (sa.scene.empty() == sa.profile.empty())
+        if (sa.scene.empty() == sa.profiles.empty())
           throw std::invalid_argument("simulate: give either SCENE or --profile PROFILE.json");
         sa.tiles = tile_spec(sim_tiles, sim_tile_size);
         app::parse_policy_list(sa.policies);

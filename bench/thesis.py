@@ -14,6 +14,9 @@ import statistics
 import sys
 from collections import defaultdict
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from svgplot import COLOURS, chart  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 THESIS = os.path.join(ROOT, "..", "shared", "docs", "parzsweep-thesis.txt")
 DATASETS = os.path.join(ROOT, "..", "shared", "data", "datasets.json")
@@ -331,14 +334,222 @@ def main():
       "estimates, as priority-points is, and differs from it by cutting the expensive tiles into row "
       "pieces up front; what it learns from one frame to the next shows with `parzsweep simulate "
       "--frames N` (docs/policies.md).\n")
-    w("## What is not here yet\n")
-    w("The camera orbit (36 views) and the previous-frame policy across it, error against run time "
-      "across the kernel's settings, the scheduling overhead against the tile count, and the kernel's "
-      "cost against points and fragments are the remaining parts of this study.\n")
+    chart_dir = os.path.join(os.path.dirname(os.path.abspath(out_md)), "thesis")
+    os.makedirs(chart_dir, exist_ok=True)
+    orbit_section(os.path.join(sweep_dir, "orbit"), w, chart_dir)
+    overhead_section(real, names, w)
+    kernel_cost_section(os.path.join(sweep_dir, "profiles"), names, w, chart_dir)
+    error_time_section(os.path.join(sweep_dir, "error_time"), names, w, chart_dir)
 
     with open(out_md, "w") as f:
         f.write("\n".join(doc) + "\n")
     print(f"wrote {out_md}")
+
+
+POLICY_ORDER = ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
+                "previous-frame"]
+
+
+def read_jsonl(path):
+    with open(path) as f:
+        return [json.loads(x) for x in f if x.strip()]
+
+
+def orbit_section(orbit_dir, w, chart_dir):
+    w("## A camera orbit, and a policy that learns from the previous frame\n")
+    w("`bench/orbit.sh` profiles each view of a 36-view orbit (azimuth 0 to 350 degrees in steps of 10, "
+      "the scene's elevation 20) and simulates every policy over the orbit in order, one policy object "
+      "per policy and worker count, twice round, recording the second lap (so that the first view, too, "
+      "follows one). previous-frame prices each tile by what it took in the frame before and cuts the "
+      "costly ones into row pieces up front (docs/policies.md); the other policies do not look back. "
+      "The bound of a frame is the tiles' modelled work, each tile one task, over P: no schedule of "
+      "these tiles does less work (a split piece repeats part of its tile's set-up), so no policy can "
+      "beat it. The goal: previous-frame's mean over the orbit within 1.05 of it and below every other "
+      "policy, on lobster and mri_head at 16 and 64 workers.\n")
+    found = False
+    for scene in ["lobster", "mri_head"]:
+        for tiles in ["16x16", "32x32"]:
+            path = os.path.join(orbit_dir, scene, tiles, "frames.jsonl")
+            if not os.path.exists(path):
+                continue
+            found = True
+            rows_all = read_jsonl(path)
+            for r in rows_all:
+                m = re.search(r"az(\d+)\.profile\.json$", r["profile"])
+                r["azimuth"] = int(m.group(1)) if m else r["frame"]
+            table = []
+            for pol in POLICY_ORDER:
+                row = [pol]
+                for p in [16, 64]:
+                    rs = [r for r in rows_all if r["policy"] == pol and r["threads"] == p]
+                    if not rs:
+                        row += ["", ""]
+                        continue
+                    ratios = [r["makespan_over_bound"] for r in rs]
+                    row += [f"{statistics.mean(ratios):.3f}", f"{max(ratios):.3f}"]
+                table.append(row)
+            for col in (1, 3):  # bold the best mean per P
+                vals = [(float(r[col]), i) for i, r in enumerate(table) if r[col]]
+                if vals:
+                    i = min(vals)[1]
+                    table[i][col] = f"**{table[i][col]}**"
+            w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views)\n")
+            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=64 mean", "P=64 worst view"], table) + "\n")
+            verdicts = []
+            for p in [16, 64]:
+                means = {pol: statistics.mean(r["makespan_over_bound"] for r in rows_all
+                                              if r["policy"] == pol and r["threads"] == p)
+                         for pol in POLICY_ORDER if any(r["policy"] == pol and r["threads"] == p for r in rows_all)}
+                if "previous-frame" not in means:
+                    continue
+                pf = means["previous-frame"]
+                others = min(v for k, v in means.items() if k != "previous-frame")
+                best_other = min((v, k) for k, v in means.items() if k != "previous-frame")[1]
+                verdicts.append(f"P={p}: previous-frame {pf:.3f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
+                                f"the best other policy {best_other} {others:.3f} "
+                                f"({'below it' if pf < others else 'not below it'})")
+            w("Goal: " + "; ".join(verdicts) + ".\n")
+            for p in [16, 64]:
+                series = []
+                for i, pol in enumerate(POLICY_ORDER):
+                    pts = [(r["azimuth"], r["makespan_over_bound"]) for r in rows_all
+                           if r["policy"] == pol and r["threads"] == p]
+                    if pts:
+                        series.append((pol, COLOURS[i], pol == "previous-frame", pts, "line"))
+                svg = chart(series, f"{scene}, {tiles} tiles, P = {p}: makespan / bound per view", "azimuth (degrees)",
+                            "makespan / bound", hlines=[(1.05, "1.05")])
+                if svg:
+                    fn = f"orbit_{scene}_{tiles}_P{p}.svg"
+                    with open(os.path.join(chart_dir, fn), "w") as f:
+                        f.write(svg)
+                    w(f"![{scene} {tiles} P={p}](thesis/{fn})\n")
+    if not found:
+        w("Not run: `bench/orbit.sh` writes the frames this section reads (bench/thesis.sh runs it).\n")
+
+
+def overhead_section(real, names, w):
+    w("## Scheduling overhead against the tile count\n")
+    w("From the real runs (Table 5.3's sweep): the worker time inside a frame that is neither a task nor "
+      "the idle tail after a worker's last task, P x makespan - work - tail, summed over the workers: the "
+      "framework's and the policy's own time (hand-out, locks, queues), as the HTML report computes it. "
+      "Median over the repeats, in microseconds, at P = 2, and as a share of the frame's makespan.\n")
+    tilings = sorted({l["tiles"] for l, r in real}, key=lambda t: int(t.split("x")[0]) * int(t.split("x")[1]))
+    for n in names:
+        rows = []
+        for pol in POLICY_ORDER:
+            row = [pol]
+            for t in tilings:
+                vals = []
+                for l, r in select(real, name=n, policy=pol, tiles=t, threads=2):
+                    mk, p = r["makespan_s"], r["threads"]
+                    last = defaultdict(float)
+                    for task in r["tasks"]:
+                        last[task["worker"]] = max(last[task["worker"]], task["end_s"])
+                    tail = sum(mk - last.get(wk, 0.0) for wk in range(p))
+                    vals.append((max(0.0, p * mk - r["work_s"] - tail), mk))
+                if not vals:
+                    row.append("")
+                    continue
+                o, mk = sorted(vals)[len(vals) // 2]
+                row.append(f"{1e6 * o:.0f} ({100 * o / (p * mk):.1f}%)")
+            rows.append(row)
+        w(f"**{n}** (overhead us at P = 2, share of 2 x makespan)\n")
+        w(md_table(["policy"] + tilings, rows) + "\n")
+    w("The framework's own cost per task (run_task's bookkeeping with a renderer that does nothing, "
+      "`measure_task_overhead`) is a fraction of a microsecond; what grows with the tile count beyond it "
+      "is the policy's hand-out and the workers' waiting on one another.\n")
+
+
+def kernel_cost_section(prof_dir, names, w, chart_dir):
+    w("## The kernel's cost against points and fragments\n")
+    w("`parzsweep profile` times every rect of three calibration grids (8, 24 and 56-pixel tiles) on one "
+      "thread with the kernel's counters and fits time = per_call + per_point x points + per_fragment x "
+      "fragments + per_segment x segments per grid size (docs/simulator.md). bench/thesis.sh profiles each "
+      "scene once; the coefficients and fit, and the 24-pixel rects' time against their points and "
+      "fragments:\n")
+    rows, found = [], False
+    for n in names:
+        path = os.path.join(prof_dir, n + ".profile.json")
+        if not os.path.exists(path):
+            continue
+        found = True
+        with open(path) as f:
+            prof = json.load(f)
+        for sz in prof["model"]["sizes"]:
+            rows.append([n, sz["size"], f"{1e6 * sz['per_call_s']:.2f}", f"{1e9 * sz['per_point_s']:.1f}",
+                         f"{1e9 * sz['per_fragment_s']:.1f}", f"{1e9 * sz['per_segment_s']:.1f}",
+                         f"{sz['fit']['r2']:.3f}", f"{100 * sz['fit']['median_rel_err']:.1f}%",
+                         f"{100 * sz['fit']['p90_rel_err']:.1f}%"])
+        for what in ["points", "fragments"]:
+            series = []
+            for i, cal in enumerate(prof["calibration"]):
+                if cal["size"] != 24:
+                    continue
+                pts = [(x, 1e3 * t) for x, t in zip(cal[what], cal["time_s"]) if x > 0 and t > 0]
+                series.append((f"{cal['size']}-px rects", COLOURS[i], False, pts, "dots"))
+            svg = chart(series, f"{n}: rect time against {what} (one thread)", what, "ms", logx=True, logy=True)
+            if svg:
+                fn = f"cost_{n}_{what}.svg"
+                with open(os.path.join(chart_dir, fn), "w") as f:
+                    f.write(svg)
+                w(f"![{n} {what}](thesis/{fn})\n")
+    if not found:
+        w("Not run: bench/thesis.sh writes the profiles this section reads.\n")
+        return
+    w(md_table(["dataset", "grid px", "per call us", "per point ns", "per fragment ns", "per segment ns", "R^2",
+                "median rel. error", "p90 rel. error"], rows) + "\n")
+    w("A point costs about 100 ns wherever it is swept, and time is close to linear in points with "
+      "fragments second: the scatter's spread at equal points is the fragments' share. The per-call term "
+      "is each rect's shaft set-up, paid again by every tile: it is why the slowest tile's time falls "
+      "more slowly than its area as tiles get smaller (above).\n")
+
+
+def error_time_section(et_dir, names, w, chart_dir):
+    w("## Error against run time across the kernel's settings\n")
+    path = os.path.join(et_dir, "rows.jsonl")
+    if not os.path.exists(path):
+        w("Not run: bench/thesis.sh runs `bench/error_time.py --sizes 512 --no-vtk` into the directory this "
+          "section reads. docs/results.md has the full study, VTK beside it.\n")
+        return
+    rows = [r for r in read_jsonl(path) if r["renderer"] == "parzsweep"]
+    w("`bench/error_time.py --sizes 512 --no-vtk --frames 2` (run by bench/thesis.sh): every traversal x "
+      "segment_samples x early_termination at 512x512, one pinned core; RMSE of the float image against "
+      "the converged reference. docs/results.md has the same study at 512 and 1024 pixels with VTK's "
+      "renderers beside it. Per dataset, the fastest setting reaching each error level:\n")
+    table = []
+    for n in names:
+        rs = [r for r in rows if r["scene"] == n]
+        if not rs:
+            continue
+        default = next((r for r in rs if r["traversal"] == "sweep" and r["segment_samples"] == 1
+                        and r["early_termination"] == 1e-4), None)
+        row = [n, f"{default['rmse']:.2g} in {ms(default['seconds'])} ms" if default else ""]
+        for level in [1e-3, 3e-4, 1e-4]:
+            ok = [r for r in rs if r["rmse"] <= level]
+            if ok:
+                f = min(ok, key=lambda r: r["seconds"])
+                row.append(f"{ms(f['seconds'])} ms ({f['traversal']}, {f['segment_samples']} sample"
+                           f"{'s' if f['segment_samples'] > 1 else ''}, et {f['early_termination']:g})")
+            else:
+                row.append("none")
+        table.append(row)
+        series = []
+        for i, (t, ss) in enumerate((t, ss) for t in ["sweep", "rays"] for ss in [1, 2, 4]):
+            pts = [(r["seconds"], r["rmse"]) for r in rs if r["traversal"] == t and r["segment_samples"] == ss]
+            series.append((f"{t}, {ss} sample{'s' if ss > 1 else ''}", COLOURS[i], t == "rays", pts, "line"))
+        svg = chart(series, f"{n} 512x512: float RMSE against time", "seconds per frame (one thread)", "RMSE",
+                    logx=True, logy=True)
+        if svg:
+            fn = f"error_time_{n}.svg"
+            with open(os.path.join(chart_dir, fn), "w") as f:
+                f.write(svg)
+            w(f"![{n} error against time](thesis/{fn})\n")
+    w(md_table(["dataset", "default (sweep, 1 sample, et 1e-4)", "RMSE <= 1e-3", "RMSE <= 3e-4", "RMSE <= 1e-4"],
+               table) + "\n")
+    w("Along each curve early_termination goes from 1e-4 (right) to 3e-2 (left); it buys little time "
+      "on these scenes, whose rays rarely become opaque, and its error shows only at 3e-2. "
+      "segment_samples is the knob that buys accuracy: each doubling divides the error by about 4 "
+      "(a second-order rule; the kernel's tests check it) for 1.2-1.8x the time.\n")
 
 
 if __name__ == "__main__":

@@ -157,7 +157,8 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
   std::vector<json> runs;
   {
     py::gil_scoped_release release;
-    runs = app::simulate_runs(prof, source, specs, threads, tiles_of(tiles), emulate, scale, seed, 1);
+    runs = app::simulate_runs(std::span<const analysis::Profile>(&prof, 1), source, specs, threads, tiles_of(tiles), emulate,
+                              scale, seed, 1);
   }
   py::list out;
   for (const auto& r : runs) out.append(to_py(r));

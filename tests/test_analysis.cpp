@@ -22,14 +22,16 @@ namespace {
 
 /// A profile whose every calibration rect costs exactly c + k * points, with points = the
 /// sum of a per-pixel density (margin 0, no blocks): the fit must find c and k.
-analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<int> sizes = {4, 8, 16}) {
+/// hot_far: the hot spot in the opposite (bottom-right) corner, as after the camera moved
+analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<int> sizes = {4, 8, 16}, bool hot_far = false) {
   analysis::Profile p;
   p.width = w;
   p.height = h;
   p.density.resize(static_cast<std::size_t>(w) * h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)  // a hot spot in one corner, a little everywhere else
-      p.density[static_cast<std::size_t>(y) * w + x] = (x < w / 4 && y < h / 3) ? 40.0 : double((x * 7 + y * 3) % 5 + 1);
+      p.density[static_cast<std::size_t>(y) * w + x] =
+          (hot_far ? (x >= w - w / 4 && y >= h - h / 3) : (x < w / 4 && y < h / 3)) ? 40.0 : double((x * 7 + y * 3) % 5 + 1);
   for (int s : sizes) {
     analysis::Calibration cal;
     cal.size = s;
@@ -332,4 +334,31 @@ TEST_CASE("previous-frame: the next frame is cut and ordered by this frame's mea
   // a different tiling: the history does not apply, the estimates are used, nothing breaks
   const auto other = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 6));
   CHECK(test::check_trace(analysis::simulate(*policy, profile, other, 8), 128, 96) == "");
+}
+
+TEST_CASE("previous-frame: where the camera moved, this frame's estimates move the prices; one worker cuts nothing",
+          "[unit][analysis]") {
+  const auto before = linear_profile(128, 96, 2e-6, 3e-8);                      // hot top-left
+  const auto after = linear_profile(128, 96, 2e-6, 3e-8, {4, 8, 16}, true);     // hot bottom-right
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(4, 4));
+  auto policy = policies::builtin_registry().create("previous-frame");
+  analysis::simulate(*policy, before, tiles, 8);
+  const auto moved = analysis::simulate(*policy, after, tiles, 8);
+  REQUIRE(test::check_trace(moved, 128, 96) == "");
+  auto tasks_in = [&](const sched::Rect& t) {
+    int n = 0;
+    for (const auto& task : moved.tasks)
+      n += task.rect.x0 >= t.x0 && task.rect.x1 <= t.x1 && task.rect.y0 >= t.y0 && task.rect.y1 <= t.y1;
+    return n;
+  };
+  CHECK(tasks_in(tiles.back()) > 1);   // the tile hot now is cut,
+  CHECK(tasks_in(tiles.front()) == 1);  // the one hot before is not
+  // as good as a fresh object that sees only this frame's estimates (which are exact here)
+  auto fresh = policies::builtin_registry().create("previous-frame");
+  const auto m_fresh = analysis::frame_metrics(analysis::simulate(*fresh, after, tiles, 8));
+  CHECK(analysis::frame_metrics(moved).makespan_s <= m_fresh.makespan_s * 1.02);
+  // one worker: a cut only repeats set-up, so the plan keeps whole tiles
+  auto single = policies::builtin_registry().create("previous-frame");
+  analysis::simulate(*single, after, tiles, 1);
+  CHECK(analysis::simulate(*single, after, tiles, 1).tasks.size() == tiles.size());
 }
