@@ -356,7 +356,7 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
     Image img = k->blank();
     std::vector<double> exact(static_cast<std::size_t>(23 * 19 * 4));
     k->frame->render({0, 0, 23, 19}, img, &exact);
-    const auto e = k->volume.extent();
+    const auto e = k->volume->extent();
     int checked = 0;
     for (int y = 0; y < 19; ++y)
       for (int x = 0; x < 23; ++x) {

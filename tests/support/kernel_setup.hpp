@@ -10,11 +10,19 @@
 
 namespace parz::test {
 
-struct KernelSetup {
-  sweep::Scene scene;
+/// A volume, its transfer function and its classification: what a scene's camera and render
+/// settings do not change, so make_kernel shares it between set-ups of the same data.
+struct Prepared {
   sweep::Volume volume;
   sweep::TransferFunction tf;
   std::unique_ptr<sweep::Classification> cls;
+};
+
+struct KernelSetup {
+  sweep::Scene scene;
+  std::shared_ptr<const Prepared> prepared;
+  const sweep::Volume* volume = nullptr;        // prepared's
+  const sweep::Classification* cls = nullptr;   // prepared's
   std::unique_ptr<sweep::Camera> camera;
   std::unique_ptr<sweep::Frame> frame;
   int width() const { return scene.width; }
@@ -25,7 +33,9 @@ struct KernelSetup {
   sweep::Image render_whole() const { return render({{0, 0, scene.width, scene.height}}); }
 };
 
-/// `base_dir` resolves relative volume paths; overrides are "key.path=value".
+/// `base_dir` resolves relative volume paths; overrides are "key.path=value". The volume and
+/// its classification are reused from the last few calls with the same volume and transfer
+/// function (loading and classifying is most of a small test's time, 10-20x under sanitizers).
 std::unique_ptr<KernelSetup> make_kernel(nlohmann::json scene, const std::vector<std::string>& overrides = {},
                                          const std::string& base_dir = ".");
 
