@@ -337,7 +337,7 @@ def main():
     chart_dir = os.path.join(os.path.dirname(os.path.abspath(out_md)), "thesis")
     os.makedirs(chart_dir, exist_ok=True)
     orbit_section(os.path.join(sweep_dir, "orbit"), w, chart_dir)
-    overhead_section(real, names, w)
+    overhead_section(real, names, w, os.path.join(sweep_dir, "profiles"))
     kernel_cost_section(os.path.join(sweep_dir, "profiles"), names, w, chart_dir)
     error_time_section(os.path.join(sweep_dir, "error_time"), names, w, chart_dir)
 
@@ -427,7 +427,7 @@ def orbit_section(orbit_dir, w, chart_dir):
         w("Not run: `bench/orbit.sh` writes the frames this section reads (bench/thesis.sh runs it).\n")
 
 
-def overhead_section(real, names, w):
+def overhead_section(real, names, w, prof_dir):
     w("## Scheduling overhead against the tile count\n")
     w("From the real runs (Table 5.3's sweep): the worker time inside a frame that is neither a task nor "
       "the idle tail after a worker's last task, P x makespan - work - tail, summed over the workers: the "
@@ -455,9 +455,17 @@ def overhead_section(real, names, w):
             rows.append(row)
         w(f"**{n}** (overhead us at P = 2, share of 2 x makespan)\n")
         w(md_table(["policy"] + tilings, rows) + "\n")
-    w("The framework's own cost per task (run_task's bookkeeping with a renderer that does nothing, "
-      "`measure_task_overhead`) is a fraction of a microsecond; what grows with the tile count beyond it "
-      "is the policy's hand-out and the workers' waiting on one another.\n")
+    per_task = []
+    for n in names:
+        path = os.path.join(prof_dir, n + ".profile.json")
+        if os.path.exists(path):
+            with open(path) as f:
+                per_task.append(json.load(f)["task_overhead_s"])
+    if per_task:
+        w(f"The framework's own cost per task (run_task's bookkeeping with a renderer that does nothing, "
+          f"`measure_task_overhead`, in each scene's profile) is {1e6 * min(per_task):.2f}-"
+          f"{1e6 * max(per_task):.2f} us; what grows with the tile count beyond it is the policy's hand-out "
+          "and the workers' waiting on one another.\n")
 
 
 def kernel_cost_section(prof_dir, names, w, chart_dir):
@@ -498,10 +506,12 @@ def kernel_cost_section(prof_dir, names, w, chart_dir):
         return
     w(md_table(["dataset", "grid px", "per call us", "per point ns", "per fragment ns", "per segment ns", "R^2",
                 "median rel. error", "p90 rel. error"], rows) + "\n")
-    w("A point costs about 100 ns wherever it is swept, and time is close to linear in points with "
-      "fragments second: the scatter's spread at equal points is the fragments' share. The per-call term "
-      "is each rect's shaft set-up, paid again by every tile: it is why the slowest tile's time falls "
-      "more slowly than its area as tiles get smaller (above).\n")
+    per_point = [float(r[3]) for r in rows if r[1] == 24]
+    w(f"At the 24-pixel grid a swept point costs {min(per_point):.0f}-{max(per_point):.0f} ns on these "
+      "scenes, and time is close to linear in points with fragments second: the scatter's spread at equal "
+      "points is the fragments' share. The per-call term is each rect's shaft set-up, paid again by every "
+      "tile: it is why the slowest tile's time falls more slowly than its area as tiles get smaller "
+      "(above).\n")
 
 
 def error_time_section(et_dir, names, w, chart_dir):
@@ -511,7 +521,7 @@ def error_time_section(et_dir, names, w, chart_dir):
         w("Not run: bench/thesis.sh runs `bench/error_time.py --sizes 512 --no-vtk` into the directory this "
           "section reads. docs/results.md has the full study, VTK beside it.\n")
         return
-    rows = [r for r in read_jsonl(path) if r["renderer"] == "parzsweep"]
+    rows = [r for r in read_jsonl(path) if r["renderer"] == "parzsweep" and r["size"] == 512]
     w("`bench/error_time.py --sizes 512 --no-vtk --frames 2` (run by bench/thesis.sh): every traversal x "
       "segment_samples x early_termination at 512x512, one pinned core; RMSE of the float image against "
       "the converged reference. docs/results.md has the same study at 512 and 1024 pixels with VTK's "
@@ -546,10 +556,26 @@ def error_time_section(et_dir, names, w, chart_dir):
             w(f"![{n} error against time](thesis/{fn})\n")
     w(md_table(["dataset", "default (sweep, 1 sample, et 1e-4)", "RMSE <= 1e-3", "RMSE <= 3e-4", "RMSE <= 1e-4"],
                table) + "\n")
-    w("Along each curve early_termination goes from 1e-4 (right) to 3e-2 (left); it buys little time "
-      "on these scenes, whose rays rarely become opaque, and its error shows only at 3e-2. "
-      "segment_samples is the knob that buys accuracy: each doubling divides the error by about 4 "
-      "(a second-order rule; the kernel's tests check it) for 1.2-1.8x the time.\n")
+    def pick(rs, t, ss, et):
+        return next((r for r in rs if r["traversal"] == t and r["segment_samples"] == ss
+                     and r["early_termination"] == et), None)
+    err_ratio, time_ratio, et_gain = [], [], []
+    for n in names:
+        rs = [r for r in rows if r["scene"] == n]
+        for t in ["sweep", "rays"]:
+            a, b, c = pick(rs, t, 1, 1e-4), pick(rs, t, 2, 1e-4), pick(rs, t, 4, 1e-4)
+            if a and b and c and b["rmse"] > 0 and c["rmse"] > 0:
+                err_ratio += [a["rmse"] / b["rmse"], b["rmse"] / c["rmse"]]
+                time_ratio += [b["seconds"] / a["seconds"], c["seconds"] / a["seconds"]]
+            lo, hi = pick(rs, t, 1, 1e-4), pick(rs, t, 1, 3e-2)
+            if lo and hi:
+                et_gain.append(lo["seconds"] / hi["seconds"])
+    if err_ratio:
+        w(f"Along each curve early_termination goes from 1e-4 (right) to 3e-2 (left): at 3e-2 a frame is "
+          f"{min(et_gain):.2f}-{max(et_gain):.2f}x as fast as at 1e-4 on these scenes, whose rays rarely "
+          f"become opaque. segment_samples is the knob that buys accuracy: each doubling divides the error "
+          f"by {min(err_ratio):.1f}-{max(err_ratio):.1f} (a second-order rule; the kernel's tests check the "
+          f"rate), and 2 and 4 samples cost {min(time_ratio):.2f}-{max(time_ratio):.2f}x the time of one.\n")
 
 
 if __name__ == "__main__":

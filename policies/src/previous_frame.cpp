@@ -31,12 +31,13 @@ namespace {
 
 class PreviousFramePolicy final : public sched::Policy {
  public:
-  PreviousFramePolicy(double max_share, int min_rows, double overhead_rows)
-      : max_share_(max_share), min_rows_(min_rows), overhead_rows_(overhead_rows) {}
+  PreviousFramePolicy(double max_share, int min_rows, double overhead_rows, double tile_trust)
+      : max_share_(max_share), min_rows_(min_rows), overhead_rows_(overhead_rows), tile_trust_(tile_trust) {}
   std::string name() const override { return "previous-frame"; }
   std::string params() const override {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "max_share=%g,min_rows=%d,overhead_rows=%g", max_share_, min_rows_, overhead_rows_);
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "max_share=%g,min_rows=%d,overhead_rows=%g,tile_trust=%g", max_share_, min_rows_,
+                  overhead_rows_, tile_trust_);
     return buf;
   }
 
@@ -60,14 +61,18 @@ class PreviousFramePolicy final : public sched::Policy {
       for (const auto& g : segs[i]) cost[i] += g.cost;
     // The camera may have moved since: where this frame's estimates exist, a tile's price is
     // its estimate now times what its estimate missed by last frame (measured / estimated,
-    // kept within 4x of the frame-wide ratio), its rows distributed as measured.
+    // kept within 4x of the frame-wide ratio, and shrunk towards it), its rows distributed as
+    // measured.
     if (have_history && have_est && last_est_.size() == tiles.size()) {
       const double m_sum = std::accumulate(cost.begin(), cost.end(), 0.0);
       const double e_sum = std::accumulate(last_est_.begin(), last_est_.end(), 0.0);
       if (m_sum > 0 && e_sum > 0) {
         const double g = m_sum / e_sum;
         for (std::size_t i = 0; i < tiles.size(); ++i) {
-          const double ratio = last_est_[i] > 0 ? std::clamp(cost[i] / last_est_[i], g / 4, 4 * g) : g;
+          // the tile's own ratio moves with the camera: trusted to the power tile_trust,
+          // the rest taken from the frame-wide one (0: frame-wide only, 1: the tile's own)
+          const double own = last_est_[i] > 0 ? std::clamp(cost[i] / last_est_[i], g / 4, 4 * g) : g;
+          const double ratio = g * std::pow(own / g, tile_trust_);
           const double now = est[i] * ratio;
           if (cost[i] > 0) {
             for (auto& sg : segs[i]) sg.cost *= now / cost[i];
@@ -188,6 +193,7 @@ class PreviousFramePolicy final : public sched::Policy {
   double max_share_;
   int min_rows_;
   double overhead_rows_;
+  double tile_trust_;
   std::vector<std::vector<Segment>> history_;  // per tile, its pieces' measured times in the last complete frame
   std::vector<sched::Rect> last_tiles_;        // the tiling that history_ belongs to
   std::vector<double> last_est_;               // the renderer's estimates of that frame's tiles
@@ -204,14 +210,16 @@ sched::PolicyInfo detail::previous_frame_info() {
             "finest cut the plan considers: a piece's cost down to this fraction of a worker's mean share"},
            {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest piece height in rows"},
            {"overhead_rows", sched::ParamType::real, 2.0, 0.0, 1e6,
-            "set-up a cut piece repeats, in rows' worth of its tile's mean row cost (the plan's price of a cut)"}},
+            "set-up a cut piece repeats, in rows' worth of its tile's mean row cost (the plan's price of a cut)"},
+           {"tile_trust", sched::ParamType::real, 0.5, 0.0, 1.0,
+            "weight of a tile's own measured/estimated ratio against the frame-wide one (geometric)"}},
           "a row piece of a tile (at least min_rows rows); a tile is cut only before the frame starts",
           "no: the order is fixed by the costs, the worker that takes each piece is not",
           "lock-free: one atomic index into the sorted pieces; per-worker timing slots merged after the frame",
           "this project's (frame-to-frame coherence; LPT order as in priority-points); the thesis's future work",
           [](const sched::ParamValues& p) {
             return std::make_unique<PreviousFramePolicy>(p.real("max_share"), static_cast<int>(p.integer("min_rows")),
-                                                         p.real("overhead_rows"));
+                                                         p.real("overhead_rows"), p.real("tile_trust"));
           }};
 }
 
