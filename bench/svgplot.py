@@ -15,6 +15,9 @@ def esc(s):
 
 
 def fmt(v):
+    if abs(v) >= 1e4:
+        m, e = ('%.0e' % v).split('e')
+        return '%se%d' % (m, int(e))
     return ('%g' % v).replace('e-0', 'e-').replace('e+0', 'e')
 
 
@@ -79,10 +82,12 @@ def chart(series, title, xlabel, ylabel, logx=False, logy=False, hlines=()):
          '<text x="%d" y="20" font-size="14" font-weight="bold">%s</text>' % (L, esc(title))]
     lo_x, hi_x = (10 ** x0, 10 ** x1) if logx else (x0, x1)
     lo_y, hi_y = (10 ** y0, 10 ** y1) if logy else (y0, y1)
+    sparse = logx and x1 - x0 > 3  # many decades: label the powers of ten only
     for v in (_ticks_log(x0, x1) if logx else _ticks_lin(lo_x, hi_x)):
         X = px(v)
         o.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (X, T, X, H - B))
-        o.append('<text x="%.1f" y="%d" text-anchor="middle">%s</text>' % (X, H - B + 16, fmt(v)))
+        if not sparse or abs(math.log10(v) - round(math.log10(v))) < 1e-9:
+            o.append('<text x="%.1f" y="%d" text-anchor="middle">%s</text>' % (X, H - B + 16, fmt(v)))
     for v in (_ticks_log(y0, y1) if logy else _ticks_lin(lo_y, hi_y)):
         Y = py(v)
         o.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#ddd"/>' % (L, Y, W - R, Y))

@@ -377,7 +377,7 @@ def orbit_section(orbit_dir, w, chart_dir):
             for r in rows_all:
                 m = re.search(r"az(\d+)\.profile\.json$", r["profile"])
                 r["azimuth"] = int(m.group(1)) if m else r["frame"]
-            table = []
+            table, exact = [], {}
             for pol in POLICY_ORDER:
                 row = [pol]
                 for p in [16, 64]:
@@ -386,10 +386,11 @@ def orbit_section(orbit_dir, w, chart_dir):
                         row += ["", ""]
                         continue
                     ratios = [r["makespan_over_bound"] for r in rs]
-                    row += [f"{statistics.mean(ratios):.3f}", f"{max(ratios):.3f}"]
+                    exact[(len(table), p)] = statistics.mean(ratios)
+                    row += [f"{statistics.mean(ratios):.4f}", f"{max(ratios):.3f}"]
                 table.append(row)
-            for col in (1, 3):  # bold the best mean per P
-                vals = [(float(r[col]), i) for i, r in enumerate(table) if r[col]]
+            for col, p in ((1, 16), (3, 64)):  # bold the best mean per P, at full precision
+                vals = [(v, i) for (i, q), v in exact.items() if q == p]
                 if vals:
                     i = min(vals)[1]
                     table[i][col] = f"**{table[i][col]}**"
@@ -405,8 +406,8 @@ def orbit_section(orbit_dir, w, chart_dir):
                 pf = means["previous-frame"]
                 others = min(v for k, v in means.items() if k != "previous-frame")
                 best_other = min((v, k) for k, v in means.items() if k != "previous-frame")[1]
-                verdicts.append(f"P={p}: previous-frame {pf:.3f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
-                                f"the best other policy {best_other} {others:.3f} "
+                verdicts.append(f"P={p}: previous-frame {pf:.4f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
+                                f"the best other policy {best_other} {others:.4f} "
                                 f"({'below it' if pf < others else 'not below it'})")
             w("Goal: " + "; ".join(verdicts) + ".\n")
             for p in [16, 64]:
@@ -571,9 +572,10 @@ def error_time_section(et_dir, names, w, chart_dir):
             if lo and hi:
                 et_gain.append(lo["seconds"] / hi["seconds"])
     if err_ratio:
-        w(f"Along each curve early_termination goes from 1e-4 (right) to 3e-2 (left): at 3e-2 a frame is "
-          f"{min(et_gain):.2f}-{max(et_gain):.2f}x as fast as at 1e-4 on these scenes, whose rays rarely "
-          f"become opaque. segment_samples is the knob that buys accuracy: each doubling divides the error "
+        w(f"Along each curve early_termination goes from 1e-4 to 3e-2: a frame at 3e-2 runs "
+          f"{min(et_gain):.2f}-{max(et_gain):.2f}x as fast as at 1e-4 here, within this host's timing noise "
+          f"(about 15% between runs of the same frame): few rays on these scenes become opaque before they "
+          f"leave the data. segment_samples is the knob that buys accuracy: each doubling divides the error "
           f"by {min(err_ratio):.1f}-{max(err_ratio):.1f} (a second-order rule; the kernel's tests check the "
           f"rate), and 2 and 4 samples cost {min(time_ratio):.2f}-{max(time_ratio):.2f}x the time of one.\n")
 
