@@ -350,6 +350,14 @@ POLICY_ORDER = ["static", "fifo", "priority-points", "work-stealing", "job-shari
                 "previous-frame"]
 
 
+def put_chart(w, chart_dir, fn, svg, alt):
+    """Write an SVG chart beside the document and link it (nothing when there was no data)."""
+    if svg:
+        with open(os.path.join(chart_dir, fn), "w") as f:
+            f.write(svg)
+        w(f"![{alt}](thesis/{fn})\n")
+
+
 def read_jsonl(path):
     with open(path) as f:
         return [json.loads(x) for x in f if x.strip()]
@@ -419,11 +427,7 @@ def orbit_section(orbit_dir, w, chart_dir):
                         series.append((pol, COLOURS[i], pol == "previous-frame", pts, "line"))
                 svg = chart(series, f"{scene}, {tiles} tiles, P = {p}: makespan / bound per view", "azimuth (degrees)",
                             "makespan / bound", hlines=[(1.05, "1.05")])
-                if svg:
-                    fn = f"orbit_{scene}_{tiles}_P{p}.svg"
-                    with open(os.path.join(chart_dir, fn), "w") as f:
-                        f.write(svg)
-                    w(f"![{scene} {tiles} P={p}](thesis/{fn})\n")
+                put_chart(w, chart_dir, f"orbit_{scene}_{tiles}_P{p}.svg", svg, f"{scene} {tiles} P={p}")
     if not found:
         w("Not run: `bench/orbit.sh` writes the frames this section reads (bench/thesis.sh runs it).\n")
 
@@ -497,11 +501,7 @@ def kernel_cost_section(prof_dir, names, w, chart_dir):
                 pts = [(x, 1e3 * t) for x, t in zip(cal[what], cal["time_s"]) if x > 0 and t > 0]
                 series.append((f"{cal['size']}-px rects", COLOURS[i], False, pts, "dots"))
             svg = chart(series, f"{n}: rect time against {what} (one thread)", what, "ms", logx=True, logy=True)
-            if svg:
-                fn = f"cost_{n}_{what}.svg"
-                with open(os.path.join(chart_dir, fn), "w") as f:
-                    f.write(svg)
-                w(f"![{n} {what}](thesis/{fn})\n")
+            put_chart(w, chart_dir, f"cost_{n}_{what}.svg", svg, f"{n} {what}")
     if not found:
         w("Not run: bench/thesis.sh writes the profiles this section reads.\n")
         return
@@ -550,11 +550,7 @@ def error_time_section(et_dir, names, w, chart_dir):
             series.append((f"{t}, {ss} sample{'s' if ss > 1 else ''}", COLOURS[i], t == "rays", pts, "line"))
         svg = chart(series, f"{n} 512x512: float RMSE against time", "seconds per frame (one thread)", "RMSE",
                     logx=True, logy=True)
-        if svg:
-            fn = f"error_time_{n}.svg"
-            with open(os.path.join(chart_dir, fn), "w") as f:
-                f.write(svg)
-            w(f"![{n} error against time](thesis/{fn})\n")
+        put_chart(w, chart_dir, f"error_time_{n}.svg", svg, f"{n} error against time")
     w(md_table(["dataset", "default (sweep, 1 sample, et 1e-4)", "RMSE <= 1e-3", "RMSE <= 3e-4", "RMSE <= 1e-4"],
                table) + "\n")
     def pick(rs, t, ss, et):
