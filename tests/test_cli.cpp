@@ -198,6 +198,37 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(sim["threads"] == 3);
   CHECK(sim["tasks"].size() == 16);
 
+  // a sequence of profiles (two views, as of a camera orbit), played twice on one policy object
+  const Run p2 = run("profile '" + scene + "' --set camera.azimuth=80 --repeat 1 --out '" + (dir / "p80.json").string() + "'",
+                     dir.path());
+  REQUIRE(p2.code == 0);
+  const Run q = run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p80.json").string() +
+                        "' --frames 2 --policies fifo,previous-frame --threads 2,8 --tiles 4x4 --out '" +
+                        (dir / "seq").string() + "'",
+                    dir.path());
+  INFO(q.out << q.err);
+  REQUIRE(q.code == 0);
+  CHECK_THAT(q.out, Contains("2 frames in sequence, played 2 times"));
+  CHECK(count_files(dir / "seq") == 2 * 2 + 1);  // the last frame's run.json per case, and frames.jsonl
+  std::ifstream frames(dir / "seq" / "frames.jsonl");
+  std::vector<json> lines;
+  for (std::string line; std::getline(frames, line);) lines.push_back(json::parse(line));
+  REQUIRE(lines.size() == 2 * 2 * 2);  // policies x P x frames of the last lap
+  for (const auto& l : lines) {
+    CHECK(l["bound_s"].get<double>() > 0);
+    CHECK(l["makespan_s"].get<double>() >= l["lower_bound_s"].get<double>() * (1 - 1e-9));
+    CHECK(l["makespan_over_bound"].get<double>() == Approx(l["makespan_s"].get<double>() / l["bound_s"].get<double>()));
+    CHECK_THAT(l["profile"].get<std::string>(), Contains(l["frame"] == 0 ? "p.json" : "p80.json"));
+  }
+  const Run bad = run("profile '" + scene + "' --set image.width=40 --repeat 1 --out '" + (dir / "p40.json").string() + "'",
+                      dir.path());
+  REQUIRE(bad.code == 0);
+  const Run mixed = run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p40.json").string() +
+                            "' --out '" + (dir / "mixed").string() + "'",
+                        dir.path());
+  CHECK(mixed.code == 1);
+  CHECK_THAT(mixed.err, Contains("p40.json: image is 40x"));
+
   const Run e = run("simulate --profile '" + (dir / "p.json").string() +
                         "' --policies fifo,work-stealing:grain=2 --threads 2,4 --emulate --scale 2 --out '" +
                         (dir / "emu").string() + "'",
