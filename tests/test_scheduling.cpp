@@ -167,14 +167,16 @@ TEST_CASE("the trace records decisions: splits, steals and shares happen and cov
   // Timing decides how many, so only their consistency is asserted, and that a forced split happens.
   sched::Executor ex(2);
   SyntheticRenderer r(64, 64, CostShape::uniform, 7);
-  r.set_band_delay_us(200);
+  // 1 ms bands: the 64-row task lasts 64 ms, so the idle worker gets a core in time to see a
+  // passed stamp even on a loaded machine (200 us bands missed it once at load average 4)
+  r.set_band_delay_us(1000);
   const auto tiles = sched::make_tiles(64, 64, sched::TileSpec::by_count(1, 1));
   auto ts = policies::builtin_registry().create("timestamp-resplit:quantum_ms=0.05,min_rows=1,band_rows=1");
   const auto trace = ex.run(*ts, r, tiles);
   CHECK(test::check_trace(trace, 64, 64) == "");
   std::size_t splits = 0;
   for (const auto& e : trace.events) splits += e.kind == sched::EventKind::split;
-  CHECK(splits >= 2);  // a 64-row task with 200 us bands passes a 50 us stamp after its first band
+  CHECK(splits >= 2);  // a 64-row task with 1 ms bands passes a 50 us stamp after its first band
   CHECK(trace.tasks.size() >= 3);
   CHECK(trace.work_end_s >= trace.work_begin_s);
   CHECK(trace.frame_s >= trace.work_end_s);
