@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # bench/orbit.sh [OUT]: a camera orbit, simulated for every policy (issue 14).
 # For each scene (default lobster and mri_head), one cost profile per view of a 36-view orbit
-# (azimuth 0, 10, ..., 350 degrees at the scene's elevation; `parzsweep profile`, one pinned
-# core, one pass over each calibration grid), then `parzsweep simulate` plays the 36 profiles in order on one policy object per
-# policy and worker count (16 and 64), twice round (the second lap is recorded, so that the
-# first view too has a previous frame), at 16x16 and 32x32 tiles. Each frame's makespan
-# against its bound (the tiles' modelled work / P) lands in OUT/SCENE/TILESxTILES/frames.jsonl;
-# bench/thesis.py turns them into docs/thesis.md's orbit section.
-# OUT defaults to build/thesis/orbit; profiles already there are reused (an interrupted run
-# resumes). About 8 minutes on the project's 2-core machine, almost all of it profiling.
+# (azimuth 0, 10, ..., 350 degrees at the scene's elevation; `parzsweep profile` on one pinned
+# core, PIN_CPU (default 0), one pass over each calibration grid). Then `parzsweep simulate`
+# plays the 36 profiles in order on one policy object per policy and worker count (16 and 64),
+# twice round (the second lap is recorded, so that the first view too has a previous frame),
+# at 16x16 and 32x32 tiles. Each frame's makespan against its bound (the tiles' modelled work
+# / P) lands in OUT/SCENE/TILESxTILES/frames.jsonl; bench/thesis.py turns them into
+# docs/thesis.md's orbit section. OUT defaults to build/thesis/orbit; profiles already there
+# are reused (an interrupted run resumes). About 6 minutes on the project's 2-core machine,
+# almost all of it profiling.
 #   SCENES="lobster" VIEWS=12 bench/orbit.sh     (fewer scenes or views, for a quick look)
 set -euo pipefail
 cd "$(dirname "$0")/.."
