@@ -8,7 +8,7 @@
 # at 16x16 and 32x32 tiles. Each frame's makespan against its bound (the tiles' modelled work
 # / P) lands in OUT/SCENE/TILESxTILES/frames.jsonl; bench/thesis.py turns them into
 # docs/thesis.md's orbit section. OUT defaults to build/thesis/orbit; profiles already there
-# are reused (an interrupted run resumes). About 6 minutes on the project's 2-core machine,
+# are reused (an interrupted run resumes). About 8 minutes on the project's 2-core machine,
 # almost all of it profiling.
 #   SCENES="lobster" VIEWS=12 bench/orbit.sh     (fewer scenes or views, for a quick look)
 set -euo pipefail
