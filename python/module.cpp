@@ -8,7 +8,9 @@
 
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
+#include <optional>
 
 #include "commands.hpp"
 #include "parz/policies/builtin.hpp"
@@ -116,33 +118,63 @@ py::object profile(const py::object& scene, const py::dict& set, std::vector<int
   return to_py(j);
 }
 
-py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
-                    const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set) {
-  analysis::Profile prof;
+/// A profile given as a dict or a file path; nullopt when `obj` is something else (a scene).
+std::optional<std::pair<analysis::Profile, std::string>> profile_arg(const py::object& obj, json& maybe) {
   std::string source;
-  json maybe;
   bool is_profile = false;
-  if (py::isinstance<py::dict>(scene_or_profile)) {
-    maybe = from_py(scene_or_profile);
+  if (py::isinstance<py::dict>(obj)) {
+    maybe = from_py(obj);
     is_profile = maybe.value("format", "") == "parzsweep-profile";
-  } else if (py::isinstance<py::str>(scene_or_profile) || py::hasattr(scene_or_profile, "__fspath__")) {
-    const std::string path = py::str(scene_or_profile).cast<std::string>();
+  } else if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__")) {
+    const std::string path = py::str(obj).cast<std::string>();
     maybe = sweep::read_json_file(path);
     is_profile = maybe.is_object() && maybe.value("format", "") == "parzsweep-profile";
     source = path;
   }
-  if (is_profile) {
-    try {
-      prof = analysis::Profile::from_json(maybe);
-    } catch (const std::invalid_argument& e) {
-      throw sweep::InputError(std::string("profile: ") + e.what());
+  if (!is_profile) return std::nullopt;
+  analysis::Profile prof;
+  try {
+    prof = analysis::Profile::from_json(maybe);
+  } catch (const std::invalid_argument& e) {
+    throw sweep::InputError((source.empty() ? std::string("profile") : source) + ": " + e.what());
+  }
+  if (!prof.source.empty()) source = prof.source;
+  return std::make_pair(std::move(prof), source.empty() ? std::string("<dict>") : source);
+}
+
+py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
+                    const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
+                    int frames) {
+  if (frames < 1 || frames > 1000) throw std::invalid_argument("frames: " + std::to_string(frames) + " is not in 1..1000");
+  std::vector<analysis::Profile> sequence;
+  std::string source;
+  json maybe;
+  if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
+    // a sequence of frames (a camera orbit): one profile each, the same image size
+    std::size_t i = 0;
+    for (const auto& item : scene_or_profile) {
+      auto p = profile_arg(py::reinterpret_borrow<py::object>(item), maybe);
+      if (!p) throw sweep::InputError("scene_or_profile[" + std::to_string(i) + "]: a sequence holds profiles (dicts or files)");
+      if (!sequence.empty() && (p->first.width != sequence[0].width || p->first.height != sequence[0].height))
+        throw sweep::InputError("scene_or_profile[" + std::to_string(i) + "]: image is " + std::to_string(p->first.width) +
+                                "x" + std::to_string(p->first.height) + ", the first profile's " +
+                                std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
+      if (sequence.empty()) source = p->second;
+      sequence.push_back(std::move(p->first));
+      ++i;
     }
-    if (!prof.source.empty()) source = prof.source;
+    if (sequence.empty()) throw sweep::InputError("scene_or_profile: an empty sequence");
+    if (sequence.size() > 1) source += " (+" + std::to_string(sequence.size() - 1) + " more frames)";
+  } else if (auto p = profile_arg(scene_or_profile, maybe)) {
+    sequence.push_back(std::move(p->first));
+    source = p->second;
   } else {
+    source = "<dict>";
+    if (py::isinstance<py::str>(scene_or_profile) || py::hasattr(scene_or_profile, "__fspath__"))
+      source = py::str(scene_or_profile).cast<std::string>();
     auto job = load_scene(scene_or_profile, set);
-    py::gil_scoped_release release;
-    prof = job->profile({});
-    if (source.empty()) source = "<dict>";
+    py::gil_scoped_release release;  // no Python API from here to the end of the block
+    sequence.push_back(job->profile({}));
   }
   std::vector<std::string> specs;
   if (py::isinstance<py::str>(policies)) specs = app::parse_policy_list(policies.cast<std::string>());
@@ -154,14 +186,24 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     }
   for (int p : threads)
     if (p < 1 || p > sched::Executor::kMaxThreads) throw std::invalid_argument("threads: " + std::to_string(p) + " is not in 1..1024");
-  std::vector<json> runs;
+  std::vector<json> runs, summaries;
   {
     py::gil_scoped_release release;
-    runs = app::simulate_runs(std::span<const analysis::Profile>(&prof, 1), source, specs, threads, tiles_of(tiles), emulate,
-                              scale, seed, 1);
+    runs = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), emulate, scale, seed, frames, {},
+                              sequence.size() > 1 ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
+                                                  : std::function<void(const json&)>());
   }
+  // each case's per-frame summaries (the last lap) under "sequence", in frame order
+  const std::size_t per_case = sequence.size();
   py::list out;
-  for (const auto& r : runs) out.append(to_py(r));
+  for (std::size_t c = 0; c < runs.size(); ++c) {
+    if (!summaries.empty()) {
+      json seq = json::array();
+      for (std::size_t f = 0; f < per_case; ++f) seq.push_back(summaries[c * per_case + f]);
+      runs[c]["sequence"] = std::move(seq);
+    }
+    out.append(to_py(runs[c]));
+  }
   return out;
 }
 
@@ -230,7 +272,10 @@ PYBIND11_MODULE(_parzsweep, m) {
   m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
         py::arg("threads") = std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}, py::arg("tiles") = "16x16",
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
-        "Simulate policies at many worker counts on a profile (dict or file) or a scene; returns run dicts.");
+        py::arg("frames") = 1,
+        "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "
+        "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
+        "dict then holds the last lap's per-frame summaries under 'sequence'); returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");
   m.def("read_image", &read_image, py::arg("path"), "Read an image (EXR, PNG, ...) as float32 HxWx4.");

@@ -114,6 +114,25 @@ def test_profile_and_simulate_equal_the_cli(tmp_path):
     assert len(from_file) == len(parzsweep.policies())
 
 
+def test_simulate_a_sequence_of_profiles_equals_the_cli(tmp_path):
+    views = [dict(SCENE, camera={"azimuth": a, "elevation": 20}) for a in (0, 90)]
+    profs = [parzsweep.profile(v, repeat=1) for v in views]
+    for i, p in enumerate(profs):
+        (tmp_path / f"p{i}.json").write_text(json.dumps(p))
+    runs = parzsweep.simulate(profs, policies=["previous-frame"], threads=[4], tiles="4x4", frames=2)
+    assert len(runs) == 1 and [f["frame"] for f in runs[0]["sequence"]] == [0, 1]
+    r = cli("simulate", "--profile", tmp_path / "p0.json", "--profile", tmp_path / "p1.json", "--frames", "2",
+            "--policies", "previous-frame", "--threads", "4", "--tiles", "4x4", "--out", tmp_path / "seq")
+    assert r.returncode == 0, r.stderr
+    lines = [json.loads(x) for x in (tmp_path / "seq" / "frames.jsonl").read_text().splitlines()]
+    assert [x["makespan_s"] for x in lines] == [f["makespan_s"] for f in runs[0]["sequence"]]  # to the bit
+    small = parzsweep.profile(dict(SCENE, image={"width": 32, "height": 32}), repeat=1)
+    with pytest.raises(ValueError, match=r"scene_or_profile\[1\]: image is 32x32"):
+        parzsweep.simulate([profs[0], small], threads=[2])
+    with pytest.raises(ValueError, match="frames: 0"):
+        parzsweep.simulate(profs, threads=[2], frames=0)
+
+
 def test_sweep_and_resume(tmp_path, scene_file):
     spec = {"scenes": [str(scene_file)], "policies": ["fifo", "static"], "threads": [1, 2], "tiles": ["4x4"]}
     first = parzsweep.sweep(spec, str(tmp_path / "out"))
