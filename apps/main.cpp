@@ -89,15 +89,35 @@ void error_line(const char* kind, std::string_view what) {
   std::fprintf(stderr, "parzsweep: %s: %s\n", kind, one_line(what).c_str());
 }
 
+/// The colour error of `image` against a reference image (premultiplied colour, which is
+/// colour over black: an EXR of ours, or a PNG or another renderer's image over black).
+json reference_error(const sweep::Image& image, sweep::Image ref, const std::string& path) {
+  sweep::Image mine = image;
+  for (auto* img : {&mine, &ref})
+    for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;  // colour only
+  const auto d = sweep::compare(mine, ref);
+  return {{"against", path}, {"channels", "rgb"}, {"rmse", d.rmse}, {"max_abs", d.max_abs},
+          {"differing_pixels", d.differing_pixels}};
+}
+
 int cmd_render(const std::string& scene_path, const std::vector<std::string>& sets, app::RenderOptions opts,
-               const std::string& out, const std::string& report, bool png_alpha) {
+               const std::string& out, const std::string& report, bool png_alpha, const std::string& reference) {
   if (!out.empty()) app::check_output_path(out, {".png", ".exr"});
   if (!report.empty()) app::check_output_path(report, {".json"});
   json j = sweep::read_scene_json(scene_path);
   for (const auto& s : sets) sweep::apply_override(j, s);
   const app::RenderJob job(j, fs::absolute(scene_path).parent_path(), scene_path);
+  std::optional<sweep::Image> ref;
+  if (!reference.empty()) {  // read and checked before the frame, so that a bad one costs nothing
+    ref.emplace(sweep::read_image(reference));
+    if (ref->width != job.scene().width || ref->height != job.scene().height)
+      throw sweep::InputError(reference + ": image is " + std::to_string(ref->width) + "x" + std::to_string(ref->height) +
+                              ", the render is " + std::to_string(job.scene().width) + "x" +
+                              std::to_string(job.scene().height));
+  }
   const auto result = job.run(opts);
-  const json& r = result.report;
+  json r = result.report;
+  if (ref) r["error_vs_reference"] = reference_error(result.image, std::move(*ref), reference);
   std::printf("%s: %dx%d, policy %s%s%s, %d threads, tiles %s (%zu)\n", scene_path.c_str(), job.scene().width,
               job.scene().height, r["policy"].get<std::string>().c_str(), r["params"].get<std::string>().empty() ? "" : ":",
               r["params"].get<std::string>().c_str(), opts.threads, opts.tiles.str().c_str(), r["tile_count"].get<std::size_t>());
@@ -112,6 +132,9 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
     std::printf("image vs serial render: %s (max abs %.3g, rmse %.3g)\n",
                 r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
                 r["error"]["max_abs"].get<double>(), r["error"]["rmse"].get<double>());
+  if (r.contains("error_vs_reference"))
+    std::printf("image vs %s: rmse %.3g, max abs %.3g (colour)\n", reference.c_str(),
+                r["error_vs_reference"]["rmse"].get<double>(), r["error_vs_reference"]["max_abs"].get<double>());
   // Both outputs are written in full before either is put in place: a failed report leaves
   // no image behind, and a signal meanwhile leaves neither.
   std::optional<sweep::StagedFile> image_file, report_file;
@@ -150,6 +173,7 @@ int main(int argc, char** argv) {
   app::RenderOptions ropts;
   ropts.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool no_check = false, png_alpha = false;
+  std::string reference;
   render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
   render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
                                               policies::builtin_registry().default_policy + ")");
@@ -162,6 +186,9 @@ int main(int argc, char** argv) {
   render->add_option("--report", report, "write run.json (timing, per-worker balance, tasks, counters, image error)");
   render->add_option("--repeat", ropts.repeat, "render K frames; report each, min and median")->check(CLI::Range(1, 100000));
   render->add_flag("--no-check", no_check, "skip the serial render used for the image-error check");
+  render->add_option("--reference", reference,
+                     "also report the colour error (rmse, max abs) against this image, e.g. a converged reference "
+                     "(bench_kernel --reference-out) or another renderer's output over black");
   render->footer(kExitCodes);
 
   auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
@@ -273,7 +300,7 @@ int main(int argc, char** argv) {
         error_line("error", e.what());
         return kExitUsage;
       }
-      return cmd_render(scene, sets, ropts, out, report, png_alpha);
+      return cmd_render(scene, sets, ropts, out, report, png_alpha, reference);
     }
     if (*pol) {
       std::printf("%s", policies::builtin_registry().help().c_str());

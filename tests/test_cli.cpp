@@ -119,6 +119,41 @@ TEST_CASE("render --repeat reports each frame, min and median", "[cli]") {
   CHECK_FALSE(j.contains("error"));
 }
 
+TEST_CASE("render --reference reports the colour error against an image, and refuses a bad one before rendering",
+          "[cli]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  const std::string scene = (dir / "scene.json").string();
+  REQUIRE(run("render '" + scene + "' --no-check --out '" + (dir / "a.exr").string() + "'", dir.path()).code == 0);
+  // itself: exactly no error; with samples inside each segment: some, and below the 8-bit step
+  for (const auto& [extra, zero] : {std::pair{std::string(), true}, std::pair{std::string(" --set render.segment_samples=4"), false}}) {
+    const Run r = run("render '" + scene + "' --no-check" + extra + " --reference '" + (dir / "a.exr").string() +
+                          "' --report '" + (dir / "r.json").string() + "'",
+                      dir.path());
+    INFO(r.out << r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Contains("a.exr: rmse"));
+    const json e = json::parse(std::ifstream(dir / "r.json"))["error_vs_reference"];
+    CHECK(e["channels"] == "rgb");
+    if (zero) {
+      CHECK(e["rmse"].get<double>() == 0);
+      CHECK(e["max_abs"].get<double>() == 0);
+    } else {
+      CHECK(e["rmse"].get<double>() > 0);
+      CHECK(e["rmse"].get<double>() < 1.0 / 255);
+    }
+  }
+  const Run size = run("render '" + scene + "' --set image.width=20 --reference '" + (dir / "a.exr").string() +
+                           "' --report '" + (dir / "bad.json").string() + "'",
+                       dir.path());
+  CHECK(size.code == 1);
+  CHECK_THAT(size.err, Contains("a.exr: image is") && Contains("the render is 20x"));
+  CHECK_FALSE(fs::exists(dir / "bad.json"));
+  const Run missing = run("render '" + scene + "' --reference '" + (dir / "none.exr").string() + "'", dir.path());
+  CHECK(missing.code == 1);
+  CHECK_THAT(missing.err, Contains("none.exr: cannot read image"));
+}
+
 TEST_CASE("policies, info and demo", "[cli]") {
   test::ScratchDir dir("cli");
   const Run p = run("policies", dir.path());
