@@ -6,9 +6,9 @@
 // future work asked for a scheduling that follows uneven data; frame-to-frame coherence is
 // what an interactive renderer has for free.
 //
-// How finely to cut is planned, not fixed: cutting shortens the longest piece but every extra
-// piece repeats part of its tile's set-up (its shaft reaches past its rows), priced as
-// overhead_rows rows' worth of that tile's cost. The policy tries caps on a piece's cost of
+// How finely to cut is planned, not fixed: cutting shortens the longest piece but every piece
+// of a cut tile repeats part of its neighbours' set-up (its shaft reaches past its rows),
+// priced as overhead_rows rows' worth of that tile's cost. The policy tries caps on a piece's cost of
 // 1, 1/2, 1/4, ... down to max_share of a worker's mean share (and no cut at all), lays each
 // candidate's pieces out by LPT on P workers, and keeps the one with the smallest predicted
 // makespan (the fewer pieces on a tie). So at few workers it cuts nothing and is LPT on
@@ -86,8 +86,9 @@ class PreviousFramePolicy final : public sched::Policy {
 
     // Pieces for a cap on a piece's predicted cost: a tile costing more is cut into k row
     // pieces of equal predicted cost (the cost spread evenly over the rows of each measured
-    // segment), none thinner than min_rows; each piece after the first is priced with
-    // overhead_rows rows' worth of its tile's mean row cost on top (the set-up it repeats).
+    // segment), none thinner than min_rows; each piece of a cut tile, the first too, is priced
+    // with overhead_rows rows' worth of its tile's mean row cost on top (the set-up a piece
+    // repeats from the rows around it).
     const double total = std::accumulate(cost.begin(), cost.end(), 0.0);
     const double share = total / ctx.threads();
     struct Piece {
