@@ -136,11 +136,19 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
   double total_points = 0;
   for (double d : profile.density) total_points += d;
   int runs = 0;
+  // 1024 virtual workers are 1024 OS threads taking turns; under the thread sanitizer each
+  // hand-over costs about 100x more, so the widest case there is 256 (the scheduling of many
+  // workers is the same code; the 1024 case runs in every other build)
+#if defined(__SANITIZE_THREAD__)
+  constexpr int kWidest = 256;
+#else
+  constexpr int kWidest = 1024;
+#endif
   for (const auto& spec : policy_specs()) {
     // shared bands change only the banded policies' prices: the others hand out whole tasks
     if (shared && spec.find("sharing") == std::string::npos && spec.find("resplit") == std::string::npos) continue;
     for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
-      for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? 1024 : 5}) {
+      for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? kWidest : 5}) {
         const auto tiles = sched::make_tiles(128, 96, grid);
         auto policy = reg.create(spec);
         const auto trace = analysis::simulate(*policy, profile, tiles, threads);

@@ -152,10 +152,10 @@ TEST_CASE("every policy renders every pixel exactly once: odd 301x157 image", "[
 }
 
 TEST_CASE("every policy renders every pixel exactly once: one-pixel tiles on 301x157", "[invariant][scheduling][large]") {
-#if defined(__SANITIZE_THREAD__)
-  // Under the thread sanitizer (about 20 times slower) a quarter of the pixels: 11,929 one-pixel
-  // tasks a frame still keep every worker in the policies' hand-outs; the full size runs in
-  // the other builds.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+  // Under the sanitizers (the thread sanitizer about 20 times slower, address 5-10) a quarter of
+  // the pixels: 11,929 one-pixel tasks a frame still keep every worker in the policies'
+  // hand-outs; the full size runs in the default build.
   contract_matrix({{151, 79}}, {{"1x1px", sched::TileSpec::by_size(1, 1)}});
 #else
   contract_matrix({{301, 157}}, {{"1x1px", sched::TileSpec::by_size(1, 1)}});
