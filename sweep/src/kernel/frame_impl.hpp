@@ -467,6 +467,8 @@ struct Frame::Impl {
           cell[a] = std::clamp(static_cast<std::int64_t>(u), std::int64_t{0}, nc[a] - 1);
         }
         if (cls.active(cell[0], cell[1], cell[2])) {
+          // one linear piece stays its own path: folding it into composite_sampled's loop
+          // (same bits) cost 2-3% of a frame on lobster and cthead (A/B, one pinned core)
           if (set.segment_samples <= 1) {
             const SegmentColor sc = integrate_segment(tf, px.front.s, f.s, dz * r.d_length);
             for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
