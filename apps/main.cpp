@@ -92,10 +92,7 @@ void error_line(const char* kind, std::string_view what) {
 /// The colour error of `image` against a reference image (premultiplied colour, which is
 /// colour over black: an EXR of ours, or a PNG or another renderer's image over black).
 json reference_error(const sweep::Image& image, sweep::Image ref, const std::string& path) {
-  sweep::Image mine = image;
-  for (auto* img : {&mine, &ref})
-    for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;  // colour only
-  const auto d = sweep::compare(mine, ref);
+  const auto d = sweep::compare_colour(image, std::move(ref));
   return {{"against", path}, {"channels", "rgb"}, {"rmse", d.rmse}, {"max_abs", d.max_abs},
           {"differing_pixels", d.differing_pixels}};
 }

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
@@ -52,6 +53,33 @@ void emit(json j) {
   std::fflush(stdout);
 }
 
+/// One frame of a scene file at size x size with overrides: what bench_frames and the
+/// reference writer both need (the classification timed).
+struct LoadedFrame {
+  sweep::Scene scene;
+  sweep::Volume vol;
+  sweep::TransferFunction tf;
+  std::unique_ptr<sweep::Classification> cls;
+  std::unique_ptr<sweep::Camera> cam;
+  double classify_s = 0;
+  LoadedFrame(const LoadedFrame&) = delete;  // cls refers to vol and tf
+  LoadedFrame& operator=(const LoadedFrame&) = delete;
+  LoadedFrame(const fs::path& path, int size, const std::vector<std::string>& sets) {
+    json j = sweep::read_scene_json(path);
+    sweep::apply_override(j, "image.width=" + std::to_string(size));
+    sweep::apply_override(j, "image.height=" + std::to_string(size));
+    for (const auto& s : sets) sweep::apply_override(j, s);
+    scene = sweep::parse_scene(j, fs::absolute(path).parent_path(), path.string());
+    vol = sweep::load_volume(scene);
+    tf = sweep::make_transfer_function(scene, vol);
+    const auto t0 = std::chrono::steady_clock::now();
+    cls = std::make_unique<sweep::Classification>(vol, tf);
+    classify_s = seconds_since(t0);
+    const auto b = sweep::bounds(vol);
+    cam = std::make_unique<sweep::Camera>(scene.camera, b[0], b[1], size, size);
+  }
+};
+
 struct ViewSpec {
   std::string name;
   std::vector<std::string> set;
@@ -62,18 +90,11 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
   for (const auto& path : scenes) {
     for (int size : sizes)
       for (const auto& view : views) {
-        json j = sweep::read_scene_json(path);
-        sweep::apply_override(j, "image.width=" + std::to_string(size));
-        sweep::apply_override(j, "image.height=" + std::to_string(size));
-        for (const auto& s : view.set) sweep::apply_override(j, s);
-        const sweep::Scene scene = sweep::parse_scene(j, fs::absolute(path).parent_path(), path.string());
-        const sweep::Volume vol = sweep::load_volume(scene);
-        const sweep::TransferFunction tf = sweep::make_transfer_function(scene, vol);
-        const auto t0 = std::chrono::steady_clock::now();
-        const sweep::Classification cls(vol, tf);
-        const double classify_s = seconds_since(t0);
-        const auto b = sweep::bounds(vol);
-        const sweep::Camera cam(scene.camera, b[0], b[1], size, size);
+        const LoadedFrame fr(path, size, view.set);
+        const sweep::Scene& scene = fr.scene;
+        const sweep::Classification& cls = *fr.cls;
+        const sweep::Camera& cam = *fr.cam;
+        const double classify_s = fr.classify_s;
         std::vector<double> times;
         sweep::SweepCounters c;
         sweep::Image img(size, size);
@@ -122,16 +143,9 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
 /// The converged reference of one frame, rows split over the cores (render_reference is a
 /// pure per-pixel function, so the split changes nothing), written as float EXR.
 void write_reference(const fs::path& path, int size, const std::vector<std::string>& sets, double step, const fs::path& out) {
-  json j = sweep::read_scene_json(path);
-  sweep::apply_override(j, "image.width=" + std::to_string(size));
-  sweep::apply_override(j, "image.height=" + std::to_string(size));
-  for (const auto& s : sets) sweep::apply_override(j, s);
-  const sweep::Scene scene = sweep::parse_scene(j, fs::absolute(path).parent_path(), path.string());
-  const sweep::Volume vol = sweep::load_volume(scene);
-  const sweep::TransferFunction tf = sweep::make_transfer_function(scene, vol);
-  const sweep::Classification cls(vol, tf);
-  const auto b = sweep::bounds(vol);
-  const sweep::Camera cam(scene.camera, b[0], b[1], size, size);
+  const LoadedFrame fr(path, size, sets);
+  const sweep::Classification& cls = *fr.cls;
+  const sweep::Camera& cam = *fr.cam;
   sweep::Image ref(size, size);
   const auto t0 = std::chrono::steady_clock::now();
   const int nt = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -218,12 +232,10 @@ int main(int argc, char** argv) {
   try {
     if (!compare_png.empty()) {
       // colour only: VTK's PNGs carry no alpha, so alpha would count against it unfairly
-      sweep::Image a = sweep::read_image(compare_png[0]), r = sweep::read_image(compare_png[1]);
-      for (auto* img : {&a, &r})
-        for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;
+      sweep::Image a = sweep::read_image(compare_png[0]);
       if (quantize)
-        for (std::size_t i = 0; i < a.rgba.size(); ++i) a.rgba[i] = static_cast<float>(sweep::quantize8(a.rgba[i])) / 255.0f;
-      const auto d = sweep::compare(a, r);
+        for (float& v : a.rgba) v = static_cast<float>(sweep::quantize8(v)) / 255.0f;
+      const auto d = sweep::compare_colour(std::move(a), sweep::read_image(compare_png[1]));
       emit({{"case", "compare"}, {"image", compare_png[0]}, {"reference", compare_png[1]}, {"quantized", quantize}, {"same_size", d.same_size},
             {"rmse", d.rmse}, {"max_abs", d.max_abs}, {"differing_pixels", d.differing_pixels}});
       return 0;

@@ -76,6 +76,10 @@ TEST_CASE("image comparison metrics on hand-made images", "[unit][image]") {
   CHECK(dz.differing_pixels == 1);
   CHECK(dz.max_abs == 0.0);
   CHECK_FALSE(compare(Image(1, 2), Image(2, 1)).same_size);
+  // colour only: the alpha difference of b's pixel (0, 1) is set aside
+  const ImageDiff dc = compare_colour(a, b);
+  CHECK(dc.differing_pixels == 1);
+  CHECK(dc.rmse == Approx(std::sqrt(0.25 / 16)));
 }
 
 TEST_CASE("image writers fail cleanly and leave nothing behind", "[unit][image][errors]") {

@@ -142,4 +142,10 @@ ImageDiff compare(const Image& a, const Image& b) {
   return d;
 }
 
+ImageDiff compare_colour(Image a, Image b) {
+  for (auto* img : {&a, &b})
+    for (std::size_t i = 3; i < img->rgba.size(); i += 4) img->rgba[i] = 0;
+  return compare(a, b);
+}
+
 }  // namespace parz::sweep

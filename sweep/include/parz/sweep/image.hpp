@@ -60,5 +60,8 @@ struct ImageDiff {
   double psnr = 0.0;                ///< 10 log10(1 / mse), peak 1; +inf when mse = 0
 };
 ImageDiff compare(const Image& a, const Image& b);
+/// compare() over the colour channels only (alpha set aside): the error against an image
+/// without alpha, such as another renderer's PNG over black, or a converged reference.
+ImageDiff compare_colour(Image a, Image b);
 
 }  // namespace parz::sweep
