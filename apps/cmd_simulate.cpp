@@ -91,6 +91,16 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   return r;
 }
 
+std::string check_sequence(std::span<const analysis::Profile> sequence, const std::vector<std::string>& names,
+                           const std::string& first_source) {
+  for (std::size_t i = 1; i < sequence.size(); ++i)
+    if (sequence[i].width != sequence[0].width || sequence[i].height != sequence[0].height)
+      throw sweep::InputError(names[i] + ": image is " + std::to_string(sequence[i].width) + "x" +
+                              std::to_string(sequence[i].height) + ", the sequence's first profile " +
+                              std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
+  return sequence.size() > 1 ? first_source + " (+" + std::to_string(sequence.size() - 1) + " more frames)" : first_source;
+}
+
 std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
                                 const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
@@ -152,15 +162,8 @@ int cmd_simulate(const SimulateArgs& a) {
   std::vector<analysis::Profile> sequence;
   std::string source;
   if (!a.profiles.empty()) {
-    for (const auto& path : a.profiles) {
-      sequence.push_back(read_profile(path));
-      if (sequence.back().width != sequence[0].width || sequence.back().height != sequence[0].height)
-        throw sweep::InputError(path + ": image is " + std::to_string(sequence.back().width) + "x" +
-                                std::to_string(sequence.back().height) + ", the sequence's first profile " +
-                                std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
-    }
-    source = sequence[0].source.empty() ? a.profiles[0] : sequence[0].source;
-    if (sequence.size() > 1) source += " (+" + std::to_string(sequence.size() - 1) + " more frames)";
+    for (const auto& path : a.profiles) sequence.push_back(read_profile(path));
+    source = check_sequence(sequence, a.profiles, sequence[0].source.empty() ? a.profiles[0] : sequence[0].source);
   } else {
     json j = sweep::read_scene_json(a.scene);
     for (const auto& s : a.sets) sweep::apply_override(j, s);

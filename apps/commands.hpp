@@ -45,6 +45,12 @@ nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& pol
                              std::size_t tile_count);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
+/// A sequence of profiles must share one image size: throws sweep::InputError naming the
+/// first that does not (names[i] is how the caller calls profile i). Returns the label of the
+/// sequence's runs: `first_source`, plus " (+N more frames)" for more than one.
+std::string check_sequence(std::span<const analysis::Profile> sequence, const std::vector<std::string>& names,
+                           const std::string& first_source);
+
 /// Every spec x thread count on a sequence of profiles (one profile: a still frame; several:
 /// an animation or camera orbit, same image size), simulated (or emulated on real threads,
 /// P <= 256). Each case plays the sequence `laps` times on one policy object (policies may

@@ -151,20 +151,16 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
   json maybe;
   if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
     // a sequence of frames (a camera orbit): one profile each, the same image size
-    std::size_t i = 0;
+    std::vector<std::string> names;
     for (const auto& item : scene_or_profile) {
+      names.push_back("scene_or_profile[" + std::to_string(names.size()) + "]");
       auto p = profile_arg(py::reinterpret_borrow<py::object>(item), maybe);
-      if (!p) throw sweep::InputError("scene_or_profile[" + std::to_string(i) + "]: a sequence holds profiles (dicts or files)");
-      if (!sequence.empty() && (p->first.width != sequence[0].width || p->first.height != sequence[0].height))
-        throw sweep::InputError("scene_or_profile[" + std::to_string(i) + "]: image is " + std::to_string(p->first.width) +
-                                "x" + std::to_string(p->first.height) + ", the first profile's " +
-                                std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
+      if (!p) throw sweep::InputError(names.back() + ": a sequence holds profiles (dicts or files)");
       if (sequence.empty()) source = p->second;
       sequence.push_back(std::move(p->first));
-      ++i;
     }
     if (sequence.empty()) throw sweep::InputError("scene_or_profile: an empty sequence");
-    if (sequence.size() > 1) source += " (+" + std::to_string(sequence.size() - 1) + " more frames)";
+    source = app::check_sequence(sequence, names, source);
   } else if (auto p = profile_arg(scene_or_profile, maybe)) {
     sequence.push_back(std::move(p->first));
     source = p->second;
