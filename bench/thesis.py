@@ -406,14 +406,11 @@ def orbit_section(orbit_dir, w, chart_dir):
             w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=64 mean", "P=64 worst view"], table) + "\n")
             verdicts = []
             for p in [16, 64]:
-                means = {pol: statistics.mean(r["makespan_over_bound"] for r in rows_all
-                                              if r["policy"] == pol and r["threads"] == p)
-                         for pol in POLICY_ORDER if any(r["policy"] == pol and r["threads"] == p for r in rows_all)}
+                means = {POLICY_ORDER[i]: v for (i, q), v in exact.items() if q == p}  # the table's means
                 if "previous-frame" not in means:
                     continue
                 pf = means["previous-frame"]
-                others = min(v for k, v in means.items() if k != "previous-frame")
-                best_other = min((v, k) for k, v in means.items() if k != "previous-frame")[1]
+                others, best_other = min((v, k) for k, v in means.items() if k != "previous-frame")
                 verdicts.append(f"P={p}: previous-frame {pf:.4f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
                                 f"the best other policy {best_other} {others:.4f} "
                                 f"({'below it' if pf < others else 'not below it'})")
