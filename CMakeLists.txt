@@ -94,6 +94,7 @@ set(PARZ_EXPORT_ANALYSIS parzsweep-analysis-targets)
 
 add_subdirectory(scheduling)
 add_subdirectory(policies)
+add_subdirectory(distributed)
 add_subdirectory(sweep)
 add_subdirectory(analysis)
 add_subdirectory(apps)

@@ -19,6 +19,10 @@
 #include "parz/sweep/volume_io.hpp"
 #include "commands.hpp"
 #include "render_job.hpp"
+#ifdef PARZ_WITH_MPI
+#include "mpi_render.hpp"
+#endif
+#include "parz/distributed/strategy.hpp"
 
 namespace {
 
@@ -186,9 +190,18 @@ int main(int argc, char** argv) {
   render->add_option("--reference", reference,
                      "also report the colour error (rmse, max abs) against this image, e.g. a converged reference "
                      "(bench_kernel --reference-out) or another renderer's output over black");
+  std::string distribute;
+  int fail_rank = -1;
+  render->add_option("--distribute", distribute,
+                     "under mpirun: render one frame on the job's ranks, tiles to ranks by this strategy "
+                     "(static, dynamic[:batch=K], cost-lpt[:reserve=F]; `parzsweep strategies`), each rank's tiles "
+                     "over --threads by --policy; rank 0 writes the image and run.json (docs/distributed.md)");
+  render->add_option("--fail-rank", fail_rank, "with --distribute, for testing the failure path: this rank throws after its first tiles")
+      ->check(CLI::Range(0, 1 << 20));
   render->footer(kExitCodes);
 
   auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
+  auto* strat = app.add_subcommand("strategies", "List every rank-level strategy (render --distribute) with its parameters");
 
   std::string info_path, non_finite = "reject";
   auto* info = app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
@@ -297,7 +310,32 @@ int main(int argc, char** argv) {
         error_line("error", e.what());
         return kExitUsage;
       }
+      if (!distribute.empty()) {
+        try {
+          dist::builtin_strategies().resolve(distribute);
+          if (ropts.repeat != 1) throw std::invalid_argument("render --distribute renders one frame (no --repeat)");
+          if (!reference.empty()) throw std::invalid_argument("render --distribute: --reference is not supported yet");
+        } catch (const std::invalid_argument& e) {
+          error_line("error", e.what());
+          return kExitUsage;
+        }
+#ifdef PARZ_WITH_MPI
+        return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank}, argc, argv);
+#else
+        error_line("error", "render --distribute: this parzsweep was built without MPI (install libopenmpi-dev, "
+                            "scripts/bootstrap does, and rebuild)");
+        return kExitUsage;
+#endif
+      }
+      if (fail_rank >= 0) {
+        error_line("error", "render --fail-rank needs --distribute");
+        return kExitUsage;
+      }
       return cmd_render(scene, sets, ropts, out, report, png_alpha, reference);
+    }
+    if (*strat) {
+      std::printf("%s", dist::builtin_strategies().help().c_str());
+      return 0;
     }
     if (*pol) {
       std::printf("%s", policies::builtin_registry().help().c_str());

@@ -35,6 +35,10 @@ class RenderJob {
   RenderJob(const nlohmann::json& scene, const std::filesystem::path& base_dir, const std::string& source);
   RenderResult run(const RenderOptions& options) const;
   const sweep::Scene& scene() const { return scene_; }
+  const sweep::Classification& classification() const { return *cls_; }
+  const sweep::Camera& camera() const { return *camera_; }
+  double load_s() const { return load_s_; }
+  double classify_s() const { return classify_s_; }
   /// The single-tile serial render (computed once, on first use).
   const sweep::Image& serial() const;
   /// The frame's cost profile, measured on the calling thread (analysis::measure_profile with

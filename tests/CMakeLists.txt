@@ -43,8 +43,8 @@ parz_add_tests(sweep_tests
 target_compile_definitions(sweep_tests PRIVATE PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 parz_add_tests(scheduling_tests
-  SOURCES test_scheduling.cpp
-  LIBS parz::scheduling parz::policies)
+  SOURCES test_scheduling.cpp test_distributed.cpp
+  LIBS parz::scheduling parz::policies parz::distributed)
 
 parz_add_tests(kernel_tests
   SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
@@ -72,6 +72,18 @@ add_dependencies(hostile_tests parzsweep)
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
 set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser")
+
+# render --distribute under mpirun (skips with a line when MPI is absent). Under the address
+# sanitizer one case of each kind, with leak detection off: OpenMPI's own start-up allocations
+# are still held at exit and LeakSanitizer would report them against us.
+if(PARZ_SANITIZE)
+  add_test(NAME mpi_render COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=0
+           ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render.sh $<TARGET_FILE:parzsweep> ${CMAKE_CURRENT_BINARY_DIR}/mpi_render quick)
+else()
+  add_test(NAME mpi_render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render.sh $<TARGET_FILE:parzsweep>
+           ${CMAKE_CURRENT_BINARY_DIR}/mpi_render)
+endif()
+set_tests_properties(mpi_render PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 LABELS "mpi")
 
 # The Python module's binding tests (pytest), when the module is built.
 if(TARGET _parzsweep)
