@@ -10,6 +10,8 @@
 
 #include "commands.hpp"
 #include "parz/analysis/metrics.hpp"
+#include "parz/analysis/rank_sim.hpp"
+#include "parz/distributed/strategy.hpp"
 #include "parz/analysis/report.hpp"
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
@@ -45,7 +47,7 @@ std::vector<std::string> parse_policy_list(const std::string& text) {
   return out;
 }
 
-std::vector<int> parse_thread_list(const std::string& text) {
+std::vector<int> parse_thread_list(const std::string& text, const std::string& option) {
   std::vector<int> out;
   std::size_t pos = 0;
   while (true) {
@@ -59,7 +61,7 @@ std::vector<int> parse_thread_list(const std::string& text) {
       used = 0;
     }
     if (item.empty() || used != item.size() || v < 1 || v > sched::Executor::kMaxThreads)
-      throw std::invalid_argument("--threads: '" + item + "' is not a thread count in 1..1024");
+      throw std::invalid_argument(option + ": '" + item + "' is not a count in 1..1024");
     out.push_back(v);
     if (comma == std::string::npos) break;
     pos = comma + 1;
@@ -150,6 +152,72 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
   return out;
 }
 
+namespace {
+
+/// --ranks: every strategy x policy x R x T at the rank level (analysis::simulate_ranks).
+int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, const std::string& source,
+                       const std::vector<std::string>& specs, const std::vector<int>& threads) {
+  const auto ranks = parse_thread_list(a.ranks, "--ranks");
+  std::vector<dist::Strategy> strategies;
+  for (const auto& d : a.distribute) strategies.push_back(dist::builtin_strategies().resolve(d));
+  if (strategies.empty())
+    for (const auto& info : dist::builtin_strategies().all()) strategies.push_back(dist::builtin_strategies().resolve(info.name));
+  const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, a.tiles);
+  analysis::LatencyModel lat;
+  lat.per_message_s = a.latency_us * 1e-6;
+  lat.per_byte_s = 1e-9 / a.gbytes_per_s;
+  // the plans need cost estimates: the profile's predictions stand in for the renderer's
+  std::vector<double> est;
+  for (const auto& t : tiles) est.push_back(profile.predict_s(t));
+  analysis::SimOptions o;
+  o.seed = a.seed;
+  std::printf("%s: %dx%d, tiles %s (%zu), ranks x threads simulated on the cost profile; messages %g us + %g GB/s\n",
+              source.c_str(), profile.width, profile.height, a.tiles.str().c_str(), tiles.size(), a.latency_us,
+              a.gbytes_per_s);
+  std::printf("%-22s %-24s %5s %4s %12s %12s %9s %9s %10s\n", "strategy", "policy", "R", "T", "makespan ms", "frame ms",
+              "speedup", "mksp/LB", "messages");
+  double work = 0;
+  for (const auto& t : tiles) work += profile.predict_s(t);
+  std::size_t n = 0;
+  for (const auto& st : strategies)
+    for (const auto& spec : specs)
+      for (int r : ranks)
+        for (int t : threads) {
+          const auto plan = st.plan(tiles, est, r);
+          const auto res = analysis::simulate_ranks([&] { return policies::builtin_registry().create(spec); }, plan,
+                                                    profile, tiles, r, t, lat, o);
+          auto policy = policies::builtin_registry().create(spec);
+          json j = simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size());
+          j["ranks"] = r;
+          j["threads_per_rank"] = t;
+          j["distribute"] = st.spec();
+          j["frame_s"] = res.frame_s;
+          json per = json::array();
+          for (int k = 0; k < r; ++k) {
+            const auto K = static_cast<std::size_t>(k);
+            per.push_back({{"rank", k}, {"frame_s", res.rank_end_s[K]}, {"busy_s", res.rank_busy_s[K]},
+                           {"tiles", res.rank_tiles[K]}, {"messages_sent", res.rank_messages[K]},
+                           {"bytes_sent", res.rank_bytes[K]}});
+          }
+          j["per_rank"] = per;
+          j["messages"] = {{"count", res.messages}, {"bytes", res.bytes}};
+          j["latency_model"] = {{"per_message_s", lat.per_message_s}, {"per_byte_s", lat.per_byte_s}};
+          std::string file = st.spec() + "-" + spec;
+          for (char& c : file)
+            if (c == ':' || c == ',' || c == '=') c = '_';
+          write_json_file(j, fs::path(a.out) / (file + "-" + std::to_string(r) + "r" + std::to_string(t) + "t.json"));
+          std::printf("%-22s %-24s %5d %4d %12.3f %12.3f %9.2f %9.3f %10llu\n", st.spec().c_str(), spec.c_str(), r, t,
+                      1e3 * res.makespan_s, 1e3 * res.frame_s, res.makespan_s > 0 ? work / res.makespan_s : 0.0,
+                      j["makespan_over_lb"].get<double>(), static_cast<unsigned long long>(res.messages));
+          std::fflush(stdout);
+          ++n;
+        }
+  std::printf("wrote %zu run.json files in %s/\n", n, a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
 int cmd_simulate(const SimulateArgs& a) {
   const auto specs = parse_policy_list(a.policies);
   const auto threads = parse_thread_list(a.threads);
@@ -175,6 +243,7 @@ int cmd_simulate(const SimulateArgs& a) {
   }
   const analysis::Profile& profile = sequence[0];
   fs::create_directories(a.out);
+  if (!a.ranks.empty()) return simulate_rank_runs(a, profile, source, specs, threads);
   const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, a.tiles);
   const char* mode = a.emulate ? "emulated" : "simulated";
   char scale_note[64] = "";

@@ -35,6 +35,9 @@ struct SimulateArgs {
   double scale = 20;
   std::uint64_t seed = 1;
   int frames = 1;  ///< times the sequence is played per case on one policy object; the last frame is recorded
+  std::string ranks;                    ///< --ranks R1,R2,...: simulate R ranks x --threads each (rank level)
+  std::vector<std::string> distribute;  ///< with --ranks: rank strategies (default: every one)
+  double latency_us = 20, gbytes_per_s = 1;  ///< with --ranks: the message model
 };
 int cmd_simulate(const SimulateArgs& a);
 
@@ -86,6 +89,6 @@ int cmd_sweep(const SweepArgs& a);
 /// previous spec's parameters). Throws sched::PolicyError for an unknown name or parameter.
 std::vector<std::string> parse_policy_list(const std::string& text);
 /// "1,2,4": thread counts in 1..1024. Throws std::invalid_argument naming the bad item.
-std::vector<int> parse_thread_list(const std::string& text);
+std::vector<int> parse_thread_list(const std::string& text, const std::string& option = "--threads");
 
 }  // namespace parz::app

@@ -198,6 +198,10 @@ int main(int argc, char** argv) {
                      "over --threads by --policy; rank 0 writes the image and run.json (docs/distributed.md)");
   render->add_option("--fail-rank", fail_rank, "with --distribute, for testing the failure path: this rank throws after its first tiles")
       ->check(CLI::Range(0, 1 << 20));
+  bool measure_broadcast = false;
+  render->add_flag("--measure-broadcast", measure_broadcast,
+                   "with --distribute: also time a broadcast of the volume's samples from rank 0 (per_rank broadcast_s), "
+                   "against every rank reading it (load_s)");
   render->footer(kExitCodes);
 
   auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
@@ -254,6 +258,14 @@ int main(int argc, char** argv) {
   sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
       ->check(CLI::Range(1.0, 1e6));
   sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice (default 1)");
+  sim->add_option("--ranks", sa.ranks,
+                  "rank level: simulate R ranks x --threads each, e.g. 1,2,4,...,64 (render --distribute's engine; "
+                  "docs/distributed.md)");
+  sim->add_option("--distribute", sa.distribute, "with --ranks: a rank strategy, repeatable (default: every one)");
+  sim->add_option("--latency-us", sa.latency_us, "with --ranks: microseconds per message (default 20)")
+      ->check(CLI::Range(0.0, 1e6));
+  sim->add_option("--gbytes-per-s", sa.gbytes_per_s, "with --ranks: bandwidth of a message's bytes (default 1)")
+      ->check(CLI::Range(1e-6, 1e6));
   sim->add_option("--frames", sa.frames,
                   "times the frame (or the --profile sequence) is played per case on one policy object, the last "
                   "frame recorded (previous-frame learns from the one before)")
@@ -320,7 +332,7 @@ int main(int argc, char** argv) {
           return kExitUsage;
         }
 #ifdef PARZ_WITH_MPI
-        return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank}, argc, argv);
+        return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank, measure_broadcast}, argc, argv);
 #else
         error_line("error", "render --distribute: this parzsweep was built without MPI (install libopenmpi-dev, "
                             "scripts/bootstrap does, and rebuild)");
@@ -380,6 +392,14 @@ int main(int argc, char** argv) {
         sa.tiles = tile_spec(sim_tiles, sim_tile_size);
         app::parse_policy_list(sa.policies);
         app::parse_thread_list(sa.threads);
+        if (!sa.ranks.empty()) {
+          app::parse_thread_list(sa.ranks, "--ranks");
+          for (const auto& d : sa.distribute) dist::builtin_strategies().resolve(d);
+          if (sa.emulate || sa.profiles.size() > 1)
+            throw std::invalid_argument("simulate --ranks: one frame in virtual time (no --emulate, one --profile)");
+        } else if (!sa.distribute.empty()) {
+          throw std::invalid_argument("simulate --distribute needs --ranks");
+        }
       } catch (const std::invalid_argument& e) {
         error_line("error", e.what());
         return kExitUsage;

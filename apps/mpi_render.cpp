@@ -108,7 +108,7 @@ sched::TaskRecord unpack_task(const double* f) {
 
 /// What one rank did, as rank 0 reports it.
 struct RankRecord {
-  double setup_s = 0, frame_s = 0, load_s = 0, classify_s = 0;
+  double setup_s = 0, frame_s = 0, load_s = 0, classify_s = 0, broadcast_s = -1;
   std::uint64_t tiles = 0, batches = 0;
   Traffic sent;
   std::vector<sched::TaskRecord> tasks;  // workers numbered within the rank
@@ -158,6 +158,17 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     return worst;
   }
 
+  // What broadcasting the volume would cost instead of every rank reading it: rank 0's read
+  // plus this, against each rank's own read (load_s). Measured, not used: the samples are the same.
+  double broadcast_s = -1;
+  if (a.measure_broadcast) {
+    std::vector<float> samples = job->volume().samples;
+    MPI_Barrier(MPI_COMM_WORLD);
+    const double b0 = now();
+    MPI_Bcast(samples.data(), static_cast<int>(samples.size()), MPI_FLOAT, 0, MPI_COMM_WORLD);
+    broadcast_s = now() - b0;
+  }
+
   // --- the frame -------------------------------------------------------------------------
   const sweep::Scene& scene = job->scene();
   const int W = scene.width, H = scene.height, T = a.opts.threads;
@@ -176,6 +187,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   me.setup_s = setup_s;
   me.load_s = job->load_s();
   me.classify_s = job->classify_s();
+  me.broadcast_s = broadcast_s;
   std::vector<std::size_t> rendered;
   MPI_Barrier(MPI_COMM_WORLD);  // the frame starts together: per-rank times share an origin
   const double frame_t0 = now();
@@ -256,7 +268,8 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
       for (int y = r.y0; y < r.y1; ++y) px.insert(px.end(), image.pixel(r.x0, y), image.pixel(r.x0, y) + 4 * r.width());
     }
     std::vector<double> head = {me.setup_s, me.frame_s, me.load_s, me.classify_s, double(me.tiles), double(me.batches),
-                                0, 0, double(me.tasks.size()), double(rendered.size()), double(me.events.size())};
+                                0, 0, double(me.tasks.size()), double(rendered.size()), double(me.events.size()),
+                                me.broadcast_s};
     for (const auto& t : me.tasks) pack_task(t, head);
     for (const auto i : rendered) head.push_back(static_cast<double>(i));
     for (const auto& e : me.events) {
@@ -289,7 +302,8 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     rr.sent = {static_cast<std::uint64_t>(head[6]), static_cast<std::uint64_t>(head[7])};
     const auto ntasks = static_cast<std::size_t>(head[8]), nrect = static_cast<std::size_t>(head[9]),
                nev = static_cast<std::size_t>(head[10]);
-    std::size_t at = 11;
+    rr.broadcast_s = head[11];
+    std::size_t at = 12;
     for (std::size_t k = 0; k < ntasks; ++k, at += kTaskFields) rr.tasks.push_back(unpack_task(head.data() + at));
     std::size_t p = 0;
     for (std::size_t k = 0; k < nrect; ++k) {
@@ -373,6 +387,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     per_rank.push_back({{"rank", k}, {"setup_s", rr.setup_s}, {"load_s", rr.load_s}, {"classify_s", rr.classify_s},
                         {"frame_s", rr.frame_s}, {"busy_s", busy}, {"tiles", rr.tiles}, {"tasks", rr.tasks.size()},
                         {"batches", rr.batches}, {"messages_sent", rr.sent.messages}, {"bytes_sent", rr.sent.bytes}});
+    if (rr.broadcast_s >= 0) per_rank.back()["broadcast_s"] = rr.broadcast_s;
     msgs += rr.sent.messages;
     bytes += rr.sent.bytes;
   }

@@ -16,6 +16,7 @@ struct MpiRenderArgs {
   std::string out, report;
   bool png_alpha = false;
   int fail_rank = -1;  ///< testing: this rank throws after its first tiles
+  bool measure_broadcast = false;  ///< also time an MPI_Bcast of the volume's samples from rank 0
 };
 
 /// Initialises MPI, renders, finalises; returns the process's exit code (the same on every

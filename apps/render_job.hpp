@@ -36,6 +36,7 @@ class RenderJob {
   RenderResult run(const RenderOptions& options) const;
   const sweep::Scene& scene() const { return scene_; }
   const sweep::Classification& classification() const { return *cls_; }
+  const sweep::Volume& volume() const { return volume_; }
   const sweep::Camera& camera() const { return *camera_; }
   double load_s() const { return load_s_; }
   double classify_s() const { return classify_s_; }

@@ -10,6 +10,7 @@
 
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/profile.hpp"
+#include "parz/analysis/rank_sim.hpp"
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
@@ -369,4 +370,54 @@ TEST_CASE("previous-frame: where the camera moved, this frame's estimates move t
   auto single = policies::builtin_registry().create("previous-frame");
   analysis::simulate(*single, after, tiles, 1);
   CHECK(analysis::simulate(*single, after, tiles, 1).tasks.size() == tiles.size());
+}
+
+TEST_CASE("rank level: plans over ranks simulated with the policies inside each rank", "[unit][analysis][distributed]") {
+  const auto profile = linear_profile(96, 80, 2e-6, 3e-8);
+  const auto tiles = sched::make_tiles(96, 80, sched::TileSpec::by_count(8, 5));
+  const auto& strategies = dist::builtin_strategies();
+  std::vector<double> est;
+  for (const auto& t : tiles) est.push_back(profile.predict_s(t));
+  auto fifo = [] { return policies::builtin_registry().create("fifo"); };
+  // one rank, static: the rank simulator is the simulator
+  {
+    auto p = fifo();
+    const auto one = analysis::simulate(*p, profile, tiles, 3);
+    const auto r1 = analysis::simulate_ranks(fifo, strategies.resolve("static").plan(tiles, est, 1), profile, tiles, 1, 3);
+    CHECK(r1.makespan_s == Approx(one.work_end_s - one.work_begin_s).epsilon(1e-12));
+    CHECK(r1.messages == 0);
+  }
+  for (const char* st : {"static", "dynamic:batch=3", "cost-lpt"})
+    for (int r : {2, 3, 5}) {
+      INFO(st << " ranks " << r);
+      const auto plan = strategies.resolve(st).plan(tiles, est, r);
+      const auto res = analysis::simulate_ranks(fifo, plan, profile, tiles, r, 2);
+      CHECK(test::check_trace(res.trace, 96, 80) == "");  // every pixel once, on workers 0..r*2-1
+      CHECK(res.trace.threads == 2 * r);
+      double work = 0;
+      for (const auto& t : tiles) work += profile.predict_s(t);
+      CHECK(res.makespan_s >= work / (2 * r) * (1 - 1e-9));  // no schedule beats the work spread evenly
+      CHECK(res.frame_s >= res.makespan_s);                   // the gather comes after
+      for (int k = 1; k < r; ++k) CHECK(res.frame_s > res.rank_end_s[static_cast<std::size_t>(k)]);
+      std::uint64_t tiles_done = 0;
+      for (auto n : res.rank_tiles) tiles_done += n;
+      CHECK(tiles_done == tiles.size());
+      // messages: 2 results per non-root rank, and for a pool a request and a reply per batch
+      // taken by another rank plus one empty reply each
+      std::uint64_t expect = 2 * static_cast<std::uint64_t>(r - 1);
+      if (!plan.pool.empty()) {
+        CHECK(res.messages > expect);
+      } else {
+        CHECK(res.messages == expect);
+      }
+    }
+  // latency matters: on a slow network the remote ranks' round trips cost more and rank 0,
+  // which takes from the pool without messages, renders more of it
+  const auto plan = strategies.resolve("dynamic:batch=1").plan(tiles, est, 4);
+  analysis::LatencyModel slow;
+  slow.per_message_s = 1e-3;
+  const auto fast_run = analysis::simulate_ranks(fifo, plan, profile, tiles, 4, 1);
+  const auto slow_run = analysis::simulate_ranks(fifo, plan, profile, tiles, 4, 1, slow);
+  CHECK(slow_run.makespan_s > fast_run.makespan_s);
+  CHECK(slow_run.rank_tiles[0] > fast_run.rank_tiles[0]);
 }

@@ -255,6 +255,23 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
     CHECK(l["makespan_over_bound"].get<double>() == Approx(l["makespan_s"].get<double>() / l["bound_s"].get<double>()));
     CHECK_THAT(l["profile"].get<std::string>(), Contains(l["frame"] == 0 ? "p.json" : "p80.json"));
   }
+  // the rank level: strategies x R ranks x T threads, one run.json each with per-rank records
+  const Run rk = run("simulate --profile '" + (dir / "p.json").string() +
+                         "' --ranks 1,3 --threads 2 --policies fifo --distribute static --distribute dynamic:batch=2 "
+                         "--tiles 4x4 --out '" + (dir / "ranks").string() + "'",
+                     dir.path());
+  INFO(rk.out << rk.err);
+  REQUIRE(rk.code == 0);
+  CHECK_THAT(rk.out, Contains("dynamic:batch=2"));
+  CHECK(count_files(dir / "ranks") == 2 * 2);
+  const json r3 = json::parse(std::ifstream(dir / "ranks" / "dynamic_batch_2-fifo-3r2t.json"));
+  CHECK(r3["ranks"] == 3);
+  CHECK(r3["threads"] == 6);
+  CHECK(r3["per_rank"].size() == 3);
+  CHECK(r3["messages"]["count"].get<int>() > 4);
+  CHECK(r3["tasks"].size() == 16);
+  CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --distribute static --out '" +
+                (dir / "bad").string() + "'", dir.path()).code == 2);  // --distribute needs --ranks
   const Run bad = run("profile '" + scene + "' --set image.width=40 --repeat 1 --out '" + (dir / "p40.json").string() + "'",
                       dir.path());
   REQUIRE(bad.code == 0);
@@ -315,7 +332,7 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
        "unknown policy 'nope'"},
       {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'", 2,
        "unknown parameter 'quantm_ms'"},
-      {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "'0' is not a thread count"},
+      {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "--threads: '0' is not a count in 1..1024"},
       {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give either SCENE or --profile"},
       {"simulate --profile '" + (dir / "malformed.json").string() + "' --out '" + (dir / "out" / "s").string() + "'", 1,
        "malformed JSON"},

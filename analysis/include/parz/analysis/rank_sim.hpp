@@ -1,0 +1,47 @@
+// The simulator's rank level (issue 15): one frame on R ranks x T threads, each rank's tiles
+// scheduled by its own policy object in virtual time (simulate(), per list or batch), the
+// rank plan's pool served by rank 0 under a message-latency model, and the results gathered
+// on rank 0. What it models, and what it does not, is in docs/distributed.md.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "parz/analysis/cost_model.hpp"
+#include "parz/analysis/simulator.hpp"
+#include "parz/distributed/strategy.hpp"
+#include "parz/scheduling/policy.hpp"
+
+namespace parz::analysis {
+
+/// A message of b bytes takes per_message_s + b * per_byte_s from send to receipt (no
+/// contention: rank 0 receives one message at a time, in the order the ranks' code posts them).
+struct LatencyModel {
+  double per_message_s = 20e-6;
+  double per_byte_s = 1e-9;
+  double time(std::uint64_t bytes) const { return per_message_s + static_cast<double>(bytes) * per_byte_s; }
+};
+
+struct RankSimResult {
+  sched::Trace trace;         ///< worker r * T + w for worker w of rank r; virtual seconds
+  double makespan_s = 0;      ///< last task's end (before the gather), as a real run's makespan
+  double frame_s = 0;         ///< with the gather of every rank's pixels and trace on rank 0
+  std::vector<double> rank_end_s, rank_busy_s;
+  std::vector<std::uint64_t> rank_tiles, rank_messages, rank_bytes;
+  std::uint64_t messages = 0, bytes = 0;
+};
+
+/// `make_policy` builds one policy object per rank (they run concurrently in a real job).
+RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>()>& make_policy,
+                             const dist::RankPlan& plan, const Profile& profile, std::span<const sched::Rect> tiles,
+                             int ranks, int threads, const LatencyModel& latency = {}, const SimOptions& options = {});
+
+/// Bytes of the messages the real engine sends (apps/mpi_render.cpp): a request, a batch of
+/// k tile indices, and a rank's results (its tasks' records and its tiles' RGBA floats).
+std::uint64_t request_bytes();
+std::uint64_t batch_bytes(std::size_t tiles);
+std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events);
+
+}  // namespace parz::analysis

@@ -1,0 +1,130 @@
+#include "parz/analysis/rank_sim.hpp"
+
+#include <algorithm>
+#include <queue>
+
+namespace parz::analysis {
+
+std::uint64_t request_bytes() { return sizeof(int); }
+std::uint64_t batch_bytes(std::size_t tiles) { return tiles * sizeof(int); }
+std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events) {
+  // mpi_render.cpp: 12 header doubles, 17 per task, 1 per tile, 8 per event; 4 floats a pixel
+  return (12 + 17 * tasks + tiles + 8 * events) * sizeof(double) + pixels * 4 * sizeof(float);
+}
+
+RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>()>& make_policy,
+                             const dist::RankPlan& plan, const Profile& profile, std::span<const sched::Rect> tiles,
+                             int ranks, int threads, const LatencyModel& latency, const SimOptions& options) {
+  const auto R = static_cast<std::size_t>(ranks);
+  RankSimResult out;
+  out.rank_end_s.assign(R, 0.0);
+  out.rank_busy_s.assign(R, 0.0);
+  out.rank_tiles.assign(R, 0);
+  out.rank_messages.assign(R, 0);
+  out.rank_bytes.assign(R, 0);
+  std::vector<std::unique_ptr<sched::Policy>> policy(R);
+  for (auto& p : policy) p = make_policy();
+  std::vector<std::vector<sched::TaskRecord>> tasks(R);
+  std::vector<std::vector<sched::Event>> events(R);
+  std::vector<std::uint64_t> pixels(R, 0);
+  auto send = [&](std::size_t r, std::uint64_t bytes) {
+    ++out.rank_messages[r];
+    out.rank_bytes[r] += bytes;
+    return latency.time(bytes);
+  };
+  // renders `idx` on rank r from its clock on: one simulated frame of its policy
+  auto render = [&](std::size_t r, const std::vector<std::size_t>& idx) {
+    if (idx.empty()) return;
+    std::vector<sched::Rect> rects;
+    for (const auto i : idx) {
+      rects.push_back(tiles[i]);
+      pixels[r] += static_cast<std::uint64_t>(tiles[i].area());
+    }
+    const sched::Trace tr = simulate(*policy[r], profile, rects, threads, options);
+    const double off = out.rank_end_s[r] - tr.work_begin_s;
+    for (auto t : tr.tasks) {
+      t.start_s += off;
+      t.end_s += off;
+      out.rank_busy_s[r] += t.end_s - t.start_s;
+      tasks[r].push_back(t);
+    }
+    for (auto e : tr.events) {
+      e.t_s += off;
+      events[r].push_back(e);
+    }
+    out.rank_end_s[r] += tr.work_end_s - tr.work_begin_s;
+    out.rank_tiles[r] += idx.size();
+  };
+  for (std::size_t r = 0; r < R; ++r) render(r, plan.initial[r]);
+  // the pool: each rank, when its clock says it is free, takes the next batch (rank 0 from
+  // memory, the others by a request and a reply); ties go to the lower rank
+  if (!plan.pool.empty()) {
+    using Free = std::pair<double, std::size_t>;
+    std::priority_queue<Free, std::vector<Free>, std::greater<>> free;
+    for (std::size_t r = 0; r < R; ++r) free.push({out.rank_end_s[r], r});
+    std::size_t next = 0;
+    const bool remote = R > 1;
+    while (!free.empty()) {
+      const auto [t, r] = free.top();
+      free.pop();
+      std::vector<std::size_t> batch;
+      for (; next < plan.pool.size() && batch.size() < plan.batch; ++next) batch.push_back(plan.pool[next]);
+      if (r != 0 && remote) {  // round trip: the request, then the batch (empty: no more)
+        out.rank_end_s[r] = t + send(r, request_bytes());
+        out.rank_end_s[r] += latency.time(batch_bytes(batch.size()));
+        ++out.rank_messages[0];
+        out.rank_bytes[0] += batch_bytes(batch.size());
+      }
+      if (batch.empty()) continue;  // this rank is done
+      render(r, batch);
+      free.push({out.rank_end_s[r], r});
+    }
+  }
+  // merged trace and the gather: rank 0 receives rank 1's results, then rank 2's, ...
+  double t0 = out.rank_end_s[0];
+  for (std::size_t r = 1; r < R; ++r) {
+    const std::uint64_t head = result_bytes(tasks[r].size(), out.rank_tiles[r], 0, events[r].size());
+    const double arrive = out.rank_end_s[r] + send(r, head) + send(r, pixels[r] * 4 * sizeof(float));
+    t0 = std::max(t0, arrive);
+  }
+  out.frame_s = t0;
+  sched::Trace& tr = out.trace;
+  tr.policy = policy.empty() ? "" : policy[0]->name();
+  tr.threads = ranks * threads;
+  for (std::size_t r = 0; r < R; ++r) {
+    for (int w = 0; w < threads; ++w) {
+      std::vector<sched::TaskRecord> mine;
+      for (const auto& t : tasks[r])
+        if (t.worker == w) mine.push_back(t);
+      std::stable_sort(mine.begin(), mine.end(), [](const auto& a, const auto& b) { return a.start_s < b.start_s; });
+      for (auto t : mine) {
+        t.worker = static_cast<int>(r) * threads + w;
+        t.id = tr.tasks.size();
+        out.makespan_s = std::max(out.makespan_s, t.end_s);
+        tr.tasks.push_back(t);
+      }
+    }
+    for (auto e : events[r]) {
+      e.worker += static_cast<int>(r) * threads;
+      if (e.other >= 0) e.other += static_cast<int>(r) * threads;
+      tr.events.push_back(e);
+    }
+    out.messages += out.rank_messages[r];
+    out.bytes += out.rank_bytes[r];
+  }
+  std::stable_sort(tr.events.begin(), tr.events.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+  tr.frame_s = out.frame_s;
+  tr.work_begin_s = tr.prepare_s = 0;
+  tr.work_end_s = out.makespan_s;
+  std::vector<double> c(static_cast<std::size_t>(tr.threads), 0.0);
+  for (const auto& t : tr.tasks) {
+    double& at = c[static_cast<std::size_t>(t.worker)];
+    if (t.start_s > at) tr.idle.push_back({t.worker, at, t.start_s});
+    at = std::max(at, t.end_s);
+  }
+  for (int w = 0; w < tr.threads; ++w)
+    if (out.makespan_s > c[static_cast<std::size_t>(w)]) tr.idle.push_back({w, c[static_cast<std::size_t>(w)], out.makespan_s});
+  return out;
+}
+
+}  // namespace parz::analysis
