@@ -290,7 +290,7 @@ int main(int argc, char** argv) {
   swp->add_flag("--dry-run", swa.dry_run, "print the run count and an estimated time; run nothing");
   swp->footer(std::string(kExitCodes) + "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run.");
 
-  const std::vector<std::string> commands = {"render", "policies", "info", "convert", "demo", "profile", "simulate", "report", "sweep"};
+  const std::vector<std::string> commands = {"render", "policies", "strategies", "info", "convert", "demo", "profile", "simulate", "report", "sweep"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {

@@ -62,11 +62,23 @@ void send(const std::vector<T>& v, int dest, int tag, Traffic& t) {
   ++t.messages;
   t.bytes += v.size() * sizeof(T);
 }
+/// Wait for a message without spinning: MPI_Probe busy-polls a core, which a rank waiting for
+/// work, or rank 0's serving thread, would take from the threads rendering on it (this
+/// machine has 2 cores for up to 4 ranks). Polls, then sleeps from 10 us doubling to 200 us.
+void probe(int src, int tag, MPI_Status& st) {
+  int flag = 0;
+  for (int wait_us = 10;; wait_us = std::min(2 * wait_us, 200)) {
+    MPI_Iprobe(src, tag, MPI_COMM_WORLD, &flag, &st);
+    if (flag) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
+  }
+}
+
 /// A message of unknown length from `src` (MPI_ANY_SOURCE allowed); its source in *from.
 template <class T>
 std::vector<T> recv(int src, int tag, int* from = nullptr) {
   MPI_Status st;
-  MPI_Probe(src, tag, MPI_COMM_WORLD, &st);
+  probe(src, tag, st);
   int n = 0;
   MPI_Get_count(&st, mpi_type<T>(), &n);
   std::vector<T> v(static_cast<std::size_t>(n));
@@ -182,6 +194,10 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   const auto& reg = policies::builtin_registry();
   auto policy = reg.create(a.opts.policy.empty() ? reg.default_policy : a.opts.policy);
   sched::Executor executor(T);
+  {  // the executor's threads start now, not in the frame (a renderer keeps them between frames)
+    const std::vector<sched::Rect> none;
+    executor.run(*policy, renderer, none);
+  }
 
   RankRecord me;
   me.setup_s = setup_s;
@@ -214,12 +230,14 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
                                std::to_string(rendered.size()) + " tiles");
   };
 
+  // a request takes `batch` tiles per thread of the rank (every rank has T), so that a batch
+  // keeps the rank's threads busy: each batch is one run of the local policy
   std::mutex pool_mu;
   std::size_t pool_next = 0;
   auto take_batch = [&] {
     std::lock_guard l(pool_mu);
     std::vector<int> b;
-    for (; pool_next < plan.pool.size() && b.size() < plan.batch; ++pool_next) b.push_back(static_cast<int>(plan.pool[pool_next]));
+    for (; pool_next < plan.pool.size() && b.size() < plan.batch * static_cast<std::size_t>(T); ++pool_next) b.push_back(static_cast<int>(plan.pool[pool_next]));
     return b;
   };
   Traffic server_sent;  // rank 0's batches (its server thread's own count: no sharing)

@@ -72,6 +72,23 @@ sys.exit(1 if bad else 0)
 PY
 echo "$n cases ran"
 
+# the report and the Chrome trace: one lane (Gantt) and one track (trace) per rank and thread
+r=${ranks[-1]}
+one="$work/r$r-${strategies[0]%%:*}-${policies[0]}.json"
+"$cli" report "$one" --out "$work/report.html" --trace "$work/trace.json" > /dev/null
+python3 - "$work" "$r" <<'PY'
+import json, sys
+work, ranks = sys.argv[1], int(sys.argv[2])
+t = json.load(open(f"{work}/trace.json"))["traceEvents"]
+procs = {e["pid"] for e in t if e.get("name") == "process_name"}
+slices = [e for e in t if e["ph"] == "X"]
+assert procs == set(range(ranks)), f"process tracks {sorted(procs)}, expected one per rank"
+assert slices and all(e["pid"] < ranks and e["tid"] < 2 for e in slices), "a slice outside ranks x threads"
+html = open(f"{work}/report.html").read()
+assert f"r{ranks - 1} t1" in html, "the Gantt chart does not label lanes by rank and thread"
+print(f"report and trace: {len(procs)} rank tracks, {len(slices)} slices")
+PY
+
 # a rank that throws mid-frame: its message, a non-zero exit, no hang
 start=$(date +%s)
 set +e

@@ -327,7 +327,7 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
   short_volume["volume"] = {{"path", "short_4x4x4_uint8.raw"}};
   test::write_text(dir / "short_volume.json", short_volume.dump());
   const std::vector<Case> cases = {
-      {"frobnicate", 2, "unknown command 'frobnicate' (valid: render, policies, info, convert, demo"},
+      {"frobnicate", 2, "unknown command 'frobnicate' (valid: render, policies, strategies, info, convert, demo"},
       {"simulate '" + scene + "' --policies fifo,nope --out '" + (dir / "out" / "s").string() + "'", 2,
        "unknown policy 'nope'"},
       {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'", 2,

@@ -102,10 +102,20 @@ std::string gantt_svg(const json& run) {
       s << "<path class=\"event " << esc(k) << "\" d=\"M" << fmt(x, 2) << " " << y << " l3 -4 l-6 0 z\" fill=\"" << col
         << "\"><title>" << esc(k) << "</title></path>";
     }
+  const int per_rank = std::max(1, static_cast<int>(num(run, "threads_per_rank", workers)));
+  const bool ranked = run.contains("threads_per_rank");  // lanes by rank and thread
   if (lane >= 8)
-    for (int w = 0; w < workers; ++w)
+    for (int w = 0; w < workers; ++w) {
       s << "<text x=\"" << left - 6 << "\" y=\"" << w * lane + lane * 0.7 << "\" font-size=\"" << std::min(11, lane)
-        << "\" text-anchor=\"end\">w" << w << "</text>";
+        << "\" text-anchor=\"end\">";
+      if (ranked) s << "r" << w / per_rank << " t" << w % per_rank;
+      else s << "w" << w;
+      s << "</text>";
+    }
+  if (ranked && per_rank < workers)  // a line between ranks
+    for (int w = per_rank; w < workers; w += per_rank)
+      s << "<line class=\"rank\" x1=\"" << left << "\" x2=\"" << left + width << "\" y1=\"" << w * lane << "\" y2=\""
+        << w * lane << "\" stroke=\"#444\" stroke-width=\"1\"/>";
   s << "<text x=\"" << left << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\">0</text>";
   s << "<text x=\"" << left + width << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\" text-anchor=\"end\">"
     << fmt(1e3 * span) << " ms</text>";
@@ -198,8 +208,17 @@ std::string curves_svg(const std::vector<json>& runs, const std::string& metric)
 json chrome_trace(const json& run) {
   json ev = json::array();
   const int workers = static_cast<int>(num(run, "threads", 1));
-  for (int w = 0; w < workers; ++w)
-    ev.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", 0}, {"tid", w}, {"args", {{"name", "worker " + std::to_string(w)}}}});
+  // a distributed run (render --distribute, simulate --ranks): a process per rank, a thread per worker in it
+  const int per_rank = std::max(1, static_cast<int>(num(run, "threads_per_rank", workers)));
+  const bool ranked = run.contains("threads_per_rank");
+  auto pid = [&](int w) { return ranked ? w / per_rank : 0; };
+  auto tid = [&](int w) { return ranked ? w % per_rank : w; };
+  for (int w = 0; w < workers; ++w) {
+    if (ranked && w % per_rank == 0)
+      ev.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", pid(w)}, {"args", {{"name", "rank " + std::to_string(pid(w))}}}});
+    ev.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid(w)}, {"tid", tid(w)},
+                  {"args", {{"name", (ranked ? "thread " : "worker ") + std::to_string(tid(w))}}}});
+  }
   if (run.contains("tasks"))
     for (const auto& t : run["tasks"]) {
       const auto& r = t["rect"];
@@ -207,13 +226,13 @@ json chrome_trace(const json& run) {
       if (t.contains("counters")) args["counters"] = t["counters"];
       ev.push_back({{"name", "tile [" + std::to_string(r[0].get<int>()) + "," + std::to_string(r[1].get<int>()) + "," +
                                  std::to_string(r[2].get<int>()) + "," + std::to_string(r[3].get<int>()) + ")"},
-                    {"cat", "task"}, {"ph", "X"}, {"pid", 0}, {"tid", t.value("worker", 0)},
+                    {"cat", "task"}, {"ph", "X"}, {"pid", pid(t.value("worker", 0))}, {"tid", tid(t.value("worker", 0))},
                     {"ts", 1e6 * num(t, "start_s")}, {"dur", 1e6 * (num(t, "end_s") - num(t, "start_s"))}, {"args", args}});
     }
   if (run.contains("events"))
     for (const auto& e : run["events"])
-      ev.push_back({{"name", e.value("kind", "event")}, {"cat", "decision"}, {"ph", "i"}, {"s", "t"}, {"pid", 0},
-                    {"tid", e.value("worker", 0)}, {"ts", 1e6 * num(e, "t_s")},
+      ev.push_back({{"name", e.value("kind", "event")}, {"cat", "decision"}, {"ph", "i"}, {"s", "t"},
+                    {"pid", pid(e.value("worker", 0))}, {"tid", tid(e.value("worker", 0))}, {"ts", 1e6 * num(e, "t_s")},
                     {"args", {{"rect", e["rect"]}, {"other", e.value("other", -1)}}}});
   return {{"traceEvents", ev}, {"displayTimeUnit", "ms"},
           {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};

@@ -37,7 +37,7 @@ RankPlan plan_dynamic(std::span<const sched::Rect> tiles, std::span<const double
 
 /// cost-lpt: the tiles by estimated cost, largest first; the first (1 - reserve) of the
 /// estimated work placed by LPT (each to the rank with the least so far), the rest, the
-/// smallest tiles, served from the pool largest first, one at a time, to whichever rank
+/// smallest tiles, served from the pool largest first, one tile per thread, to whichever rank
 /// finishes first: the estimates place the bulk, and the pool absorbs their error.
 RankPlan plan_cost(std::span<const sched::Rect> tiles, std::span<const double> est, int ranks, const sched::ParamValues& v) {
   const auto cost = costs_of(tiles, est);
@@ -135,11 +135,13 @@ const StrategyRegistry& builtin_strategies() {
            "the static image-space partition of sort-first renderers (e.g. IceT's tile assignment)", plan_static});
     r.add({"dynamic",
            "rank 0 serves batches of tiles in list order to whichever rank asks (the thesis's FIFO, over ranks)",
-           {{"batch", sched::ParamType::integer, 4, 1, 1000000, "tiles per request"}},
+           {{"batch", sched::ParamType::integer, 4, 1, 1000000,
+             "tiles per request per thread of the asking rank (a rank of T threads takes batch x T)"}},
            "the thesis's first-come-first-served tiles (PARZSweep), one level up", plan_dynamic});
     r.add({"cost-lpt",
            "tiles placed largest-first on the least loaded rank by the renderer's cost estimates (LPT), the "
-           "smallest `reserve` of the estimated work kept back and served one at a time to whichever rank is free",
+           "smallest `reserve` of the estimated work kept back and served, one tile per thread of the asking rank, "
+           "to whichever rank is free",
            {{"reserve", sched::ParamType::real, 0.2, 0.0, 1.0,
              "fraction of the estimated work (the smallest tiles) served dynamically"}},
            "Graham's LPT list scheduling (1969) on cost estimates, with a dynamic tail as in guided self-scheduling "

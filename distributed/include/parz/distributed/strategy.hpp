@@ -22,8 +22,8 @@ namespace parz::dist {
 /// What a strategy decided: tile indices into the frame's tile list.
 struct RankPlan {
   std::vector<std::vector<std::size_t>> initial;  ///< per rank, rendered first, in this order
-  std::vector<std::size_t> pool;                  ///< served by rank 0 in this order, `batch` at a time
-  std::size_t batch = 1;
+  std::vector<std::size_t> pool;                  ///< served by rank 0 in this order
+  std::size_t batch = 1;  ///< tiles per request and per thread of the asking rank (a rank of T threads takes batch x T)
 };
 
 struct StrategyInfo {
