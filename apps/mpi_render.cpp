@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -58,6 +59,8 @@ MPI_Datatype mpi_type<float>() { return MPI_FLOAT; }
 
 template <class T>
 void send(const std::vector<T>& v, int dest, int tag, Traffic& t) {
+  if (v.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::runtime_error("a message of " + std::to_string(v.size()) + " values is more than MPI's int count can carry");
   MPI_Send(v.data(), static_cast<int>(v.size()), mpi_type<T>(), dest, tag, MPI_COMM_WORLD);
   ++t.messages;
   t.bytes += v.size() * sizeof(T);
@@ -298,9 +301,13 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     // the two result messages count as sent too
     head[6] = static_cast<double>(me.sent.messages + 2);
     head[7] = static_cast<double>(me.sent.bytes + head.size() * sizeof(double) + px.size() * sizeof(float));
-    Traffic t;
-    send(head, 0, kTagHeader, t);
-    send(px, 0, kTagPixels, t);
+    try {
+      Traffic t;
+      send(head, 0, kTagHeader, t);
+      send(px, 0, kTagPixels, t);
+    } catch (const std::exception& e) {
+      abort_all(rank, e.what(), kExitInternal);
+    }
     MPI_Finalize();
     return 0;
   }
