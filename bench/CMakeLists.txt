@@ -12,3 +12,11 @@ target_link_libraries(bench_kernel PRIVATE parz::sweep parz::warnings CLI11::CLI
 add_executable(bench_simulator simulator.cpp)
 target_link_libraries(bench_simulator PRIVATE parz::analysis parz::policies parz::warnings CLI11::CLI11
                       nlohmann_json::nlohmann_json)
+
+# MPI ping-pong (docs/distributed.md): the rank simulator's latency model measured, when MPI is found
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  add_executable(bench_mpi_pingpong mpi_pingpong.cpp)
+  target_link_libraries(bench_mpi_pingpong PRIVATE MPI::MPI_CXX parz::warnings)
+endif()
