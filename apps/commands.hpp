@@ -15,6 +15,12 @@
 
 namespace parz::app {
 
+// The CLI's exit codes (main.cpp's help lists them).
+inline constexpr int kExitInput = 1;     // bad scene, volume or parameter value
+inline constexpr int kExitUsage = 2;     // unknown command, option, policy or parameter
+inline constexpr int kExitOutput = 3;    // output not writable
+inline constexpr int kExitInternal = 4;  // a bug: please report
+
 int cmd_demo(const std::string& dir, const std::vector<std::string>& sets);
 
 struct ProfileArgs {

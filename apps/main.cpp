@@ -30,10 +30,10 @@ namespace fs = std::filesystem;
 using namespace parz;
 using nlohmann::json;
 
-constexpr int kExitInput = 1;     // bad scene, volume or parameter value
-constexpr int kExitUsage = 2;     // unknown command, option, policy or parameter
-constexpr int kExitOutput = 3;    // output not writable
-constexpr int kExitInternal = 4;  // a bug: please report
+using app::kExitInput;
+using app::kExitInternal;
+using app::kExitOutput;
+using app::kExitUsage;
 
 const char* kExitCodes =
     "Exit codes: 0 ok, 1 bad input (scene, volume, value), 2 usage (unknown command, option,\n"
@@ -136,20 +136,7 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   if (r.contains("error_vs_reference"))
     std::printf("image vs %s: rmse %.3g, max abs %.3g (colour)\n", reference.c_str(),
                 r["error_vs_reference"]["rmse"].get<double>(), r["error_vs_reference"]["max_abs"].get<double>());
-  // Both outputs are written in full before either is put in place: a failed report leaves
-  // no image behind, and a signal meanwhile leaves neither.
-  std::optional<sweep::StagedFile> image_file, report_file;
-  if (!out.empty()) {
-    sweep::ImageWriteOptions wo;
-    wo.background = job.scene().background;
-    wo.straight_alpha = png_alpha;
-    image_file.emplace(sweep::stage_image(result.image, out, wo));
-  }
-  if (!report.empty()) {
-    report_file.emplace(fs::path(report));
-    report_file->write(sweep::dump_for_file(r) + "\n");
-  }
-  sweep::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
+  app::write_render_outputs(result.image, job.scene(), out, png_alpha, r, report);
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());
   if (!report.empty()) std::printf("wrote %s\n", report.c_str());
   if (r.contains("error") && !r["error"]["identical"].get<bool>()) {

@@ -16,16 +16,18 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cstdio>
 #include <limits>
 #include <mutex>
-#include <optional>
 #include <stdexcept>
 #include <thread>
 
+#include "commands.hpp"
 #include "parz/adapter/kernel_tile_renderer.hpp"
 #include "parz/analysis/metrics.hpp"
+#include "parz/analysis/rank_sim.hpp"
 #include "parz/analysis/report.hpp"
 #include "parz/distributed/strategy.hpp"
 #include "parz/policies/builtin.hpp"
@@ -41,7 +43,6 @@ using nlohmann::json;
 namespace {
 
 constexpr int kTagRequest = 1, kTagBatch = 2, kTagHeader = 3, kTagPixels = 4;
-constexpr int kExitInput = 1, kExitOutput = 3, kExitInternal = 4;  // as the CLI's (main.cpp)
 
 /// Messages and bytes one rank sent.
 struct Traffic {
@@ -98,7 +99,7 @@ std::vector<T> recv(int src, int tag, int* from = nullptr) {
 }
 
 /// A task as it travels: worker, rendered rect, assigned rect, times, counters, ok.
-constexpr std::size_t kTaskFields = 17;
+using analysis::kTaskFields;
 void pack_task(const sched::TaskRecord& t, std::vector<double>& out) {
   const double f[kTaskFields] = {static_cast<double>(t.worker), double(t.rect.x0), double(t.rect.y0), double(t.rect.x1),
                                  double(t.rect.y1), double(t.assigned.x0), double(t.assigned.y0), double(t.assigned.x1),
@@ -126,8 +127,7 @@ struct RankRecord {
   double setup_s = 0, frame_s = 0, load_s = 0, classify_s = 0, broadcast_s = -1;
   std::uint64_t tiles = 0, batches = 0;
   Traffic sent;
-  std::vector<sched::TaskRecord> tasks;  // workers numbered within the rank
-  std::vector<sched::Event> events;
+  analysis::RankTrace part;  // workers numbered within the rank
 };
 
 }  // namespace
@@ -220,11 +220,11 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     for (auto t : tr.tasks) {
       t.start_s += off;
       t.end_s += off;
-      me.tasks.push_back(t);
+      me.part.tasks.push_back(t);
     }
     for (auto e : tr.events) {
       e.t_s += off;
-      me.events.push_back(e);
+      me.part.events.push_back(e);
     }
     rendered.insert(rendered.end(), idx.begin(), idx.end());
     me.tiles += idx.size();
@@ -289,14 +289,15 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
       for (int y = r.y0; y < r.y1; ++y) px.insert(px.end(), image.pixel(r.x0, y), image.pixel(r.x0, y) + 4 * r.width());
     }
     std::vector<double> head = {me.setup_s, me.frame_s, me.load_s, me.classify_s, double(me.tiles), double(me.batches),
-                                0, 0, double(me.tasks.size()), double(rendered.size()), double(me.events.size()),
+                                0, 0, double(me.part.tasks.size()), double(rendered.size()), double(me.part.events.size()),
                                 me.broadcast_s};
-    for (const auto& t : me.tasks) pack_task(t, head);
+    assert(head.size() == analysis::kResultHeaderFields);    for (const auto& t : me.part.tasks) pack_task(t, head);
     for (const auto i : rendered) head.push_back(static_cast<double>(i));
-    for (const auto& e : me.events) {
-      const double f[8] = {double(static_cast<int>(e.kind)), double(e.worker), double(e.other), double(e.rect.x0),
-                           double(e.rect.y0), double(e.rect.x1), double(e.rect.y1), e.t_s};
-      head.insert(head.end(), f, f + 8);
+    for (const auto& e : me.part.events) {
+      const double f[analysis::kEventFields] = {double(static_cast<int>(e.kind)), double(e.worker), double(e.other),
+                                                double(e.rect.x0), double(e.rect.y0), double(e.rect.x1),
+                                                double(e.rect.y1), e.t_s};
+      head.insert(head.end(), f, f + analysis::kEventFields);
     }
     // the two result messages count as sent too
     head[6] = static_cast<double>(me.sent.messages + 2);
@@ -328,8 +329,8 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     const auto ntasks = static_cast<std::size_t>(head[8]), nrect = static_cast<std::size_t>(head[9]),
                nev = static_cast<std::size_t>(head[10]);
     rr.broadcast_s = head[11];
-    std::size_t at = 12;
-    for (std::size_t k = 0; k < ntasks; ++k, at += kTaskFields) rr.tasks.push_back(unpack_task(head.data() + at));
+    std::size_t at = analysis::kResultHeaderFields;
+    for (std::size_t k = 0; k < ntasks; ++k, at += kTaskFields) rr.part.tasks.push_back(unpack_task(head.data() + at));
     std::size_t p = 0;
     for (std::size_t k = 0; k < nrect; ++k) {
       const auto& rect = tiles[static_cast<std::size_t>(head[at++])];
@@ -338,54 +339,23 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
                   px.begin() + static_cast<std::ptrdiff_t>(p + 4 * static_cast<std::size_t>(rect.width())),
                   image.pixel(rect.x0, y));
     }
-    for (std::size_t k = 0; k < nev; ++k, at += 8) {
+    for (std::size_t k = 0; k < nev; ++k, at += analysis::kEventFields) {
       const double* f = head.data() + at;
-      rr.events.push_back({static_cast<sched::EventKind>(static_cast<int>(f[0])), static_cast<int>(f[1]),
+      rr.part.events.push_back({static_cast<sched::EventKind>(static_cast<int>(f[0])), static_cast<int>(f[1]),
                            static_cast<int>(f[2]), {int(f[3]), int(f[4]), int(f[5]), int(f[6])}, f[7]});
     }
   }
   MPI_Finalize();
 
   // --- the merged trace: worker r * T + w for worker w of rank r -------------------------
-  sched::Trace trace;
-  trace.policy = policy->name();
-  trace.threads = ranks * T;
-  double end_s = 0, frame_s = 0;
-  for (int r = 0; r < ranks; ++r) {
-    const RankRecord& rr = recs[static_cast<std::size_t>(r)];
+  std::vector<analysis::RankTrace> parts;
+  double frame_s = 0;
+  for (const auto& rr : recs) {
+    parts.push_back(rr.part);
     frame_s = std::max(frame_s, rr.frame_s);
-    for (int w = 0; w < T; ++w) {
-      std::vector<sched::TaskRecord> mine;
-      for (const auto& t : rr.tasks)
-        if (t.worker == w) mine.push_back(t);
-      std::stable_sort(mine.begin(), mine.end(), [](const auto& x, const auto& y) { return x.start_s < y.start_s; });
-      for (auto t : mine) {
-        t.worker = r * T + w;
-        t.id = trace.tasks.size();
-        end_s = std::max(end_s, t.end_s);
-        trace.tasks.push_back(t);
-      }
-    }
-    for (auto e : rr.events) {
-      e.worker += r * T;
-      if (e.other >= 0) e.other += r * T;
-      trace.events.push_back(e);
-    }
   }
+  sched::Trace trace = analysis::merge_rank_traces(parts, T, policy->name());
   trace.frame_s = frame_s;
-  trace.work_begin_s = trace.prepare_s = 0;
-  trace.work_end_s = end_s;
-  {  // idle gaps per worker, as the executor's log computes them
-    std::vector<double> t(static_cast<std::size_t>(trace.threads), 0.0);
-    for (const auto& task : trace.tasks) {  // grouped by worker, in start order
-      double& c = t[static_cast<std::size_t>(task.worker)];
-      if (task.start_s > c) trace.idle.push_back({task.worker, c, task.start_s});
-      c = std::max(c, task.end_s);
-    }
-    for (int w = 0; w < trace.threads; ++w)
-      if (end_s > t[static_cast<std::size_t>(w)]) trace.idle.push_back({w, t[static_cast<std::size_t>(w)], end_s});
-  }
-  std::stable_sort(trace.events.begin(), trace.events.end(), [](const auto& x, const auto& y) { return x.t_s < y.t_s; });
 
   const auto metrics = analysis::frame_metrics(trace);
   json r = analysis::frame_json(trace, metrics);
@@ -408,9 +378,9 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   for (int k = 0; k < ranks; ++k) {
     const RankRecord& rr = recs[static_cast<std::size_t>(k)];
     double busy = 0;
-    for (const auto& t : rr.tasks) busy += t.end_s - t.start_s;
+    for (const auto& t : rr.part.tasks) busy += t.end_s - t.start_s;
     per_rank.push_back({{"rank", k}, {"setup_s", rr.setup_s}, {"load_s", rr.load_s}, {"classify_s", rr.classify_s},
-                        {"frame_s", rr.frame_s}, {"busy_s", busy}, {"tiles", rr.tiles}, {"tasks", rr.tasks.size()},
+                        {"frame_s", rr.frame_s}, {"busy_s", busy}, {"tiles", rr.tiles}, {"tasks", rr.part.tasks.size()},
                         {"batches", rr.batches}, {"messages_sent", rr.sent.messages}, {"bytes_sent", rr.sent.bytes}});
     if (rr.broadcast_s >= 0) per_rank.back()["broadcast_s"] = rr.broadcast_s;
     msgs += rr.sent.messages;
@@ -418,11 +388,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   }
   r["per_rank"] = per_rank;
   r["messages"] = {{"count", msgs}, {"bytes", bytes}};
-  if (a.opts.check) {
-    const auto d = sweep::compare(image, job->serial());
-    r["error"] = {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},
-                  {"differing_pixels", d.differing_pixels}, {"max_abs", d.max_abs}, {"rmse", d.rmse}};
-  }
+  if (a.opts.check) r["error"] = serial_error_json(image, job->serial());
   std::printf("%s: %dx%d, %d ranks x %d threads, distribute %s, policy %s, tiles %s (%zu)\n", a.scene.c_str(), W, H,
               ranks, T, strategy.spec().c_str(), policy->name().c_str(), a.opts.tiles.str().c_str(), tiles.size());
   std::printf("frame %.2f ms, makespan %.2f ms, makespan/LB %.3f, efficiency %.3f, messages %llu (%llu bytes)\n",
@@ -436,18 +402,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     std::printf("image vs serial render: %s (max abs %.3g)\n", r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
                 r["error"]["max_abs"].get<double>());
   try {
-    std::optional<sweep::StagedFile> image_file, report_file;
-    if (!a.out.empty()) {
-      sweep::ImageWriteOptions wo;
-      wo.background = scene.background;
-      wo.straight_alpha = a.png_alpha;
-      image_file.emplace(sweep::stage_image(image, a.out, wo));
-    }
-    if (!a.report.empty()) {
-      report_file.emplace(fs::path(a.report));
-      report_file->write(sweep::dump_for_file(r) + "\n");
-    }
-    sweep::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
+    write_render_outputs(image, scene, a.out, a.png_alpha, r, a.report);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "parzsweep: error: rank 0: %s\n", e.what());
     return kExitOutput;

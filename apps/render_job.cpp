@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <optional>
 
 #include "parz/adapter/kernel_tile_renderer.hpp"
 #include "parz/analysis/metrics.hpp"
@@ -151,13 +152,31 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     r["frame_s_median"] = sorted.size() % 2 ? sorted[sorted.size() / 2]
                                             : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
   }
-  if (o.check) {
-    const auto d = sweep::compare(result.image, serial());
-    r["error"] = {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},
-                  {"differing_pixels", d.differing_pixels}, {"max_abs", d.max_abs}, {"rmse", d.rmse},
-                  {"psnr", finite_or_null(d.psnr)}};
-  }
+  if (o.check) r["error"] = serial_error_json(result.image, serial());
   return result;
+}
+
+json serial_error_json(const sweep::Image& image, const sweep::Image& serial) {
+  const auto d = sweep::compare(image, serial);
+  return {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},
+          {"differing_pixels", d.differing_pixels}, {"max_abs", d.max_abs}, {"rmse", d.rmse},
+          {"psnr", finite_or_null(d.psnr)}};
+}
+
+void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
+                          const json& report, const std::string& report_path) {
+  std::optional<sweep::StagedFile> image_file, report_file;
+  if (!out.empty()) {
+    sweep::ImageWriteOptions wo;
+    wo.background = scene.background;
+    wo.straight_alpha = png_alpha;
+    image_file.emplace(sweep::stage_image(image, out, wo));
+  }
+  if (!report_path.empty()) {
+    report_file.emplace(fs::path(report_path));
+    report_file->write(sweep::dump_for_file(report) + "\n");
+  }
+  sweep::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
 }
 
 void check_output_path(const fs::path& path, const std::vector<std::string>& extensions) {

@@ -62,6 +62,14 @@ class RenderJob {
   mutable std::unique_ptr<sweep::Image> serial_;
 };
 
+/// The image against the serial single-tile render: run.json's "error".
+nlohmann::json serial_error_json(const sweep::Image& image, const sweep::Image& serial);
+/// Write the image (when `out` is given; PNG over the scene's background or EXR) and run.json
+/// (when `report_path` is given). Both are written in full before either is put in place: a
+/// failed report leaves no image behind, and a signal meanwhile leaves neither.
+void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
+                          const nlohmann::json& report, const std::string& report_path);
+
 /// Write `j` to `path` through a temporary name and rename (nothing half-written).
 void write_json_file(const nlohmann::json& j, const std::filesystem::path& path);
 /// Fail early, before any work, when `path` cannot be written (missing directory, bad extension).

@@ -8,8 +8,38 @@ namespace parz::analysis {
 std::uint64_t request_bytes() { return sizeof(int); }
 std::uint64_t batch_bytes(std::size_t tiles) { return tiles * sizeof(int); }
 std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events) {
-  // mpi_render.cpp: 12 header doubles, 17 per task, 1 per tile, 8 per event; 4 floats a pixel
-  return (12 + 17 * tasks + tiles + 8 * events) * sizeof(double) + pixels * 4 * sizeof(float);
+  return (kResultHeaderFields + kTaskFields * tasks + tiles + kEventFields * events) * sizeof(double) +
+         pixels * 4 * sizeof(float);
+}
+
+sched::Trace merge_rank_traces(const std::vector<RankTrace>& ranks, int threads_per_rank, const std::string& policy) {
+  sched::Trace tr;
+  tr.policy = policy;
+  tr.threads = static_cast<int>(ranks.size()) * threads_per_rank;
+  for (std::size_t r = 0; r < ranks.size(); ++r) {
+    const int base = static_cast<int>(r) * threads_per_rank;
+    for (int w = 0; w < threads_per_rank; ++w) {
+      std::vector<sched::TaskRecord> mine;
+      for (const auto& t : ranks[r].tasks)
+        if (t.worker == w) mine.push_back(t);
+      std::stable_sort(mine.begin(), mine.end(), [](const auto& a, const auto& b) { return a.start_s < b.start_s; });
+      for (auto t : mine) {
+        t.worker = base + w;
+        t.id = tr.tasks.size();
+        tr.work_end_s = std::max(tr.work_end_s, t.end_s);
+        tr.tasks.push_back(t);
+      }
+    }
+    for (auto e : ranks[r].events) {
+      e.worker += base;
+      if (e.other >= 0) e.other += base;
+      tr.events.push_back(e);
+    }
+  }
+  std::stable_sort(tr.events.begin(), tr.events.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+  tr.work_begin_s = tr.prepare_s = 0;
+  tr.idle = sched::idle_spans(tr.tasks, tr.threads, 0, tr.work_end_s);
+  return tr;
 }
 
 RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>()>& make_policy,
@@ -24,8 +54,7 @@ RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>(
   out.rank_bytes.assign(R, 0);
   std::vector<std::unique_ptr<sched::Policy>> policy(R);
   for (auto& p : policy) p = make_policy();
-  std::vector<std::vector<sched::TaskRecord>> tasks(R);
-  std::vector<std::vector<sched::Event>> events(R);
+  std::vector<RankTrace> parts(R);
   std::vector<std::uint64_t> pixels(R, 0);
   auto send = [&](std::size_t r, std::uint64_t bytes) {
     ++out.rank_messages[r];
@@ -46,11 +75,11 @@ RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>(
       t.start_s += off;
       t.end_s += off;
       out.rank_busy_s[r] += t.end_s - t.start_s;
-      tasks[r].push_back(t);
+      parts[r].tasks.push_back(t);
     }
     for (auto e : tr.events) {
       e.t_s += off;
-      events[r].push_back(e);
+      parts[r].events.push_back(e);
     }
     out.rank_end_s[r] += tr.work_end_s - tr.work_begin_s;
     out.rank_tiles[r] += idx.size();
@@ -83,47 +112,18 @@ RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>(
   // merged trace and the gather: rank 0 receives rank 1's results, then rank 2's, ...
   double t0 = out.rank_end_s[0];
   for (std::size_t r = 1; r < R; ++r) {
-    const std::uint64_t head = result_bytes(tasks[r].size(), out.rank_tiles[r], 0, events[r].size());
+    const std::uint64_t head = result_bytes(parts[r].tasks.size(), out.rank_tiles[r], 0, parts[r].events.size());
     const double arrive = out.rank_end_s[r] + send(r, head) + send(r, pixels[r] * 4 * sizeof(float));
     t0 = std::max(t0, arrive);
   }
   out.frame_s = t0;
-  sched::Trace& tr = out.trace;
-  tr.policy = policy.empty() ? "" : policy[0]->name();
-  tr.threads = ranks * threads;
+  out.trace = merge_rank_traces(parts, threads, policy.empty() ? "" : policy[0]->name());
+  out.trace.frame_s = out.frame_s;
+  out.makespan_s = out.trace.work_end_s;
   for (std::size_t r = 0; r < R; ++r) {
-    for (int w = 0; w < threads; ++w) {
-      std::vector<sched::TaskRecord> mine;
-      for (const auto& t : tasks[r])
-        if (t.worker == w) mine.push_back(t);
-      std::stable_sort(mine.begin(), mine.end(), [](const auto& a, const auto& b) { return a.start_s < b.start_s; });
-      for (auto t : mine) {
-        t.worker = static_cast<int>(r) * threads + w;
-        t.id = tr.tasks.size();
-        out.makespan_s = std::max(out.makespan_s, t.end_s);
-        tr.tasks.push_back(t);
-      }
-    }
-    for (auto e : events[r]) {
-      e.worker += static_cast<int>(r) * threads;
-      if (e.other >= 0) e.other += static_cast<int>(r) * threads;
-      tr.events.push_back(e);
-    }
     out.messages += out.rank_messages[r];
     out.bytes += out.rank_bytes[r];
   }
-  std::stable_sort(tr.events.begin(), tr.events.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
-  tr.frame_s = out.frame_s;
-  tr.work_begin_s = tr.prepare_s = 0;
-  tr.work_end_s = out.makespan_s;
-  std::vector<double> c(static_cast<std::size_t>(tr.threads), 0.0);
-  for (const auto& t : tr.tasks) {
-    double& at = c[static_cast<std::size_t>(t.worker)];
-    if (t.start_s > at) tr.idle.push_back({t.worker, at, t.start_s});
-    at = std::max(at, t.end_s);
-  }
-  for (int w = 0; w < tr.threads; ++w)
-    if (out.makespan_s > c[static_cast<std::size_t>(w)]) tr.idle.push_back({w, c[static_cast<std::size_t>(w)], out.makespan_s});
   return out;
 }
 

@@ -106,15 +106,7 @@ Strategy StrategyRegistry::resolve(std::string_view spec) const {
   const std::string_view text = colon == std::string_view::npos ? std::string_view{} : spec.substr(colon + 1);
   if (colon != std::string_view::npos && text.empty())
     throw sched::PolicyError("strategy '" + name + "': nothing after ':' (give key=value,... or no ':')");
-  // the policies' grammar and checks, with this strategy's parameters
-  sched::PolicyInfo as_policy{info->name, info->description, info->params, "", "", "", info->origin, {}};
-  try {
-    return {info, sched::Registry{}.parse_params(as_policy, text)};
-  } catch (const sched::PolicyError& e) {
-    std::string m = e.what();
-    if (m.rfind("policy ", 0) == 0) m = "strategy " + m.substr(7);
-    throw sched::PolicyError(m);
-  }
+  return {info, sched::parse_param_values("strategy", info->name, info->params, text)};
 }
 
 std::string StrategyRegistry::help() const {

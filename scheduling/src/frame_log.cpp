@@ -14,6 +14,22 @@ std::string_view to_string(EventKind k) {
   return "?";
 }
 
+std::vector<IdleSpan> idle_spans(const std::vector<TaskRecord>& tasks, int threads, double begin_s, double end_s) {
+  std::vector<std::vector<const TaskRecord*>> by_worker(static_cast<std::size_t>(std::max(threads, 0)));
+  for (const auto& t : tasks)
+    if (t.worker >= 0 && t.worker < threads) by_worker[static_cast<std::size_t>(t.worker)].push_back(&t);
+  std::vector<IdleSpan> idle;
+  for (int w = 0; w < threads; ++w) {
+    double t = begin_s;
+    for (const TaskRecord* task : by_worker[static_cast<std::size_t>(w)]) {
+      if (task->start_s > t) idle.push_back({w, t, task->start_s});
+      t = std::max(t, task->end_s);
+    }
+    if (end_s > t) idle.push_back({w, t, end_s});
+  }
+  return idle;
+}
+
 FrameLog::FrameLog(int threads, Observer* observer)
     : threads_(threads), observer_(observer), logs_(static_cast<std::size_t>(threads)) {}
 
@@ -48,15 +64,10 @@ void FrameLog::finish(Trace& trace, const std::string& policy, double frame_s, d
   trace.work_end_s = work_end_s;
   for (int w = 0; w < threads_; ++w) {
     auto& log = logs_[static_cast<std::size_t>(w)];
-    double t = work_begin_s;
-    for (const auto& task : log.tasks) {
-      if (task.start_s > t) trace.idle.push_back({w, t, task.start_s});
-      t = std::max(t, task.end_s);
-    }
-    if (work_end_s > t) trace.idle.push_back({w, t, work_end_s});
     trace.tasks.insert(trace.tasks.end(), log.tasks.begin(), log.tasks.end());
     trace.events.insert(trace.events.end(), log.events.begin(), log.events.end());
   }
+  trace.idle = idle_spans(trace.tasks, threads_, work_begin_s, work_end_s);
   std::stable_sort(trace.events.begin(), trace.events.end(),
                    [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
   if (observer_) {

@@ -97,11 +97,13 @@ const PolicyInfo& Registry::find(std::string_view name) const {
   throw PolicyError("unknown policy '" + cut(name) + "' (valid: " + join(names()) + ")");
 }
 
-ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text) const {
+ParamValues parse_param_values(std::string_view kind, const std::string& name, const std::vector<ParamSpec>& params,
+                               std::string_view text) {
+  const std::string who = std::string(kind) + " '" + name + "'";
   ParamValues out;
-  for (const auto& p : info.params) out.set(p.name, p.default_value);
+  for (const auto& p : params) out.set(p.name, p.default_value);
   std::vector<std::string> valid;
-  for (const auto& p : info.params) valid.push_back(p.name);
+  for (const auto& p : params) valid.push_back(p.name);
   const std::string valid_list = valid.empty() ? "it takes no parameters" : "valid: " + join(valid);
   std::vector<std::string> seen;
   // The grammar (the same everywhere a policy spec is read): NAME[:key=value(,key=value)*];
@@ -112,38 +114,42 @@ ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text
     if (comma == std::string_view::npos) comma = text.size();
     const std::string item(text.substr(pos, comma - pos));
     if (item.empty() || comma + 1 == text.size())
-      throw PolicyError("policy '" + info.name + "': empty parameter in '" + cut(text) + "' (a stray or trailing comma)");
+      throw PolicyError(who + ": empty parameter in '" + cut(text) + "' (a stray or trailing comma)");
     pos = comma + 1;
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw PolicyError("policy '" + info.name + "': parameter '" + cut(item) + "' is not key=value (" + valid_list + ")");
+      throw PolicyError(who + ": parameter '" + cut(item) + "' is not key=value (" + valid_list + ")");
     const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
     const ParamSpec* spec = nullptr;
-    for (const auto& p : info.params)
+    for (const auto& p : params)
       if (p.name == key) spec = &p;
-    if (!spec) throw PolicyError("policy '" + info.name + "': unknown parameter '" + cut(key) + "' (" + valid_list + ")");
+    if (!spec) throw PolicyError(who + ": unknown parameter '" + cut(key) + "' (" + valid_list + ")");
     for (const auto& s : seen)
-      if (s == key) throw PolicyError("policy '" + info.name + "': parameter '" + key + "' given twice");
+      if (s == key) throw PolicyError(who + ": parameter '" + key + "' given twice");
     seen.push_back(key);
     double v = 0;
     if (spec->type == ParamType::boolean) {
       if (value == "true" || value == "1") v = 1;
       else if (value == "false" || value == "0") v = 0;
-      else throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) + "' is not a boolean (true/false)");
+      else throw PolicyError(who + ": " + key + "='" + cut(value) + "' is not a boolean (true/false)");
     } else {
       v = is_decimal(value) ? std::strtod(value.c_str(), nullptr) : std::nan("");
       if (!std::isfinite(v))
-        throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) +
+        throw PolicyError(who + ": " + key + "='" + cut(value) +
                           "' is not a decimal number (e.g. 4, 0.5, 1e-3)");
       if (spec->type == ParamType::integer && v != std::floor(v))
-        throw PolicyError("policy '" + info.name + "': " + key + "='" + cut(value) + "' must be an integer");
+        throw PolicyError(who + ": " + key + "='" + cut(value) + "' must be an integer");
       if (v < spec->min || v > spec->max)
-        throw PolicyError("policy '" + info.name + "': " + key + "=" + cut(value) + " is out of range " + fmt(spec->min) +
+        throw PolicyError(who + ": " + key + "=" + cut(value) + " is out of range " + fmt(spec->min) +
                           ".." + fmt(spec->max));
     }
     out.set(key, v);
   }
   return out;
+}
+
+ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text) const {
+  return parse_param_values("policy", info.name, info.params, text);
 }
 
 std::unique_ptr<Policy> Registry::create(std::string_view spec) const {

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <span>
 #include <vector>
 
@@ -33,13 +34,29 @@ struct RankSimResult {
   std::uint64_t messages = 0, bytes = 0;
 };
 
+/// One rank's part of a distributed frame: workers numbered within the rank, times from the
+/// frame's common start.
+struct RankTrace {
+  std::vector<sched::TaskRecord> tasks;
+  std::vector<sched::Event> events;
+};
+
+/// The ranks' parts as one trace of ranks x threads_per_rank workers (worker r * T + w), tasks
+/// grouped by worker in start order, events in time order, work from 0 to the last task's end
+/// and the idle gaps between. frame_s is left to the caller (it is the gather's end).
+sched::Trace merge_rank_traces(const std::vector<RankTrace>& ranks, int threads_per_rank, const std::string& policy);
+
 /// `make_policy` builds one policy object per rank (they run concurrently in a real job).
 RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>()>& make_policy,
                              const dist::RankPlan& plan, const Profile& profile, std::span<const sched::Rect> tiles,
                              int ranks, int threads, const LatencyModel& latency = {}, const SimOptions& options = {});
 
-/// Bytes of the messages the real engine sends (apps/mpi_render.cpp): a request, a batch of
-/// k tile indices, and a rank's results (its tasks' records and its tiles' RGBA floats).
+/// The layout of a rank's results message in the real engine (apps/mpi_render.cpp), in
+/// doubles: a header, then one record per task, one index per tile, one record per event.
+inline constexpr std::size_t kResultHeaderFields = 12, kTaskFields = 17, kEventFields = 8;
+
+/// Bytes of the messages the real engine sends: a request, a batch of k tile indices, and a
+/// rank's results (the doubles above, then its tiles' RGBA floats).
 std::uint64_t request_bytes();
 std::uint64_t batch_bytes(std::size_t tiles);
 std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events);

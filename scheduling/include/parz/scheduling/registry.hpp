@@ -59,6 +59,11 @@ struct PolicyInfo {
   std::function<std::unique_ptr<Policy>(const ParamValues&)> make;
 };
 
+/// Resolve "key=value,key=value" (the grammar of every spec: policies, rank strategies)
+/// against `params`, defaults for the rest; errors begin "KIND 'NAME': " and list what is valid.
+ParamValues parse_param_values(std::string_view kind, const std::string& name, const std::vector<ParamSpec>& params,
+                               std::string_view text);
+
 class Registry {
  public:
   /// Add an entry; throws PolicyError on a duplicate name or a default outside its range.

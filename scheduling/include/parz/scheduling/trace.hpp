@@ -58,6 +58,10 @@ struct Trace {
   std::string failure;   ///< what() of the exception that stopped the frame
 };
 
+/// The gaps on each worker between begin_s, its tasks and end_s: worker by worker, in time
+/// order (tasks of one worker must be in start order). What Trace::idle holds.
+std::vector<IdleSpan> idle_spans(const std::vector<TaskRecord>& tasks, int threads, double begin_s, double end_s);
+
 /// Receives the frame's events as they happen. Task and decision hooks are called from the
 /// worker named in them, concurrently with other workers: an observer must be thread-safe.
 /// on_frame_begin/on_frame_end are called on the thread that called Executor::run.
