@@ -214,7 +214,9 @@ TEST_CASE("a profile measures whether a renderer's bands share their task's set-
     SetupRenderer r(share);
     analysis::ProfileOptions o;
     o.sizes = {16, 32, 64};
-    o.repeat = 1;
+    // each rect keeps its fastest of 3 passes: the spins are timed, and one pass under the
+    // thread sanitizer with another test beside it was preempted enough to fail either side
+    o.repeat = 3;
     const auto p = analysis::measure_profile(r, 128, 128, o);
     INFO("renderer shares: " << share << "; whole " << p.band_check.whole_s << " s, banded " << p.band_check.banded_s
                              << " s, separate " << p.band_check.separate_s << " s");
