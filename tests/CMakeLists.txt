@@ -6,10 +6,23 @@ include(Catch)
 set(PARZ_DATA_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
 get_filename_component(PARZ_DATA_DIR_DEFAULT "${PARZ_DATA_DIR_DEFAULT}" ABSOLUTE)
 
-add_library(parz_test_support STATIC support/support.cpp support/trace_check.cpp support/kernel_setup.cpp test_main.cpp)
+add_library(parz_test_support STATIC support/support.cpp support/trace_check.cpp test_main.cpp)
 target_include_directories(parz_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(parz_test_support PUBLIC PARZ_DEFAULT_DATA_DIR="${PARZ_DATA_DIR_DEFAULT}")
-target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB parz::scheduling parz::sweep parz_synthetic PRIVATE parz::warnings)
+target_link_libraries(parz_test_support PUBLIC Catch2::Catch2 ZLIB::ZLIB parz::scheduling parz_synthetic PRIVATE parz::warnings)
+# The kernel's test set-up apart, so that the scheduling and analysis tests (all the thread
+# sanitizer stage builds) do not pull in the sweep library.
+add_library(parz_test_kernel STATIC support/kernel_setup.cpp)
+target_link_libraries(parz_test_kernel PUBLIC parz_test_support parz::sweep PRIVATE parz::warnings)
+# Build time (CI builds the tests three times): Catch2's main is 17k lines of someone else's
+# code that no test steps through, so it is compiled unoptimised and without debug info, and
+# left uninstrumented by ASan/UBSan (they mix with plain code; TSan keeps it instrumented,
+# since its run-time must see every access). 93 s -> 11 s for this one file under ASan.
+set(_main_opts -O0 -g0)
+if(("address" IN_LIST PARZ_SANITIZE OR "undefined" IN_LIST PARZ_SANITIZE) AND NOT "thread" IN_LIST PARZ_SANITIZE)
+  list(APPEND _main_opts -fno-sanitize=all)
+endif()
+set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "${_main_opts}")
 
 # Sanitizer run-time options travel with the tests, so plain `ctest` in a sanitizer build
 # checks what CI checks. TSan: see tsan.supp for why two TBB frames are suppressed.
@@ -25,6 +38,11 @@ function(parz_add_tests name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE parz_test_support parz::warnings ${ARG_LIBS})
+  # Sanitizer builds compile the test files themselves at -O0 (43 s -> 15 s for test_cli.cpp
+  # under ASan): the work they check runs in the libraries, which keep the sanitizers' -O1.
+  if(PARZ_SANITIZE)
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}."
     PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 900 ENVIRONMENT "${PARZ_TEST_ENV}")
   # Label each discovered test with its Catch tags (runs at ctest time, after discovery).
@@ -48,7 +66,7 @@ parz_add_tests(scheduling_tests
 
 parz_add_tests(kernel_tests
   SOURCES test_kernel.cpp test_integrate.cpp test_scene.cpp
-  LIBS parz::sweep parz::scheduling parz::policies parz::kernel_adapter)
+  LIBS parz_test_kernel parz::sweep parz::scheduling parz::policies parz::kernel_adapter)
 target_compile_definitions(kernel_tests PRIVATE PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 
 parz_add_tests(analysis_tests
@@ -57,7 +75,7 @@ parz_add_tests(analysis_tests
 
 parz_add_tests(cli_tests
   SOURCES test_cli.cpp
-  LIBS parz::sweep parz::policies nlohmann_json::nlohmann_json)
+  LIBS parz_test_kernel parz::sweep parz::policies nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
 add_dependencies(cli_tests parzsweep)
 
