@@ -26,22 +26,42 @@ for s in $scenes; do
   frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
              awk '$1 == "fifo" {print $3}')
   rm -rf "$out/sim1"
+  # A control for the host's drift (its speed moves by 10-20% over minutes): the same reference
+  # frame (fifo, 8x8 tiles, one pinned thread, fastest of 3) right after profiling and before
+  # each policy's real runs; each real time is also reported scaled by reference-then over
+  # reference-now ("corrected"), beside the raw one.
+  ref_ms() {
+    "${pin[@]}" "$cli" render "$f" --policy fifo --threads 1 --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
+    python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
+  }
+  ref0=$(ref_ms)
   scale=${SCALE:-$(scale_for "$frame_ms")}
   echo "<!-- $s: one-worker frame $frame_ms ms in the model, emulation scale $scale -->"
   for t in $tilings; do
     for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
+      [ "$against" = emulated ] || ref=$(ref_ms)
       [ "$against" = emulated ] || for p in 1 2; do
         run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
-        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat 3 --report "$out/real.json" > /dev/null  # run.json holds the last, warm frame
+        # the fastest of REPEAT frames (default 5), as the profile keeps each rect's fastest pass:
+        # the first frame runs cold, and single frames on this host vary by 10-25% (docs/simulator.md)
+        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat "${REPEAT:-5}" --report "$out/real.json" > /dev/null
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
-        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" <<'PY'
+        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" "$ref0" "$ref" <<'PY'
 import json, sys, glob
 real = json.load(open(sys.argv[1])); sim = json.load(open(sorted(glob.glob(sys.argv[2] + "/*-%st.json" % sys.argv[6]))[0]))
-err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
+frames = [f["makespan_s"] for f in real.get("frames", [real])]
+measured = min(frames)
+err = (sim["makespan_s"] - measured) / measured
 row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
-           measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
+           measured_ms=1e3 * measured, simulated_ms=1e3 * sim["makespan_s"], rel_err=err,
+           frames_ms=[round(1e3 * x, 3) for x in frames])
+drift = float(sys.argv[10]) / float(sys.argv[9])  # reference now / reference after profiling
+row.update(reference_ms=float(sys.argv[10]), reference_at_profile_ms=float(sys.argv[9]),
+           corrected_ms=row["measured_ms"] / drift,
+           rel_err_corrected=(row["simulated_ms"] - row["measured_ms"] / drift) / (row["measured_ms"] / drift))
 open(sys.argv[8], "a").write(json.dumps(row) + "\n")
-print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
+print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% | corrected %(corrected_ms).2f, %(rel_err_corrected)+.1f%% |"
+      % {**row, "rel_err": 100 * err, "rel_err_corrected": 100 * row["rel_err_corrected"]})
 PY
         rm -rf "$out/sim"
       done
@@ -64,10 +84,4 @@ PY
     fi
   done
 done
-python3 - "$out/validation.jsonl" <<'PY'
-import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1])]
-for against in ("real", "emulated"):
-    e = sorted(abs(r["rel_err"]) for r in rows if r["against"] == against)
-    if e: print(f"{against}: {len(e)} cases, median |error| {100*e[len(e)//2]:.1f}%, worst {100*e[-1]:.1f}%")
-PY
+python3 bench/validation_table.py "$out/validation.jsonl"  # the tables of docs/simulator.md

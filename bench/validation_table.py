@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""docs/simulator.md's tables from bench/validate_simulator.sh's validation.jsonl.
+
+Usage: bench/validation_table.py [OUT/validation.jsonl]   (default out/validate-sim/validation.jsonl)
+
+Against real runs: one row per scene, tiling and P, one column per policy, each cell
+"measured / simulated ms (error)" and, where the run has a drift reference, the error after
+scaling the measured time by reference-after-profiling / reference-now. Against emulated runs:
+median, 90th percentile and worst |error| per policy, and per scene and P.
+"""
+import json
+import statistics
+import sys
+
+
+def pct(v):
+    return f"{100 * v:.1f}%"
+
+
+def quantile(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(q * len(xs)))]
+
+
+def main():
+    path = sys.argv[1] if len(sys.argv) > 1 else "out/validate-sim/validation.jsonl"
+    rows = [json.loads(line) for line in open(path) if line.strip()]
+    real = [r for r in rows if r["against"] == "real"]
+    if real:
+        policies = list(dict.fromkeys(r["policy"] for r in real))
+        print("| scene | tiles | P | " + " | ".join(policies) + " |")
+        print("|---" * (3 + len(policies)) + "|")
+        keys = list(dict.fromkeys((r["scene"], r["tiles"], r["P"]) for r in real))
+        for key in keys:
+            cells = []
+            for pol in policies:
+                m = [r for r in real if (r["scene"], r["tiles"], r["P"]) == key and r["policy"] == pol]
+                if not m:
+                    cells.append("")
+                    continue
+                r = m[0]
+                cell = f"{r['measured_ms']:.1f} / {r['simulated_ms']:.1f} ({100 * r['rel_err']:+.0f}%)"
+                if "rel_err_corrected" in r:
+                    cell += f", corr. {100 * r['rel_err_corrected']:+.0f}%"
+                cells.append(cell)
+            print(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells) + " |")
+        raw = [abs(r["rel_err"]) for r in real]
+        print(f"\nreal: {len(raw)} cases, median |error| {pct(statistics.median(raw))}, worst {pct(max(raw))}")
+        corr = [abs(r["rel_err_corrected"]) for r in real if "rel_err_corrected" in r]
+        if corr:
+            print(f"real, corrected for the host's drift: median |error| {pct(statistics.median(corr))}, "
+                  f"worst {pct(max(corr))}")
+            drift = [r["reference_ms"] / r["reference_at_profile_ms"] for r in real if "reference_ms" in r]
+            print(f"reference frame now / after profiling: {min(drift):.3f} .. {max(drift):.3f}")
+    emu = [r for r in rows if r["against"] == "emulated"]
+    if emu:
+        print("\n| policy | cases | median | p90 | worst |\n|---|---|---|---|---|")
+        for pol in dict.fromkeys(r["policy"] for r in emu):
+            e = [abs(r["rel_err"]) for r in emu if r["policy"] == pol]
+            print(f"| {pol} | {len(e)} | {pct(statistics.median(e))} | {pct(quantile(e, 0.9))} | {pct(max(e))} |")
+        e = [abs(r["rel_err"]) for r in emu]
+        print(f"\nemulated: {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}")
+
+
+if __name__ == "__main__":
+    main()
