@@ -22,10 +22,6 @@ for s in $scenes; do
   f=../shared/scenes/$s.json
   [ -f "$f" ] || { echo "SKIPPED: $f not present"; continue; }
   # the host's two vCPUs can differ by tens of per cent: profile and single-thread runs on one
-  "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
-  frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
-             awk '$1 == "fifo" {print $3}')
-  rm -rf "$out/sim1"
   # A control for the host's drift (its speed moves by 10-20% over minutes): the same reference
   # frame (fifo, 8x8 tiles, one pinned thread, fastest of 3) right after profiling and before
   # each policy's real runs; each real time is also reported scaled by reference-then over
@@ -34,19 +30,36 @@ for s in $scenes; do
     "${pin[@]}" "$cli" render "$f" --policy fifo --threads 1 --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
     python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
   }
-  ref0=$(ref_ms)
+  # This host switches between speed states about 1.35x apart (mri_head's reference frame: 775-
+  # 785 ms in one, 990-1065 in the other, minutes apart): the profile is kept only if the
+  # reference frames before and after it agree within 5% (up to 3 tries), so that it was
+  # measured in one state, and ref0 is their mean.
+  ref0=
+  for try in 1 2 3; do
+    ra=$(ref_ms)
+    "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
+    rb=$(ref_ms)
+    ref0=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2 if abs(b / a - 1) <= 0.05 else '')" "$ra" "$rb")
+    echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms -->"
+    [ -n "$ref0" ] && break
+  done
+  [ -n "$ref0" ] || ref0=$(python3 -c "import sys; print((float(sys.argv[1]) + float(sys.argv[2])) / 2)" "$ra" "$rb")
+  frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
+             awk '$1 == "fifo" {print $3}')
+  rm -rf "$out/sim1"
   scale=${SCALE:-$(scale_for "$frame_ms")}
   echo "<!-- $s: one-worker frame $frame_ms ms in the model, emulation scale $scale -->"
   for t in $tilings; do
     for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
       [ "$against" = emulated ] || ref=$(ref_ms)
+      : > "$out/policy.jsonl"
       [ "$against" = emulated ] || for p in 1 2; do
         run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
         # the fastest of REPEAT frames (default 5), as the profile keeps each rect's fastest pass:
         # the first frame runs cold, and single frames on this host vary by 10-25% (docs/simulator.md)
         "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat "${REPEAT:-5}" --report "$out/real.json" > /dev/null
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
-        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/validation.jsonl" "$ref0" "$ref" <<'PY'
+        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/policy.jsonl" "$ref0" "$ref" <<'PY'
 import json, sys, glob
 real = json.load(open(sys.argv[1])); sim = json.load(open(sorted(glob.glob(sys.argv[2] + "/*-%st.json" % sys.argv[6]))[0]))
 frames = [f["makespan_s"] for f in real.get("frames", [real])]
@@ -55,16 +68,28 @@ err = (sim["makespan_s"] - measured) / measured
 row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
            measured_ms=1e3 * measured, simulated_ms=1e3 * sim["makespan_s"], rel_err=err,
            frames_ms=[round(1e3 * x, 3) for x in frames])
-drift = float(sys.argv[10]) / float(sys.argv[9])  # reference now / reference after profiling
-row.update(reference_ms=float(sys.argv[10]), reference_at_profile_ms=float(sys.argv[9]),
-           corrected_ms=row["measured_ms"] / drift,
-           rel_err_corrected=(row["simulated_ms"] - row["measured_ms"] / drift) / (row["measured_ms"] / drift))
 open(sys.argv[8], "a").write(json.dumps(row) + "\n")
-print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% | corrected %(corrected_ms).2f, %(rel_err_corrected)+.1f%% |"
-      % {**row, "rel_err": 100 * err, "rel_err_corrected": 100 * row["rel_err_corrected"]})
+print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
 PY
         rm -rf "$out/sim"
       done
+      # the reference again after the policy's runs: the correction uses the mean of the two, and
+      # a case whose references differ by more than 5% ran across a change of the host's state
+      if [ "$against" != emulated ]; then
+        ref_after=$(ref_ms)
+        python3 - "$out/policy.jsonl" "$out/validation.jsonl" "$ref0" "$ref" "$ref_after" <<'PY'
+import json, sys
+ref0, before, after = map(float, sys.argv[3:6])
+now = (before + after) / 2
+for line in open(sys.argv[1]):
+    row = json.loads(line)
+    corrected = row["measured_ms"] * ref0 / now
+    row.update(reference_at_profile_ms=ref0, reference_before_ms=before, reference_after_ms=after,
+               stable=abs(after / before - 1) <= 0.05, corrected_ms=corrected,
+               rel_err_corrected=(row["simulated_ms"] - corrected) / corrected)
+    open(sys.argv[2], "a").write(json.dumps(row) + "\n")
+PY
+      fi
     done
     if [ "$against" != real ]; then  # every policy at P = 4..64: one emulated and one simulated invocation
       "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads 4,8,16,32,64 --tiles $t --emulate \

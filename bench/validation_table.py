@@ -4,8 +4,10 @@
 Usage: bench/validation_table.py [OUT/validation.jsonl]   (default out/validate-sim/validation.jsonl)
 
 Against real runs: one row per scene, tiling and P, one column per policy, each cell
-"measured / simulated ms (error)" and, where the run has a drift reference, the error after
-scaling the measured time by reference-after-profiling / reference-now. Against emulated runs:
+"measured / simulated ms (error)" and, where the run has drift references, the error after
+scaling the measured time by reference-at-profiling / reference-during-the-runs (the mean of
+the references before and after the policy's runs; "state changed" where those two differ by
+more than 5%). Against emulated runs:
 median, 90th percentile and worst |error| per policy, and per scene and P.
 """
 import json
@@ -41,7 +43,7 @@ def main():
                 r = m[0]
                 cell = f"{r['measured_ms']:.1f} / {r['simulated_ms']:.1f} ({100 * r['rel_err']:+.0f}%)"
                 if "rel_err_corrected" in r:
-                    cell += f", corr. {100 * r['rel_err_corrected']:+.0f}%"
+                    cell += f", corr. {100 * r['rel_err_corrected']:+.0f}%" + ("" if r.get("stable", True) else " (state changed)")
                 cells.append(cell)
             print(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells) + " |")
         raw = [abs(r["rel_err"]) for r in real]
@@ -50,8 +52,14 @@ def main():
         if corr:
             print(f"real, corrected for the host's drift: median |error| {pct(statistics.median(corr))}, "
                   f"worst {pct(max(corr))}")
-            drift = [r["reference_ms"] / r["reference_at_profile_ms"] for r in real if "reference_ms" in r]
-            print(f"reference frame now / after profiling: {min(drift):.3f} .. {max(drift):.3f}")
+            stable = [abs(r["rel_err_corrected"]) for r in real if r.get("stable")]
+            if stable:
+                print(f"real, corrected, cases whose references before and after agree within 5%: {len(stable)}, "
+                      f"median |error| {pct(statistics.median(stable))}, worst {pct(max(stable))}")
+            drift = [0.5 * (r["reference_before_ms"] + r["reference_after_ms"]) / r["reference_at_profile_ms"]
+                     for r in real if "reference_before_ms" in r]
+            if drift:
+                print(f"reference frame during the runs / at profiling: {min(drift):.3f} .. {max(drift):.3f}")
     emu = [r for r in rows if r["against"] == "emulated"]
     if emu:
         print("\n| policy | cases | median | p90 | worst |\n|---|---|---|---|---|")
