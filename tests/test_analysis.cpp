@@ -327,6 +327,31 @@ TEST_CASE("simulator: the work-stealing model against the real policy on a sleep
   }
 }
 
+TEST_CASE("emulation meets a learning policy as a simulated single frame does: the same plan", "[unit][analysis]") {
+  // previous-frame plans its pieces before the frame from what it knows; the emulation's
+  // warm-up frame must not teach it the measured frame's costs (it did: fuel's emulated runs
+  // were 8-34% faster than simulated). Both must cut the same rects. Here a task's cost is
+  // almost all set-up, while the point estimates make the hot corner look 10 times costlier:
+  // a plan from the estimates cuts the hot tiles, one from measured times would not.
+  const auto profile = linear_profile(128, 96, 1e-3, 1e-9);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 6));
+  for (int threads : {16, 32}) {
+    auto a = policies::builtin_registry().create("previous-frame");
+    auto b = policies::builtin_registry().create("previous-frame");
+    const auto sim = analysis::simulate(*a, profile, tiles, threads);
+    const auto emu = analysis::emulate(*b, profile, tiles, threads, 5);
+    auto rects = [](const sched::Trace& t) {
+      std::vector<std::array<int, 4>> v;
+      for (const auto& task : t.tasks) v.push_back({task.assigned.x0, task.assigned.y0, task.assigned.x1, task.assigned.y1});
+      std::sort(v.begin(), v.end());
+      return v;
+    };
+    INFO("threads " << threads << ": simulated " << sim.tasks.size() << " tasks, emulated " << emu.tasks.size());
+    CHECK(sim.tasks.size() > tiles.size());  // it does cut at these worker counts
+    CHECK(rects(sim) == rects(emu));
+  }
+}
+
 TEST_CASE("previous-frame: the next frame is cut and ordered by this frame's measured tile times", "[unit][analysis]") {
   // a hot spot in one corner: at 8 workers on 4x4 tiles one tile holds far more than 1/8
   const auto profile = linear_profile(128, 96, 2e-6, 3e-8);

@@ -392,6 +392,20 @@ std::vector<double> EmulatedRenderer::estimate_costs(std::span<const Rect> rects
   return profile_.estimate_points(rects);
 }
 
+namespace {
+/// The emulation's warm-up frame: every worker of the arena started and asleep at once, nothing
+/// rendered. Not the measured policy: a policy that learns from frames (previous-frame) would
+/// otherwise enter the measured frame knowing its exact costs, which a simulated single frame
+/// does not (it made fuel's emulated previous-frame 8-34% faster than its simulation).
+class ArenaWarmUp final : public sched::Policy {
+ public:
+  std::string name() const override { return "warm-up"; }
+  void run(sched::FrameContext& ctx) override {
+    ctx.run_workers([](int) { std::this_thread::sleep_for(std::chrono::milliseconds(1)); });
+  }
+};
+}  // namespace
+
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
                      double scale) {
   if (threads < 1 || threads > kMaxEmulatedThreads)
@@ -400,7 +414,8 @@ sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<co
   EmulatedRenderer renderer(profile, scale);
   sched::Executor ex(threads);
   ex.set_clock_scale(scale);
-  ex.run(policy, renderer, tiles);  // warm-up
+  ArenaWarmUp warm_up;
+  ex.run(warm_up, renderer, tiles);
   return ex.run(policy, renderer, tiles);
 }
 

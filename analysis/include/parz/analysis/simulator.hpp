@@ -59,7 +59,8 @@ inline constexpr int kMaxEmulatedThreads = 256;
 
 /// Emulation (design §5): the real executor and `policy` on `threads` real threads (1..256)
 /// with an EmulatedRenderer, its clock slowed by `scale`; one warm-up frame (the arena's threads
-/// start and sleep once), then the measured one, whose trace is returned in model seconds.
+/// start and sleep once, under a policy of its own, so that `policy` meets the measured frame as
+/// a simulated single frame does), then the measured one, whose trace is returned in model seconds.
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const sched::Rect> tiles, int threads,
                      double scale);
 
