@@ -66,8 +66,18 @@ def main():
         for pol in dict.fromkeys(r["policy"] for r in emu):
             e = [abs(r["rel_err"]) for r in emu if r["policy"] == pol]
             print(f"| {pol} | {len(e)} | {pct(statistics.median(e))} | {pct(quantile(e, 0.9))} | {pct(max(e))} |")
+        ps = sorted(set(r["P"] for r in emu))
+        print("\n| scene | " + " | ".join(f"P={p}" for p in ps) + " |\n" + "|---" * (1 + len(ps)) + "|")
+        for scene in dict.fromkeys(r["scene"] for r in emu):
+            cells = []
+            for p in ps:
+                e = [abs(r["rel_err"]) for r in emu if r["scene"] == scene and r["P"] == p]
+                cells.append(f"{pct(statistics.median(e))} (worst {pct(max(e))})" if e else "")
+            print(f"| {scene} | " + " | ".join(cells) + " |")
         e = [abs(r["rel_err"]) for r in emu]
-        print(f"\nemulated: {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}")
+        below = sum(r["simulated_ms"] < r["measured_ms"] for r in emu)
+        print(f"\nemulated: {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}; "
+              f"above 15%: {sum(x > 0.15 for x in e)}, above 5%: {sum(x > 0.05 for x in e)}; simulated below emulated: {below}")
 
 
 if __name__ == "__main__":
