@@ -21,29 +21,26 @@ command -v taskset > /dev/null && pin=(taskset -c 0)
 for s in $scenes; do
   f=../shared/scenes/$s.json
   [ -f "$f" ] || { echo "SKIPPED: $f not present"; continue; }
-  # the host's two vCPUs can differ by tens of per cent: profile and single-thread runs on one
-  # A control for the host's drift (its speed moves by 10-20% over minutes): the same reference
-  # frame (fifo, 8x8 tiles, one pinned thread, fastest of 3) right after profiling and before
-  # each policy's real runs; each real time is also reported scaled by reference-then over
-  # reference-now ("corrected"), beside the raw one.
+  # This host switches between speed states about 1.35x apart (mri_head's reference frame: 775-
+  # 800 ms in one, 990-1115 in the other, minutes apart; docs/simulator.md). A reference frame
+  # (fifo, 8x8 tiles, one thread pinned to the profile's core, fastest of 3) brackets the profile,
+  # which is kept only if the two agree within 5% (up to 3 tries), and each policy's real runs,
+  # whose times are also reported scaled by reference-at-profiling / reference-during-the-runs.
+  # Emulation compares the simulation with the same profile, whatever the host's state: no
+  # references there.
   ref_ms() {
     "${pin[@]}" "$cli" render "$f" --policy fifo --threads 1 --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
     python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
   }
-  # This host switches between speed states about 1.35x apart (mri_head's reference frame: 775-
-  # 785 ms in one, 990-1065 in the other, minutes apart): the profile is kept only if the
-  # reference frames before and after it agree within 5% (up to 3 tries), so that it was
-  # measured in one state, and ref0 is their mean.
-  ref0=
   for try in 1 2 3; do
-    ra=$(ref_ms)
+    [ "$against" = emulated ] || ra=$(ref_ms)
     "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
+    [ "$against" = emulated ] && break
     rb=$(ref_ms)
-    ref0=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2 if abs(b / a - 1) <= 0.05 else '')" "$ra" "$rb")
+    ref0=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$ra" "$rb")
     echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms -->"
-    [ -n "$ref0" ] && break
+    python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(abs(b / a - 1) > 0.05)" "$ra" "$rb" && break
   done
-  [ -n "$ref0" ] || ref0=$(python3 -c "import sys; print((float(sys.argv[1]) + float(sys.argv[2])) / 2)" "$ra" "$rb")
   frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
              awk '$1 == "fifo" {print $3}')
   rm -rf "$out/sim1"
