@@ -7,7 +7,6 @@ usage: bench/thesis.py SWEEP_DIR OUT.md
   SWEEP_DIR holds thesis/, thesis-simulated/ and thesis-emulated/ (parzsweep sweep --out)
 """
 import json
-import math
 import os
 import re
 import statistics
@@ -363,6 +362,23 @@ def read_jsonl(path):
         return [json.loads(x) for x in f if x.strip()]
 
 
+def orbit_tilings(scene_dir):
+    """The tilings bench/orbit.sh ran for one scene (its TILINGS), fewest tiles first."""
+    if not os.path.isdir(scene_dir):
+        return []
+    found = [d for d in os.listdir(scene_dir) if re.fullmatch(r"\d+x\d+", d)]
+    return sorted(found, key=lambda t: int(t.split("x")[0]) * int(t.split("x")[1]))
+
+
+def orbit_frames(path):
+    """The frames of one orbit run, each with its view's azimuth (from the profile's name)."""
+    rows = read_jsonl(path)
+    for r in rows:
+        m = re.search(r"az(\d+)\.profile\.json$", r["profile"])
+        r["azimuth"] = int(m.group(1)) if m else r["frame"]
+    return rows
+
+
 def orbit_section(orbit_dir, w, chart_dir):
     w("## A camera orbit, and a policy that learns from the previous frame\n")
     w("`bench/orbit.sh` profiles each view of a 36-view orbit (azimuth 0 to 350 degrees in steps of 10, "
@@ -374,46 +390,70 @@ def orbit_section(orbit_dir, w, chart_dir):
       "these tiles does less work (a split piece repeats part of its tile's set-up), so no policy can "
       "beat it. The goal: previous-frame's mean over the orbit within 1.05 of it and below every other "
       "policy, on lobster and mri_head at 16 and 64 workers.\n")
+    w("Each tiling has its own bound (smaller tiles repeat more set-up), so the tables give the mean "
+      "makespan in milliseconds too: a tiling whose ratio is lower but whose makespan is longer is no "
+      "answer. The last row of each table, *given the view's own costs*, plays every view twice in a row "
+      "and records the second play: previous-frame then knows that view's costs exactly, so what remains "
+      "of its gap to the bound is the price of cutting tiles (a piece's shaft reaches past its rows), "
+      "not the camera's motion.\n")
     found = False
+    summary, others_ms, exact_gap = [], [], []  # previous-frame per case; every other run's mean ms
     for scene in ["lobster", "mri_head"]:
-        for tiles in ["16x16", "32x32"]:
+        for tiles in orbit_tilings(os.path.join(orbit_dir, scene)):
             path = os.path.join(orbit_dir, scene, tiles, "frames.jsonl")
             if not os.path.exists(path):
                 continue
             found = True
-            rows_all = read_jsonl(path)
-            for r in rows_all:
-                m = re.search(r"az(\d+)\.profile\.json$", r["profile"])
-                r["azimuth"] = int(m.group(1)) if m else r["frame"]
-            table, exact = [], {}
+            rows_all = orbit_frames(path)
+            exact_path = os.path.join(orbit_dir, scene, tiles + "-exact", "frames.jsonl")
+            exact_rows = [r for r in orbit_frames(exact_path) if r["frame"] % 2 == 1] \
+                if os.path.exists(exact_path) else []
+
+            def stats(rs):
+                ratios = [r["makespan_over_bound"] for r in rs]
+                return statistics.mean(ratios), max(ratios), statistics.mean(r["makespan_s"] for r in rs)
+
+            table, means, mk = [], {}, {}
             for pol in POLICY_ORDER:
                 row = [pol]
                 for p in [16, 64]:
                     rs = [r for r in rows_all if r["policy"] == pol and r["threads"] == p]
                     if not rs:
-                        row += ["", ""]
+                        row += ["", "", ""]
                         continue
-                    ratios = [r["makespan_over_bound"] for r in rs]
-                    exact[(len(table), p)] = statistics.mean(ratios)
-                    row += [f"{statistics.mean(ratios):.4f}", f"{max(ratios):.3f}"]
+                    mean, worst, mean_ms = stats(rs)
+                    means[(pol, p)], mk[(pol, p)] = mean, mean_ms
+                    if pol != "previous-frame":
+                        others_ms.append((scene, p, mean_ms, pol, tiles))
+                    row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms)]
                 table.append(row)
-            for col, p in ((1, 16), (3, 64)):  # bold the best mean per P, at full precision
-                vals = [(v, i) for (i, q), v in exact.items() if q == p]
+            for col, p in ((1, 16), (4, 64)):  # bold the best mean per P, at full precision
+                vals = [(v, POLICY_ORDER.index(k)) for (k, q), v in means.items() if q == p]
                 if vals:
                     i = min(vals)[1]
                     table[i][col] = f"**{table[i][col]}**"
-            w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views)\n")
-            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=64 mean", "P=64 worst view"], table) + "\n")
+            if exact_rows:
+                row = ["previous-frame, given the view's own costs"]
+                for p in [16, 64]:
+                    rs = [r for r in exact_rows if r["threads"] == p]
+                    if rs and ("previous-frame", p) in means:
+                        exact_gap.append(abs(stats(rs)[0] - means[("previous-frame", p)]))
+                    row += [f"{x:.4f}" if i < 1 else (f"{x:.3f}" if i < 2 else ms(x))
+                            for i, x in enumerate(stats(rs))] if rs else ["", "", ""]
+                table.append(row)
+            w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views; mean makespan in ms)\n")
+            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=16 ms", "P=64 mean", "P=64 worst view",
+                        "P=64 ms"], table) + "\n")
             verdicts = []
             for p in [16, 64]:
-                means = {POLICY_ORDER[i]: v for (i, q), v in exact.items() if q == p}  # the table's means
-                if "previous-frame" not in means:
+                if ("previous-frame", p) not in means:
                     continue
-                pf = means["previous-frame"]
-                others, best_other = min((v, k) for k, v in means.items() if k != "previous-frame")
+                pf = means[("previous-frame", p)]
+                others, best_other = min((v, k) for (k, q), v in means.items() if q == p and k != "previous-frame")
                 verdicts.append(f"P={p}: previous-frame {pf:.4f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
                                 f"the best other policy {best_other} {others:.4f} "
                                 f"({'below it' if pf < others else 'not below it'})")
+                summary.append((scene, p, tiles, pf, best_other, others, mk[("previous-frame", p)]))
             w("Goal: " + "; ".join(verdicts) + ".\n")
             for p in [16, 64]:
                 series = []
@@ -427,6 +467,29 @@ def orbit_section(orbit_dir, w, chart_dir):
                 put_chart(w, chart_dir, f"orbit_{scene}_{tiles}_P{p}.svg", svg, f"{scene} {tiles} P={p}")
     if not found:
         w("Not run: `bench/orbit.sh` writes the frames this section reads (bench/thesis.sh runs it).\n")
+        return
+    w("**The goal, tiling by tiling.** For each scene and worker count, every tiling the orbit ran; the "
+      "tiling where previous-frame's mean makespan is shortest is marked: that is the one to use, and "
+      "the goal is met there or not at all. The last column is the shortest mean makespan any other "
+      "policy reached at any of these tilings, so that a win at one tiling is not a loss against another.\n")
+    rows = []
+    for scene, p in sorted({(x[0], x[1]) for x in summary}):
+        cases = [x for x in summary if x[0] == scene and x[1] == p]
+        fastest = min(cases, key=lambda x: x[6])[2]
+        o_ms, o_pol, o_tiles = min((m, pol, t) for sc, q, m, pol, t in others_ms if sc == scene and q == p)
+        for _, _, tiles, pf, other, ov, mean_ms in cases:
+            met = "yes" if pf <= 1.05 and pf < ov else "no"
+            rows.append([scene, p, tiles + (" (fastest)" if tiles == fastest else ""), ms(mean_ms), f"{pf:.4f}",
+                         f"{other} {ov:.4f}", met, f"{o_pol} {o_tiles} {ms(o_ms)}"])
+    w(md_table(["dataset", "P", "tiles", "previous-frame mean makespan ms", "previous-frame mean / bound",
+                "best other policy, same tiles", "goal met", "fastest other policy, any tiles, ms"], rows) + "\n")
+    if exact_gap:
+        w(f"Knowing each view's costs exactly moves previous-frame's orbit mean by at most {max(exact_gap):.4f} "
+          "(over the tilings and worker counts above): the frame-to-frame prediction is not what keeps it "
+          "from the bound. What does is the price of cutting. At P = 64 on 32x32-pixel tiles (16x16) a "
+          "worker's share is a few tiles, the costliest tiles are worth more than one share, and every row "
+          "piece of a cut tile repeats the cells of its shaft that reach past its rows; smaller tiles need "
+          "fewer cuts, and past the fastest tiling their own repeated set-up outweighs what they save.\n")
 
 
 def overhead_section(real, names, w, prof_dir):

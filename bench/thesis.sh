@@ -15,7 +15,9 @@ if [ ! -d ../shared/scenes ] || [ ! -d ../shared/data ]; then
   echo "thesis: ../shared/scenes and ../shared/data are needed (the thesis's datasets); not found" >&2
   exit 1
 fi
-[ -x build/default/apps/parzsweep ] || { cmake --preset default >/dev/null && cmake --build --preset default; }
+# only the binaries this needs, brought up to date (a stale one would write a stale document)
+[ -f build/default/build.ninja ] || cmake --preset default >/dev/null
+cmake --build --preset default --target parzsweep
 mkdir -p "$out"
 for spec in thesis thesis-simulated thesis-emulated; do
   build/default/apps/parzsweep sweep "bench/specs/$spec.json" --out "$out/$spec" --resume
@@ -30,8 +32,7 @@ done
 bench/orbit.sh "$out/orbit"
 # error against run time across the kernel's settings (the release-bench build: bench_kernel
 # renders the converged references)
-if [ ! -x build/release-bench/bench/bench_kernel ]; then
-  cmake --preset release-bench >/dev/null && cmake --build --preset release-bench
-fi
+[ -f build/release-bench/build.ninja ] || cmake --preset release-bench >/dev/null
+cmake --build --preset release-bench --target parzsweep bench_kernel
 /usr/bin/python3 bench/error_time.py --sizes 512 --no-vtk --frames 2 --work "$out/error_time" >/dev/null
 /usr/bin/python3 bench/thesis.py "$out" docs/thesis.md
