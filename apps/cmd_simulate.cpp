@@ -137,7 +137,8 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
                         {"makespan_s", m.makespan_s}, {"lower_bound_s", m.lower_bound_s}, {"work_s", m.work_s},
                         {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
                         {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
-                        {"steals", m.steals}, {"shares", m.shares}, {"mode", emulate ? "emulated" : "simulated"}});
+                        {"steals", m.steals}, {"shares", m.shares}, {"mode", emulate ? "emulated" : "simulated"},
+                        {"setup_host_s", emulate ? m.prepare_s : trace.setup_host_s}});
           }
         }
       json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, sequence.back(), tile_spec,

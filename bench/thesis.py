@@ -410,24 +410,28 @@ def orbit_section(orbit_dir, w, chart_dir):
                 if os.path.exists(exact_path) else []
 
             def stats(rs):
+                """mean and worst makespan / bound, mean makespan, mean set-up, mean (makespan + set-up) / bound"""
                 ratios = [r["makespan_over_bound"] for r in rs]
-                return statistics.mean(ratios), max(ratios), statistics.mean(r["makespan_s"] for r in rs)
+                setup = [r.get("setup_host_s", 0.0) for r in rs]
+                return (statistics.mean(ratios), max(ratios), statistics.mean(r["makespan_s"] for r in rs),
+                        statistics.mean(setup),
+                        statistics.mean((r["makespan_s"] + u) / r["bound_s"] for r, u in zip(rs, setup)))
 
-            table, means, mk = [], {}, {}
+            table, means, mk, charged = [], {}, {}, {}
             for pol in POLICY_ORDER:
                 row = [pol]
                 for p in [16, 64]:
                     rs = [r for r in rows_all if r["policy"] == pol and r["threads"] == p]
                     if not rs:
-                        row += ["", "", ""]
+                        row += ["", "", "", ""]
                         continue
-                    mean, worst, mean_ms = stats(rs)
-                    means[(pol, p)], mk[(pol, p)] = mean, mean_ms
+                    mean, worst, mean_ms, setup, with_setup = stats(rs)
+                    means[(pol, p)], mk[(pol, p)], charged[(pol, p)] = mean, mean_ms, (setup, with_setup)
                     if pol != "previous-frame":
-                        others_ms.append((scene, p, mean_ms, pol, tiles))
-                    row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms)]
+                        others_ms.append((scene, p, mean_ms, mean_ms + setup, pol, tiles))
+                    row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms), f"{1e3 * setup:.3f}"]
                 table.append(row)
-            for col, p in ((1, 16), (4, 64)):  # bold the best mean per P, at full precision
+            for col, p in ((1, 16), (5, 64)):  # bold the best mean per P, at full precision
                 vals = [(v, POLICY_ORDER.index(k)) for (k, q), v in means.items() if q == p]
                 if vals:
                     i = min(vals)[1]
@@ -438,12 +442,16 @@ def orbit_section(orbit_dir, w, chart_dir):
                     rs = [r for r in exact_rows if r["threads"] == p]
                     if rs and ("previous-frame", p) in means:
                         exact_gap.append(abs(stats(rs)[0] - means[("previous-frame", p)]))
-                    row += [f"{x:.4f}" if i < 1 else (f"{x:.3f}" if i < 2 else ms(x))
-                            for i, x in enumerate(stats(rs))] if rs else ["", "", ""]
+                    if rs:
+                        mean, worst, mean_ms, setup, _ = stats(rs)
+                        row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms), f"{1e3 * setup:.3f}"]
+                    else:
+                        row += ["", "", "", ""]
                 table.append(row)
-            w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views; mean makespan in ms)\n")
-            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=16 ms", "P=64 mean", "P=64 worst view",
-                        "P=64 ms"], table) + "\n")
+            w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views; mean makespan and mean "
+              "set-up in ms)\n")
+            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=16 ms", "P=16 set-up ms", "P=64 mean",
+                        "P=64 worst view", "P=64 ms", "P=64 set-up ms"], table) + "\n")
             verdicts = []
             for p in [16, 64]:
                 if ("previous-frame", p) not in means:
@@ -453,7 +461,8 @@ def orbit_section(orbit_dir, w, chart_dir):
                 verdicts.append(f"P={p}: previous-frame {pf:.4f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
                                 f"the best other policy {best_other} {others:.4f} "
                                 f"({'below it' if pf < others else 'not below it'})")
-                summary.append((scene, p, tiles, pf, best_other, others, mk[("previous-frame", p)]))
+                summary.append((scene, p, tiles, pf, best_other, others, mk[("previous-frame", p)],
+                                *charged[("previous-frame", p)]))
             w("Goal: " + "; ".join(verdicts) + ".\n")
             for p in [16, 64]:
                 series = []
@@ -470,19 +479,37 @@ def orbit_section(orbit_dir, w, chart_dir):
         return
     w("**The goal, tiling by tiling.** For each scene and worker count, every tiling the orbit ran; the "
       "tiling where previous-frame's mean makespan is shortest is marked: that is the one to use, and "
-      "the goal is met there or not at all. The last column is the shortest mean makespan any other "
-      "policy reached at any of these tilings, so that a win at one tiling is not a loss against another.\n")
+      "the goal is met there or not at all. \"fastest other\" is the shortest mean makespan any other "
+      "policy reached at any of these tilings, so that a win at one tiling is not a loss against another. "
+      "The last three columns count each policy's set-up too: the host time its run() spends before its "
+      "workers start (previous-frame's plan, priority-points' sort), which virtual time does not charge "
+      "and which a real frame pays before its first tile (measured on this machine by `parzsweep "
+      "simulate`, `setup_host_s` in frames.jsonl).\n")
     rows = []
     for scene, p in sorted({(x[0], x[1]) for x in summary}):
         cases = [x for x in summary if x[0] == scene and x[1] == p]
         fastest = min(cases, key=lambda x: x[6])[2]
-        o_ms, o_pol, o_tiles = min((m, pol, t) for sc, q, m, pol, t in others_ms if sc == scene and q == p)
-        for _, _, tiles, pf, other, ov, mean_ms in cases:
+        o_ms, o_pol, o_tiles = min((m, pol, t) for sc, q, m, _, pol, t in others_ms if sc == scene and q == p)
+        c_ms, c_pol, c_tiles = min((m, pol, t) for sc, q, _, m, pol, t in others_ms if sc == scene and q == p)
+        for _, _, tiles, pf, other, ov, mean_ms, setup, with_setup in cases:
             met = "yes" if pf <= 1.05 and pf < ov else "no"
+            met_charged = "yes" if with_setup <= 1.05 and mean_ms + setup < c_ms else "no"
             rows.append([scene, p, tiles + (" (fastest)" if tiles == fastest else ""), ms(mean_ms), f"{pf:.4f}",
-                         f"{other} {ov:.4f}", met, f"{o_pol} {o_tiles} {ms(o_ms)}"])
-    w(md_table(["dataset", "P", "tiles", "previous-frame mean makespan ms", "previous-frame mean / bound",
-                "best other policy, same tiles", "goal met", "fastest other policy, any tiles, ms"], rows) + "\n")
+                         f"{other} {ov:.4f}", met, f"{o_pol} {o_tiles} {ms(o_ms)}",
+                         f"{ms(mean_ms + setup)} ({with_setup:.4f})", f"{c_pol} {c_tiles} {ms(c_ms)}", met_charged])
+    w(md_table(["dataset", "P", "tiles", "previous-frame ms", "previous-frame / bound", "best other, same tiles",
+                "goal met", "fastest other, any tiles, ms", "previous-frame ms + set-up (/ bound)",
+                "fastest other + set-up, ms", "met, set-up counted"], rows) + "\n")
+    pf64 = [x[7] for x in summary if x[1] == 64]
+    pp64 = [c - m for sc, q, m, c, pol, t in others_ms if q == 64 and pol == "priority-points"]
+    if pf64 and pp64:
+        w(f"previous-frame's set-up at P = 64 (its plan: pricing, the cut candidates and their LPT layouts) "
+          f"takes {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, priority-points' sort "
+          f"{1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms: against 64-worker frames of a few milliseconds "
+          "that is the whole difference once counted. The makespan alone (what the goal and the simulator's "
+          "validation measure, real runs included: their makespan starts when the workers do) meets the "
+          "goal at the fastest tiling; a plan several times cheaper, or one overlapped with the previous "
+          "frame's tail, is what meeting it with the set-up counted needs.\n")
     if exact_gap:
         w(f"Knowing each view's costs exactly moves previous-frame's orbit mean by at most {max(exact_gap):.4f} "
           "(over the tilings and worker counts above): the frame-to-frame prediction is not what keeps it "

@@ -4,9 +4,11 @@
 // the work-stealing model against the real policy on a sleeping renderer.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/profile.hpp"
@@ -271,6 +273,35 @@ class Stuck final : public sched::Policy {
   }
 };
 }  // namespace
+
+namespace {
+/// Plans for a while (host time) before its workers start, then hands out tiles in order.
+class SlowPlanner final : public sched::Policy {
+ public:
+  std::string name() const override { return "slow-planner"; }
+  void run(sched::FrameContext& ctx) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::atomic<std::size_t> next{0};
+    ctx.run_workers([&](int w) {
+      for (std::size_t i; (i = next.fetch_add(1)) < ctx.tiles().size();) ctx.run_task(w, ctx.tiles()[i]);
+    });
+  }
+};
+}  // namespace
+
+TEST_CASE("simulator: a policy's set-up before its workers start is measured on the host, not charged",
+          "[unit][analysis]") {
+  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
+  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
+  SlowPlanner slow;
+  const auto t = analysis::simulate(slow, profile, tiles, 2);
+  CHECK(t.setup_host_s >= 0.020);  // the sleep, at least
+  CHECK(t.work_begin_s == 0.0);    // virtual time starts the workers at 0 all the same
+  auto fifo = policies::builtin_registry().create("fifo");
+  const auto f = analysis::simulate(*fifo, profile, tiles, 2);
+  CHECK(f.setup_host_s < t.setup_host_s);
+  CHECK(f.tasks.size() == t.tasks.size());
+}
 
 TEST_CASE("simulator: a policy that deadlocks is reported, not hung", "[unit][analysis]") {
   const auto profile = linear_profile(32, 32, 1e-6, 1e-8);

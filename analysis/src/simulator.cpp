@@ -100,6 +100,7 @@ class SimContext final : public sched::FrameContext {
       workers_.push_back(std::make_unique<SimWorker>());
       workers_.back()->id = w;
     }
+    created_ = std::chrono::steady_clock::now();
   }
 
   int threads() const override { return static_cast<int>(workers_.size()); }
@@ -114,6 +115,7 @@ class SimContext final : public sched::FrameContext {
   void run_workers(const std::function<void(int)>& loop) override {
     if (started_) throw std::logic_error("FrameContext::run_workers called twice in one frame");
     started_ = true;
+    setup_host_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - created_).count();
     loops_left_ = threads();
     for (auto& w : workers_) {
       ready_.push({0.0, seq_++, w.get()});
@@ -192,6 +194,7 @@ class SimContext final : public sched::FrameContext {
     sched::Trace trace;
     if (!started_) end_s_ = 0;
     log_.finish(trace, policy, end_s_, 0.0, end_s_);
+    trace.setup_host_s = setup_host_s_;
     return trace;
   }
 
@@ -341,6 +344,8 @@ class SimContext final : public sched::FrameContext {
   std::vector<double> costs_;
   std::string error_;
   double end_s_ = 0;
+  std::chrono::steady_clock::time_point created_;  // the end of construction, just before Policy::run
+  double setup_host_s_ = 0;                        // host time from created_ to run_workers
   std::binary_semaphore driver_{0};
 };
 

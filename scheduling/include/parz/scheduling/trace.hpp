@@ -56,6 +56,9 @@ struct Trace {
   bool failed = false;
   double failure_s = 0;  ///< when the executor saw the failure (tasks never start later)
   std::string failure;   ///< what() of the exception that stopped the frame
+  /// Simulated frames only: the host's wall time from the policy's run() to its workers'
+  /// start (its planning), which virtual time does not charge; real frames have prepare_s.
+  double setup_host_s = 0;
 };
 
 /// The gaps on each worker between begin_s, its tasks and end_s: worker by worker, in time
