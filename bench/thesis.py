@@ -503,13 +503,27 @@ def orbit_section(orbit_dir, w, chart_dir):
     pf64 = [x[7] for x in summary if x[1] == 64]
     pp64 = [c - m for sc, q, m, c, pol, t in others_ms if q == 64 and pol == "priority-points"]
     if pf64 and pp64:
-        w(f"previous-frame's set-up at P = 64 (its plan: pricing, the cut candidates and their LPT layouts) "
-          f"takes {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, priority-points' sort "
-          f"{1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms: against 64-worker frames of a few milliseconds "
-          "that is the whole difference once counted. The makespan alone (what the goal and the simulator's "
-          "validation measure, real runs included: their makespan starts when the workers do) meets the "
-          "goal at the fastest tiling; a plan several times cheaper, or one overlapped with the previous "
-          "frame's tail, is what meeting it with the set-up counted needs.\n")
+        # at each scene's fastest tiling for previous-frame at P = 64: does it stay the fastest
+        # policy with every policy's set-up counted, and what share of its bound is its set-up
+        faster, shares, past = [], [], []
+        for scene in sorted({x[0] for x in summary}):
+            cases = [x for x in summary if x[0] == scene and x[1] == 64]
+            if not cases:
+                continue
+            best = min(cases, key=lambda x: x[6])
+            c_ms = min(c for sc, q, _, c, _, _ in others_ms if sc == scene and q == 64)
+            (faster if best[6] + best[7] < c_ms else []).append(scene)
+            shares.append(best[8] - best[3])  # (makespan + set-up) / bound - makespan / bound
+            (past if best[8] > 1.05 else []).append(scene)
+        w(f"previous-frame's set-up at P = 64 (its plan: the cost estimates, pricing, the cut candidates "
+          f"and their LPT layouts) takes {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
+          f"priority-points' (estimates and sort) {1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms. Counted, it "
+          f"adds {min(shares):.3f}-{max(shares):.3f} to previous-frame's mean / bound at its fastest tiling, "
+          f"which takes it past 1.05 at 64 workers on {', '.join(past) if past else 'none of the scenes'}; "
+          f"it stays the fastest policy there on {', '.join(faster) if faster else 'none of the scenes'}. "
+          "The bound counts the tiles' work only, "
+          "and so does the makespan the goal and the simulator's validation measure (real runs included: "
+          "their makespan starts when the workers do).\n")
     if exact_gap:
         w(f"Knowing each view's costs exactly moves previous-frame's orbit mean by at most {max(exact_gap):.4f} "
           "(over the tilings and worker counts above): the frame-to-frame prediction is not what keeps it "

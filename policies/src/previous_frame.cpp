@@ -14,6 +14,13 @@
 // makespan (the fewer pieces on a tie). So at few workers it cuts nothing and is LPT on
 // measured costs; at many it cuts only as far as the set-up it repeats pays off.
 //
+// The plan costs the frame time before its workers start, so it is cheap: the tiles are
+// sorted once and a cap re-sorts only the pieces it cuts (merged with the uncut tiles as one
+// sort of all pieces would order them), each LPT layout stops once nothing left can raise its
+// makespan, and the caps stop once a cap's work over P alone exceeds the best plan so far.
+// (Measured with `parzsweep simulate`'s setup_host_s: 0.4-0.9 ms a frame at 1024-1600 tiles
+// and 64 workers before, 0.15-0.26 ms after, cost estimates included; the same plans.)
+//
 // The measured time of every piece is kept with its rows, so the next frame knows where in a
 // tile the cost lies and cuts it into pieces of equal measured cost; the redundant work a
 // split causes is part of what was measured.
@@ -22,7 +29,7 @@
 #include <cmath>
 #include <functional>
 #include <numeric>
-#include <queue>
+#include <span>
 
 #include "infos.hpp"
 
@@ -47,18 +54,23 @@ class PreviousFramePolicy final : public sched::Policy {
                               std::equal(tiles.begin(), tiles.end(), last_tiles_.begin());
     // Each tile's cost as row segments: measured pieces from the last frame, else one segment
     // priced by the renderer's estimate (or the tile's area).
-    std::vector<std::vector<Segment>> segs(tiles.size());
+    // (a view of the last frame's segments, each tile's scaled by what the camera's move
+    // changed; a tile with no measured segments gets one of its own, in `single`)
+    std::vector<Priced> segs(tiles.size());
+    std::vector<Segment> single(tiles.size());
     const auto& est = ctx.cost_estimates();
     const bool have_est = est.size() == tiles.size();
     if (have_history) {
-      segs = history_;
+      for (std::size_t i = 0; i < tiles.size(); ++i) segs[i] = {history_[i], 1.0};
     } else {
-      for (std::size_t i = 0; i < tiles.size(); ++i)
-        segs[i] = {{tiles[i].y0, tiles[i].y1, have_est ? est[i] : static_cast<double>(tiles[i].area())}};
+      for (std::size_t i = 0; i < tiles.size(); ++i) {
+        single[i] = {tiles[i].y0, tiles[i].y1, have_est ? est[i] : static_cast<double>(tiles[i].area())};
+        segs[i] = {{&single[i], 1}, 1.0};
+      }
     }
     std::vector<double> cost(tiles.size(), 0.0);
     for (std::size_t i = 0; i < tiles.size(); ++i)
-      for (const auto& g : segs[i]) cost[i] += g.cost;
+      for (const auto& g : segs[i].segs) cost[i] += g.cost;
     // The camera may have moved since: where this frame's estimates exist, a tile's price is
     // its estimate now times what its estimate missed by last frame (measured / estimated,
     // kept within 4x of the frame-wide ratio, and shrunk towards it), its rows distributed as
@@ -75,9 +87,10 @@ class PreviousFramePolicy final : public sched::Policy {
           const double ratio = g * std::pow(own / g, tile_trust_);
           const double now = est[i] * ratio;
           if (cost[i] > 0) {
-            for (auto& sg : segs[i]) sg.cost *= now / cost[i];
+            segs[i].scale = now / cost[i];
           } else {
-            segs[i] = {{tiles[i].y0, tiles[i].y1, now}};
+            single[i] = {tiles[i].y0, tiles[i].y1, now};
+            segs[i] = {{&single[i], 1}, 1.0};
           }
           cost[i] = now;
         }
@@ -97,19 +110,40 @@ class PreviousFramePolicy final : public sched::Policy {
       double cost;      // measured (or estimated) cost of its rows
       double planned;   // cost plus the set-up it repeats: what the plan lays out
     };
-    auto cut = [&](double cap) {
+    // Uncut, a tile is one piece priced at its rows' cost; in plan order (costliest first, the
+    // lower tile first on a tie), sorted once: a cap changes only the tiles it cuts.
+    std::vector<double> whole(tiles.size());
+    for (std::size_t i = 0; i < tiles.size(); ++i) whole[i] = segs[i].cost_below(tiles[i].y1);
+    std::vector<std::size_t> order(tiles.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return whole[a] > whole[b]; });
+    // The pieces of the tiles a cap cuts (k > 1), in plan order: planned cost first, then tile,
+    // then row, so that merging them with the uncut tiles orders every piece as one stable sort
+    // of all pieces, tile by tile, would.
+    std::vector<char> is_cut(tiles.size(), 0);
+    // how many pieces a cap cuts tile i into (1: whole; a tile too thin to cut stays whole)
+    auto pieces_of = [&](std::size_t i, double cap) {
+      if (!(cap > 0 && cost[i] > cap)) return 1;
+      const int most = tiles[i].height() / std::max(1, min_rows_);
+      return std::max(1, std::min(static_cast<int>(std::ceil(cost[i] / cap)), most));
+    };
+    auto extra_of = [&](std::size_t i) { return overhead_rows_ * cost[i] / std::max(1, tiles[i].height()); };
+    auto cut_pieces = [&](double cap) {
       std::vector<Piece> out;
+      std::fill(is_cut.begin(), is_cut.end(), 0);
+      if (cap <= 0) return out;
       for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const int k = pieces_of(i, cap);
+        if (k == 1) continue;
+        is_cut[i] = 1;
         const sched::Rect& t = tiles[i];
-        int k = cap > 0 && cost[i] > cap ? static_cast<int>(std::ceil(cost[i] / cap)) : 1;
-        k = std::max(1, std::min(k, t.height() / std::max(1, min_rows_)));
-        const double extra = k > 1 ? overhead_rows_ * cost[i] / std::max(1, t.height()) : 0.0;
+        const double extra = extra_of(i);
         int y = t.y0;
         double before = 0;  // predicted cost of rows [t.y0, y)
         for (int p = 1; p <= k; ++p) {
           int y1 = t.y1;
-          if (p < k) y1 = std::clamp(row_at(segs[i], cost[i] * p / k), y + min_rows_, t.y1 - (k - p) * min_rows_);
-          const double upto = cost_below(segs[i], y1);
+          if (p < k) y1 = std::clamp(segs[i].row_at(cost[i] * p / k), y + min_rows_, t.y1 - (k - p) * min_rows_);
+          const double upto = segs[i].cost_below(y1);
           out.push_back({{t.x0, y, t.x1, y1}, i, upto - before, upto - before + extra});
           before = upto;
           y = y1;
@@ -118,29 +152,65 @@ class PreviousFramePolicy final : public sched::Policy {
       std::stable_sort(out.begin(), out.end(), [](const Piece& a, const Piece& b) { return a.planned > b.planned; });
       return out;
     };
-    // LPT on P workers: each piece, longest first, to the least loaded worker
-    auto lpt_makespan = [&](const std::vector<Piece>& ps) {
-      std::priority_queue<double, std::vector<double>, std::greater<>> load;
-      for (int w = 0; w < ctx.threads(); ++w) load.push(0.0);
-      double mk = 0;
-      for (const auto& p : ps) {
-        const double l = load.top() + p.planned;
-        load.pop();
-        load.push(l);
-        mk = std::max(mk, l);
+    // Visits a plan's pieces in order: the cut pieces merged with the uncut tiles. A cut piece
+    // and an uncut tile of equal planned cost go lower tile first (the pieces of one tile are
+    // consecutive in its rows, and stable_sort above kept them in that order).
+    // visit returns false to stop.
+    auto for_each_piece = [&](const std::vector<Piece>& cuts, auto&& visit) {
+      std::size_t c = 0;
+      for (const std::size_t i : order) {
+        if (is_cut[i]) continue;
+        while (c < cuts.size() && (cuts[c].planned > whole[i] || (cuts[c].planned == whole[i] && cuts[c].tile < i)))
+          if (!visit(cuts[c++])) return;
+        if (!visit(Piece{tiles[i], i, whole[i], whole[i]})) return;
       }
+      while (c < cuts.size())
+        if (!visit(cuts[c++])) return;
+    };
+    // LPT on P workers: each piece, longest first, to the least loaded worker. It stops once
+    // the least loaded worker plus all that is left fits under the makespan so far: a worker
+    // given a piece later is the least loaded then, at most the least loaded now plus what was
+    // handed out in between, so no later piece can raise the makespan (a small relative margin
+    // keeps floating-point rounding from deciding it).
+    const double uncut_total = std::accumulate(whole.begin(), whole.end(), 0.0);
+    std::vector<double> heap;
+    auto lpt_makespan = [&](const std::vector<Piece>& cuts) {
+      heap.assign(static_cast<std::size_t>(ctx.threads()), 0.0);  // a min-heap of worker loads
+      double left = uncut_total;
+      for (std::size_t i = 0; i < tiles.size(); ++i)
+        if (is_cut[i]) left -= whole[i];
+      for (const auto& c : cuts) left += c.planned;
+      double mk = 0;
+      for_each_piece(cuts, [&](const Piece& p) {
+        std::pop_heap(heap.begin(), heap.end(), std::greater<>{});
+        heap.back() += p.planned;
+        mk = std::max(mk, heap.back());
+        std::push_heap(heap.begin(), heap.end(), std::greater<>{});
+        left -= p.planned;
+        return heap.front() + left >= mk * (1 - 1e-9);
+      });
       return mk;
     };
-    std::vector<Piece> pieces = cut(0);  // no cut
-    double best = lpt_makespan(pieces);
+    double best = lpt_makespan({});  // no cut
+    double best_cap = 0;
     for (double f = 1; f >= max_share_ * (1 - 1e-12) && ctx.threads() > 1; f *= 0.5) {
-      auto cand = cut(f * share);
-      const double mk = lpt_makespan(cand);
-      if (mk < best * (1 - 1e-9)) {  // the coarser plan on a tie
-        best = mk;
-        pieces = std::move(cand);
-      }
+      const double cap = f * share;
+      // no plan beats its work over P, and a finer cap only adds work: once that bound is
+      // past the best plan's makespan, no finer cap can win
+      double work = uncut_total;
+      for (std::size_t i = 0; i < tiles.size(); ++i)
+        if (const int k = pieces_of(i, cap); k > 1) work += k * extra_of(i);
+      if (work / ctx.threads() * (1 - 1e-9) >= best) break;
+      const double mk = lpt_makespan(cut_pieces(cap));
+      if (mk < best * (1 - 1e-9)) best = mk, best_cap = cap;  // the coarser plan on a tie
     }
+    std::vector<Piece> pieces;
+    pieces.reserve(tiles.size());
+    const auto chosen = cut_pieces(best_cap);
+    for_each_piece(chosen, [&](const Piece& p) {
+      pieces.push_back(p);
+      return true;
+    });
 
     // Each worker times its own pieces (ctx.now: virtual under simulation) into its own slot.
     std::vector<std::vector<std::pair<std::size_t, Segment>>> measured(static_cast<std::size_t>(ctx.threads()));
@@ -171,25 +241,32 @@ class PreviousFramePolicy final : public sched::Policy {
     int y0, y1;   // rows [y0, y1) of a tile
     double cost;  // what they took (seconds), or the estimate
   };
-  /// Predicted cost of the segments' rows below row y (cost uniform within a segment).
-  static double cost_below(const std::vector<Segment>& segs, int y) {
-    double c = 0;
-    for (const auto& g : segs) {
-      if (y >= g.y1) c += g.cost;
-      else if (y > g.y0) c += g.cost * (y - g.y0) / (g.y1 - g.y0);
+  /// A tile's segments, each cost times `scale`: the rows' predicted cost, uniform within a
+  /// segment.
+  struct Priced {
+    std::span<const Segment> segs;
+    double scale = 1;
+    /// Predicted cost of the rows below row y.
+    double cost_below(int y) const {
+      double c = 0;
+      for (const auto& g : segs) {
+        const double gc = g.cost * scale;
+        if (y >= g.y1) c += gc;
+        else if (y > g.y0) c += gc * (y - g.y0) / (g.y1 - g.y0);
+      }
+      return c;
     }
-    return c;
-  }
-  /// The row where the cumulative predicted cost reaches `target` (rounded to the nearest row).
-  static int row_at(const std::vector<Segment>& segs, double target) {
-    double c = 0;
-    for (const auto& g : segs) {
-      if (c + g.cost >= target && g.cost > 0)
-        return g.y0 + static_cast<int>(std::lround((target - c) / g.cost * (g.y1 - g.y0)));
-      c += g.cost;
+    /// The row where the cumulative predicted cost reaches `target` (rounded to the nearest row).
+    int row_at(double target) const {
+      double c = 0;
+      for (const auto& g : segs) {
+        const double gc = g.cost * scale;
+        if (c + gc >= target && gc > 0) return g.y0 + static_cast<int>(std::lround((target - c) / gc * (g.y1 - g.y0)));
+        c += gc;
+      }
+      return segs.empty() ? 0 : segs.back().y1;
     }
-    return segs.empty() ? 0 : segs.back().y1;
-  }
+  };
 
   double max_share_;
   int min_rows_;
