@@ -90,6 +90,7 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   r["tiles"] = tiles.str();
   r["tile_count"] = tile_count;
   r["image"] = {{"width", profile.width}, {"height", profile.height}};
+  r["setup_host_s"] = trace.setup_host_s;
   return r;
 }
 
@@ -138,7 +139,7 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
                         {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
                         {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
                         {"steals", m.steals}, {"shares", m.shares}, {"mode", emulate ? "emulated" : "simulated"},
-                        {"setup_host_s", emulate ? m.prepare_s : trace.setup_host_s}});
+                        {"setup_host_s", trace.setup_host_s}});
           }
         }
       json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, sequence.back(), tile_spec,

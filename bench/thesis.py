@@ -397,7 +397,8 @@ def orbit_section(orbit_dir, w, chart_dir):
       "of its gap to the bound is the price of cutting tiles (a piece's shaft reaches past its rows), "
       "not the camera's motion.\n")
     found = False
-    summary, others_ms, exact_gap = [], [], []  # previous-frame per case; every other run's mean ms
+    # one dict per (scene, tiling, P): previous-frame's in `summary`, every other policy's in `others`
+    summary, others, exact_gap = [], [], []
     for scene in ["lobster", "mri_head"]:
         for tiles in orbit_tilings(os.path.join(orbit_dir, scene)):
             path = os.path.join(orbit_dir, scene, tiles, "frames.jsonl")
@@ -410,29 +411,32 @@ def orbit_section(orbit_dir, w, chart_dir):
                 if os.path.exists(exact_path) else []
 
             def stats(rs):
-                """mean and worst makespan / bound, mean makespan, mean set-up, mean (makespan + set-up) / bound"""
-                ratios = [r["makespan_over_bound"] for r in rs]
+                """One policy's frames at one P: makespan / bound (mean, worst), mean makespan and set-up
+                (seconds), mean (makespan + set-up) / bound."""
                 setup = [r.get("setup_host_s", 0.0) for r in rs]
-                return (statistics.mean(ratios), max(ratios), statistics.mean(r["makespan_s"] for r in rs),
-                        statistics.mean(setup),
-                        statistics.mean((r["makespan_s"] + u) / r["bound_s"] for r, u in zip(rs, setup)))
+                return {"mean": statistics.mean(r["makespan_over_bound"] for r in rs),
+                        "worst": max(r["makespan_over_bound"] for r in rs),
+                        "ms": statistics.mean(r["makespan_s"] for r in rs), "setup": statistics.mean(setup),
+                        "charged": statistics.mean((r["makespan_s"] + u) / r["bound_s"] for r, u in zip(rs, setup))}
 
-            table, means, mk, charged = [], {}, {}, {}
+            def cells(st):
+                return [f"{st['mean']:.4f}", f"{st['worst']:.3f}", ms(st["ms"]), f"{1e3 * st['setup']:.3f}"] \
+                    if st else ["", "", "", ""]
+
+            table, at = [], {}  # at[(policy, P)]: stats
             for pol in POLICY_ORDER:
                 row = [pol]
                 for p in [16, 64]:
                     rs = [r for r in rows_all if r["policy"] == pol and r["threads"] == p]
-                    if not rs:
-                        row += ["", "", "", ""]
-                        continue
-                    mean, worst, mean_ms, setup, with_setup = stats(rs)
-                    means[(pol, p)], mk[(pol, p)], charged[(pol, p)] = mean, mean_ms, (setup, with_setup)
-                    if pol != "previous-frame":
-                        others_ms.append((scene, p, mean_ms, mean_ms + setup, pol, tiles))
-                    row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms), f"{1e3 * setup:.3f}"]
+                    st = stats(rs) if rs else None
+                    if st:
+                        at[(pol, p)] = st
+                        if pol != "previous-frame":
+                            others.append({"scene": scene, "P": p, "tiles": tiles, "policy": pol, **st})
+                    row += cells(st)
                 table.append(row)
             for col, p in ((1, 16), (5, 64)):  # bold the best mean per P, at full precision
-                vals = [(v, POLICY_ORDER.index(k)) for (k, q), v in means.items() if q == p]
+                vals = [(st["mean"], POLICY_ORDER.index(k)) for (k, q), st in at.items() if q == p]
                 if vals:
                     i = min(vals)[1]
                     table[i][col] = f"**{table[i][col]}**"
@@ -440,13 +444,10 @@ def orbit_section(orbit_dir, w, chart_dir):
                 row = ["previous-frame, given the view's own costs"]
                 for p in [16, 64]:
                     rs = [r for r in exact_rows if r["threads"] == p]
-                    if rs and ("previous-frame", p) in means:
-                        exact_gap.append(abs(stats(rs)[0] - means[("previous-frame", p)]))
-                    if rs:
-                        mean, worst, mean_ms, setup, _ = stats(rs)
-                        row += [f"{mean:.4f}", f"{worst:.3f}", ms(mean_ms), f"{1e3 * setup:.3f}"]
-                    else:
-                        row += ["", "", "", ""]
+                    st = stats(rs) if rs else None
+                    if st and ("previous-frame", p) in at:
+                        exact_gap.append(abs(st["mean"] - at[("previous-frame", p)]["mean"]))
+                    row += cells(st)
                 table.append(row)
             w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views; mean makespan and mean "
               "set-up in ms)\n")
@@ -454,15 +455,16 @@ def orbit_section(orbit_dir, w, chart_dir):
                         "P=64 worst view", "P=64 ms", "P=64 set-up ms"], table) + "\n")
             verdicts = []
             for p in [16, 64]:
-                if ("previous-frame", p) not in means:
+                if ("previous-frame", p) not in at:
                     continue
-                pf = means[("previous-frame", p)]
-                others, best_other = min((v, k) for (k, q), v in means.items() if q == p and k != "previous-frame")
-                verdicts.append(f"P={p}: previous-frame {pf:.4f} ({'within' if pf <= 1.05 else 'not within'} 1.05), "
-                                f"the best other policy {best_other} {others:.4f} "
-                                f"({'below it' if pf < others else 'not below it'})")
-                summary.append((scene, p, tiles, pf, best_other, others, mk[("previous-frame", p)],
-                                *charged[("previous-frame", p)]))
+                pf = at[("previous-frame", p)]
+                other_mean, other = min((st["mean"], k) for (k, q), st in at.items() if q == p and k != "previous-frame")
+                verdicts.append(f"P={p}: previous-frame {pf['mean']:.4f} "
+                                f"({'within' if pf['mean'] <= 1.05 else 'not within'} 1.05), "
+                                f"the best other policy {other} {other_mean:.4f} "
+                                f"({'below it' if pf['mean'] < other_mean else 'not below it'})")
+                summary.append({"scene": scene, "P": p, "tiles": tiles, "other": other, "other_mean": other_mean,
+                                **pf})
             w("Goal: " + "; ".join(verdicts) + ".\n")
             for p in [16, 64]:
                 series = []
@@ -485,36 +487,42 @@ def orbit_section(orbit_dir, w, chart_dir):
       "workers start (previous-frame's plan, priority-points' sort), which virtual time does not charge "
       "and which a real frame pays before its first tile (measured on this machine by `parzsweep "
       "simulate`, `setup_host_s` in frames.jsonl).\n")
+    def fastest_other(scene, p, key):
+        return min((o for o in others if o["scene"] == scene and o["P"] == p), key=key)
+
     rows = []
-    for scene, p in sorted({(x[0], x[1]) for x in summary}):
-        cases = [x for x in summary if x[0] == scene and x[1] == p]
-        fastest = min(cases, key=lambda x: x[6])[2]
-        o_ms, o_pol, o_tiles = min((m, pol, t) for sc, q, m, _, pol, t in others_ms if sc == scene and q == p)
-        c_ms, c_pol, c_tiles = min((m, pol, t) for sc, q, _, m, pol, t in others_ms if sc == scene and q == p)
-        for _, _, tiles, pf, other, ov, mean_ms, setup, with_setup in cases:
-            met = "yes" if pf <= 1.05 and pf < ov else "no"
-            met_charged = "yes" if with_setup <= 1.05 and mean_ms + setup < c_ms else "no"
-            rows.append([scene, p, tiles + (" (fastest)" if tiles == fastest else ""), ms(mean_ms), f"{pf:.4f}",
-                         f"{other} {ov:.4f}", met, f"{o_pol} {o_tiles} {ms(o_ms)}",
-                         f"{ms(mean_ms + setup)} ({with_setup:.4f})", f"{c_pol} {c_tiles} {ms(c_ms)}", met_charged])
+    for scene, p in sorted({(x["scene"], x["P"]) for x in summary}):
+        cases = [x for x in summary if x["scene"] == scene and x["P"] == p]
+        fastest = min(cases, key=lambda x: x["ms"])["tiles"]
+        o = fastest_other(scene, p, lambda o: o["ms"])
+        c = fastest_other(scene, p, lambda o: o["ms"] + o["setup"])
+        for x in cases:
+            met = "yes" if x["mean"] <= 1.05 and x["mean"] < x["other_mean"] else "no"
+            met_charged = "yes" if x["charged"] <= 1.05 and x["ms"] + x["setup"] < c["ms"] + c["setup"] else "no"
+            rows.append([scene, p, x["tiles"] + (" (fastest)" if x["tiles"] == fastest else ""), ms(x["ms"]),
+                         f"{x['mean']:.4f}", f"{x['other']} {x['other_mean']:.4f}", met,
+                         f"{o['policy']} {o['tiles']} {ms(o['ms'])}", f"{ms(x['ms'] + x['setup'])} ({x['charged']:.4f})",
+                         f"{c['policy']} {c['tiles']} {ms(c['ms'] + c['setup'])}", met_charged])
     w(md_table(["dataset", "P", "tiles", "previous-frame ms", "previous-frame / bound", "best other, same tiles",
                 "goal met", "fastest other, any tiles, ms", "previous-frame ms + set-up (/ bound)",
                 "fastest other + set-up, ms", "met, set-up counted"], rows) + "\n")
-    pf64 = [x[7] for x in summary if x[1] == 64]
-    pp64 = [c - m for sc, q, m, c, pol, t in others_ms if q == 64 and pol == "priority-points"]
+    pf64 = [x["setup"] for x in summary if x["P"] == 64]
+    pp64 = [o["setup"] for o in others if o["P"] == 64 and o["policy"] == "priority-points"]
     if pf64 and pp64:
         # at each scene's fastest tiling for previous-frame at P = 64: does it stay the fastest
         # policy with every policy's set-up counted, and what share of its bound is its set-up
         faster, shares, past = [], [], []
-        for scene in sorted({x[0] for x in summary}):
-            cases = [x for x in summary if x[0] == scene and x[1] == 64]
+        for scene in sorted({x["scene"] for x in summary}):
+            cases = [x for x in summary if x["scene"] == scene and x["P"] == 64]
             if not cases:
                 continue
-            best = min(cases, key=lambda x: x[6])
-            c_ms = min(c for sc, q, _, c, _, _ in others_ms if sc == scene and q == 64)
-            (faster if best[6] + best[7] < c_ms else []).append(scene)
-            shares.append(best[8] - best[3])  # (makespan + set-up) / bound - makespan / bound
-            (past if best[8] > 1.05 else []).append(scene)
+            best = min(cases, key=lambda x: x["ms"])
+            c = fastest_other(scene, 64, lambda o: o["ms"] + o["setup"])
+            if best["ms"] + best["setup"] < c["ms"] + c["setup"]:
+                faster.append(scene)
+            shares.append(best["charged"] - best["mean"])
+            if best["charged"] > 1.05:
+                past.append(scene)
         w(f"previous-frame's set-up at P = 64 (its plan: the cost estimates, pricing, the cut candidates "
           f"and their LPT layouts) takes {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
           f"priority-points' (estimates and sort) {1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms. Counted, it "

@@ -301,6 +301,11 @@ TEST_CASE("simulator: a policy's set-up before its workers start is measured on 
   const auto f = analysis::simulate(*fifo, profile, tiles, 2);
   CHECK(f.setup_host_s < t.setup_host_s);
   CHECK(f.tasks.size() == t.tasks.size());
+  // emulated: the trace is in model seconds (host / scale), the set-up is given in host seconds
+  SlowPlanner slow_emulated;
+  const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
+  CHECK(e.setup_host_s >= 0.020);
+  CHECK(e.setup_host_s == Approx(e.prepare_s * 5));
 }
 
 TEST_CASE("simulator: a policy that deadlocks is reported, not hung", "[unit][analysis]") {

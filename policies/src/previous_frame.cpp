@@ -117,10 +117,6 @@ class PreviousFramePolicy final : public sched::Policy {
     std::vector<std::size_t> order(tiles.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return whole[a] > whole[b]; });
-    // The pieces of the tiles a cap cuts (k > 1), in plan order: planned cost first, then tile,
-    // then row, so that merging them with the uncut tiles orders every piece as one stable sort
-    // of all pieces, tile by tile, would.
-    std::vector<char> is_cut(tiles.size(), 0);
     // how many pieces a cap cuts tile i into (1: whole; a tile too thin to cut stays whole)
     auto pieces_of = [&](std::size_t i, double cap) {
       if (!(cap > 0 && cost[i] > cap)) return 1;
@@ -128,14 +124,23 @@ class PreviousFramePolicy final : public sched::Policy {
       return std::max(1, std::min(static_cast<int>(std::ceil(cost[i] / cap)), most));
     };
     auto extra_of = [&](std::size_t i) { return overhead_rows_ * cost[i] / std::max(1, tiles[i].height()); };
-    auto cut_pieces = [&](double cap) {
-      std::vector<Piece> out;
-      std::fill(is_cut.begin(), is_cut.end(), 0);
-      if (cap <= 0) return out;
+    const double uncut_total = std::accumulate(whole.begin(), whole.end(), 0.0);
+    // A cap's plan: the pieces of the tiles it cuts (k > 1), in plan order (planned cost first,
+    // then tile, then row, so that merging them with the uncut tiles orders every piece as one
+    // stable sort of all pieces, tile by tile, would), which tiles those are, and the plan's
+    // planned total.
+    struct Plan {
+      std::vector<Piece> cuts;
+      std::vector<char> is_cut;
+      double total = 0;
+    };
+    auto plan_for = [&](double cap) {
+      Plan plan{{}, std::vector<char>(tiles.size(), 0), uncut_total};
       for (std::size_t i = 0; i < tiles.size(); ++i) {
         const int k = pieces_of(i, cap);
         if (k == 1) continue;
-        is_cut[i] = 1;
+        plan.is_cut[i] = 1;
+        plan.total -= whole[i];
         const sched::Rect& t = tiles[i];
         const double extra = extra_of(i);
         int y = t.y0;
@@ -144,22 +149,25 @@ class PreviousFramePolicy final : public sched::Policy {
           int y1 = t.y1;
           if (p < k) y1 = std::clamp(segs[i].row_at(cost[i] * p / k), y + min_rows_, t.y1 - (k - p) * min_rows_);
           const double upto = segs[i].cost_below(y1);
-          out.push_back({{t.x0, y, t.x1, y1}, i, upto - before, upto - before + extra});
+          plan.cuts.push_back({{t.x0, y, t.x1, y1}, i, upto - before, upto - before + extra});
+          plan.total += upto - before + extra;
           before = upto;
           y = y1;
         }
       }
-      std::stable_sort(out.begin(), out.end(), [](const Piece& a, const Piece& b) { return a.planned > b.planned; });
-      return out;
+      std::stable_sort(plan.cuts.begin(), plan.cuts.end(),
+                       [](const Piece& a, const Piece& b) { return a.planned > b.planned; });
+      return plan;
     };
     // Visits a plan's pieces in order: the cut pieces merged with the uncut tiles. A cut piece
     // and an uncut tile of equal planned cost go lower tile first (the pieces of one tile are
-    // consecutive in its rows, and stable_sort above kept them in that order).
-    // visit returns false to stop.
-    auto for_each_piece = [&](const std::vector<Piece>& cuts, auto&& visit) {
+    // consecutive in its rows, and stable_sort above kept them in that order). visit returns
+    // false to stop.
+    auto for_each_piece = [&](const Plan& plan, auto&& visit) {
+      const auto& cuts = plan.cuts;
       std::size_t c = 0;
       for (const std::size_t i : order) {
-        if (is_cut[i]) continue;
+        if (plan.is_cut[i]) continue;
         while (c < cuts.size() && (cuts[c].planned > whole[i] || (cuts[c].planned == whole[i] && cuts[c].tile < i)))
           if (!visit(cuts[c++])) return;
         if (!visit(Piece{tiles[i], i, whole[i], whole[i]})) return;
@@ -172,16 +180,11 @@ class PreviousFramePolicy final : public sched::Policy {
     // given a piece later is the least loaded then, at most the least loaded now plus what was
     // handed out in between, so no later piece can raise the makespan (a small relative margin
     // keeps floating-point rounding from deciding it).
-    const double uncut_total = std::accumulate(whole.begin(), whole.end(), 0.0);
     std::vector<double> heap;
-    auto lpt_makespan = [&](const std::vector<Piece>& cuts) {
+    auto lpt_makespan = [&](const Plan& plan) {
       heap.assign(static_cast<std::size_t>(ctx.threads()), 0.0);  // a min-heap of worker loads
-      double left = uncut_total;
-      for (std::size_t i = 0; i < tiles.size(); ++i)
-        if (is_cut[i]) left -= whole[i];
-      for (const auto& c : cuts) left += c.planned;
-      double mk = 0;
-      for_each_piece(cuts, [&](const Piece& p) {
+      double left = plan.total, mk = 0;
+      for_each_piece(plan, [&](const Piece& p) {
         std::pop_heap(heap.begin(), heap.end(), std::greater<>{});
         heap.back() += p.planned;
         mk = std::max(mk, heap.back());
@@ -191,23 +194,23 @@ class PreviousFramePolicy final : public sched::Policy {
       });
       return mk;
     };
-    double best = lpt_makespan({});  // no cut
-    double best_cap = 0;
+    Plan best_plan = plan_for(0);  // no cut
+    double best = lpt_makespan(best_plan);
     for (double f = 1; f >= max_share_ * (1 - 1e-12) && ctx.threads() > 1; f *= 0.5) {
       const double cap = f * share;
       // no plan beats its work over P, and a finer cap only adds work: once that bound is
-      // past the best plan's makespan, no finer cap can win
+      // past the best plan's makespan, no finer cap can win (and its pieces are never built)
       double work = uncut_total;
       for (std::size_t i = 0; i < tiles.size(); ++i)
         if (const int k = pieces_of(i, cap); k > 1) work += k * extra_of(i);
       if (work / ctx.threads() * (1 - 1e-9) >= best) break;
-      const double mk = lpt_makespan(cut_pieces(cap));
-      if (mk < best * (1 - 1e-9)) best = mk, best_cap = cap;  // the coarser plan on a tie
+      Plan plan = plan_for(cap);
+      const double mk = lpt_makespan(plan);
+      if (mk < best * (1 - 1e-9)) best = mk, best_plan = std::move(plan);  // the coarser plan on a tie
     }
     std::vector<Piece> pieces;
-    pieces.reserve(tiles.size());
-    const auto chosen = cut_pieces(best_cap);
-    for_each_piece(chosen, [&](const Piece& p) {
+    pieces.reserve(tiles.size() + best_plan.cuts.size());
+    for_each_piece(best_plan, [&](const Piece& p) {
       pieces.push_back(p);
       return true;
     });

@@ -56,8 +56,9 @@ struct Trace {
   bool failed = false;
   double failure_s = 0;  ///< when the executor saw the failure (tasks never start later)
   std::string failure;   ///< what() of the exception that stopped the frame
-  /// Simulated frames only: the host's wall time from the policy's run() to its workers'
-  /// start (its planning), which virtual time does not charge; real frames have prepare_s.
+  /// Simulated and emulated frames: the host's wall time from the policy's run() to its
+  /// workers' start (its planning), which virtual and model time do not charge; real frames
+  /// have it as prepare_s.
   double setup_host_s = 0;
 };
 
