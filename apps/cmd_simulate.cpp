@@ -1,6 +1,7 @@
 // `parzsweep simulate`: the registry's policies at many worker counts, in virtual time on a
 // cost profile (or, with --emulate, on the real executor with a renderer that sleeps for the
 // profile's costs). One run.json per case in --out, a summary table on stdout.
+#include <algorithm>
 #include <cstdio>
 #include <functional>
 #include <filesystem>
@@ -106,48 +107,75 @@ std::string check_sequence(std::span<const analysis::Profile> sequence, const st
 
 std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
                                 const std::vector<std::string>& specs, const std::vector<int>& threads,
-                                const sched::TileSpec& tile_spec, bool emulate, double scale, std::uint64_t seed,
-                                int laps, const std::function<void(const json&)>& each,
+                                const sched::TileSpec& tile_spec, const RunSettings& set,
+                                const std::function<void(const json&)>& each,
                                 const std::function<void(const json&)>& each_frame) {
   if (sequence.empty()) throw std::invalid_argument("simulate: no profile");
+  if (set.runs < 1) throw std::invalid_argument("simulate: runs must be at least 1");
+  if (set.runs > 1 && sequence.size() > 1)
+    throw std::invalid_argument("simulate: several runs per case take one profile, not a sequence of frames");
+  if (set.emulate && set.jitter != 0)
+    throw std::invalid_argument("simulate: jitter is the simulator's noise; an emulation has the host's own");
   const auto tiles = sched::make_fitting_tiles(sequence[0].width, sequence[0].height, tile_spec);
   // what the tiles cost as one task each, per frame: no schedule of these tiles does less work
   std::vector<double> tiles_work(sequence.size(), 0.0);
   for (std::size_t i = 0; i < sequence.size(); ++i)
     for (const auto& t : tiles) tiles_work[i] += sequence[i].predict_s(t);
   const auto& reg = policies::builtin_registry();
+  const int laps = std::max(set.laps, 1);
+  const char* mode = set.emulate ? "emulated" : "simulated";
   std::vector<json> out;
   for (const auto& spec : specs)
     for (int p : threads) {
-      auto policy = reg.create(spec);  // one object for all frames: policies may learn from the last
-      sched::Trace trace;
-      for (int lap = 0; lap < std::max(laps, 1); ++lap)
-        for (std::size_t i = 0; i < sequence.size(); ++i) {
-          if (emulate) {
-            trace = analysis::emulate(*policy, sequence[i], tiles, p, scale);
-          } else {
-            analysis::SimOptions o;
-            o.seed = seed;
-            trace = analysis::simulate(*policy, sequence[i], tiles, p, o);
+      std::vector<json> tries;
+      for (int run = 0; run < set.runs; ++run) {
+        const std::uint64_t seed = set.seed + static_cast<std::uint64_t>(run);
+        auto policy = reg.create(spec);  // one object for all frames: policies may learn from the last
+        sched::Trace trace;
+        for (int lap = 0; lap < laps; ++lap)
+          for (std::size_t i = 0; i < sequence.size(); ++i) {
+            if (set.emulate) {
+              trace = analysis::emulate(*policy, sequence[i], tiles, p, set.scale);
+            } else {
+              analysis::SimOptions o;
+              o.seed = seed;
+              o.jitter = set.jitter;
+              trace = analysis::simulate(*policy, sequence[i], tiles, p, o);
+            }
+            if (each_frame && lap + 1 == laps) {
+              const auto m = analysis::frame_metrics(trace);
+              const double bound = tiles_work[i] / p;
+              each_frame({{"frame", i}, {"scene", sequence[i].source}, {"policy", policy->name()},
+                          {"params", policy->params()}, {"threads", p}, {"tiles", tile_spec.str()},
+                          {"makespan_s", m.makespan_s}, {"lower_bound_s", m.lower_bound_s}, {"work_s", m.work_s},
+                          {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
+                          {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
+                          {"steals", m.steals}, {"shares", m.shares}, {"mode", mode},
+                          {"setup_host_s", trace.setup_host_s}});
+            }
           }
-          if (each_frame && lap + 1 == std::max(laps, 1)) {
-            const auto m = analysis::frame_metrics(trace);
-            const double bound = tiles_work[i] / p;
-            each_frame({{"frame", i}, {"scene", sequence[i].source}, {"policy", policy->name()},
-                        {"params", policy->params()}, {"threads", p}, {"tiles", tile_spec.str()},
-                        {"makespan_s", m.makespan_s}, {"lower_bound_s", m.lower_bound_s}, {"work_s", m.work_s},
-                        {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
-                        {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
-                        {"steals", m.steals}, {"shares", m.shares}, {"mode", emulate ? "emulated" : "simulated"},
-                        {"setup_host_s", trace.setup_host_s}});
-          }
-        }
-      json r = simulated_run(trace, *policy, emulate ? "emulated" : "simulated", source, sequence.back(), tile_spec,
-                             tiles.size());
-      const int frames = std::max(laps, 1) * static_cast<int>(sequence.size());
-      if (frames > 1) r["frames"] = frames;  // the record is the last frame's
-      r["seed"] = seed;
-      if (emulate) r["scale"] = scale;
+        json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size());
+        const int frames = laps * static_cast<int>(sequence.size());
+        if (frames > 1) r["frames"] = frames;  // the record is the last frame's
+        r["seed"] = seed;
+        if (set.emulate) r["scale"] = set.scale;
+        if (set.jitter != 0) r["jitter"] = set.jitter;
+        tries.push_back(std::move(r));
+      }
+      json r;
+      if (tries.size() == 1) {
+        r = std::move(tries[0]);
+      } else {
+        json all = json::array();
+        for (const auto& t : tries) all.push_back(t["makespan_s"]);
+        std::vector<std::size_t> order(tries.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+          return tries[x]["makespan_s"].get<double>() < tries[y]["makespan_s"].get<double>();
+        });
+        r = std::move(tries[order[(order.size() - 1) / 2]]);  // the median run, the lower middle if even
+        r["runs_makespan_s"] = std::move(all);
+      }
       if (each) each(r);
       out.push_back(std::move(r));
     }
@@ -173,6 +201,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
   for (const auto& t : tiles) est.push_back(profile.predict_s(t));
   analysis::SimOptions o;
   o.seed = a.seed;
+  o.jitter = a.jitter;
   std::printf("%s: %dx%d, tiles %s (%zu), ranks x threads simulated on the cost profile; messages %g us + %g GB/s\n",
               source.c_str(), profile.width, profile.height, a.tiles.str().c_str(), tiles.size(), a.latency_us,
               a.gbytes_per_s);
@@ -252,8 +281,13 @@ int cmd_simulate(const SimulateArgs& a) {
   if (a.emulate) std::snprintf(scale_note, sizeof scale_note, ", sleeps scaled x%g", a.scale);
   std::printf("%s: %dx%d, tiles %s (%zu), %s on the cost profile%s\n", source.c_str(), profile.width, profile.height,
               a.tiles.str().c_str(), tiles.size(), mode, scale_note);
-  std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
-              "efficiency", "speedup", "splits", "steals", "shares");
+  if (a.runs > 1 && a.emulate)
+    std::printf("each case emulated %d times; the table and run.json give the median run\n", a.runs);
+  else if (a.runs > 1)
+    std::printf("each case run %d times (seeds %llu..%llu); the table and run.json give the median run\n", a.runs,
+                static_cast<unsigned long long>(a.seed), static_cast<unsigned long long>(a.seed + a.runs - 1));
+  std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s%s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
+              "efficiency", "speedup", "splits", "steals", "shares", a.runs > 1 ? "   runs min..max ms" : "");
   // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
   std::ofstream frames_out;
   const fs::path frames_path = fs::path(a.out) / "frames.jsonl";
@@ -268,7 +302,9 @@ int cmd_simulate(const SimulateArgs& a) {
     frames_out << f.dump() << "\n";
     if (!frames_out) throw sweep::OutputError(frames_path.string() + ": write failed");
   };
-  simulate_runs(sequence, source, specs, threads, a.tiles, a.emulate, a.scale, a.seed, a.frames, [&](const json& r) {
+  const RunSettings settings{
+      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .runs = a.runs};
+  simulate_runs(sequence, source, specs, threads, a.tiles, settings, [&](const json& r) {
     const std::string params = r["params"].get<std::string>();
     const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
     std::string file = label;
@@ -276,11 +312,19 @@ int cmd_simulate(const SimulateArgs& a) {
       if (c == ':' || c == ',' || c == '=') c = '_';
     write_json_file(r, fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"));
     const double mk = r["makespan_s"].get<double>();
-    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu\n", label.c_str(), r["threads"].get<int>(),
+    std::string range;
+    if (r.contains("runs_makespan_s")) {
+      double lo = mk, hi = mk;
+      for (const auto& v : r["runs_makespan_s"]) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "   %.3f..%.3f", 1e3 * lo, 1e3 * hi);
+      range = buf;
+    }
+    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu%s\n", label.c_str(), r["threads"].get<int>(),
                 1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
                 r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,
                 r["splits"].get<unsigned long long>(), r["steals"].get<unsigned long long>(),
-                r["shares"].get<unsigned long long>());
+                r["shares"].get<unsigned long long>(), range.c_str());
     std::fflush(stdout);
   }, sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
   if (sequence.size() > 1) {

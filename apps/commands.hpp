@@ -40,6 +40,8 @@ struct SimulateArgs {
   bool emulate = false;
   double scale = 20;
   std::uint64_t seed = 1;
+  double jitter = 0;  ///< simulated: relative noise on each band's price (analysis::SimOptions::jitter)
+  int runs = 1;       ///< each case run this many times (seeds seed..seed+runs-1); the median run is recorded
   int frames = 1;  ///< times the sequence is played per case on one policy object; the last frame is recorded
   std::string ranks;                    ///< --ranks R1,R2,...: simulate R ranks x --threads each (rank level)
   std::vector<std::string> distribute;  ///< with --ranks: rank strategies (default: every one)
@@ -60,17 +62,30 @@ analysis::Profile read_profile(const std::string& path);
 std::string check_sequence(std::span<const analysis::Profile> sequence, const std::vector<std::string>& names,
                            const std::string& first_source);
 
+/// How simulate_runs runs each case.
+struct RunSettings {
+  bool emulate = false;  ///< the real executor and threads (P <= 256) on a sleeping renderer
+  double scale = 20;     ///< emulation: sleep this many times the modelled cost
+  std::uint64_t seed = 1;
+  int laps = 1;        ///< times the sequence is played on one policy object; the last frame is recorded
+  double jitter = 0;   ///< simulated only: analysis::SimOptions::jitter
+  int runs = 1;        ///< > 1: the case is run this many times (seeds seed, seed+1, ...; one policy object
+                       ///< each) and the run with the median makespan is recorded (the lower middle for
+                       ///< an even count), with every run's makespan under "runs_makespan_s"
+};
+
 /// Every spec x thread count on a sequence of profiles (one profile: a still frame; several:
 /// an animation or camera orbit, same image size), simulated (or emulated on real threads,
 /// P <= 256). Each case plays the sequence `laps` times on one policy object (policies may
 /// learn from the previous frame) and returns the last frame's run.json record, with "mode"
 /// set; `each` (optional) sees every record, `each_frame` (optional) one summary per frame of
 /// the last lap: makespan, the run's lower bound, and bound_s, the tiles' modelled work as one
-/// task each over P (no schedule of these tiles does less work).
+/// task each over P (no schedule of these tiles does less work). runs > 1 takes one profile
+/// (throws std::invalid_argument otherwise: a sequence's per-frame records would mix runs).
 std::vector<nlohmann::json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
                                           const std::vector<std::string>& specs, const std::vector<int>& threads,
-                                          const sched::TileSpec& tiles, bool emulate, double scale, std::uint64_t seed,
-                                          int laps = 1, const std::function<void(const nlohmann::json&)>& each = {},
+                                          const sched::TileSpec& tiles, const RunSettings& settings,
+                                          const std::function<void(const nlohmann::json&)>& each = {},
                                           const std::function<void(const nlohmann::json&)>& each_frame = {});
 
 struct ReportArgs {

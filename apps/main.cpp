@@ -244,7 +244,15 @@ int main(int argc, char** argv) {
   sim->add_flag("--emulate", sa.emulate, "real executor and threads (P <= 256), a renderer sleeping for the modelled costs");
   sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
       ->check(CLI::Range(1.0, 1e6));
-  sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice (default 1)");
+  sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice and of --jitter (default 1)");
+  sim->add_option("--jitter", sa.jitter,
+                  "simulated: each band's price times 1 + J*u, u uniform in [-1, 1) (default 0: the profile's prices); "
+                  "with --runs, shows how far a timing-dependent policy's schedule moves with noise")
+      ->check(CLI::Range(0.0, 0.5));
+  sim->add_option("--runs", sa.runs,
+                  "run each case N times (seeds SEED..SEED+N-1, or N emulations) and record the median run, every "
+                  "run's makespan in run.json's runs_makespan_s (default 1)")
+      ->check(CLI::Range(1, 1000));
   sim->add_option("--ranks", sa.ranks,
                   "rank level: simulate R ranks x --threads each, e.g. 1,2,4,...,64 (render --distribute's engine; "
                   "docs/distributed.md)");
@@ -382,11 +390,15 @@ int main(int argc, char** argv) {
         if (!sa.ranks.empty()) {
           app::parse_thread_list(sa.ranks, "--ranks");
           for (const auto& d : sa.distribute) dist::builtin_strategies().resolve(d);
-          if (sa.emulate || sa.profiles.size() > 1)
-            throw std::invalid_argument("simulate --ranks: one frame in virtual time (no --emulate, one --profile)");
+          if (sa.emulate || sa.profiles.size() > 1 || sa.runs > 1)
+            throw std::invalid_argument("simulate --ranks: one frame in virtual time (no --emulate, one --profile, one run)");
         } else if (!sa.distribute.empty()) {
           throw std::invalid_argument("simulate --distribute needs --ranks");
         }
+        if (sa.emulate && sa.jitter != 0)
+          throw std::invalid_argument("simulate --jitter is the simulator's noise; --emulate has the host's own");
+        if (sa.runs > 1 && sa.profiles.size() > 1)
+          throw std::invalid_argument("simulate --runs takes one frame, not a --profile sequence");
       } catch (const std::invalid_argument& e) {
         error_line("error", e.what());
         return kExitUsage;

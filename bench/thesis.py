@@ -292,8 +292,7 @@ def main():
       "over the tilings (one thread), divided by P. (A run's own bound, max(work / P, its longest task), "
       "is met by nearly every policy at 2x2 and says nothing.) Each cell: the best makespan / bound the "
       "policy reached over the tilings, and at which tiling; **bold** where it is within 1.1.\n")
-    known = ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit", "previous-frame"]
-    policies = sorted({l["policy"] for l, r in sim}, key=lambda p: (known.index(p) if p in known else len(known), p))
+    policies = policy_order(l["policy"] for l, r in sim)
     for n in names:
         rows = []
         base = [r["work_s"] for l, r in select(sim, name=n, threads=1)]
@@ -345,8 +344,17 @@ def main():
     print(f"wrote {out_md}")
 
 
+# The registry's order (`parzsweep policies`) for the policies of these dates; a policy the
+# data holds and this list does not is appended (alphabetically) by policy_order(), so a new
+# registry entry appears in every table with no change here.
 POLICY_ORDER = ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
                 "previous-frame"]
+
+
+def policy_order(found):
+    """POLICY_ORDER, then any other policy in `found` (an iterable of names), alphabetically."""
+    found = set(found)
+    return [p for p in POLICY_ORDER if p in found] + sorted(found - set(POLICY_ORDER))
 
 
 def put_chart(w, chart_dir, fn, svg, alt):
@@ -424,7 +432,8 @@ def orbit_section(orbit_dir, w, chart_dir):
                     if st else ["", "", "", ""]
 
             table, at = [], {}  # at[(policy, P)]: stats
-            for pol in POLICY_ORDER:
+            order = policy_order(r["policy"] for r in rows_all)
+            for pol in order:
                 row = [pol]
                 for p in [16, 64]:
                     rs = [r for r in rows_all if r["policy"] == pol and r["threads"] == p]
@@ -436,7 +445,7 @@ def orbit_section(orbit_dir, w, chart_dir):
                     row += cells(st)
                 table.append(row)
             for col, p in ((1, 16), (5, 64)):  # bold the best mean per P, at full precision
-                vals = [(st["mean"], POLICY_ORDER.index(k)) for (k, q), st in at.items() if q == p]
+                vals = [(st["mean"], order.index(k)) for (k, q), st in at.items() if q == p]
                 if vals:
                     i = min(vals)[1]
                     table[i][col] = f"**{table[i][col]}**"
@@ -468,7 +477,7 @@ def orbit_section(orbit_dir, w, chart_dir):
             w("Goal: " + "; ".join(verdicts) + ".\n")
             for p in [16, 64]:
                 series = []
-                for i, pol in enumerate(POLICY_ORDER):
+                for i, pol in enumerate(order):
                     pts = [(r["azimuth"], r["makespan_over_bound"]) for r in rows_all
                            if r["policy"] == pol and r["threads"] == p]
                     if pts:
@@ -550,7 +559,7 @@ def overhead_section(real, names, w, prof_dir):
     tilings = sorted({l["tiles"] for l, r in real}, key=lambda t: int(t.split("x")[0]) * int(t.split("x")[1]))
     for n in names:
         rows = []
-        for pol in POLICY_ORDER:
+        for pol in policy_order(l["policy"] for l, r in real):
             row = [pol]
             for t in tilings:
                 vals = []

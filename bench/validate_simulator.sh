@@ -10,10 +10,25 @@ out=${2:-out/validate-sim}
 scenes=${SCENES:-"fuel lobster mri_head"}
 tilings=${TILINGS:-"8x8 16x16"}
 against=${AGAINST:-both}  # real, emulated or both
-# Emulation scale: sleeps must dwarf the real overhead of a task on this machine (a wake-up, a
-# lock, a few us of policy code on 2 cores shared by up to 64 threads), so a cheap frame gets
-# a large scale: about 4 s of sleeping per frame at one worker, and at least 10x.
-scale_for() { python3 -c "import sys; print(max(10, round(4000 / max(float(sys.argv[1]), 1e-3))))" "$1"; }
+# Emulation scale: sleeps must dwarf the real overhead of each task and band on this machine (a
+# wake-up, a lock, a few us of policy code on 2 cores shared by up to 64 threads), which does
+# not shrink as the frame does. So the scale is the largest of: 10; 4 s of sleeping per
+# one-worker frame; and TARGET_MS (default 500) ms of emulated makespan, the median over the
+# policies of their simulated makespans at that P and tiling. (The first rule alone left
+# lobster's 64-worker frames at 60-130 ms, where job-sharing's shares paid the host's
+# wake-ups: 16x16 emulated 5.48 ms at scale 23 against 4.65 ms at 92. The last rule alone, at
+# 250 ms, gave fuel scales of 73-185 instead of 330, and its job-sharing at P = 64 went from
+# -8.6% to -17.4%.)
+scale_for() { python3 -c "import sys; f, m, t = map(float, sys.argv[1:]); print(max(10, round(4000 / max(f, 1e-6)), round(t / max(m, 1e-6))))" "$1" "$2" "${TARGET_MS:-500}"; }
+# A policy whose decisions hang on timing (timestamp-resplit splits when a worker is idle, job-
+# sharing shares with whoever asks first, work-stealing draws victims) can turn a change of a
+# fraction of a per cent into another schedule: lobster 16x16 at P = 64, timestamp-resplit
+# simulates 6.77 ms at quantum_ms = 1.98 and 5.41 ms at 2.00. So each case is run RUNS (default
+# 5) times on both sides, the emulation as it comes and the simulation with JITTER (default
+# 0.02) noise on each band's price (the size of an emulated task's own overshoot over its
+# modelled time: median +0.2-0.4%, 90th percentile +1.9-2.6%), and the medians are compared.
+runs=${RUNS:-5}
+jitter=${JITTER:-0.02}
 mkdir -p "$out"
 pin=(env)
 command -v taskset > /dev/null && pin=(taskset -c 0)
@@ -44,8 +59,7 @@ for s in $scenes; do
   frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
              awk '$1 == "fifo" {print $3}')
   rm -rf "$out/sim1"
-  scale=${SCALE:-$(scale_for "$frame_ms")}
-  echo "<!-- $s: one-worker frame $frame_ms ms in the model, emulation scale $scale -->"
+  echo "<!-- $s: one-worker frame $frame_ms ms in the model -->"
   for t in $tilings; do
     for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
       [ "$against" = emulated ] || ref=$(ref_ms)
@@ -53,8 +67,11 @@ for s in $scenes; do
       [ "$against" = emulated ] || for p in 1 2; do
         run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
         # the fastest of REPEAT frames (default 5), as the profile keeps each rect's fastest pass:
-        # the first frame runs cold, and single frames on this host vary by 10-25% (docs/simulator.md)
-        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat "${REPEAT:-5}" --report "$out/real.json" > /dev/null
+        # the first frame runs cold, and single frames on this host vary by 10-25% (docs/simulator.md);
+        # and at least about REAL_MS (default 400) ms of frames, so that a short frame (fuel at P = 2,
+        # 6-8 ms) gets as many tries at the host's fast state as a long one
+        repeat=$(python3 -c "import sys, math; r, t, p, f = sys.argv[1:]; print(max(int(r), math.ceil(float(t) * int(p) / max(float(f), 1e-3))))" "${REPEAT:-5}" "${REAL_MS:-400}" $p "$frame_ms")
+        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat "$repeat" --report "$out/real.json" > /dev/null
         "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
         python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/policy.jsonl" "$ref0" "$ref" <<'PY'
 import json, sys, glob
@@ -88,21 +105,34 @@ for line in open(sys.argv[1]):
 PY
       fi
     done
-    if [ "$against" != real ]; then  # every policy at P = 4..64: one emulated and one simulated invocation
-      "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads 4,8,16,32,64 --tiles $t --emulate \
-        --scale $scale --out "$out/emu" > /dev/null
-      "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads 4,8,16,32,64 --tiles $t --out "$out/sim" > /dev/null
-      python3 - "$out/emu" "$out/sim" "$s" "$t" "$out/validation.jsonl" <<'PY'
+    if [ "$against" != real ]; then  # every policy at P = 4..64, RUNS emulations and RUNS simulations each
+      for p in 4 8 16 32 64; do
+        "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads $p --tiles $t --out "$out/plain" > /dev/null
+        mid_ms=$(python3 -c "import json, sys, glob, statistics; print(1e3 * statistics.median(json.load(open(f))['makespan_s'] for f in glob.glob(sys.argv[1] + '/*.json')))" "$out/plain")
+        scale=${SCALE:-$(scale_for "$frame_ms" "$mid_ms")}
+        echo "<!-- $s $t P=$p: simulated makespans' median $mid_ms ms, emulation scale $scale -->"
+        "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads $p --tiles $t --emulate \
+          --scale $scale --runs $runs --out "$out/emu" > /dev/null
+        "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads $p --tiles $t --jitter $jitter \
+          --runs $runs --out "$out/sim" > /dev/null
+        python3 - "$out/emu" "$out/sim" "$out/plain" "$s" "$t" "$out/validation.jsonl" "$scale" <<'PY'
 import json, sys, glob, os
 for f in sorted(glob.glob(sys.argv[1] + "/*.json")):
-    real = json.load(open(f)); sim = json.load(open(os.path.join(sys.argv[2], os.path.basename(f))))
-    err = (sim["makespan_s"] - real["makespan_s"]) / real["makespan_s"]
-    row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=real["policy"], P=real["threads"], against="emulated",
-               measured_ms=1e3 * real["makespan_s"], simulated_ms=1e3 * sim["makespan_s"], rel_err=err)
-    open(sys.argv[5], "a").write(json.dumps(row) + "\n")
-    print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
+    emu = json.load(open(f))
+    sim, plain = (json.load(open(os.path.join(sys.argv[i], os.path.basename(f)))) for i in (2, 3))
+    e_runs, s_runs = emu.get("runs_makespan_s", [emu["makespan_s"]]), sim.get("runs_makespan_s", [sim["makespan_s"]])
+    m = emu["makespan_s"]  # the median run's
+    row = dict(scene=sys.argv[4], tiles=sys.argv[5], policy=emu["policy"], P=emu["threads"], against="emulated",
+               scale=float(sys.argv[7]), measured_ms=1e3 * m, simulated_ms=1e3 * sim["makespan_s"],
+               rel_err=(sim["makespan_s"] - m) / m, plain_ms=1e3 * plain["makespan_s"],
+               rel_err_plain=(plain["makespan_s"] - m) / m,
+               measured_runs_ms=[round(1e3 * x, 4) for x in e_runs], simulated_runs_ms=[round(1e3 * x, 4) for x in s_runs],
+               overlap=min(s_runs) <= max(e_runs) and min(e_runs) <= max(s_runs))
+    open(sys.argv[6], "a").write(json.dumps(row) + "\n")
+    print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).3f | %(simulated_ms).3f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * row["rel_err"]})
 PY
-      rm -rf "$out/sim" "$out/emu"
+        rm -rf "$out/sim" "$out/emu" "$out/plain"
+      done
     fi
   done
 done

@@ -7,8 +7,11 @@ Against real runs: one row per scene, tiling and P, one column per policy, each 
 "measured / simulated ms (error)" and, where the run has drift references, the error after
 scaling the measured time by reference-at-profiling / reference-during-the-runs (the mean of
 the references before and after the policy's runs; "state changed" where those two differ by
-more than 5%). Against emulated runs:
-median, 90th percentile and worst |error| per policy, and per scene and P.
+more than 5%). Against emulated runs: median, 90th percentile and worst |error| per
+policy, and per scene and P, of the median of the simulated runs (with jitter) against the
+median of the emulated runs; where the rows have them, the same for one deterministic
+simulation ("plain") and the count of cases whose simulated and emulated ranges overlap,
+then the worst cases with both ranges.
 """
 import json
 import statistics
@@ -78,6 +81,21 @@ def main():
         below = sum(r["simulated_ms"] < r["measured_ms"] for r in emu)
         print(f"\nemulated: {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}; "
               f"above 15%: {sum(x > 0.15 for x in e)}, above 5%: {sum(x > 0.05 for x in e)}; simulated below emulated: {below}")
+        plain = [abs(r["rel_err_plain"]) for r in emu if "rel_err_plain" in r]
+        if plain:
+            print(f"emulated, one deterministic simulation against the emulated median: median |error| "
+                  f"{pct(statistics.median(plain))}, worst {pct(max(plain))}; above 15%: {sum(x > 0.15 for x in plain)}")
+        ranged = [r for r in emu if "measured_runs_ms" in r]
+        if ranged:
+            print(f"emulated: simulated and emulated ranges overlap in {sum(r['overlap'] for r in ranged)} of {len(ranged)} "
+                  f"cases ({len(ranged[0]['measured_runs_ms'])} runs a side)")
+            print("\n| scene | tiles | policy | P | emulated ms, median (range) | simulated ms, median (range) | error | one plain simulation |")
+            print("|---|---|---|---|---|---|---|---|")
+            for r in sorted(ranged, key=lambda r: -abs(r["rel_err"]))[:8]:
+                print(f"| {r['scene']} | {r['tiles']} | {r['policy']} | {r['P']} | {r['measured_ms']:.3f} "
+                      f"({min(r['measured_runs_ms']):.3f}..{max(r['measured_runs_ms']):.3f}) | {r['simulated_ms']:.3f} "
+                      f"({min(r['simulated_runs_ms']):.3f}..{max(r['simulated_runs_ms']):.3f}) | "
+                      f"{100 * r['rel_err']:+.1f}% | {100 * r['rel_err_plain']:+.1f}% |")
 
 
 if __name__ == "__main__":

@@ -144,7 +144,9 @@ std::optional<std::pair<analysis::Profile, std::string>> profile_arg(const py::o
 
 py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
-                    int frames) {
+                    int frames, double jitter, int runs) {
+  if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
+  if (!(jitter >= 0 && jitter < 1)) throw std::invalid_argument("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
   if (frames < 1 || frames > 1000) throw std::invalid_argument("frames: " + std::to_string(frames) + " is not in 1..1000");
   std::vector<analysis::Profile> sequence;
   std::string source;
@@ -182,23 +184,25 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     }
   for (int p : threads)
     if (p < 1 || p > sched::Executor::kMaxThreads) throw std::invalid_argument("threads: " + std::to_string(p) + " is not in 1..1024");
-  std::vector<json> runs, summaries;
+  std::vector<json> records, summaries;
   {
     py::gil_scoped_release release;
-    runs = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), emulate, scale, seed, frames, {},
+    const app::RunSettings settings{
+        .emulate = emulate, .scale = scale, .seed = seed, .laps = frames, .jitter = jitter, .runs = runs};
+    records = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), settings, {},
                               sequence.size() > 1 ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
                                                   : std::function<void(const json&)>());
   }
   // each case's per-frame summaries (the last lap) under "sequence", in frame order
   const std::size_t per_case = sequence.size();
   py::list out;
-  for (std::size_t c = 0; c < runs.size(); ++c) {
+  for (std::size_t c = 0; c < records.size(); ++c) {
     if (!summaries.empty()) {
       json seq = json::array();
       for (std::size_t f = 0; f < per_case; ++f) seq.push_back(summaries[c * per_case + f]);
-      runs[c]["sequence"] = std::move(seq);
+      records[c]["sequence"] = std::move(seq);
     }
-    out.append(to_py(runs[c]));
+    out.append(to_py(records[c]));
   }
   return out;
 }
@@ -268,10 +272,12 @@ PYBIND11_MODULE(_parzsweep, m) {
   m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
         py::arg("threads") = std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}, py::arg("tiles") = "16x16",
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
-        py::arg("frames") = 1,
+        py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1,
         "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "
         "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
-        "dict then holds the last lap's per-frame summaries under 'sequence'); returns run dicts.");
+        "dict then holds the last lap's per-frame summaries under 'sequence'); jitter (simulated only) is the "
+        "relative noise on each band's price, runs > 1 runs each case at seeds seed.. and returns the median run "
+        "with every run's makespan under 'runs_makespan_s'; returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");
   m.def("read_image", &read_image, py::arg("path"), "Read an image (EXR, PNG, ...) as float32 HxWx4.");

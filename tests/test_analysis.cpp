@@ -259,6 +259,43 @@ TEST_CASE("simulator: the same seed gives the same schedule", "[invariant][analy
   }
 }
 
+TEST_CASE("simulator: jitter moves each band's price within its bound, reproducibly for a seed",
+          "[invariant][analysis]") {
+  const auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 8));
+  auto fifo = policies::builtin_registry().create("fifo");
+  const auto exact = analysis::simulate(*fifo, profile, tiles, 1);
+  const double total = sum_costs(profile, exact);
+  REQUIRE(exact.tasks.back().end_s == Approx(total).epsilon(1e-12));  // P = 1: the sum of the prices
+  analysis::SimOptions o;
+  o.jitter = 0.05;
+  std::vector<double> makespans;
+  for (std::uint64_t seed : {1, 1, 2}) {
+    o.seed = seed;
+    const auto t = analysis::simulate(*fifo, profile, tiles, 1, o);
+    REQUIRE(t.tasks.size() == exact.tasks.size());
+    for (std::size_t i = 0; i < t.tasks.size(); ++i) {  // one band per task: its price moves by at most 5%
+      const double d = t.tasks[i].end_s - t.tasks[i].start_s;
+      const double e = exact.tasks[i].end_s - exact.tasks[i].start_s - profile.task_overhead_s;
+      CHECK(d >= 0.95 * e - 1e-15);
+      CHECK(d <= 1.05 * e + profile.task_overhead_s + 1e-15);
+    }
+    makespans.push_back(t.tasks.back().end_s);
+  }
+  CHECK(makespans[0] == makespans[1]);  // the same seed: the same noise
+  CHECK(makespans[0] != makespans[2]);
+  CHECK(makespans[0] != exact.tasks.back().end_s);
+  o.jitter = 1.0;
+  CHECK_THROWS_AS(analysis::simulate(*fifo, profile, tiles, 1, o), std::invalid_argument);
+  // without jitter the victim choice of the stealing model is the seed's alone, as before
+  auto ws = policies::builtin_registry().create("work-stealing");
+  analysis::SimOptions plain, zero;
+  zero.jitter = 0;
+  const auto a = analysis::simulate(*ws, profile, tiles, 4, plain), b = analysis::simulate(*ws, profile, tiles, 4, zero);
+  REQUIRE(a.tasks.size() == b.tasks.size());
+  for (std::size_t i = 0; i < a.tasks.size(); ++i) CHECK(a.tasks[i].worker == b.tasks[i].worker);
+}
+
 namespace {
 /// Waits for a condition nobody will ever make true.
 class Stuck final : public sched::Policy {

@@ -5,9 +5,11 @@
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <map>
 #include <set>
@@ -280,6 +282,32 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
                         dir.path());
   CHECK(mixed.code == 1);
   CHECK_THAT(mixed.err, Contains("p40.json: image is 40x"));
+
+  // several runs per case with jitter: the median run recorded, every run's makespan beside it
+  const Run j = run("simulate --profile '" + (dir / "p.json").string() +
+                        "' --policies timestamp-resplit --threads 8 --tiles 4x4 --jitter 0.05 --runs 5 --out '" +
+                        (dir / "jit").string() + "'",
+                    dir.path());
+  INFO(j.out << j.err);
+  REQUIRE(j.code == 0);
+  CHECK_THAT(j.out, Contains("each case run 5 times (seeds 1..5)") && Contains("runs min..max ms"));
+  const json jr = json::parse(std::ifstream(dir / "jit" / "timestamp-resplit_band_rows_4_min_rows_4_quantum_ms_2_ways_0-8t.json"));
+  REQUIRE(jr["runs_makespan_s"].size() == 5);
+  std::vector<double> ms;
+  for (const auto& v : jr["runs_makespan_s"]) ms.push_back(v.get<double>());
+  std::sort(ms.begin(), ms.end());
+  CHECK(jr["makespan_s"].get<double>() == ms[2]);
+  CHECK(jr["jitter"] == 0.05);
+  CHECK(ms.front() < ms.back());  // the noise moved the makespan
+  const Run jrep = run("report '" + (dir / "jit").string() + "' --out '" + (dir / "jit.html").string() + "'", dir.path());
+  REQUIRE(jrep.code == 0);
+  std::ifstream jhtml(dir / "jit.html");
+  const std::string jpage((std::istreambuf_iterator<char>(jhtml)), std::istreambuf_iterator<char>());
+  CHECK_THAT(jpage, Contains("<th>set-up ms</th>") && Contains("<th>runs: min..max ms</th>") && Contains("<td>5: "));
+  CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --emulate --jitter 0.01 --threads 2 --out '" +
+                (dir / "bad").string() + "'", dir.path()).code == 2);  // the emulation has the host's own noise
+  CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p80.json").string() +
+                "' --runs 3 --threads 2 --out '" + (dir / "bad").string() + "'", dir.path()).code == 2);
 
   const Run e = run("simulate --profile '" + (dir / "p.json").string() +
                         "' --policies fifo,work-stealing:grain=2 --threads 2,4 --emulate --scale 2 --out '" +

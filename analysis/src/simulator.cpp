@@ -94,7 +94,10 @@ class SimContext final : public sched::FrameContext {
  public:
   SimContext(const Profile& profile, std::span<const Rect> tiles, int threads, const SimOptions& o,
              sched::Observer* observer)
-      : profile_(profile), tiles_(tiles), opt_(o), log_(threads, observer), rng_(mix64(o.seed)) {
+      : profile_(profile), tiles_(tiles), opt_(o), log_(threads, observer), rng_(mix64(o.seed)),
+        jitter_rng_(mix64(o.seed ^ 0x6a09e667f3bcc909ull)) {
+    if (!(o.jitter >= 0 && o.jitter < 1))
+      throw std::invalid_argument("simulate: jitter must be in [0, 1), got " + std::to_string(o.jitter));
     overhead_ = o.task_overhead_s >= 0 ? o.task_overhead_s : profile.task_overhead_s;
     for (int w = 0; w < threads; ++w) {
       workers_.push_back(std::make_unique<SimWorker>());
@@ -140,7 +143,7 @@ class SimContext final : public sched::FrameContext {
       if (rule) end = std::min(rule(cursor, me.t - rec.start_s), rect.y1);
       if (end <= cursor) break;
       rec.counters += profile_.predict_band_counters(rect, cursor, end);
-      advance(me, pending + profile_.predict_band_s(rect, cursor, end));
+      advance(me, pending + jittered(profile_.predict_band_s(rect, cursor, end)));
       pending = 0;
       cursor = end;
     }
@@ -270,6 +273,13 @@ class SimContext final : public sched::FrameContext {
     }
   }
 
+  double jittered(double s) {
+    if (opt_.jitter == 0) return s;
+    jitter_rng_ = mix64(jitter_rng_);
+    const double u = static_cast<double>(jitter_rng_ >> 11) * 0x1.0p-53;  // [0, 1)
+    return s * (1 + opt_.jitter * (2 * u - 1));
+  }
+
   /// Charge `dt` virtual seconds to `me` and let earlier workers run first.
   void advance(SimWorker& me, double dt) {
     me.t += dt;
@@ -336,7 +346,7 @@ class SimContext final : public sched::FrameContext {
   // touched only by the worker holding the turn (the semaphores order every hand-over)
   std::priority_queue<Ready, std::vector<Ready>, std::greater<>> ready_;
   std::vector<SimWorker*> blocked_;
-  std::uint64_t seq_ = 0, rng_;
+  std::uint64_t seq_ = 0, rng_, jitter_rng_;
   std::int64_t outstanding_ = 0;  // spawned and not finished
   std::int64_t queued_ = 0;       // spawned and not yet taken from a deque
   int loops_left_ = 0;

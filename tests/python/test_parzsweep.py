@@ -112,6 +112,17 @@ def test_profile_and_simulate_equal_the_cli(tmp_path):
         assert json.loads(f.read_text())["makespan_s"] == run["makespan_s"]
     from_file = parzsweep.simulate(str(tmp_path / "p.json"), policies="all", threads=[2])
     assert len(from_file) == len(parzsweep.policies())
+    # jitter and several runs: the median run, every run's makespan, the same as the CLI's to the bit
+    noisy = parzsweep.simulate(prof, policies=["timestamp-resplit"], threads=[8], tiles="8x8", jitter=0.05, runs=3)
+    assert len(noisy[0]["runs_makespan_s"]) == 3
+    assert noisy[0]["makespan_s"] == sorted(noisy[0]["runs_makespan_s"])[1]
+    r = cli("simulate", "--profile", tmp_path / "p.json", "--policies", "timestamp-resplit", "--threads", "8",
+            "--tiles", "8x8", "--jitter", "0.05", "--runs", "3", "--out", tmp_path / "noisy")
+    assert r.returncode == 0, r.stderr
+    (f,) = (tmp_path / "noisy").glob("*-8t.json")
+    assert json.loads(f.read_text())["runs_makespan_s"] == noisy[0]["runs_makespan_s"]
+    with pytest.raises(ValueError, match="jitter"):
+        parzsweep.simulate(prof, threads=[2], jitter=1.5)
 
 
 def test_simulate_a_sequence_of_profiles_equals_the_cli(tmp_path):

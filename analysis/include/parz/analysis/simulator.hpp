@@ -28,6 +28,13 @@ struct SimOptions {
   double steal_s = 2e-6;   ///< virtual seconds a successful steal costs the thief
   /// Framework seconds per task outside the renderer; < 0: the profile's task_overhead_s.
   double task_overhead_s = -1;
+  /// Relative noise on each band's price: the profile's price times 1 + jitter * u, u drawn
+  /// uniformly in [-1, 1) from a stream of its own (seeded by `seed`, so the victim choice of
+  /// a run without jitter is unchanged). 0 (the default): the profile's prices exactly. A
+  /// policy whose decisions hang on timing (which worker is idle when a task passes its time
+  /// stamp) can turn a change of a fraction of a per cent into another schedule; runs at
+  /// several seeds with jitter show the spread one deterministic run hides (docs/simulator.md).
+  double jitter = 0;
 };
 
 /// Simulate one frame of `policy` on `threads` virtual workers (1..1024) over `tiles`, priced
