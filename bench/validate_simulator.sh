@@ -41,19 +41,26 @@ for s in $scenes; do
   # (fifo, 8x8 tiles, one thread pinned to the profile's core, fastest of 3) brackets the profile,
   # which is kept only if the two agree within 5% (up to 3 tries), and each policy's real runs,
   # whose times are also reported scaled by reference-at-profiling / reference-during-the-runs.
+  # The runs at P = 2 use the second vCPU too, whose state a one-core reference does not see
+  # (fuel at P = 2 read -24..+20% corrected by it on 2026-12-16), so they have a reference of
+  # their own: the same frame at two threads, measured around the profile and the runs alike.
   # Emulation compares the simulation with the same profile, whatever the host's state: no
   # references there.
-  ref_ms() {
-    "${pin[@]}" "$cli" render "$f" --policy fifo --threads 1 --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
+  ref_ms() {  # ref_ms [P]: the reference frame at P threads (1: pinned to the profile's core)
+    local p=${1:-1} run=("$cli")
+    [ "$p" = 1 ] && run=("${pin[@]}" "$cli")
+    "${run[@]}" render "$f" --policy fifo --threads "$p" --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
     python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
   }
   for try in 1 2 3; do
-    [ "$against" = emulated ] || ra=$(ref_ms)
+    [ "$against" = emulated ] || { ra=$(ref_ms); ra2=$(ref_ms 2); }
     "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
     [ "$against" = emulated ] && break
     rb=$(ref_ms)
+    rb2=$(ref_ms 2)
     ref0=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$ra" "$rb")
-    echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms -->"
+    ref0_2=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$ra2" "$rb2")
+    echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms (at 2 threads $ra2, $rb2) -->"
     python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(abs(b / a - 1) > 0.05)" "$ra" "$rb" && break
   done
   frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
@@ -62,7 +69,7 @@ for s in $scenes; do
   echo "<!-- $s: one-worker frame $frame_ms ms in the model -->"
   for t in $tilings; do
     for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
-      [ "$against" = emulated ] || ref=$(ref_ms)
+      [ "$against" = emulated ] || { ref=$(ref_ms); ref2=$(ref_ms 2); }
       : > "$out/policy.jsonl"
       [ "$against" = emulated ] || for p in 1 2; do
         run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
@@ -91,12 +98,14 @@ PY
       # a case whose references differ by more than 5% ran across a change of the host's state
       if [ "$against" != emulated ]; then
         ref_after=$(ref_ms)
-        python3 - "$out/policy.jsonl" "$out/validation.jsonl" "$ref0" "$ref" "$ref_after" <<'PY'
+        ref2_after=$(ref_ms 2)
+        python3 - "$out/policy.jsonl" "$out/validation.jsonl" "$ref0" "$ref" "$ref_after" "$ref0_2" "$ref2" "$ref2_after" <<'PY'
 import json, sys
-ref0, before, after = map(float, sys.argv[3:6])
-now = (before + after) / 2
+refs = {1: tuple(map(float, sys.argv[3:6])), 2: tuple(map(float, sys.argv[6:9]))}  # at profiling, before, after
 for line in open(sys.argv[1]):
     row = json.loads(line)
+    ref0, before, after = refs[min(row["P"], 2)]  # each P against the reference at its own thread count
+    now = (before + after) / 2
     corrected = row["measured_ms"] * ref0 / now
     row.update(reference_at_profile_ms=ref0, reference_before_ms=before, reference_after_ms=after,
                stable=abs(after / before - 1) <= 0.05, corrected_ms=corrected,

@@ -59,6 +59,11 @@ def main():
             if stable:
                 print(f"real, corrected, cases whose references before and after agree within 5%: {len(stable)}, "
                       f"median |error| {pct(statistics.median(stable))}, worst {pct(max(stable))}")
+            for p in sorted({r["P"] for r in real}):
+                cp = [abs(r["rel_err_corrected"]) for r in real if "rel_err_corrected" in r and r["P"] == p]
+                if cp:
+                    print(f"real, corrected, P = {p}: {len(cp)} cases, median |error| {pct(statistics.median(cp))}, "
+                          f"worst {pct(max(cp))}")
             drift = [0.5 * (r["reference_before_ms"] + r["reference_after_ms"]) / r["reference_at_profile_ms"]
                      for r in real if "reference_before_ms" in r]
             if drift:
