@@ -15,8 +15,8 @@ against=${AGAINST:-both}  # real, emulated or both
 # not shrink as the frame does. So the scale is the largest of: 10; 4 s of sleeping per
 # one-worker frame; and TARGET_MS (default 500) ms of emulated makespan, the median over the
 # policies of their simulated makespans at that P and tiling. (The first rule alone left
-# lobster's 64-worker frames at 60-130 ms, where job-sharing's shares paid the host's
-# wake-ups: 16x16 emulated 5.48 ms at scale 23 against 4.65 ms at 92. The last rule alone, at
+# lobster's 64-worker frames at 98-667 ms, job-sharing 16x16's at 126 ms, where its shares paid
+# the host's wake-ups: 5.48 ms emulated at scale 23 against 4.65 ms at 92. The last rule alone, at
 # 250 ms, gave fuel scales of 73-185 instead of 330, and its job-sharing at P = 64 went from
 # -8.6% to -17.4%.)
 scale_for() { python3 -c "import sys; f, m, t = map(float, sys.argv[1:]); print(max(10, round(4000 / max(f, 1e-6)), round(t / max(m, 1e-6))))" "$1" "$2" "${TARGET_MS:-500}"; }
