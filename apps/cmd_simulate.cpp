@@ -91,7 +91,6 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   r["tiles"] = tiles.str();
   r["tile_count"] = tile_count;
   r["image"] = {{"width", profile.width}, {"height", profile.height}};
-  r["setup_host_s"] = trace.setup_host_s;
   return r;
 }
 
@@ -165,15 +164,15 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
       json r;
       if (tries.size() == 1) {
         r = std::move(tries[0]);
-      } else {
+      } else {  // the median run (the lower middle if even; ties by run), every run's makespan beside it
+        std::vector<std::pair<double, std::size_t>> by_makespan;
         json all = json::array();
-        for (const auto& t : tries) all.push_back(t["makespan_s"]);
-        std::vector<std::size_t> order(tries.size());
-        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-          return tries[x]["makespan_s"].get<double>() < tries[y]["makespan_s"].get<double>();
-        });
-        r = std::move(tries[order[(order.size() - 1) / 2]]);  // the median run, the lower middle if even
+        for (std::size_t i = 0; i < tries.size(); ++i) {
+          by_makespan.emplace_back(tries[i]["makespan_s"].get<double>(), i);
+          all.push_back(by_makespan.back().first);
+        }
+        std::sort(by_makespan.begin(), by_makespan.end());
+        r = std::move(tries[by_makespan[(by_makespan.size() - 1) / 2].second]);
         r["runs_makespan_s"] = std::move(all);
       }
       if (each) each(r);

@@ -52,14 +52,15 @@ for s in $scenes; do
     "${run[@]}" render "$f" --policy fifo --threads "$p" --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
     python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
   }
+  mean() { python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$1" "$2"; }
   for try in 1 2 3; do
     [ "$against" = emulated ] || { ra=$(ref_ms); ra2=$(ref_ms 2); }
     "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
     [ "$against" = emulated ] && break
     rb=$(ref_ms)
     rb2=$(ref_ms 2)
-    ref0=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$ra" "$rb")
-    ref0_2=$(python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$ra2" "$rb2")
+    ref0=$(mean "$ra" "$rb")
+    ref0_2=$(mean "$ra2" "$rb2")
     echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms (at 2 threads $ra2, $rb2) -->"
     python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(abs(b / a - 1) > 0.05)" "$ra" "$rb" && break
   done

@@ -227,6 +227,9 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   const json sim = json::parse(std::ifstream(dir / "sim" / "fifo-3t.json"));
   CHECK(real["mode"] == "real");
   CHECK(sim["mode"] == "simulated");
+  // the policy's set-up, filled by the executor: a real frame's is part of its prepare_s
+  CHECK(real["setup_host_s"].get<double>() >= 0);
+  CHECK(real["setup_host_s"].get<double>() <= real["prepare_s"].get<double>());
   for (const auto& [key, value] : real.items()) {
     if (key == "load_s" || key == "classify_s" || key == "active_cells" || key == "error") continue;  // the scene's own
     INFO("key " << key);

@@ -283,8 +283,9 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       for (double l : last) tail += std::max(0.0, mk - l);
     }
     const double overhead = std::max(0.0, p * mk - work - tail);
-    // the policy's own planning before its workers start, host seconds (outside the makespan)
-    const double setup = r.contains("setup_host_s") ? num(r, "setup_host_s") : num(r, "prepare_s");
+    // the policy's own planning before its workers start, host seconds (outside the makespan);
+    // run.json files older than setup_host_s have it as prepare_s
+    const double setup = num(r, "setup_host_s", num(r, "prepare_s"));
     std::string range = "-";  // several runs of the case (simulate --runs): this is the median one
     if (r.contains("runs_makespan_s") && r["runs_makespan_s"].is_array() && !r["runs_makespan_s"].empty()) {
       double lo_ms = 1e300, hi_ms = 0;

@@ -431,9 +431,7 @@ sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<co
   ex.set_clock_scale(scale);
   ArenaWarmUp warm_up;
   ex.run(warm_up, renderer, tiles);
-  auto trace = ex.run(policy, renderer, tiles);
-  trace.setup_host_s = trace.prepare_s * scale;  // the trace is in model seconds, the set-up was not slowed
-  return trace;
+  return ex.run(policy, renderer, tiles);  // setup_host_s in host seconds: the executor undoes its scale
 }
 
 }  // namespace parz::analysis

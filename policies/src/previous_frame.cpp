@@ -134,10 +134,11 @@ class PreviousFramePolicy final : public sched::Policy {
       std::vector<char> is_cut;
       double total = 0;
     };
-    auto plan_for = [&](double cap) {
+    // the plan of a cap whose pieces per tile are `ks` (pieces_of, computed once per cap)
+    auto plan_for = [&](const std::vector<int>& ks) {
       Plan plan{{}, std::vector<char>(tiles.size(), 0), uncut_total};
       for (std::size_t i = 0; i < tiles.size(); ++i) {
-        const int k = pieces_of(i, cap);
+        const int k = ks[i];
         if (k == 1) continue;
         plan.is_cut[i] = 1;
         plan.total -= whole[i];
@@ -194,7 +195,8 @@ class PreviousFramePolicy final : public sched::Policy {
       });
       return mk;
     };
-    Plan best_plan = plan_for(0);  // no cut
+    std::vector<int> ks(tiles.size(), 1);
+    Plan best_plan = plan_for(ks);  // no cut
     double best = lpt_makespan(best_plan);
     for (double f = 1; f >= max_share_ * (1 - 1e-12) && ctx.threads() > 1; f *= 0.5) {
       const double cap = f * share;
@@ -202,9 +204,9 @@ class PreviousFramePolicy final : public sched::Policy {
       // past the best plan's makespan, no finer cap can win (and its pieces are never built)
       double work = uncut_total;
       for (std::size_t i = 0; i < tiles.size(); ++i)
-        if (const int k = pieces_of(i, cap); k > 1) work += k * extra_of(i);
+        if ((ks[i] = pieces_of(i, cap)) > 1) work += ks[i] * extra_of(i);
       if (work / ctx.threads() * (1 - 1e-9) >= best) break;
-      Plan plan = plan_for(cap);
+      Plan plan = plan_for(ks);
       const double mk = lpt_makespan(plan);
       if (mk < best * (1 - 1e-9)) best = mk, best_plan = std::move(plan);  // the coarser plan on a tie
     }

@@ -252,6 +252,7 @@ void Executor::run(Policy& policy, TileRenderer& renderer, std::span<const Rect>
   });
   tsan::acquire();
   ctx.finish(trace, policy.name());
+  trace.setup_host_s = trace.prepare_s * clock_scale_;  // the trace's clock may be slowed; the set-up was not
 }
 
 }  // namespace parz::sched

@@ -56,9 +56,9 @@ struct Trace {
   bool failed = false;
   double failure_s = 0;  ///< when the executor saw the failure (tasks never start later)
   std::string failure;   ///< what() of the exception that stopped the frame
-  /// Simulated and emulated frames: the host's wall time from the policy's run() to its
-  /// workers' start (its planning), which virtual and model time do not charge; real frames
-  /// have it as prepare_s.
+  /// The host's wall time from the policy's run() to its workers' start (cost estimates and
+  /// planning), in host seconds whatever the trace's clock: prepare_s on a real frame, and
+  /// what virtual time (simulated) or the slowed clock (emulated) does not show.
   double setup_host_s = 0;
 };
 
