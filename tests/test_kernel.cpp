@@ -131,6 +131,64 @@ TEST_CASE("tilings, bands, skipping and the oracle give the same bits: generated
                    "blobs 20x16x12 spacing 1,1.5,2, 61x47", false);
 }
 
+namespace {
+/// Three small blobs far apart in 64^3 samples: long empty stretches between them, where the
+/// ray traversal jumps by the classification's empty_distance().
+json sparse_blobs(int w, int h) {
+  json blobs = json::array({{{"centre", {0.2, 0.25, 0.3}}, {"sigma", 0.07}, {"amplitude", 1.0}},
+                            {{"centre", {0.8, 0.7, 0.75}}, {"sigma", 0.06}, {"amplitude", 1.0}},
+                            {{"centre", {0.3, 0.8, 0.6}}, {"sigma", 0.05}, {"amplitude", 1.0}}});
+  return generated({{"generator", "blobs"}, {"size", {64, 61, 59}}, {"spacing", {1, 1.25, 0.75}}, {"blobs", blobs}},
+                   {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, w, h);
+}
+}  // namespace
+
+TEST_CASE("empty_distance is the chessboard distance over 2x2x2-cell blocks", "[unit][kernel]") {
+  auto k = test::make_kernel(sparse_blobs(8, 8));
+  const sweep::Classification& cls = *k->cls;
+  const auto nc = cls.cells();
+  const std::int64_t bx = (nc[0] + 1) / 2, by = (nc[1] + 1) / 2, bz = (nc[2] + 1) / 2;
+  std::vector<std::array<std::int64_t, 3>> occupied;
+  for (std::int64_t z = 0; z < bz; ++z)
+    for (std::int64_t y = 0; y < by; ++y)
+      for (std::int64_t x = 0; x < bx; ++x) {
+        bool any = false;
+        for (int q = 0; q < 8; ++q) {
+          const std::int64_t i = 2 * x + (q & 1), j = 2 * y + (q >> 1 & 1), c = 2 * z + (q >> 2);
+          any = any || (i < nc[0] && j < nc[1] && c < nc[2] && cls.active(i, j, c));
+        }
+        if (any) occupied.push_back({x, y, z});
+      }
+  REQUIRE(!occupied.empty());
+  const auto& d = cls.empty_distance();
+  REQUIRE(d.size() == static_cast<std::size_t>(bx * by * bz));
+  int worst = 0, far = 0;
+  for (std::int64_t z = 0; z < bz; ++z)
+    for (std::int64_t y = 0; y < by; ++y)
+      for (std::int64_t x = 0; x < bx; ++x) {
+        std::int64_t best = 255;
+        for (const auto& o : occupied)
+          best = std::min(best, std::max({std::abs(o[0] - x), std::abs(o[1] - y), std::abs(o[2] - z)}));
+        const int got = d[static_cast<std::size_t>(x + bx * (y + by * z))];
+        if (got != best) ++worst;
+        far = std::max(far, got);
+      }
+  CHECK(worst == 0);
+  CHECK(far >= 8);  // long jumps are exercised by the next test
+}
+
+TEST_CASE("the ray traversal's jumps over empty space keep the sweep's bits", "[invariant][kernel]") {
+  for (const auto& view : views()) {
+    INFO("reproduce: three small blobs in 64x61x59 samples, view " << view.name);
+    auto sweep_k = test::make_kernel(sparse_blobs(67, 53), view.set);
+    auto rays_k = test::make_kernel(sparse_blobs(67, 53), [&] { auto s = view.set; s.push_back("render.traversal=\"rays\""); return s; }());
+    const Image whole = sweep_k->render(grid(67, 53, 3, 2));
+    CHECK(coverage(whole) > 0.01);
+    CHECK(same(whole, rays_k->render_whole()));
+    CHECK(same(whole, rays_k->render(pixels(67, 53, 16, 16))));
+  }
+}
+
 TEST_CASE("an odd 301x157 image in 7x13 tiles and 64x64-pixel tiles", "[invariant][kernel]") {
   for (const auto& view : views()) {
     INFO("reproduce: marschner-lobb 17^3, 301x157, view " << view.name);

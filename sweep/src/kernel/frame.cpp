@@ -61,17 +61,50 @@ double Frame::Impl::points_in(const PixelRect& r) const {
     // one pass over the vertices of live cells: a count per pixel, then a summed-area table
     points_sat.assign(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
     if (!cls.has_cells()) return;
+    auto count = [&](const std::array<double, 2>& p) {
+      const double fx = std::floor(p[0]), fy = std::floor(p[1]);
+      if (fx < 0 || fy < 0 || fx >= w || fy >= h) return;
+      points_sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
+    };
+    // Orthographic: project()'s sum (origin + i a_i) + j a_j + k a_k with its first term per
+    // i computed once (the same bits); a row of vertices with no live cell around is passed
+    // over by its bricks.
+    std::vector<std::array<double, 2>> row_x;
+    if (!cam.perspective()) {
+      row_x.resize(static_cast<std::size_t>(n[0]));
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const double fi = static_cast<double>(i);
+        row_x[static_cast<std::size_t>(i)] = {aff0[0] + fi * aff[0][0], aff0[1] + fi * aff[0][1]};
+      }
+    }
+    // per (brick y, brick z), any live brick along x
+    std::vector<std::uint8_t> brick_row(static_cast<std::size_t>(nb[1] * nb[2]), 0);
+    for (std::int64_t bk = 0; bk < nb[2]; ++bk)
+      for (std::int64_t bj = 0; bj < nb[1]; ++bj)
+        for (std::int64_t bi = 0; bi < nb[0]; ++bi)
+          if (cls.brick_active(static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk)))) brick_row[static_cast<std::size_t>(bj + nb[1] * bk)] = 1;
+    auto row_near_live = [&](std::int64_t j, std::int64_t k) {  // a vertex's cells are j-1..j, k-1..k
+      for (std::int64_t cz = std::max<std::int64_t>(k - 1, 0); cz <= std::min(k, nc[2] - 1); ++cz)
+        for (std::int64_t cy = std::max<std::int64_t>(j - 1, 0); cy <= std::min(j, nc[1] - 1); ++cy)
+          if (brick_row[static_cast<std::size_t>(cy / kBrick + nb[1] * (cz / kBrick))]) return true;
+      return false;
+    };
     for (std::int64_t k = 0; k < n[2]; ++k)
-      for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t j = 0; j < n[1]; ++j) {
+        if (set.skip_empty && !row_near_live(j, k)) continue;
+        const double fj = static_cast<double>(j), fk = static_cast<double>(k);
         for (std::int64_t i = 0; i < n[0]; ++i) {
           // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
           // without skipping every vertex of a volume with cells is swept
           if (set.skip_empty && !cls.block_active(i - 1, j - 1, k - 1)) continue;
-          const auto p = project(i, j, k);
-          const double fx = std::floor(p[0]), fy = std::floor(p[1]);
-          if (fx < 0 || fy < 0 || fx >= w || fy >= h) continue;
-          points_sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
+          if (cam.perspective()) {
+            count(project(i, j, k));
+          } else {
+            const auto& x = row_x[static_cast<std::size_t>(i)];
+            count({x[0] + fj * aff[1][0] + fk * aff[2][0], x[1] + fj * aff[1][1] + fk * aff[2][1]});
+          }
         }
+      }
     for (int y = 1; y <= h; ++y)
       for (int x = 1; x <= w; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * (w + 1) + x;

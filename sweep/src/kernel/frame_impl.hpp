@@ -110,6 +110,7 @@ inline Workspace& workspace() {
 /// One axis's grid planes along a ray (rays.cpp): the next plane to look at and the last.
 struct PlaneWalk {
   std::int64_t ia = 0, last = 0, step = 0;  // step 0: the ray never crosses this axis's planes
+  double inv_rho = 0;                        // planes per in-plane cell crossed (chessboard)
   bool has = false;                          // `next` holds this axis's next fragment
   Frag next{0, 0, 0};
 };
@@ -244,16 +245,8 @@ struct Frame::Impl {
           brick_box[id] = {bx.x0 - 1, bx.x1 + 1, bx.y0 - 1, bx.y1 + 1};  // generous: a bound, not an answer
         }
     if (set.traversal == Traversal::rays && set.skip_empty) {
-      brick_clear.assign(nbricks, 1);
-      for (std::int64_t bk = 0; bk < nb[2]; ++bk)
-        for (std::int64_t bj = 0; bj < nb[1]; ++bj)
-          for (std::int64_t bi = 0; bi < nb[0]; ++bi) {
-            if (!cls.brick_active(static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk)))) continue;
-            for (std::int64_t z = std::max<std::int64_t>(bk - 1, 0); z <= std::min(bk + 1, nb[2] - 1); ++z)
-              for (std::int64_t y = std::max<std::int64_t>(bj - 1, 0); y <= std::min(bj + 1, nb[1] - 1); ++y)
-                for (std::int64_t x = std::max<std::int64_t>(bi - 1, 0); x <= std::min(bi + 1, nb[0] - 1); ++x)
-                  brick_clear[static_cast<std::size_t>(x + nb[0] * (y + nb[1] * z))] = 0;
-          }
+      empty_dist = cls.empty_distance().data();
+      for (int e = 0; e < 3; ++e) db[e] = (nc[e] + Classification::kDistanceBlock - 1) / Classification::kDistanceBlock;
     }
     if (set.traversal == Traversal::rays) {
       // Per 32-pixel screen bin, the depths where a projected face can be: a projected face
@@ -406,8 +399,16 @@ struct Frame::Impl {
     const double da = r.d[A];
     if (da == 0) return false;  // ray parallel to the face
     const double t = (static_cast<double>(f.ia) * sp[A] - r.o[A]) / da;
-    const double ub = (r.o[B] + t * r.d[B]) * inv_sp[B] - static_cast<double>(f.jb);
-    const double uc = (r.o[C] + t * r.d[C]) * inv_sp[C] - static_cast<double>(f.jc);
+    return hit_at<A>(f, t, (r.o[B] + t * r.d[B]) * inv_sp[B], (r.o[C] + t * r.d[C]) * inv_sp[C], out);
+  }
+  /// hit() past its crossing: `t` is the ray's parameter at the face's plane and xb, xc the
+  /// crossing's in-plane grid coordinates, computed with hit()'s expressions (the ray
+  /// traversal has them already; the module has no fp contraction, so the bits are hit()'s).
+  template <int A>
+  bool hit_at(const FaceGeom& f, double t, double xb, double xc, Frag& out) const {
+    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+    const double ub = xb - static_cast<double>(f.jb);
+    const double uc = xc - static_cast<double>(f.jc);
     // closed on the owner's side, open on the other, except at the volume's boundary
     if (fwd[B] > 0 ? !(ub >= 0 && (ub < 1 || (f.close_b && ub == 1))) : !(ub <= 1 && (ub > 0 || (f.close_b && ub == 0))))
       return false;
@@ -588,9 +589,10 @@ struct Frame::Impl {
   template <int A>
   bool next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const;
   bool next_crossing(int a, const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const;
-  /// Bricks with no live cell in them or their 26 neighbours (rays step over them); empty
-  /// unless the traversal is rays and skipping is on.
-  std::vector<std::uint8_t> brick_clear;
+  /// Rays with skipping on: the classification's empty_distance() and its blocks per axis
+  /// (null otherwise).
+  const std::uint8_t* empty_dist = nullptr;
+  std::int64_t db[3] = {0, 0, 0};
   /// Per screen bin, the depth range a ray must walk (rays only; empty range: nothing there).
   std::vector<std::pair<double, double>> bin_depth;
   /// frame.cpp: the points (vertices of live cells) that project into `rect`, from a

@@ -5,9 +5,8 @@
 // each axis in the order its ray meets them, which is depth order; the three streams are
 // merged by before(), the strict order, and composited with the same functions as the sweep:
 // the same fragments in the same order, so the same bits, with no shaft, sort or pending
-// lists, and the walk stops when the pixel terminates. Empty space is stepped over a brick
-// at a time where the brick and its 26 neighbours hold no live cell (no projected face can
-// lie in it).
+// lists, and the walk stops when the pixel terminates. Empty space is jumped by the
+// classification's distance to the nearest active cell (no projected face can lie closer).
 #include "frame_impl.hpp"
 
 namespace parz::sweep {
@@ -28,38 +27,35 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     std::int64_t jc = static_cast<std::int64_t>(fwd[C] > 0 ? std::floor(xc) : std::ceil(xc) - 1);
     if (fwd[B] > 0 ? jb == nc[B] && xb == static_cast<double>(nc[B]) : jb == -1 && xb == 0) jb = fwd[B] > 0 ? jb - 1 : 0;
     if (fwd[C] > 0 ? jc == nc[C] && xc == static_cast<double>(nc[C]) : jc == -1 && xc == 0) jc = fwd[C] > 0 ? jc - 1 : 0;
-    if (set.skip_empty && !brick_clear.empty()) {
-      std::int64_t cell[3];
-      cell[A] = std::clamp<std::int64_t>(ia, 0, nc[A] - 1);
-      cell[B] = std::clamp<std::int64_t>(jb, 0, nc[B] - 1);
-      cell[C] = std::clamp<std::int64_t>(jc, 0, nc[C] - 1);
-      const std::int64_t bi[3] = {cell[0] / kBrick, cell[1] / kBrick, cell[2] / kBrick};
-      if (brick_clear[static_cast<std::size_t>(bi[0] + nb[0] * (bi[1] + nb[1] * bi[2]))]) {
-        // No face in this brick is projected: jump to about where the ray leaves it. Landing a
-        // plane or so off is harmless: the brick's neighbours hold no live cell either, so
-        // no projected face lies within 8 cells of it.
-        double t_exit = std::numeric_limits<double>::infinity();
-        for (int e = 0; e < 3; ++e) {
-          if (r.d[e] == 0) continue;
-          const double lo = static_cast<double>(bi[e] * kBrick) * sp[e];
-          const double hi = static_cast<double>(std::min((bi[e] + 1) * kBrick, nc[e])) * sp[e];
-          t_exit = std::min(t_exit, ((r.d[e] > 0 ? hi : lo) - r.o[e]) / r.d[e]);
-        }
-        const double u = (r.o[A] + t_exit * r.d[A]) * inv_sp[A];
-        if (std::isfinite(u)) {
-          const auto to = static_cast<std::int64_t>(w.step > 0 ? std::floor(u) : std::ceil(u));
-          if ((to - ia) * w.step > 1) w.ia = to - w.step;  // the loop's step lands on `to`
+    if (jb < 0 || jb >= nc[B] || jc < 0 || jc >= nc[C]) continue;
+    if (empty_dist) {
+      // Empty space (docs/kernel.md §4b). Every cell within 2 D - 2 (chessboard) of this
+      // crossing's cell is inactive, D the distance of its block. This plane's face has its
+      // 8 cells within 1 along A and 2 in-plane of that cell, so D >= 2 says it is not
+      // projected without looking. A face k planes on, crossing |dx| cells away in-plane, has
+      // them within k + 1 along A and |dx| + 3 in-plane: the next kmax planes hold no
+      // projected face either (the half-cell margin covers the crossings' rounding).
+      const std::int64_t ca = std::min<std::int64_t>(ia, nc[A] - 1);  // ia >= 0 here
+      std::int64_t blk[3];
+      blk[A] = ca >> 1;
+      blk[B] = jb >> 1;
+      blk[C] = jc >> 1;
+      const int D = empty_dist[static_cast<std::size_t>(blk[0] + db[0] * (blk[1] + db[1] * blk[2]))];
+      if (D >= 2) {
+        if (D >= 3) {
+          const double dcells = 2.0 * D - 1;
+          const double kmax = std::min(dcells - 3, std::floor((dcells - 4.5) * w.inv_rho));
+          if (kmax >= 1) w.ia += static_cast<std::int64_t>(kmax) * w.step;
         }
         continue;
       }
     }
-    if (jb < 0 || jb >= nc[B] || jc < 0 || jc >= nc[C]) continue;
     if (!face_projected(A, ia, jb, jc)) continue;
     std::int64_t v[3];
     owner_of(A, ia, jb, jc, v);
     const FaceGeom f = face_geom<A>(ia, jb, jc, vdepth(v[0], v[1], v[2]));
     ++k.faces;
-    if (hit<A>(r, f, out)) {
+    if (hit_at<A>(f, t, xb, xc, out)) {
       ++k.fragments;
       w.ia += w.step;
       return true;
@@ -99,6 +95,9 @@ void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, P
     w[a].step = r.d[a] > 0 ? 1 : -1;
     w[a].ia = static_cast<std::int64_t>(r.d[a] > 0 ? lo : hi);
     w[a].last = static_cast<std::int64_t>(r.d[a] > 0 ? hi : lo);
+    // planes of this axis per in-plane cell crossed (chessboard; +inf along the axis)
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    w[a].inv_rho = (std::abs(r.d[a]) * inv_sp[a]) / std::max(std::abs(r.d[b]) * inv_sp[b], std::abs(r.d[c]) * inv_sp[c]);
   }
   for (int a = 0; a < 3; ++a) w[a].has = next_crossing(a, r, w[a], w[a].next, k);
   while (!st.done) {

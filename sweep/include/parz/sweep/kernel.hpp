@@ -15,6 +15,8 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <vector>
@@ -69,6 +71,15 @@ class Classification {
   /// Any active cell in brick (bi, bj, bk), bricks numbered bi + nbx (bj + nby bk) with
   /// nbx = ceil(cells x / kBrick): camera-independent, so found here once.
   bool brick_active(std::size_t id) const { return brick_[id] != 0; }
+  /// Cells per side of the blocks empty_distance() measures.
+  static constexpr std::int64_t kDistanceBlock = 2;
+  /// Per block of 2x2x2 cells, numbered (i>>1) + bx ((j>>1) + by (k>>1)) with bx, by =
+  /// ceil(cells / 2), the chessboard distance in blocks to the nearest block holding an
+  /// active cell, capped at 255 (0: the block holds one; 255 also when none is active).
+  /// A cell in a block at distance D >= 1 lies at least 2 D - 1 cells (chessboard) from
+  /// every active cell. Built on first use (the ray traversal's empty-space skipping), once;
+  /// thread-safe.
+  const std::vector<std::uint8_t>& empty_distance() const;
 
  private:
   const Volume* vol_;
@@ -79,6 +90,11 @@ class Classification {
   std::vector<std::uint8_t> block_;
   std::vector<std::uint8_t> brick_;
   std::uint64_t active_count_ = 0;
+  struct Lazy {
+    std::once_flag once;
+    std::vector<std::uint8_t> distance;
+  };
+  std::unique_ptr<Lazy> lazy_ = std::make_unique<Lazy>();
 };
 
 class Frame {

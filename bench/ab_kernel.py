@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""A/B of two kernel builds or settings, one thread, on one pinned core (JSON lines).
+
+    bench/ab_kernel.py --a OLD/parzsweep --b NEW/parzsweep [--a-set K=V ...] [--b-set K=V ...]
+                       [--scenes ../shared/scenes/{fuel,lobster,cthead,mri_head}.json]
+                       [--rounds 3] [--repeat 3] [--core 1] [--instructions]
+
+Each round renders every scene with A, then with B (`parzsweep render SCENE --threads 1
+--no-check --repeat R`), alternating so that the host's speed changes hit both sides alike;
+a side's time is the minimum frame of a round, and each round gives a ratio A / B. The two
+sides' float images are compared pixel for pixel (`bench_kernel --compare`): a difference is
+reported, never hidden. With --instructions, cachegrind (Debian's valgrind, when installed)
+counts the instructions of one frame as the difference between --repeat 2 and --repeat 1
+(the load, the classification and the start-up cancel out, and so does what the first
+frame builds once for later ones: the ray traversal's distance field).
+
+One line per side per round, one per side with instructions, and one summary per scene:
+  {"bench": "ab_kernel", "scene": ..., "round": r, "side": "a", "min_ms": ...}
+  {"bench": "ab_kernel", "scene": ..., "side": "a", "instructions_per_frame": ...}
+  {"bench": "ab_kernel", "scene": ..., "summary": true, "a_ms": ..., "b_ms": ...,
+   "speedup_b": a_ms / b_ms, "round_ratios": [...], "same_pixels": true}
+"""
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def render(binary, scene, sets, repeat, out, core=None, prefix=()):
+    cmd = list(prefix)
+    if core is not None:
+        cmd = ["taskset", "-c", str(core)] + cmd
+    cmd += [binary, "render", scene, "--threads", "1", "--no-check", "--repeat", str(repeat), "--out", out]
+    for s in sets:
+        cmd += ["--set", s]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"ab_kernel: {' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}{p.stderr}")
+    return p.stdout + p.stderr
+
+
+def frame_ms(text, repeat):
+    if repeat == 1:
+        m = re.search(r"frame ([0-9.]+) ms", text)
+    else:
+        m = re.search(r"frames: min ([0-9.]+) ms", text)
+    if not m:
+        sys.exit(f"ab_kernel: no frame time in:\n{text}")
+    return float(m.group(1))
+
+
+def instructions(binary, scene, sets, tmp):
+    counts = []
+    for repeat in (1, 2):
+        out_file = os.path.join(tmp, f"cg.{repeat}.out")
+        text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"),
+                      prefix=("valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={out_file}"))
+        m = re.search(r"I\s+refs:\s+([0-9,]+)", text)
+        if not m:
+            sys.exit(f"ab_kernel: no instruction count from cachegrind:\n{text[-2000:]}")
+        counts.append(int(m.group(1).replace(",", "")))
+    return counts[1] - counts[0]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--a", required=True, help="parzsweep binary of side A")
+    ap.add_argument("--b", required=True, help="parzsweep binary of side B (may be A's, with other --b-set)")
+    ap.add_argument("--a-set", action="append", default=[], help="scene override for A (key.path=value), repeatable")
+    ap.add_argument("--b-set", action="append", default=[], help="scene override for B, repeatable")
+    ap.add_argument("--scenes", nargs="+",
+                    default=[os.path.join(ROOT, "..", "shared", "scenes", f"{s}.json") for s in ("fuel", "lobster", "cthead", "mri_head")])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="frames per render (its minimum is the round's time)")
+    ap.add_argument("--core", type=int, default=1, help="the core both sides are pinned to")
+    ap.add_argument("--instructions", action="store_true", help="also count one frame's instructions (cachegrind)")
+    ap.add_argument("--bench-kernel", default=os.path.join(ROOT, "build", "release-bench", "bench", "bench_kernel"),
+                    help="bench_kernel, for the pixel comparison")
+    args = ap.parse_args()
+    if args.rounds < 1 or args.repeat < 1:
+        sys.exit("ab_kernel: --rounds and --repeat must be at least 1")
+    for b in (args.a, args.b, args.bench_kernel):
+        if not (os.path.isfile(b) and os.access(b, os.X_OK)):
+            sys.exit(f"ab_kernel: {b} is not an executable (build the release-bench preset first)")
+    if args.instructions and not shutil.which("valgrind"):
+        sys.exit("ab_kernel: --instructions needs valgrind (apt-get install valgrind)")
+    scenes = []
+    for s in args.scenes:
+        if os.path.exists(s):
+            scenes.append(s)
+        else:
+            print(f"SKIPPED: {s} not found", file=sys.stderr)
+    if not scenes:
+        sys.exit("ab_kernel: no scene found")
+    sides = {"a": (args.a, args.a_set), "b": (args.b, args.b_set)}
+    with tempfile.TemporaryDirectory(prefix="ab_kernel.") as tmp:
+        for scene in scenes:
+            name = os.path.splitext(os.path.basename(scene))[0]
+            times = {"a": [], "b": []}
+            for r in range(args.rounds):
+                for side, (binary, sets) in sides.items():
+                    out = os.path.join(tmp, f"{side}.exr")
+                    ms = frame_ms(render(binary, scene, sets, args.repeat, out, core=args.core), args.repeat)
+                    times[side].append(ms)
+                    print(json.dumps({"bench": "ab_kernel", "scene": name, "round": r, "side": side, "binary": binary,
+                                      "set": sets, "min_ms": ms}), flush=True)
+            cmp = subprocess.run([args.bench_kernel, "--compare", os.path.join(tmp, "a.exr"), os.path.join(tmp, "b.exr")],
+                                 capture_output=True, text=True)
+            if cmp.returncode != 0:
+                sys.exit(f"ab_kernel: bench_kernel --compare failed:\n{cmp.stdout}{cmp.stderr}")
+            same = json.loads(cmp.stdout.strip().splitlines()[-1]).get("differing_pixels") == 0
+            summary = {"bench": "ab_kernel", "scene": name, "summary": True, "a_ms": min(times["a"]), "b_ms": min(times["b"]),
+                       "speedup_b": min(times["a"]) / min(times["b"]),
+                       "round_ratios": [round(a / b, 4) for a, b in zip(times["a"], times["b"])], "same_pixels": same}
+            if args.instructions:
+                for side, (binary, sets) in sides.items():
+                    n = instructions(binary, scene, sets, tmp)
+                    summary[f"{side}_instructions"] = n
+                    print(json.dumps({"bench": "ab_kernel", "scene": name, "side": side, "instructions_per_frame": n}), flush=True)
+                summary["instruction_ratio_b"] = summary["a_instructions"] / summary["b_instructions"]
+            print(json.dumps(summary), flush=True)
+            if not same:
+                print(f"ab_kernel: {name}: the two sides' images differ", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
