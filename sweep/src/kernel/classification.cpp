@@ -50,54 +50,59 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
 
 const std::vector<std::uint8_t>& Classification::empty_distance() const {
   std::call_once(lazy_->once, [&] {
-    auto& d = lazy_->distance;
     if (!has_cells()) return;
     const std::int64_t bx = (nc_[0] + 1) / 2, by = (nc_[1] + 1) / 2, bz = (nc_[2] + 1) / 2;
-    d.assign(static_cast<std::size_t>(bx * by * bz), 255);
+    // the blocks with a border of one at 255 all round, so that no neighbour needs a bounds test
+    const std::int64_t px = bx + 2, py = by + 2;
+    std::vector<std::uint8_t> g(static_cast<std::size_t>(px * py * (bz + 2)), 255);
+    auto row = [&](std::int64_t y, std::int64_t z) { return g.data() + 1 + px * ((y + 1) + py * (z + 1)); };
     // a word holds 4x4x4 cells, so 2x2x2 blocks: the bits of sub-block (sx, sy, sz)
     std::uint64_t mask[8] = {};
     for (int bit = 0; bit < 64; ++bit) {
       const int i = bit & 3, j = (bit >> 2) & 3, k = (bit >> 4) & 3;
       mask[(i >> 1) | (j >> 1) << 1 | (k >> 1) << 2] |= std::uint64_t{1} << bit;
     }
-    auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) -> std::uint8_t& {
-      return d[static_cast<std::size_t>(i + bx * (j + by * k))];
-    };
     for (std::int64_t wk = 0; wk < nw_[2]; ++wk)
       for (std::int64_t wj = 0; wj < nw_[1]; ++wj)
         for (std::int64_t wi = 0; wi < nw_[0]; ++wi) {
           const std::uint64_t w = active_[static_cast<std::size_t>(wi + nw_[0] * (wj + nw_[1] * wk))];
           if (w == 0) continue;
           for (int q = 0; q < 8; ++q)  // active bits lie inside the grid, so the block does too
-            if (w & mask[q]) at(2 * wi + (q & 1), 2 * wj + (q >> 1 & 1), 2 * wk + (q >> 2)) = 0;
+            if (w & mask[q]) row(2 * wj + (q >> 1 & 1), 2 * wk + (q >> 2))[2 * wi + (q & 1)] = 0;
         }
     // The chessboard distance is the path length over the 26 neighbours, so two raster passes
     // with unit steps give it exactly (Rosenfeld and Pfaltz): forward over the 13 neighbours
-    // before a block in raster order, then backward over the 13 after it.
+    // before a block in raster order, then backward over the 13 after it. Per row, the 12 in
+    // rows already finished are taken first (a loop the compiler vectorises), then the one
+    // before it in the row, in order.
+    std::vector<std::uint8_t> near(static_cast<std::size_t>(bx));
+    auto plus1 = [](std::uint8_t v) { return static_cast<std::uint8_t>(std::min<int>(v, 254) + 1); };
     for (int pass = 0; pass < 2; ++pass) {
-      const int s = pass == 0 ? -1 : 1;
-      for (std::int64_t kk = 0; kk < bz; ++kk)
-        for (std::int64_t jj = 0; jj < by; ++jj)
-          for (std::int64_t ii = 0; ii < bx; ++ii) {
-            const std::int64_t i = pass == 0 ? ii : bx - 1 - ii, j = pass == 0 ? jj : by - 1 - jj,
-                               k = pass == 0 ? kk : bz - 1 - kk;
-            std::uint8_t& self = at(i, j, k);
-            if (self == 0) continue;
-            int best = self;
-            const std::int64_t z = k + s;
-            if (z >= 0 && z < bz)  // the 9 blocks of the neighbouring plane
-              for (std::int64_t y = std::max<std::int64_t>(j - 1, 0); y <= std::min(j + 1, by - 1); ++y)
-                for (std::int64_t x = std::max<std::int64_t>(i - 1, 0); x <= std::min(i + 1, bx - 1); ++x)
-                  best = std::min<int>(best, at(x, y, z) + 1);
-            const std::int64_t y = j + s;
-            if (y >= 0 && y < by)  // the 3 of the neighbouring row
-              for (std::int64_t x = std::max<std::int64_t>(i - 1, 0); x <= std::min(i + 1, bx - 1); ++x)
-                best = std::min<int>(best, at(x, y, k) + 1);
-            const std::int64_t x = i + s;
-            if (x >= 0 && x < bx) best = std::min<int>(best, at(x, j, k) + 1);
-            self = static_cast<std::uint8_t>(std::min(best, 255));
+      const std::int64_t s = pass == 0 ? -1 : 1;
+      for (std::int64_t zz = 0; zz < bz; ++zz)
+        for (std::int64_t yy = 0; yy < by; ++yy) {
+          const std::int64_t z = pass == 0 ? zz : bz - 1 - zz, y = pass == 0 ? yy : by - 1 - yy;
+          const std::uint8_t* r0 = row(y + s, z);      // the row before, in this plane
+          const std::uint8_t* r1 = row(y - 1, z + s);  // three rows of the plane before
+          const std::uint8_t* r2 = row(y, z + s);
+          const std::uint8_t* r3 = row(y + 1, z + s);
+          for (std::int64_t i = 0; i < bx; ++i) {
+            std::uint8_t m = 255;
+            for (std::int64_t dx = -1; dx <= 1; ++dx)
+              m = std::min({m, r0[i + dx], r1[i + dx], r2[i + dx], r3[i + dx]});
+            near[static_cast<std::size_t>(i)] = plus1(m);
           }
+          std::uint8_t* self = row(y, z);
+          if (pass == 0)
+            for (std::int64_t i = 0; i < bx; ++i) self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i - 1])});
+          else
+            for (std::int64_t i = bx - 1; i >= 0; --i) self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i + 1])});
+        }
     }
+    auto& d = lazy_->distance;
+    d.resize(static_cast<std::size_t>(bx * by * bz));
+    for (std::int64_t z = 0; z < bz; ++z)
+      for (std::int64_t y = 0; y < by; ++y) std::copy_n(row(y, z), bx, d.data() + bx * (y + by * z));
   });
   return lazy_->distance;
 }
