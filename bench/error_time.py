@@ -16,7 +16,11 @@ every renderer (VTK only gives 8-bit images; parzsweep's image is quantised as i
 writer does, so the 8-bit columns compare like with like).
 
   bench/error_time.py [--scenes fuel lobster cthead mri_head] [--sizes 512 1024] [--frames 3]
-                      [--work build/error_time] [--no-vtk] [--doc docs/results.md]
+                      [--goal-rounds 3] [--work build/error_time] [--no-vtk] [--doc docs/results.md]
+
+Then, per VTK point, the goal pair is timed again in --goal-rounds alternating rounds (VTK, then the
+fastest lower-error parzsweep setting of each traversal), and the document's goal lines give the
+median of the rounds' ratios.
 
 JSON lines go to stdout and WORK/rows.jsonl; an interrupted run resumes from that file. With
 --doc, the section between the error_time markers in that file is regenerated: per scene a
@@ -24,10 +28,11 @@ table and two SVG charts (docs/error_time/), error against time, log-log. Needs 
 release-bench build, and for VTK the peer's packages (../shared/peers/README.md) and xvfb.
 """
 import argparse
+import collections
 import json
-import math
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 
@@ -110,7 +115,6 @@ def measure(args):
                 info = last_json(run([KB, '--reference-out', ref + '.part.exr', '--scene', scene, '--sizes', str(size)]))
                 os.replace(ref + '.part.exr', ref)
                 log('%s: reference took %.1f s' % (name, info['seconds']))
-            sets = ['--set', 'image.width=%d' % size, '--set', 'image.height=%d' % size]
             cases = [(t, s, e) for t in TRAV for s in SS for e in ET]
             for i, (t, s, e) in enumerate(cases):
                 key = 'parzsweep/%s/%s/ss%d/et%g' % (tag, t, s, e)
@@ -119,15 +123,11 @@ def measure(args):
                 log('%s: parzsweep %d/%d: traversal %s, segment_samples %d, early_termination %g'
                     % (tag, i + 1, len(cases), t, s, e))
                 img = os.path.join(args.work, 'parz.exr')
-                rep = os.path.join(args.work, 'parz.json')
-                run(pin() + [BIN, 'render', scene, '--threads', '1', '--repeat', str(args.frames), '--no-check'] + sets +
-                    ['--set', 'render.traversal="%s"' % t, '--set', 'render.segment_samples=%d' % s,
-                     '--set', 'render.early_termination=%g' % e, '--out', img, '--report', rep])
-                r = json.load(open(rep))
+                seconds = time_parzsweep(args, scene, size, t, s, e, img)
                 rmse, mx = compare(img, ref)
                 rmse8, mx8 = compare(img, ref, quantize=True)
                 emit(dict(bench='error_time', key=key, scene=name, size=size, renderer='parzsweep', traversal=t,
-                          segment_samples=s, early_termination=e, seconds=r['frame_s_median'], rmse=rmse,
+                          segment_samples=s, early_termination=e, seconds=seconds, rmse=rmse,
                           max_abs=mx, rmse_8bit=rmse8, max_abs_8bit=mx8))
             if x is None:
                 continue
@@ -137,12 +137,11 @@ def measure(args):
                     continue
                 log('%s: VTK FixedPoint, sample distance %g' % (tag, sd))
                 png = os.path.join(args.work, 'vtk.png')
-                v = last_json(run(pin() + x + ['/usr/bin/python3', PEER, scene, '--threads', '1', '--frames', str(args.frames),
-                                               '--sample-distance', str(sd), '--set', 'image.width=%d' % size,
-                                               '--set', 'image.height=%d' % size, '--out', png]))
+                seconds = time_vtk(args, x, scene, size, sd, png)
                 rmse8, mx8 = compare(png, ref)
                 emit(dict(bench='error_time', key=key, scene=name, size=size, renderer='vtk-fixedpoint',
-                          sample_distance=sd, seconds=v['median_s'], rmse_8bit=rmse8, max_abs_8bit=mx8))
+                          sample_distance=sd, seconds=seconds, rmse_8bit=rmse8, max_abs_8bit=mx8))
+            retime_goals(args, x, scene, name, size, done, emit)
             if name != 'fuel' or size != 512:
                 continue
             for m in EXACT:
@@ -163,6 +162,61 @@ def measure(args):
     return list(done.values())
 
 
+def time_parzsweep(args, scene, size, t, s, e, img):
+    """Median frame of one parzsweep setting, one thread on the pinned core."""
+    rep = os.path.join(args.work, 'parz.json')
+    run(pin() + [BIN, 'render', scene, '--threads', '1', '--repeat', str(args.frames), '--no-check',
+                 '--set', 'image.width=%d' % size, '--set', 'image.height=%d' % size,
+                 '--set', 'render.traversal="%s"' % t, '--set', 'render.segment_samples=%d' % s,
+                 '--set', 'render.early_termination=%g' % e, '--out', img, '--report', rep])
+    return json.load(open(rep))['frame_s_median']
+
+
+def time_vtk(args, x, scene, size, sd, png):
+    """Median frame of VTK FixedPoint at one sample distance, one thread on the pinned core."""
+    v = last_json(run(pin() + x + ['/usr/bin/python3', PEER, scene, '--threads', '1', '--frames', str(args.frames),
+                                   '--sample-distance', str(sd), '--set', 'image.width=%d' % size,
+                                   '--set', 'image.height=%d' % size, '--out', png]))
+    return v['median_s']
+
+
+def goal_candidates(parz, v):
+    """For one VTK point: per traversal, the fastest parzsweep setting (first pass) with lower 8-bit error."""
+    better = [r for r in parz if r['rmse_8bit'] < v['rmse_8bit']]
+    out = []
+    for t in TRAV:
+        mine = [r for r in better if r['traversal'] == t]
+        if mine:
+            out.append(min(mine, key=lambda r: r['seconds']))
+    return out
+
+
+def retime_goals(args, x, scene, name, size, done, emit):
+    """The goal check's pairs timed again, alternating: each round runs VTK at the sample distance and then
+    the candidate parzsweep settings, so that the host's slow spells (here up to 2x for minutes) fall on
+    both sides of a round's ratio instead of on one row of the first pass."""
+    tag = '%s_%d' % (name, size)
+    rows = [r for r in done.values() if r['scene'] == name and r['size'] == size]
+    parz = [r for r in rows if r['renderer'] == 'parzsweep']
+    for v in sorted((r for r in rows if r['renderer'] == 'vtk-fixedpoint'), key=lambda r: -r['sample_distance']):
+        cands = goal_candidates(parz, v)
+        if not cands:
+            continue
+        for rnd in range(args.goal_rounds):
+            key = 'goal/%s/sd%g/round%d' % (tag, v['sample_distance'], rnd)
+            if key in done:
+                continue
+            log('%s: goal pair, sample distance %g, round %d/%d' % (tag, v['sample_distance'], rnd + 1, args.goal_rounds))
+            vtk_s = time_vtk(args, x, scene, size, v['sample_distance'], os.path.join(args.work, 'vtk.png'))
+            timed = [dict(traversal=c['traversal'], segment_samples=c['segment_samples'],
+                          early_termination=c['early_termination'],
+                          seconds=time_parzsweep(args, scene, size, c['traversal'], c['segment_samples'],
+                                                 c['early_termination'], os.path.join(args.work, 'parz.exr')))
+                     for c in cands]
+            emit(dict(bench='error_time', key=key, scene=name, size=size, renderer='goal', sample_distance=v['sample_distance'],
+                      round=rnd, vtk_seconds=vtk_s, candidates=timed))
+
+
 # ---- the document: tables and SVG charts --------------------------------------------------
 
 def g3(v):
@@ -174,14 +228,18 @@ def document(rows, doc, scenes, sizes):
     os.makedirs(chart_dir, exist_ok=True)
     cmd = 'bench/error_time.py --doc docs/results.md'
     out = [BEGIN, '', '## Error against run time', '',
-           'Regenerated by `%s` (about 25 minutes; `--sizes 512` alone about 8). One pinned core, one thread '
+           'Regenerated by `%s` (about 45 minutes; `--sizes 512` alone about 15). One pinned core, one thread '
            'on both sides, every renderer one after the other in the same run. Time: median frame (parzsweep\'s '
            'includes its per-frame set-up; VTK\'s is a re-render with the mapper marked modified). Error: RMSE and '
            'max abs of the colour against the converged reference (the trilinear field sampled every 1/16 cell in '
            'double; halving that step moves the reference by 2e-6 RMS on fuel). parzsweep\'s float error is its EXR '
            'image; the 8-bit columns quantise it as its PNG writer does, the same resolution as VTK\'s images, so '
            'those compare like with like. The charts plot the 8-bit error of every renderer, and the float error of '
-           'parzsweep\'s settings on their own.' % cmd, '']
+           'parzsweep\'s settings on their own. The tables and charts are one pass, every setting timed once; the '
+           'goal lines (VTK FixedPoint against parzsweep) are timed again in alternating rounds, VTK at its sample '
+           'distance and then the fastest lower-error setting of each traversal, and give the median of the '
+           'rounds\' ratios: on this host a slow spell can double one row of the pass (VTK on mri_head at sample '
+           'distance 1 read 0.226 s in one pass and 0.112 s in another).' % cmd, '']
     for name in scenes:
         for size in sizes:
             rs = [r for r in rows if r['scene'] == name and r['size'] == size]
@@ -191,7 +249,8 @@ def document(rows, doc, scenes, sizes):
             vtk = sorted((r for r in rs if r['renderer'] == 'vtk-fixedpoint'), key=lambda r: -r['sample_distance'])
             exact = [r for r in rs if r['renderer'].startswith('vtk-') and r['renderer'] != 'vtk-fixedpoint']
             out += ['### %s, %dx%d' % (name, size, size), '']
-            out += goals(parz, vtk, exact)
+            goal = [r for r in rs if r['renderer'] == 'goal']
+            out += goals(parz, vtk, exact, goal)
             # charts
             series8, seriesf = [], []
             for i, (t, s) in enumerate((t, s) for t in TRAV for s in SS):
@@ -247,7 +306,7 @@ def setting(r):
                                                       's' if r['segment_samples'] > 1 else '', r['early_termination'])
 
 
-def goals(parz, vtk, exact):
+def goals(parz, vtk, exact, goal):
     """The issue's goals, checked on this scene's rows."""
     out = []
     best = min(parz, key=lambda r: r['rmse'])
@@ -256,16 +315,30 @@ def goals(parz, vtk, exact):
                   next((g3(r['rmse']) for r in parz if r['traversal'] == 'sweep' and r['segment_samples'] == 1
                         and r['early_termination'] == 1e-4), 'not run')))
     for v in vtk:
-        better = [r for r in parz if r['rmse_8bit'] < v['rmse_8bit']]
-        if not better:
+        cands = goal_candidates(parz, v)
+        if not cands:
             out.append('- VTK FixedPoint at sample distance %g (%s s, 8-bit RMSE %s): no parzsweep setting has lower error.'
                        % (v['sample_distance'], g3(v['seconds']), g3(v['rmse_8bit'])))
             continue
-        f = min(better, key=lambda r: r['seconds'])
-        out.append('- VTK FixedPoint at sample distance %g (%s s, 8-bit RMSE %s): the fastest parzsweep setting with '
-                   'lower error is %s, %s s (8-bit RMSE %s): **%sx VTK\'s time**.'
-                   % (v['sample_distance'], g3(v['seconds']), g3(v['rmse_8bit']), setting(f), g3(f['seconds']),
-                      g3(f['rmse_8bit']), '%.2f' % (f['seconds'] / v['seconds'])))
+        f = min(cands, key=lambda r: r['seconds'])
+        first = f['seconds'] / v['seconds']
+        rounds = sorted((g for g in goal if g['sample_distance'] == v['sample_distance']), key=lambda g: g['round'])
+        if not rounds:
+            out.append('- VTK FixedPoint at sample distance %g (%s s, 8-bit RMSE %s): the fastest parzsweep setting with '
+                       'lower error is %s, %s s (8-bit RMSE %s): **%.2fx VTK\'s time** (one pass, not re-timed).'
+                       % (v['sample_distance'], g3(v['seconds']), g3(v['rmse_8bit']), setting(f), g3(f['seconds']),
+                          g3(f['rmse_8bit']), first))
+            continue
+        ratios = [min(c['seconds'] for c in g['candidates']) / g['vtk_seconds'] for g in rounds]
+        wins = collections.Counter(setting(min(g['candidates'], key=lambda c: c['seconds'])) for g in rounds)
+        won = wins.most_common(1)[0][0]
+        rmse8 = next(r['rmse_8bit'] for r in cands if setting(r) == won)
+        out.append('- VTK FixedPoint at sample distance %g (8-bit RMSE %s): the fastest parzsweep setting with lower error '
+                   'is %s (8-bit RMSE %s): **%.2fx VTK\'s time**, the median of %d alternating rounds (%s; VTK %s s, '
+                   'parzsweep %s s; the first pass read %.2fx).'
+                   % (v['sample_distance'], g3(v['rmse_8bit']), won, g3(rmse8), statistics.median(ratios), len(rounds),
+                      ', '.join('%.2f' % q for q in ratios), g3(statistics.median(g['vtk_seconds'] for g in rounds)),
+                      g3(statistics.median(min(c['seconds'] for c in g['candidates']) for g in rounds)), first))
     for e in exact:
         better = [r for r in parz if r['rmse_8bit'] < e['rmse_8bit']]
         if better:
@@ -285,6 +358,8 @@ def main():
     ap.add_argument('--frames', type=int, default=3, help='timed frames per row (median)')
     ap.add_argument('--work', default=os.path.join(ROOT, 'build/error_time'))
     ap.add_argument('--no-vtk', action='store_true', help='parzsweep rows only')
+    ap.add_argument('--goal-rounds', type=int, default=3,
+                    help='rounds of the goal pairs timed again, alternating VTK and parzsweep (0: none)')
     ap.add_argument('--doc', default='', help='regenerate the error_time section of this Markdown file')
     args = ap.parse_args()
     for b in (BIN, KB):
