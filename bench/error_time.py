@@ -332,7 +332,8 @@ def goals(parz, vtk, exact, goal):
         ratios = [min(c['seconds'] for c in g['candidates']) / g['vtk_seconds'] for g in rounds]
         wins = collections.Counter(setting(min(g['candidates'], key=lambda c: c['seconds'])) for g in rounds)
         won = wins.most_common(1)[0][0]
-        rmse8 = next(r['rmse_8bit'] for r in cands if setting(r) == won)
+        # the rounds' settings are this pass's candidates, unless rows were measured again since
+        rmse8 = next((r['rmse_8bit'] for r in parz if setting(r) == won), float('nan'))
         out.append('- VTK FixedPoint at sample distance %g (8-bit RMSE %s): the fastest parzsweep setting with lower error '
                    'is %s (8-bit RMSE %s): **%.2fx VTK\'s time**, the median of %d alternating rounds (%s; VTK %s s, '
                    'parzsweep %s s; the first pass read %.2fx).'
