@@ -57,6 +57,7 @@ const std::vector<std::uint8_t>& Classification::empty_distance() const {
     std::vector<std::uint8_t> g(static_cast<std::size_t>(px * py * (bz + 2)), 255);
     auto row = [&](std::int64_t y, std::int64_t z) { return g.data() + 1 + px * ((y + 1) + py * (z + 1)); };
     // a word holds 4x4x4 cells, so 2x2x2 blocks: the bits of sub-block (sx, sy, sz)
+    static_assert(kDistanceBlock == 2, "the blocks are read as sub-blocks of the 4x4x4-cell words");
     std::uint64_t mask[8] = {};
     for (int bit = 0; bit < 64; ++bit) {
       const int i = bit & 3, j = (bit >> 2) & 3, k = (bit >> 4) & 3;

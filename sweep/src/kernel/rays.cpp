@@ -29,22 +29,27 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     if (fwd[C] > 0 ? jc == nc[C] && xc == static_cast<double>(nc[C]) : jc == -1 && xc == 0) jc = fwd[C] > 0 ? jc - 1 : 0;
     if (jb < 0 || jb >= nc[B] || jc < 0 || jc >= nc[C]) continue;
     if (empty_dist) {
-      // Empty space (docs/kernel.md §4b). Every cell within 2 D - 2 (chessboard) of this
-      // crossing's cell is inactive, D the distance of its block. This plane's face has its
-      // 8 cells within 1 along A and 2 in-plane of that cell, so D >= 2 says it is not
-      // projected without looking. A face k planes on, crossing |dx| cells away in-plane, has
-      // them within k + 1 along A and |dx| + 3 in-plane: the next kmax planes hold no
-      // projected face either (the half-cell margin covers the crossings' rounding).
+      // Empty space (docs/kernel.md §4b). Every cell within d - 1 (chessboard) of this
+      // crossing's cell is inactive, d = kDistanceBlock (D - 1) + 1 for its block's distance
+      // D >= 1. This plane's face has its 8 cells within 1 along A and 2 in-plane of that
+      // cell, so d >= 3 says it is not projected without looking. A face k planes on,
+      // crossing |dx| cells away in-plane, has them within k + 1 along A and |dx| + 3
+      // in-plane: the next kmax planes hold no projected face either (the half-cell margin
+      // covers the crossings' rounding).
+      constexpr auto kBlock = static_cast<std::uint64_t>(Classification::kDistanceBlock);
       const std::int64_t ca = std::min<std::int64_t>(ia, nc[A] - 1);  // ia >= 0 here
-      std::int64_t blk[3];
-      blk[A] = ca >> 1;
-      blk[B] = jb >> 1;
-      blk[C] = jc >> 1;
+      std::int64_t blk[3];  // non-negative: the divisions are shifts
+      blk[A] = static_cast<std::int64_t>(static_cast<std::uint64_t>(ca) / kBlock);
+      blk[B] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jb) / kBlock);
+      blk[C] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jc) / kBlock);
       const int D = empty_dist[static_cast<std::size_t>(blk[0] + db[0] * (blk[1] + db[1] * blk[2]))];
-      if (D >= 2) {
-        if (D >= 3) {
-          const double dcells = 2.0 * D - 1;
-          const double kmax = std::min(dcells - 3, std::floor((dcells - 4.5) * w.inv_rho));
+      // the smallest D with d >= 3 (not projected) and with d >= 5 (below 5 no plane is jumped)
+      constexpr int kPassD = 1 + static_cast<int>((2 + kBlock - 1) / kBlock);
+      constexpr int kJumpD = 1 + static_cast<int>((4 + kBlock - 1) / kBlock);
+      if (D >= kPassD) {
+        if (D >= kJumpD) {
+          const double d = static_cast<double>(kBlock) * (D - 1) + 1;
+          const double kmax = std::min(d - 3, std::floor((d - 4.5) * w.inv_rho));
           if (kmax >= 1) w.ia += static_cast<std::int64_t>(kmax) * w.step;
         }
         continue;

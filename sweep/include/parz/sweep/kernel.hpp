@@ -76,8 +76,8 @@ class Classification {
   /// Per block of 2x2x2 cells, numbered (i>>1) + bx ((j>>1) + by (k>>1)) with bx, by =
   /// ceil(cells / 2), the chessboard distance in blocks to the nearest block holding an
   /// active cell, capped at 255 (0: the block holds one; 255 also when none is active).
-  /// A cell in a block at distance D >= 1 lies at least 2 D - 1 cells (chessboard) from
-  /// every active cell. Built on first use (the ray traversal's empty-space skipping), once;
+  /// A cell in a block at distance D >= 1 lies at least kDistanceBlock (D - 1) + 1 cells
+  /// (chessboard) from every active cell. Built on first use (the ray traversal's empty-space skipping), once;
   /// thread-safe.
   const std::vector<std::uint8_t>& empty_distance() const;
 
