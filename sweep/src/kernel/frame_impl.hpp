@@ -338,6 +338,12 @@ struct Frame::Impl {
   bool face_projected(int a, std::int64_t ia, std::int64_t jb, std::int64_t jc) const {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     if (jb < 0 || jb >= nc[b] || jc < 0 || jc >= nc[c] || ia < 0 || ia >= n[a]) return false;
+    return face_projected_inside(a, ia, jb, jc);
+  }
+  /// face_projected() for a face known to lie in the grid: 0 <= ia < n[a], 0 <= jb < nc[b]
+  /// and 0 <= jc < nc[c].
+  bool face_projected_inside(int a, std::int64_t ia, std::int64_t jb, std::int64_t jc) const {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
     if (!set.skip_empty) return (ia - 1 >= 0 && ia - 1 < nc[a]) || ia < nc[a];
     std::int64_t m[3];
     m[a] = ia - 1;

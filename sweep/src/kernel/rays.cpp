@@ -14,21 +14,34 @@ namespace parz::sweep {
 template <int A>
 bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const {
   constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
-  for (; w.step != 0 && (w.step > 0 ? w.ia <= w.last : w.ia >= w.last); w.ia += w.step) {
-    const std::int64_t ia = w.ia;
+  // The walk's state and the grid's bounds in locals: a store through `w` or `k` may alias
+  // this frame's int64 members, so the compiler would reload and convert them every plane.
+  // The arithmetic is unchanged, expression for expression.
+  const std::int64_t step = w.step, last = w.last, ncA = nc[A], ncB = nc[B], ncC = nc[C];
+  const double oA = r.o[A], dA = r.d[A], spA = sp[A];
+  const double oB = r.o[B], dB = r.d[B], isB = inv_sp[B], oC = r.o[C], dC = r.d[C], isC = inv_sp[C];
+  const double limB = static_cast<double>(ncB) + 1, limC = static_cast<double>(ncC) + 1;
+  const double fncB = static_cast<double>(ncB), fncC = static_cast<double>(ncC);
+  const bool upB = fwd[B] > 0, upC = fwd[C] > 0;
+  const std::uint8_t* const dist = empty_dist;
+  const std::int64_t db0 = db[0], db1 = db[1];
+  const double inv_rho = w.inv_rho;
+  std::int64_t ia = w.ia;
+  std::uint64_t faces = 0;
+  bool found = false;
+  for (; step != 0 && (step > 0 ? ia <= last : ia >= last); ia += step) {
     // the crossing, in the arithmetic of hit()
-    const double t = (static_cast<double>(ia) * sp[A] - r.o[A]) / r.d[A];
-    const double xb = (r.o[B] + t * r.d[B]) * inv_sp[B], xc = (r.o[C] + t * r.d[C]) * inv_sp[C];
-    if (!(xb >= -1 && xb <= static_cast<double>(nc[B]) + 1 && xc >= -1 && xc <= static_cast<double>(nc[C]) + 1))
-      continue;  // outside the grid on this plane (and a NaN)
+    const double t = (static_cast<double>(ia) * spA - oA) / dA;
+    const double xb = (oB + t * dB) * isB, xc = (oC + t * dC) * isC;
+    if (!(xb >= -1 && xb <= limB && xc >= -1 && xc <= limC)) continue;  // outside the grid on this plane (and a NaN)
     // the face whose half-open range holds the crossing: closed on the owner's side, and on
     // the far side only at the volume's boundary
-    std::int64_t jb = static_cast<std::int64_t>(fwd[B] > 0 ? std::floor(xb) : std::ceil(xb) - 1);
-    std::int64_t jc = static_cast<std::int64_t>(fwd[C] > 0 ? std::floor(xc) : std::ceil(xc) - 1);
-    if (fwd[B] > 0 ? jb == nc[B] && xb == static_cast<double>(nc[B]) : jb == -1 && xb == 0) jb = fwd[B] > 0 ? jb - 1 : 0;
-    if (fwd[C] > 0 ? jc == nc[C] && xc == static_cast<double>(nc[C]) : jc == -1 && xc == 0) jc = fwd[C] > 0 ? jc - 1 : 0;
-    if (jb < 0 || jb >= nc[B] || jc < 0 || jc >= nc[C]) continue;
-    if (empty_dist) {
+    std::int64_t jb = static_cast<std::int64_t>(upB ? std::floor(xb) : std::ceil(xb) - 1);
+    std::int64_t jc = static_cast<std::int64_t>(upC ? std::floor(xc) : std::ceil(xc) - 1);
+    if (upB ? jb == ncB && xb == fncB : jb == -1 && xb == 0) jb = upB ? jb - 1 : 0;
+    if (upC ? jc == ncC && xc == fncC : jc == -1 && xc == 0) jc = upC ? jc - 1 : 0;
+    if (jb < 0 || jb >= ncB || jc < 0 || jc >= ncC) continue;
+    if (dist) {
       // Empty space (docs/kernel.md §4b). Every cell within d - 1 (chessboard) of this
       // crossing's cell is inactive, d = kDistanceBlock (D - 1) + 1 for its block's distance
       // D >= 1. This plane's face has its 8 cells within 1 along A and 2 in-plane of that
@@ -37,36 +50,40 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
       // in-plane: the next kmax planes hold no projected face either (the half-cell margin
       // covers the crossings' rounding).
       constexpr auto kBlock = static_cast<std::uint64_t>(Classification::kDistanceBlock);
-      const std::int64_t ca = std::min<std::int64_t>(ia, nc[A] - 1);  // ia >= 0 here
+      const std::int64_t ca = std::min<std::int64_t>(ia, ncA - 1);  // ia >= 0 here
       std::int64_t blk[3];  // non-negative: the divisions are shifts
       blk[A] = static_cast<std::int64_t>(static_cast<std::uint64_t>(ca) / kBlock);
       blk[B] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jb) / kBlock);
       blk[C] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jc) / kBlock);
-      const int D = empty_dist[static_cast<std::size_t>(blk[0] + db[0] * (blk[1] + db[1] * blk[2]))];
+      const int D = dist[static_cast<std::size_t>(blk[0] + db0 * (blk[1] + db1 * blk[2]))];
       // the smallest D with d >= 3 (not projected) and with d >= 5 (below 5 no plane is jumped)
       constexpr int kPassD = 1 + static_cast<int>((2 + kBlock - 1) / kBlock);
       constexpr int kJumpD = 1 + static_cast<int>((4 + kBlock - 1) / kBlock);
       if (D >= kPassD) {
         if (D >= kJumpD) {
           const double d = static_cast<double>(kBlock) * (D - 1) + 1;
-          const double kmax = std::min(d - 3, std::floor((d - 4.5) * w.inv_rho));
-          if (kmax >= 1) w.ia += static_cast<std::int64_t>(kmax) * w.step;
+          const double kmax = std::min(d - 3, std::floor((d - 4.5) * inv_rho));
+          if (kmax >= 1) ia += static_cast<std::int64_t>(kmax) * step;
         }
         continue;
       }
     }
-    if (!face_projected(A, ia, jb, jc)) continue;
+    // ia lies in [0, n[A]) (trace() clamps the walk) and jb, jc in the grid's cells
+    if (!face_projected_inside(A, ia, jb, jc)) continue;
     std::int64_t v[3];
     owner_of(A, ia, jb, jc, v);
     const FaceGeom f = face_geom<A>(ia, jb, jc, vdepth(v[0], v[1], v[2]));
-    ++k.faces;
+    ++faces;
     if (hit_at<A>(f, t, xb, xc, out)) {
-      ++k.fragments;
-      w.ia += w.step;
-      return true;
+      found = true;
+      ia += step;
+      break;
     }
   }
-  return false;
+  w.ia = ia;
+  k.faces += faces;
+  k.fragments += found ? 1 : 0;
+  return found;
 }
 
 bool Frame::Impl::next_crossing(int a, const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const {
