@@ -18,18 +18,54 @@ option(PARZ_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(PARZ_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 option(PARZ_WERROR "Treat warnings as errors (on under CI)" OFF)
 set(PARZ_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")
-# The kernel rounds pixel footprints with floor/ceil on every face; x86-64-v2 (SSE4.1 and up,
-# every x86-64 CPU since 2009) does that in one instruction, the baseline in a dozen: about
-# 14% of a frame. On by default where the building machine has SSE4.1; turn it off to build
-# for older CPUs. It changes no pixel (the same IEEE operations, rounded the same way).
-set(_parz_v2_default OFF)
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND EXISTS /proc/cpuinfo)
-  file(STRINGS /proc/cpuinfo _parz_sse41 REGEX "^flags.* sse4_1( |$)" LIMIT_COUNT 1)
-  if(_parz_sse41)
-    set(_parz_v2_default ON)
+# The instruction set the kernel module (parz::sweep) is built for. x86-64-v2 (SSE4.1 and up,
+# every x86-64 CPU since 2009) rounds pixel footprints with one floor/ceil instruction instead
+# of a dozen: about 14% of a frame. "avx2" (x86-64-v2 with AVX and AVX2, since 2013) doubles
+# the width of the segment integral's vectorised quadrature: 1.04-1.08x on a ray-traversal
+# frame and 1.01-1.04x on a sweep frame (docs/results.md). None of them changes a pixel: the
+# module has no floating-point contraction (so no FMA) and no fast-math, and CI compares the
+# images of a build at the baseline against the default's bit for bit. "auto" (the default)
+# takes the highest of these the building machine's /proc/cpuinfo lists; "x86-64" builds for
+# any x86-64 CPU. (auto does not pick x86-64-v3: some virtual machines hide LZCNT, which v3
+# assumes and which an older CPU runs as BSR, silently; name it to get it.)
+set(PARZ_KERNEL_ISA "auto" CACHE STRING "Instruction set of the kernel module: auto, x86-64, x86-64-v2, avx2 or x86-64-v3")
+set_property(CACHE PARZ_KERNEL_ISA PROPERTY STRINGS auto x86-64 x86-64-v2 avx2 x86-64-v3)
+if(DEFINED PARZ_X86_64_V2)  # the option before PARZ_KERNEL_ISA
+  message(DEPRECATION "PARZ_X86_64_V2 is replaced by PARZ_KERNEL_ISA (auto, x86-64, x86-64-v2, avx2, x86-64-v3)")
+  if(NOT PARZ_X86_64_V2 AND PARZ_KERNEL_ISA STREQUAL "auto")
+    set(PARZ_KERNEL_ISA "x86-64")
   endif()
 endif()
-option(PARZ_X86_64_V2 "Build the kernel module for x86-64-v2 (SSE4.1 floor/ceil)" ${_parz_v2_default})
+set(_parz_isa ${PARZ_KERNEL_ISA})
+if(_parz_isa STREQUAL "auto")
+  set(_parz_isa "x86-64")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo _parz_flags REGEX "^flags" LIMIT_COUNT 1)
+    set(_parz_v2 TRUE)
+    foreach(f cx16 lahf_lm popcnt sse4_1 sse4_2 ssse3)
+      if(NOT _parz_flags MATCHES " ${f}( |$)")
+        set(_parz_v2 FALSE)
+      endif()
+    endforeach()
+    if(_parz_v2)
+      set(_parz_isa "x86-64-v2")
+      if(_parz_flags MATCHES " avx( |$)" AND _parz_flags MATCHES " avx2( |$)" AND _parz_flags MATCHES " xsave( |$)")
+        set(_parz_isa "avx2")
+      endif()
+    endif()
+  endif()
+endif()
+# the flags parz::sweep gets (sweep/CMakeLists.txt)
+if(_parz_isa STREQUAL "x86-64")
+  set(PARZ_KERNEL_ARCH "")
+elseif(_parz_isa STREQUAL "x86-64-v2" OR _parz_isa STREQUAL "x86-64-v3")
+  set(PARZ_KERNEL_ARCH -march=${_parz_isa})
+elseif(_parz_isa STREQUAL "avx2")
+  set(PARZ_KERNEL_ARCH -march=x86-64-v2 -mavx2)
+else()
+  message(FATAL_ERROR "PARZ_KERNEL_ISA must be auto, x86-64, x86-64-v2, avx2 or x86-64-v3, not '${PARZ_KERNEL_ISA}'")
+endif()
+message(STATUS "parzsweep: the kernel module is built for ${_parz_isa} (PARZ_KERNEL_ISA=${PARZ_KERNEL_ISA})")
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

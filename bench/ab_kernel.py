@@ -33,17 +33,33 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
-def render(binary, scene, sets, repeat, out, core=None, prefix=()):
+def render(binary, scene, sets, repeat, out, core=None, prefix=(), env=None, check=True):
     cmd = list(prefix)
     if core is not None:
         cmd = ["taskset", "-c", str(core)] + cmd
     cmd += [binary, "render", scene, "--threads", "1", "--no-check", "--repeat", str(repeat), "--out", out]
     for s in sets:
         cmd += ["--set", s]
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if p.returncode != 0 and check:
         sys.exit(f"ab_kernel: {' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}{p.stderr}")
-    return p.stdout + p.stderr
+    return p.stdout + p.stderr if check else (p.returncode, p.stdout + p.stderr)
+
+
+# Debian 12's valgrind (3.19) does not decode rdtscp on some CPUs, and libhwy (loaded through
+# OpenImageIO) runs it in a static initialiser to calibrate its own timer, which parzsweep never
+# uses: valgrind then stops the process with SIGILL before main. A one-line stub of that
+# function, built here and preloaded, lets cachegrind run; it changes nothing it counts.
+HWY_STUB = "namespace hwy { namespace platform { double TimerResolution() { return 1e-9; } } }\n"
+
+
+def valgrind_env(tmp):
+    src, lib = os.path.join(tmp, "hwy_stub.cpp"), os.path.join(tmp, "libhwy_stub.so")
+    if not os.path.exists(lib):
+        with open(src, "w") as f:
+            f.write(HWY_STUB)
+        subprocess.run(["c++", "-shared", "-fPIC", "-O1", "-o", lib, src], check=True)
+    return dict(os.environ, LD_PRELOAD=lib)
 
 
 def frame_ms(text, repeat):
@@ -60,8 +76,12 @@ def instructions(binary, scene, sets, tmp):
     counts = []
     for repeat in (1, 2):
         out_file = os.path.join(tmp, f"cg.{repeat}.out")
-        text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"),
-                      prefix=("valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={out_file}"))
+        prefix = ("valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={out_file}")
+        rc, text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"), prefix=prefix, check=False)
+        if rc != 0 and "Unrecognised instruction" in text and "libhwy" in text:
+            text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"), prefix=prefix, env=valgrind_env(tmp))
+        elif rc != 0:
+            sys.exit(f"ab_kernel: cachegrind on {binary} failed ({rc}):\n{text[-2000:]}")
         m = re.search(r"I\s+refs:\s+([0-9,]+)", text)
         if not m:
             sys.exit(f"ab_kernel: no instruction count from cachegrind:\n{text[-2000:]}")

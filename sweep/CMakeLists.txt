@@ -2,10 +2,7 @@
 # camera, transfer function, segment integral, sweep, oracle and reference. Depends on
 # nothing else of ours. Built with -ffp-contract=off and without fast-math: images must be
 # bit-identical whatever tile or thread renders a pixel (design §3.7).
-set(_sweep_arch "")
-if(PARZ_X86_64_V2)
-  set(_sweep_arch -march=x86-64-v2)
-endif()
+set(_sweep_arch ${PARZ_KERNEL_ARCH})  # from the top level's PARZ_KERNEL_ISA
 # Volume formats: pugixml for VTK's XML, Debian's libnifti2 (and its znz gzip layer) for
 # NIfTI. NIfTI's own CMake config names tools the -dev package does not ship, so find the
 # library and header directly.
