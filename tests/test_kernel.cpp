@@ -247,6 +247,23 @@ TEST_CASE("pixel centres exactly on grid planes", "[invariant][kernel]") {
   CHECK(same(whole, oracle));
   auto off = test::make_kernel(scene, {"render.skip_empty=false"});
   CHECK(same(whole, off->render_whole()));
+  // The ray traversal on the same edges, from four sides (each flips a forward direction):
+  // there its cheap crossing estimate must hand every crossing on a cell edge to hit()'s
+  // arithmetic and half-open rules.
+  for (const double azimuth : {0.0, 90.0, 180.0, 270.0}) {
+    INFO("azimuth " << azimuth);
+    json turned = scene;
+    turned["camera"]["azimuth"] = azimuth;
+    auto swept = test::make_kernel(turned);
+    const Image ref = swept->render_whole();
+    CHECK(coverage(ref) > 0.1);
+    for (const char* skip : {"render.skip_empty=true", "render.skip_empty=false"}) {
+      INFO(skip);
+      auto rays = test::make_kernel(turned, {"render.traversal=\"rays\"", skip});
+      CHECK(same(ref, rays->render_whole()));
+      CHECK(same(ref, rays->render(pixels(15, 15, 4, 4))));
+    }
+  }
 }
 
 TEST_CASE("tilings, bands, skipping and the oracle give the same bits: fuel and lobster", "[invariant][kernel][data]") {

@@ -111,6 +111,10 @@ inline Workspace& workspace() {
 struct PlaneWalk {
   std::int64_t ia = 0, last = 0, step = 0;  // step 0: the ray never crosses this axis's planes
   double inv_rho = 0;                        // planes per in-plane cell crossed (chessboard)
+  // A cheap estimate of a plane's in-plane crossing, x ~ g ia + h along b and c, within tol of
+  // hit()'s value (rays.cpp): where it is farther than tol from a cell edge, it names the same
+  // cell, and a crossing that projects no face needs neither hit()'s division nor its value.
+  double gb = 0, hb = 0, gc = 0, hc = 0, tol_b = 0, tol_c = 0;
   bool has = false;                          // `next` holds this axis's next fragment
   Frag next{0, 0, 0};
 };

@@ -26,21 +26,37 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
   const std::uint8_t* const dist = empty_dist;
   const std::int64_t db0 = db[0], db1 = db[1];
   const double inv_rho = w.inv_rho;
+  const double gb = w.gb, hb = w.hb, gc = w.gc, hc = w.hc, tol_b = w.tol_b, tol_c = w.tol_c;
   std::int64_t ia = w.ia;
   std::uint64_t faces = 0;
   bool found = false;
   for (; step != 0 && (step > 0 ? ia <= last : ia >= last); ia += step) {
-    // the crossing, in the arithmetic of hit()
-    const double t = (static_cast<double>(ia) * spA - oA) / dA;
-    const double xb = (oB + t * dB) * isB, xc = (oC + t * dC) * isC;
-    if (!(xb >= -1 && xb <= limB && xc >= -1 && xc <= limC)) continue;  // outside the grid on this plane (and a NaN)
-    // the face whose half-open range holds the crossing: closed on the owner's side, and on
-    // the far side only at the volume's boundary
-    std::int64_t jb = static_cast<std::int64_t>(upB ? std::floor(xb) : std::ceil(xb) - 1);
-    std::int64_t jc = static_cast<std::int64_t>(upC ? std::floor(xc) : std::ceil(xc) - 1);
-    if (upB ? jb == ncB && xb == fncB : jb == -1 && xb == 0) jb = upB ? jb - 1 : 0;
-    if (upC ? jc == ncC && xc == fncC : jc == -1 && xc == 0) jc = upC ? jc - 1 : 0;
-    if (jb < 0 || jb >= ncB || jc < 0 || jc >= ncC) continue;
+    const double fia = static_cast<double>(ia);
+    double t = 0, xb = 0, xc = 0;
+    bool exact = false;  // t, xb, xc hold hit()'s values
+    std::int64_t jb, jc;
+    // The estimate first: farther than tol from a cell edge, its cell is hit()'s crossing's
+    // (the face's half-open rules only matter on an edge), and inside the grid.
+    const double pb = fia * gb + hb, pc = fia * gc + hc;
+    const double eb = std::floor(pb), ec = std::floor(pc);
+    if (pb - eb > tol_b && eb + 1 - pb > tol_b && pc - ec > tol_c && ec + 1 - pc > tol_c) {
+      if (!(eb >= 0 && eb < fncB && ec >= 0 && ec < fncC)) continue;  // outside the grid on this plane
+      jb = static_cast<std::int64_t>(eb);
+      jc = static_cast<std::int64_t>(ec);
+    } else {  // near an edge (or not finite): hit()'s arithmetic decides
+      t = (fia * spA - oA) / dA;
+      xb = (oB + t * dB) * isB;
+      xc = (oC + t * dC) * isC;
+      exact = true;
+      if (!(xb >= -1 && xb <= limB && xc >= -1 && xc <= limC)) continue;  // outside the grid on this plane (and a NaN)
+      // the face whose half-open range holds the crossing: closed on the owner's side, and on
+      // the far side only at the volume's boundary
+      jb = static_cast<std::int64_t>(upB ? std::floor(xb) : std::ceil(xb) - 1);
+      jc = static_cast<std::int64_t>(upC ? std::floor(xc) : std::ceil(xc) - 1);
+      if (upB ? jb == ncB && xb == fncB : jb == -1 && xb == 0) jb = upB ? jb - 1 : 0;
+      if (upC ? jc == ncC && xc == fncC : jc == -1 && xc == 0) jc = upC ? jc - 1 : 0;
+      if (jb < 0 || jb >= ncB || jc < 0 || jc >= ncC) continue;
+    }
     if (dist) {
       // Empty space (docs/kernel.md §4b). Every cell within d - 1 (chessboard) of this
       // crossing's cell is inactive, d = kDistanceBlock (D - 1) + 1 for its block's distance
@@ -70,6 +86,11 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     }
     // ia lies in [0, n[A]) (trace() clamps the walk) and jb, jc in the grid's cells
     if (!face_projected_inside(A, ia, jb, jc)) continue;
+    if (!exact) {  // the crossing in the arithmetic of hit(), for the fragment
+      t = (fia * spA - oA) / dA;
+      xb = (oB + t * dB) * isB;
+      xc = (oC + t * dC) * isC;
+    }
     std::int64_t v[3];
     owner_of(A, ia, jb, jc, v);
     const FaceGeom f = face_geom<A>(ia, jb, jc, vdepth(v[0], v[1], v[2]));
@@ -120,6 +141,21 @@ void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, P
     // planes of this axis per in-plane cell crossed (chessboard; +inf along the axis)
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     w[a].inv_rho = (std::abs(r.d[a]) * inv_sp[a]) / std::max(std::abs(r.d[b]) * inv_sp[b], std::abs(r.d[c]) * inv_sp[c]);
+    // next_crossing()'s estimate x ~ g ia + h of hit()'s x = (o_b + t d_b) / sp_b, t = (ia sp_a
+    // - o_a) / d_a. Each is a few roundings (unit u = 2^-53) of terms no larger than
+    // M = ((|ia| sp_a + |o_a|) / |d_a| |d_b| + |o_b|) / sp_b over the walk's planes: hit()'s value
+    // within 6u M of the real one, the estimate within 10u M (g's four roundings times ia, h's
+    // five, the product and the sum). tol = 1e-12 M is over 200 times their sum; a ray whose
+    // M is not finite always takes hit()'s arithmetic (the comparisons fail).
+    const double inv_d = 1.0 / r.d[a];
+    const double kA = sp[a] * inv_d, t0 = -r.o[a] * inv_d;
+    const double reach = (std::max(std::abs(lo), std::abs(hi)) * sp[a] + std::abs(r.o[a])) * std::abs(inv_d);
+    w[a].gb = kA * r.d[b] * inv_sp[b];
+    w[a].hb = (r.o[b] + t0 * r.d[b]) * inv_sp[b];
+    w[a].gc = kA * r.d[c] * inv_sp[c];
+    w[a].hc = (r.o[c] + t0 * r.d[c]) * inv_sp[c];
+    w[a].tol_b = 1e-12 * ((reach * std::abs(r.d[b]) + std::abs(r.o[b])) * inv_sp[b]);
+    w[a].tol_c = 1e-12 * ((reach * std::abs(r.d[c]) + std::abs(r.o[c])) * inv_sp[c]);
   }
   for (int a = 0; a < 3; ++a) w[a].has = next_crossing(a, r, w[a], w[a].next, k);
   while (!st.done) {
