@@ -273,6 +273,10 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
         render_list(std::vector<std::size_t>(b.begin(), b.end()));
       }
     }
+    // a failing rank that got no tile (rank 0 may take the whole pool first on a loaded
+    // machine) fails at the end of its work instead, still before the results are gathered
+    if (a.fail_rank == rank && rendered.empty())
+      throw std::runtime_error("injected failure (--fail-rank " + std::to_string(rank) + ") after 0 tiles");
   } catch (const std::exception& e) {
     abort_all(rank, e.what(), kExitInternal);
   }

@@ -15,7 +15,7 @@ struct MpiRenderArgs {
   std::string distribute;  ///< rank strategy spec, validated before MPI starts
   std::string out, report;
   bool png_alpha = false;
-  int fail_rank = -1;  ///< testing: this rank throws after its first tiles
+  int fail_rank = -1;  ///< testing: this rank throws after its first tiles (or, given none, when its work ends)
   bool measure_broadcast = false;  ///< also time an MPI_Bcast of the volume's samples from rank 0
 };
 

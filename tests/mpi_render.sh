@@ -101,6 +101,18 @@ grep -q "rank 1: injected failure" "$work/fail.txt" || { cat "$work/fail.txt"; e
 [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { cat "$work/fail.txt"; echo "FAIL: a failed rank gave exit $rc"; exit 1; }
 echo "a rank that throws: exit $rc after $took s, with its message"
 
+# a failing rank that is given no tile (one tile, three ranks: static gives it to rank 2) fails all the same: the case
+# above cannot tell, on a loaded machine, whether rank 1 got a batch before rank 0 took them all
+set +e
+timeout 60 "${mpi[@]}" -np 3 "$cli" render "$work/scene.json" --distribute static --threads 1 --tiles 1x1 --fail-rank 1 \
+  > "$work/fail-idle.txt" 2>&1
+rc=$?
+set -e
+grep -q "rank 1: injected failure (--fail-rank 1) after 0 tiles" "$work/fail-idle.txt" \
+  || { cat "$work/fail-idle.txt"; echo "FAIL: the idle failing rank's message is missing"; exit 1; }
+[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { cat "$work/fail-idle.txt"; echo "FAIL: an idle failed rank gave exit $rc"; exit 1; }
+echo "a rank that throws with no tile: exit $rc, with its message"
+
 # a scene that is bad on one rank only: every rank refuses, the run exits non-zero
 echo '{"volume": {"path": "missing-volume.nrrd"}}' > "$work/bad.json"
 set +e
