@@ -20,6 +20,10 @@ Frame::Frame(const Classification& cls, const Camera& camera, const RenderSettin
     : cls_(&cls), cam_(&camera), settings_(settings) {
   const auto t0 = std::chrono::steady_clock::now();
   impl_ = new Impl(cls, camera, settings);
+  // The rays' points counter reads a per-frame table of vertex positions (points_in): built
+  // here, in the frame's set-up, rather than by whichever task asks first, so that no tile's
+  // measured cost carries it.
+  if (settings.traversal == Traversal::rays) impl_->points_in(PixelRect{});
   setup_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 Frame::~Frame() { delete impl_; }
