@@ -210,6 +210,10 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   std::vector<std::size_t> rendered;
   MPI_Barrier(MPI_COMM_WORLD);  // the frame starts together: per-rank times share an origin
   const double frame_t0 = now();
+  auto injected_failure = [&] {  // --fail-rank, for testing the failure path
+    return std::runtime_error("injected failure (--fail-rank " + std::to_string(rank) + ") after " +
+                              std::to_string(rendered.size()) + " tiles");
+  };
   auto render_list = [&](const std::vector<std::size_t>& idx) {
     if (idx.empty()) return;
     std::vector<sched::Rect> rects;
@@ -228,9 +232,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     }
     rendered.insert(rendered.end(), idx.begin(), idx.end());
     me.tiles += idx.size();
-    if (a.fail_rank == rank)
-      throw std::runtime_error("injected failure (--fail-rank " + std::to_string(rank) + ") after " +
-                               std::to_string(rendered.size()) + " tiles");
+    if (a.fail_rank == rank) throw injected_failure();
   };
 
   // a request takes `batch` tiles per thread of the rank (every rank has T), so that a batch
@@ -275,8 +277,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     }
     // a failing rank that got no tile (rank 0 may take the whole pool first on a loaded
     // machine) fails at the end of its work instead, still before the results are gathered
-    if (a.fail_rank == rank && rendered.empty())
-      throw std::runtime_error("injected failure (--fail-rank " + std::to_string(rank) + ") after 0 tiles");
+    if (a.fail_rank == rank && rendered.empty()) throw injected_failure();
   } catch (const std::exception& e) {
     abort_all(rank, e.what(), kExitInternal);
   }

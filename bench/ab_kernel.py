@@ -33,7 +33,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
-def render(binary, scene, sets, repeat, out, core=None, prefix=(), env=None, check=True):
+def run_render(binary, scene, sets, repeat, out, core=None, prefix=(), env=None):
+    """One `parzsweep render`: (the command, its exit status, its stdout and stderr)."""
     cmd = list(prefix)
     if core is not None:
         cmd = ["taskset", "-c", str(core)] + cmd
@@ -41,9 +42,15 @@ def render(binary, scene, sets, repeat, out, core=None, prefix=(), env=None, che
     for s in sets:
         cmd += ["--set", s]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if p.returncode != 0 and check:
-        sys.exit(f"ab_kernel: {' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}{p.stderr}")
-    return p.stdout + p.stderr if check else (p.returncode, p.stdout + p.stderr)
+    return cmd, p.returncode, p.stdout + p.stderr
+
+
+def render(*args, **kwargs):
+    """run_render(), stopping the A/B when it fails; its output."""
+    cmd, rc, text = run_render(*args, **kwargs)
+    if rc != 0:
+        sys.exit(f"ab_kernel: {' '.join(cmd)} failed ({rc}):\n{text}")
+    return text
 
 
 # Debian 12's valgrind (3.19) does not decode rdtscp on some CPUs, and libhwy (loaded through
@@ -77,7 +84,7 @@ def instructions(binary, scene, sets, tmp):
     for repeat in (1, 2):
         out_file = os.path.join(tmp, f"cg.{repeat}.out")
         prefix = ("valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={out_file}")
-        rc, text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"), prefix=prefix, check=False)
+        _, rc, text = run_render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"), prefix=prefix)
         if rc != 0 and "Unrecognised instruction" in text and "libhwy" in text:
             text = render(binary, scene, sets, repeat, os.path.join(tmp, "cg.exr"), prefix=prefix, env=valgrind_env(tmp))
         elif rc != 0:

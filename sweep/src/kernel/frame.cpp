@@ -23,7 +23,7 @@ Frame::Frame(const Classification& cls, const Camera& camera, const RenderSettin
   // The rays' points counter reads a per-frame table of vertex positions (points_in): built
   // here, in the frame's set-up, rather than by whichever task asks first, so that no tile's
   // measured cost carries it.
-  if (settings.traversal == Traversal::rays) impl_->points_in(PixelRect{});
+  if (settings.traversal == Traversal::rays) impl_->build_points_table();
   setup_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 Frame::~Frame() { delete impl_; }
@@ -60,6 +60,14 @@ SweepCounters Frame::render_oracle(const PixelRect& rect, Image& image) const {
 }
 
 double Frame::Impl::points_in(const PixelRect& r) const {
+  build_points_table();
+  if (r.empty()) return 0;
+  const int w = cam.width();
+  auto at = [&](int x, int y) { return points_sat[static_cast<std::size_t>(y) * (w + 1) + x]; };
+  return at(r.x1, r.y1) - at(r.x0, r.y1) - at(r.x1, r.y0) + at(r.x0, r.y0);
+}
+
+void Frame::Impl::build_points_table() const {
   const int w = cam.width(), h = cam.height();
   std::call_once(points_once, [&] {
     // one pass over the vertices of live cells: a count per pixel, then a summed-area table
@@ -115,9 +123,6 @@ double Frame::Impl::points_in(const PixelRect& r) const {
         points_sat[i] += points_sat[i - 1] + points_sat[i - (w + 1)] - points_sat[i - (w + 1) - 1];
       }
   });
-  if (r.empty()) return 0;
-  auto at = [&](int x, int y) { return points_sat[static_cast<std::size_t>(y) * (w + 1) + x]; };
-  return at(r.x1, r.y1) - at(r.x0, r.y1) - at(r.x1, r.y0) + at(r.x0, r.y0);
 }
 
 std::vector<double> Frame::estimate_points(std::span<const PixelRect> rects) const {

@@ -608,6 +608,8 @@ struct Frame::Impl {
   /// frame.cpp: the points (vertices of live cells) that project into `rect`, from a
   /// per-pixel summed-area table built on first use.
   double points_in(const PixelRect& rect) const;
+  /// The summed-area table points_in() reads (vertices of live cells per pixel), built once.
+  void build_points_table() const;
   mutable std::once_flag points_once;
   mutable std::vector<double> points_sat;
   /// oracle.cpp: per-pixel 3D-DDA over dilated cells, every candidate face tested.

@@ -34,6 +34,12 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     const double fia = static_cast<double>(ia);
     double t = 0, xb = 0, xc = 0;
     bool exact = false;  // t, xb, xc hold hit()'s values
+    auto crossing = [&] {  // the crossing, in the arithmetic of hit()
+      t = (fia * spA - oA) / dA;
+      xb = (oB + t * dB) * isB;
+      xc = (oC + t * dC) * isC;
+      exact = true;
+    };
     std::int64_t jb, jc;
     // The estimate first: farther than tol from a cell edge, its cell is hit()'s crossing's
     // (the face's half-open rules only matter on an edge), and inside the grid.
@@ -44,10 +50,7 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
       jb = static_cast<std::int64_t>(eb);
       jc = static_cast<std::int64_t>(ec);
     } else {  // near an edge (or not finite): hit()'s arithmetic decides
-      t = (fia * spA - oA) / dA;
-      xb = (oB + t * dB) * isB;
-      xc = (oC + t * dC) * isC;
-      exact = true;
+      crossing();
       if (!(xb >= -1 && xb <= limB && xc >= -1 && xc <= limC)) continue;  // outside the grid on this plane (and a NaN)
       // the face whose half-open range holds the crossing: closed on the owner's side, and on
       // the far side only at the volume's boundary
@@ -86,11 +89,7 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     }
     // ia lies in [0, n[A]) (trace() clamps the walk) and jb, jc in the grid's cells
     if (!face_projected_inside(A, ia, jb, jc)) continue;
-    if (!exact) {  // the crossing in the arithmetic of hit(), for the fragment
-      t = (fia * spA - oA) / dA;
-      xb = (oB + t * dB) * isB;
-      xc = (oC + t * dC) * isC;
-    }
+    if (!exact) crossing();  // the fragment needs hit()'s values
     std::int64_t v[3];
     owner_of(A, ia, jb, jc, v);
     const FaceGeom f = face_geom<A>(ia, jb, jc, vdepth(v[0], v[1], v[2]));
