@@ -70,17 +70,26 @@ double Frame::Impl::points_in(const PixelRect& r) const {
 void Frame::Impl::build_points_table() const {
   const int w = cam.width(), h = cam.height();
   std::call_once(points_once, [&] {
-    // one pass over the vertices of live cells: a count per pixel, then a summed-area table
-    points_sat.assign(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1), 0.0);
+    // One pass over the vertices of live cells: a count per pixel, then a summed-area table.
+    // The counts go to 32-bit slots, local to this pass: half the cache footprint of the
+    // table's doubles, and no store the compiler must assume changes the projection's
+    // coefficients (with the counts in points_sat it reloaded and recomputed them per vertex).
+    // A pixel holds far fewer than 2^32 vertices.
+    const std::size_t stride = static_cast<std::size_t>(w) + 1;
+    const std::size_t slots = stride * (static_cast<std::size_t>(h) + 1);
+    points_sat.assign(slots, 0.0);
     if (!cls.has_cells()) return;
-    auto count = [&](const std::array<double, 2>& p) {
-      const double fx = std::floor(p[0]), fy = std::floor(p[1]);
-      if (fx < 0 || fy < 0 || fx >= w || fy >= h) return;
-      points_sat[static_cast<std::size_t>(fy + 1) * (w + 1) + static_cast<std::size_t>(fx + 1)] += 1;
+    std::vector<std::uint32_t> cnt(slots, 0);
+    std::uint32_t* const c = cnt.data();
+    const double fw = w, fh = h;
+    auto count = [c, stride, fw, fh](double px, double py) {
+      const double fx = std::floor(px), fy = std::floor(py);
+      if (fx < 0 || fy < 0 || fx >= fw || fy >= fh) return;
+      ++c[static_cast<std::size_t>(fy + 1) * stride + static_cast<std::size_t>(fx + 1)];
     };
     // Orthographic: project()'s sum (origin + i a_i) + j a_j + k a_k with its first term per
-    // i computed once (the same bits); a row of vertices with no live cell around is passed
-    // over by its bricks.
+    // i computed once and the products j a_j, k a_k once per row (the same bits); a row of
+    // vertices with no live cell around is passed over by its bricks.
     std::vector<std::array<double, 2>> row_x;
     if (!cam.perspective()) {
       row_x.resize(static_cast<std::size_t>(n[0]));
@@ -101,26 +110,33 @@ void Frame::Impl::build_points_table() const {
           if (brick_row[static_cast<std::size_t>(cy / kBrick + nb[1] * (cz / kBrick))]) return true;
       return false;
     };
+    const bool skip = set.skip_empty, persp = cam.perspective();
+    const std::int64_t ni = n[0];
+    const std::array<double, 2>* const rx = row_x.data();
+    const double a10 = aff[1][0], a11 = aff[1][1], a20 = aff[2][0], a21 = aff[2][1];
     for (std::int64_t k = 0; k < n[2]; ++k)
       for (std::int64_t j = 0; j < n[1]; ++j) {
-        if (set.skip_empty && !row_near_live(j, k)) continue;
+        if (skip && !row_near_live(j, k)) continue;
+        // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
+        // without skipping every vertex of a volume with cells is swept
+        const std::uint8_t* const live = skip ? cls.block_row(j - 1, k - 1) : nullptr;
         const double fj = static_cast<double>(j), fk = static_cast<double>(k);
-        for (std::int64_t i = 0; i < n[0]; ++i) {
-          // a vertex's 8 incident cells are the block whose min corner is (i-1, j-1, k-1);
-          // without skipping every vertex of a volume with cells is swept
-          if (set.skip_empty && !cls.block_active(i - 1, j - 1, k - 1)) continue;
-          if (cam.perspective()) {
-            count(project(i, j, k));
-          } else {
-            const auto& x = row_x[static_cast<std::size_t>(i)];
-            count({x[0] + fj * aff[1][0] + fk * aff[2][0], x[1] + fj * aff[1][1] + fk * aff[2][1]});
-          }
+        if (persp) {
+          for (std::int64_t i = 0; i < ni; ++i)
+            if (!live || live[i]) {
+              const auto p = project(i, j, k);
+              count(p[0], p[1]);
+            }
+        } else {
+          const double y0 = fj * a10, y1 = fj * a11, z0 = fk * a20, z1 = fk * a21;
+          for (std::int64_t i = 0; i < ni; ++i)
+            if (!live || live[i]) count(rx[i][0] + y0 + z0, rx[i][1] + y1 + z1);
         }
       }
-    for (int y = 1; y <= h; ++y)
-      for (int x = 1; x <= w; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * (w + 1) + x;
-        points_sat[i] += points_sat[i - 1] + points_sat[i - (w + 1)] - points_sat[i - (w + 1) - 1];
+    for (std::size_t y = 1; y <= static_cast<std::size_t>(h); ++y)
+      for (std::size_t x = 1; x < stride; ++x) {
+        const std::size_t i = y * stride + x;
+        points_sat[i] = static_cast<double>(c[i]) + (points_sat[i - 1] + points_sat[i - stride] - points_sat[i - stride - 1]);
       }
   });
 }

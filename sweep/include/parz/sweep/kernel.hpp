@@ -66,6 +66,10 @@ class Classification {
   bool block_active(std::int64_t x, std::int64_t y, std::int64_t z) const {
     return block_[static_cast<std::size_t>((x + 1) + (nc_[0] + 1) * ((y + 1) + (nc_[1] + 1) * (z + 1)))] != 0;
   }
+  /// block_active(x - 1, y, z) for x = 0 .. cells x as row[x] != 0, row = block_row(y, z).
+  const std::uint8_t* block_row(std::int64_t y, std::int64_t z) const {
+    return block_.data() + static_cast<std::size_t>((nc_[0] + 1) * ((y + 1) + (nc_[1] + 1) * (z + 1)));
+  }
   /// Cells per side of the sweep's bricks.
   static constexpr std::int64_t kBrick = 8;
   /// Any active cell in brick (bi, bj, bk), bricks numbered bi + nbx (bj + nby bk) with
