@@ -610,6 +610,9 @@ struct Frame::Impl {
   double points_in(const PixelRect& rect) const;
   /// The summed-area table points_in() reads (vertices of live cells per pixel), built once.
   void build_points_table() const;
+  /// build_points_table()'s pass, counting in slots of type Count.
+  template <class Count>
+  void count_points() const;
   mutable std::once_flag points_once;
   mutable std::vector<double> points_sat;
   /// oracle.cpp: per-pixel 3D-DDA over dilated cells, every candidate face tested.
