@@ -16,6 +16,7 @@
 #include <numbers>
 
 #include "cerf_wrap.hpp"
+#include "integrate_inline.hpp"
 
 namespace parz::sweep {
 namespace {
@@ -130,22 +131,9 @@ PieceWeights piece_weights(double a, double b) {
   return w;
 }
 
-SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D) {
+SegmentColor detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D, std::size_t i_f,
+                                     std::size_t i_b) {
   SegmentColor out;
-  if (!(D > 0)) return out;
-  // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
-  // scalars from interval(lo) on, up to (not at) hi.
-  const std::size_t i_f = tf.interval(s_f), i_b = tf.interval(s_b);
-  if (i_f == i_b) {  // one piece, the common case: the loop below with n = 0, without the loop
-    const double tau0 = tf.tau_in(i_f, s_f), tau1 = tf.tau_in(i_f, s_b);
-    if (tau0 > 0 || tau1 > 0) {
-      const std::array<double, 3> L0 = tf.rgb_in(i_f, s_f), L1 = tf.rgb_in(i_f, s_b);
-      const PieceWeights w = piece_weights(tau0 * D, (tau1 - tau0) * D);
-      for (int c = 0; c < 3; ++c) out.rgb[c] = L0[c] * w.front + L1[c] * w.back;
-      out.zeta = w.zeta;
-    }
-    return out;
-  }
   const bool up = s_b > s_f;
   const std::size_t i_lo = up ? i_f : i_b, i_hi = up ? i_b : i_f;
   const double hi = up ? s_b : s_f;
@@ -181,6 +169,10 @@ SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_
   }
   out.zeta = T;
   return out;
+}
+
+SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D) {
+  return detail::integrate_segment_inline(tf, s_f, s_b, D);
 }
 
 }  // namespace parz::sweep

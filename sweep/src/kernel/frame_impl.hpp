@@ -26,6 +26,7 @@
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/integrate.hpp"
 #include "parz/sweep/kernel.hpp"
+#include "../integrate_inline.hpp"
 
 namespace parz::sweep {
 namespace kernel_detail {
@@ -457,7 +458,7 @@ struct Frame::Impl {
         const double y0 = x00 + u[1] * (x10 - x00), y1 = x01 + u[1] * (x11 - x01);
         s_next = y0 + u[2] * (y1 - y0);
       }
-      const SegmentColor sc = integrate_segment(tf, s_prev, s_next, piece);
+      const SegmentColor sc = detail::integrate_segment_inline(tf, s_prev, s_next, piece);
       for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
       px.T *= sc.zeta;
       s_prev = s_next;
@@ -481,7 +482,7 @@ struct Frame::Impl {
           // one linear piece stays its own path: folding it into composite_sampled's loop
           // (same bits) cost 2-3% of a frame on lobster and cthead (A/B, one pinned core)
           if (set.segment_samples <= 1) {
-            const SegmentColor sc = integrate_segment(tf, px.front.s, f.s, dz * r.d_length);
+            const SegmentColor sc = detail::integrate_segment_inline(tf, px.front.s, f.s, dz * r.d_length);
             for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
             px.T *= sc.zeta;
           } else {
