@@ -133,6 +133,8 @@ PieceWeights piece_weights(double a, double b) {
 
 SegmentColor detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D, std::size_t i_f,
                                      std::size_t i_b) {
+  // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
+  // scalars from interval(lo) on, up to (not at) hi.
   SegmentColor out;
   const bool up = s_b > s_f;
   const std::size_t i_lo = up ? i_f : i_b, i_hi = up ? i_b : i_f;

@@ -19,8 +19,6 @@ SegmentColor integrate_segment_split(const TransferFunction& tf, double s_f, dou
 inline SegmentColor integrate_segment_inline(const TransferFunction& tf, double s_f, double s_b, double D) {
   SegmentColor out;
   if (!(D > 0)) return out;
-  // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
-  // scalars from interval(lo) on, up to (not at) hi.
   const std::size_t i_f = tf.interval(s_f), i_b = tf.interval(s_b);
   if (i_f != i_b) return integrate_segment_split(tf, s_f, s_b, D, i_f, i_b);
   const double tau0 = tf.tau_in(i_f, s_f), tau1 = tf.tau_in(i_f, s_b);

@@ -24,9 +24,8 @@
 #include <vector>
 
 #include "parz/sweep/error.hpp"
-#include "parz/sweep/integrate.hpp"
 #include "parz/sweep/kernel.hpp"
-#include "../integrate_inline.hpp"
+#include "../integrate_inline.hpp"  // integrate.hpp, and its one-piece case inline
 
 namespace parz::sweep {
 namespace kernel_detail {
