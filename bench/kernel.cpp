@@ -164,21 +164,32 @@ void write_reference(const fs::path& path, int size, const std::vector<std::stri
 void bench_integral() {
   struct Regime {
     const char* name;
-    double a_lo, a_hi, r_lo, r_hi;  // a = tau_f D, b = a * r
+    double a_lo, a_hi, r_lo, r_hi;  // a = tau_f D, b = a * r; steep: m = a + b/2 in [a_lo, a_hi)
+    bool steep = false;             // a uniform in [0, 2m], b = 2 (m - a): tau from 0 to its peak or back
   };
   const Regime regimes[] = {{"very thin, m < 1/16 (6-point Taylor quadrature)", 1e-9, 0.055, -0.2, 0.2},
                             {"thin, 1/16 <= m < 1/8 (8-point Taylor quadrature)", 0.07, 0.11, -0.1, 0.1},
-                            {"1/8 <= m < 1 (8-point Taylor quadrature, 1 to 3 doublings)", 0.15, 0.9, -0.1, 0.1},
+                            {"1/8 <= m < 1/2 (8-point Taylor quadrature, 1 or 2 doublings)", 0.15, 0.45, -0.1, 0.1},
+                            {"1/2 <= m < 1 (10-point Taylor quadrature, 3 doublings)", 0.55, 0.9, -0.1, 0.1},
+                            {"steep, m < 1/16 (tau from 0 to its peak, or back)", 1e-9, 0.0625, 0, 0, true},
+                            {"steep, 1/16 <= m < 1/2", 0.0625, 0.5, 0, 0, true},
+                            {"steep, 1/2 <= m < 1", 0.5, 1.0, 0, 0, true},
                             {"thick, b = 0 (expm1)", 1.0, 50.0, 0.0, 0.0},
                             {"thick, b > 0 (erfcx)", 1.0, 50.0, 0.1, 5.0},
                             {"thick, b < 0 (Dawson)", 1.5, 50.0, -0.9, -0.1}};
   std::mt19937_64 rng(42);
   for (const auto& g : regimes) {
     std::vector<std::pair<double, double>> args(4096);
-    std::uniform_real_distribution<double> la(std::log(g.a_lo), std::log(g.a_hi)), ur(g.r_lo, g.r_hi);
+    std::uniform_real_distribution<double> la(std::log(g.a_lo), std::log(g.a_hi)), ur(g.r_lo, g.r_hi), u01(0, 1);
     for (auto& p : args) {
-      p.first = std::exp(la(rng));
-      p.second = p.first * ur(rng);
+      if (g.steep) {
+        const double m = std::exp(la(rng));
+        p.first = 2 * m * u01(rng);
+        p.second = 2 * (m - p.first);
+      } else {
+        p.first = std::exp(la(rng));
+        p.second = p.first * ur(rng);
+      }
     }
     double worst = 0;
     for (std::size_t i = 0; i < 256; ++i) {

@@ -2,6 +2,7 @@
 // regime, plus the known failures of the common float formulas that the kernel must avoid.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -43,6 +44,28 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
     }
   }
   CHECK(checked == 110);
+}
+
+TEST_CASE("steep pieces: tau from 0 to its peak, or from its peak to 0, inside the quadrature regime", "[stability][integrate]") {
+  // A threshold transfer function's ramp puts whole segments on a steep slope: tau_f = 0 and
+  // tau_b = 2m/D, or the reverse, a = 2m and b = -2m (the grid above and the bench sampled
+  // slopes of at most 10%). The rule's error grows with the slope: 8 Gauss-Legendre points
+  // left 2.2e-13 at m = 0.999, a = 2m (an mpmath check), so m >= 1/2 takes 10. 1e-14 is 10x
+  // the worst this grid finds with it (1.0e-15) and 20x below the old error.
+  double worst = 0;
+  for (double m : {0.001, 0.03, 0.0624, 0.0626, 0.124, 0.126, 0.249, 0.251, 0.499, 0.501, 0.7, 0.9, 0.999, 0.99999})
+    for (int i = 0; i <= 16; ++i) {
+      const double a = 2 * m * i / 16, b = 2 * (m - a);
+      INFO("m = " << m << ", a = " << a << ", b = " << b);
+      const PieceWeights w = piece_weights(a, b);
+      const auto ref = reference_weights(a, b);
+      CHECK(rel(w.front, ref.front) < 1e-14);
+      CHECK(rel(w.back, ref.back) < 1e-14);
+      CHECK(rel(w.zeta, ref.zeta) < 1e-14);
+      worst = std::max({worst, rel(w.front, ref.front), rel(w.back, ref.back)});
+    }
+  INFO("worst relative error " << worst);
+  CHECK(worst > 0);  // the reference is independent: it never agrees to the last bit everywhere
 }
 
 TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {

@@ -2,7 +2,7 @@
 //   D = 0 or both ends transparent    -> identity (exact zero contribution)
 //   tau = +inf at either end          -> opaque: front = 1, back = 0, zeta = 0
 //   m < 1 (the common case)           -> Gauss-Legendre on e(u) = expm1(-E(u)), 6 points below
-//                                        m = 1/16 and 8 above, with expm1 by a degree-10
+//                                        m = 1/16, 8 to 1/2 and 10 above, with expm1 by a degree-10
 //                                        Taylor polynomial below 1/8 and up to three doublings
 //                                        above: no libm call, full relative accuracy however thin
 //   m >= 1, b = 0                     -> Psi = -expm1(-a) / a
@@ -36,6 +36,13 @@ struct Rule {
 };
 constexpr Rule<8> kGL8({0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317},
                        {0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762591});
+// 10 points from m = 1/2 on: a steep piece (tau from 0 to its peak across the segment, or the
+// reverse, |b| up to 2m) left 8 points a relative error of 2.2e-13 at m = 0.999 and 7.8e-16 at
+// 1/2; 10 leave 1.3e-17 there (mpmath, 40 digits; tests: "steep pieces").
+constexpr Rule<10> kGL10({0.1488743389816312108848, 0.4333953941292471907993, 0.6794095682990244062343,
+                          0.8650633666889845107321, 0.9739065285171717200780},
+                         {0.2955242247147528701739, 0.2692667193099963550912, 0.2190863625159820439955,
+                          0.1494513491505805931458, 0.0666713443086881375936});
 // 6 points are enough below m = 1/16, where the integrand's 12th derivative is below 1e-3
 // and the rule's error below 1e-19.
 constexpr Rule<6> kGL6({0.2386191860831969086, 0.6612093864662645136, 0.9324695142031520279},
@@ -68,7 +75,7 @@ inline double neg_expm1_taylor(double x) {
 }
 
 /// Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1 (6 nodes below
-/// m = 1/16, else 8): 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All values of
+/// m = 1/16, 8 below 1/2, else 10): 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All values of
 /// expm1(-x) (the nodes and m; every node has E <= m) come from the Taylor polynomial at
 /// x / 2^h < 1/8 (the caller picks h) and h doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the
 /// relative accuracy (a few ulps in all). No libm call, no branch per node: the loops vectorise.
@@ -122,7 +129,8 @@ PieceWeights piece_weights(double a, double b) {
   const double m = a + 0.5 * b;
   // m < 1, the common case: h doublings where m / 2^h < 1/8
   if (m < kVeryThin) return quadrature(kGL6, a, b, m, 0);
-  if (m < 1) return quadrature(kGL8, a, b, m, m < kThin ? 0 : (m < 2 * kThin ? 1 : (m < 4 * kThin ? 2 : 3)));
+  if (m < 4 * kThin) return quadrature(kGL8, a, b, m, m < kThin ? 0 : (m < 2 * kThin ? 1 : 2));
+  if (m < 1) return quadrature(kGL10, a, b, m, 3);
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);
