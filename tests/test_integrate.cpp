@@ -46,14 +46,15 @@ TEST_CASE("piece weights match a long-double reference in every regime", "[stabi
   CHECK(checked == 110);
 }
 
-TEST_CASE("steep pieces: tau from 0 to its peak, or from its peak to 0, inside the quadrature regime", "[stability][integrate]") {
+TEST_CASE("steep pieces: tau from 0 to its peak, or from its peak to 0, in every regime", "[stability][integrate]") {
   // A threshold transfer function's ramp puts whole segments on a steep slope: tau_f = 0 and
   // tau_b = 2m/D, or the reverse, a = 2m and b = -2m (the grid above and the bench sampled
   // slopes of at most 10%). The rule's error grows with the slope: 8 Gauss-Legendre points
-  // left 2.2e-13 at m = 0.999, a = 2m (an mpmath check), so m >= 1/2 takes 10. 1e-14 is 10x
-  // the worst this grid finds with it (1.0e-15) and 20x below the old error.
+  // left 2.2e-13 at m = 0.999, a = 2m (an mpmath check), so m >= 1/2 takes 10. 1e-14 is 6x
+  // the worst this grid finds with it (1.6e-15, above m = 1) and 20x below the old error.
   double worst = 0;
-  for (double m : {0.001, 0.03, 0.0624, 0.0626, 0.124, 0.126, 0.249, 0.251, 0.499, 0.501, 0.7, 0.9, 0.999, 0.99999})
+  for (double m : {0.001, 0.03, 0.0624, 0.0626, 0.124, 0.126, 0.249, 0.251, 0.499, 0.501, 0.7, 0.9, 0.999, 0.99999,
+                   1.0001, 1.5, 3.0, 30.0, 700.0})  // and the closed forms above m = 1
     for (int i = 0; i <= 16; ++i) {
       const double a = 2 * m * i / 16, b = 2 * (m - a);
       INFO("m = " << m << ", a = " << a << ", b = " << b);
@@ -61,7 +62,8 @@ TEST_CASE("steep pieces: tau from 0 to its peak, or from its peak to 0, inside t
       const auto ref = reference_weights(a, b);
       CHECK(rel(w.front, ref.front) < 1e-14);
       CHECK(rel(w.back, ref.back) < 1e-14);
-      CHECK(rel(w.zeta, ref.zeta) < 1e-14);
+      if (ref.zeta < 1e-300) CHECK(w.zeta == 0);  // flushed to 0 below 1e-300 (design §3.5)
+      else CHECK(rel(w.zeta, ref.zeta) < 1e-14);
       worst = std::max({worst, rel(w.front, ref.front), rel(w.back, ref.back)});
     }
   INFO("worst relative error " << worst);
