@@ -114,6 +114,19 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
     CHECK(p.predict_s(r) == Approx(c + k * pts).epsilon(1e-6));
     CHECK(p.predict_counters(r).points == static_cast<std::uint64_t>(std::llround(pts)));
   }
+  // the renderer-style estimates a policy reads per frame: the points inside each rect, the
+  // part of a rect outside the image counting nothing (1e-12: the table's sums of doubles)
+  const std::vector<Rect> rects = {Rect{3, 5, 50, 41}, Rect{90, 70, 100, 85}, Rect{-4, -2, 6, 3}, Rect{10, 10, 10, 20}};
+  const auto est = p.estimate_points(rects);
+  REQUIRE(est.size() == rects.size());
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    double pts = 0;
+    for (int y = std::max(0, rects[i].y0); y < std::min(80, rects[i].y1); ++y)
+      for (int x = std::max(0, rects[i].x0); x < std::min(96, rects[i].x1); ++x) pts += p.density[static_cast<std::size_t>(y) * 96 + x];
+    INFO("rect " << sched::to_string(rects[i]));
+    CHECK(est[i] == Approx(pts).epsilon(1e-12).margin(1e-9));
+  }
+  CHECK(est[3] == 0);  // an empty rect
 }
 
 TEST_CASE("a profile survives JSON and malformed ones are refused by key", "[unit][analysis]") {

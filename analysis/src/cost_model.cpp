@@ -39,6 +39,17 @@ double sat_integral(const std::vector<double>& s, int w, int h, double x0, doubl
   return at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
 }
 
+/// sat_integral() at whole grid units: four look-ups. The bilinear weights there are 0 and 1
+/// (the top edge takes the table's last column or row with weight 1), so the values are
+/// sat_integral()'s to the bit; a policy's per-frame estimates of its tiles go through here.
+double sat_integral(const std::vector<double>& s, int w, int h, int x0, int y0, int x1, int y1) {
+  x0 = std::clamp(x0, 0, w); x1 = std::clamp(x1, 0, w);
+  y0 = std::clamp(y0, 0, h); y1 = std::clamp(y1, 0, h);
+  if (x1 <= x0 || y1 <= y0) return 0;
+  auto S = [&](int a, int b) { return s[static_cast<std::size_t>(b) * (w + 1) + a]; };
+  return S(x1, y1) - S(x0, y1) - S(x1, y0) + S(x0, y0);
+}
+
 /// Least squares with non-negative coefficients (active set: drop the most negative, refit).
 std::vector<double> nnls(const std::vector<std::vector<double>>& X, const std::vector<double>& y) {
   const std::size_t k = X.empty() ? 0 : X[0].size();
@@ -326,7 +337,8 @@ double Profile::predict_s(const Rect& rect) const {
 std::vector<double> Profile::estimate_points(std::span<const Rect> rects) const {
   std::vector<double> out;
   out.reserve(rects.size());
-  for (const auto& r : rects) out.push_back(r.empty() ? 0.0 : sum_density(r.x0, r.y0, r.x1, r.y1));
+  for (const auto& r : rects)
+    out.push_back(r.empty() || sat_density_.empty() ? 0.0 : sat_integral(sat_density_, width, height, r.x0, r.y0, r.x1, r.y1));
   return out;
 }
 

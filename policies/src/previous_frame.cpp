@@ -18,8 +18,12 @@
 // sorted once and a cap re-sorts only the pieces it cuts (merged with the uncut tiles as one
 // sort of all pieces would order them), each LPT layout stops once nothing left can raise its
 // makespan, and the caps stop once a cap's work over P alone exceeds the best plan so far.
-// (Measured with `parzsweep simulate`'s setup_host_s: 0.4-0.9 ms a frame at 1024-1600 tiles
-// and 64 workers before, 0.15-0.26 ms after, cost estimates included; the same plans.)
+// A cap that cuts nothing more than the coarser one is the same plan and is not laid out
+// again. (Measured with `parzsweep simulate`'s setup_host_s: 0.4-0.9 ms a frame at 1024-1600
+// tiles and 64 workers before, 0.15-0.26 ms after, cost estimates included; the same plans.
+// Then, with the estimates read at whole pixels, a square root for the default tile_trust
+// and the repeated caps skipped: lobster at 1600 tiles 160-189 -> 118-122 us, at 1024 tiles
+// 105-161 -> 86-99 us, medians of 30 frames, 3 alternating runs; the same makespans.)
 //
 // The measured time of every piece is kept with its rows, so the next frame knows where in a
 // tile the cost lies and cuts it into pieces of equal measured cost; the redundant work a
@@ -84,7 +88,7 @@ class PreviousFramePolicy final : public sched::Policy {
           // the tile's own ratio moves with the camera: trusted to the power tile_trust,
           // the rest taken from the frame-wide one (0: frame-wide only, 1: the tile's own)
           const double own = last_est_[i] > 0 ? std::clamp(cost[i] / last_est_[i], g / 4, 4 * g) : g;
-          const double ratio = g * std::pow(own / g, tile_trust_);
+          const double ratio = g * trusted(own / g);
           const double now = est[i] * ratio;
           if (cost[i] > 0) {
             segs[i].scale = now / cost[i];
@@ -203,9 +207,14 @@ class PreviousFramePolicy final : public sched::Policy {
       // no plan beats its work over P, and a finer cap only adds work: once that bound is
       // past the best plan's makespan, no finer cap can win (and its pieces are never built)
       double work = uncut_total;
-      for (std::size_t i = 0; i < tiles.size(); ++i)
-        if ((ks[i] = pieces_of(i, cap)) > 1) work += ks[i] * extra_of(i);
+      bool same = true;  // the cap cuts what the coarser one did: the same plan, already laid out
+      for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const int k = pieces_of(i, cap);
+        same = same && k == ks[i];
+        if ((ks[i] = k) > 1) work += k * extra_of(i);
+      }
       if (work / ctx.threads() * (1 - 1e-9) >= best) break;
+      if (same) continue;
       Plan plan = plan_for(ks);
       const double mk = lpt_makespan(plan);
       if (mk < best * (1 - 1e-9)) best = mk, best_plan = std::move(plan);  // the coarser plan on a tie
@@ -272,6 +281,15 @@ class PreviousFramePolicy final : public sched::Policy {
       return segs.empty() ? 0 : segs.back().y1;
     }
   };
+
+  /// x^tile_trust, with the common exponents exact and without a pow() per tile (the default
+  /// 0.5 is a square root: pow took about a fifth of the plan at 1600 tiles).
+  double trusted(double x) const {
+    if (tile_trust_ == 0.5) return std::sqrt(x);
+    if (tile_trust_ == 1) return x;
+    if (tile_trust_ == 0) return 1;
+    return std::pow(x, tile_trust_);
+  }
 
   double max_share_;
   int min_rows_;
