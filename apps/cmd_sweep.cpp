@@ -180,7 +180,10 @@ int cmd_sweep(const SweepArgs& a) {
   if (fs::exists(results, ec) && !a.resume)
     throw sweep::OutputError(results.string() + " exists: give --resume to continue that sweep, or another --out");
   fs::create_directories(dir / "runs");
-  if (spec.images) fs::create_directories(dir / "images");
+  if (spec.images) {
+    sweep::require_image_io();  // a broken installation fails before the sweep, not at its first image
+    fs::create_directories(dir / "images");
+  }
   std::set<std::string> done;
   for (const auto& line : load_results(results)) done.insert(line["key"].get<std::string>());
   std::size_t skipped = 0;

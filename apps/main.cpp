@@ -105,6 +105,7 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
                const std::string& out, const std::string& report, bool png_alpha, const std::string& reference) {
   if (!out.empty()) app::check_output_path(out, {".png", ".exr"});
   if (!report.empty()) app::check_output_path(report, {".json"});
+  if (!out.empty() || !reference.empty()) sweep::require_image_io();  // before the frame, not after it
   json j = sweep::read_scene_json(scene_path);
   for (const auto& s : sets) sweep::apply_override(j, s);
   const app::RenderJob job(j, fs::absolute(scene_path).parent_path(), scene_path);

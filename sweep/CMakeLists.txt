@@ -16,7 +16,24 @@ parz_add_module(sweep
           src/kernel/classification.cpp src/kernel/frame.cpp src/kernel/shaft.cpp src/kernel/sweep.cpp
           src/kernel/bands.cpp src/kernel/rays.cpp src/kernel/oracle.cpp src/kernel/reference.cpp
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::OIIO PkgConfig::CERF ZLIB::ZLIB PkgConfig::PUGIXML ${PARZ_NIFTI2_LIB} ${PARZ_ZNZ_LIB}
+  PRIVATE PkgConfig::CERF ZLIB::ZLIB PkgConfig::PUGIXML ${PARZ_NIFTI2_LIB} ${PARZ_ZNZ_LIB} ${CMAKE_DL_LIBS}
   COMPILE_OPTIONS -ffp-contract=off -fno-fast-math ${_sweep_arch}
   EXPORT ${PARZ_EXPORT_SWEEP})
 target_include_directories(parz_sweep PRIVATE ${PARZ_NIFTI_INCLUDE})
+
+# OpenImageIO in a plugin that src/image.cpp loads with dlopen on the first image it encodes or
+# reads: linked in, its ~260 shared libraries cost every process 0.4-0.5 s of start-up, also
+# the commands that never touch an image. Built beside the binaries as an installed tree lays
+# it out (LIBDIR/parzsweep/), and installed there; parz_sweep depends on it so that building
+# any program builds the plugin too.
+add_library(parz_image_oiio MODULE src/image_oiio.cpp)
+target_link_libraries(parz_image_oiio PRIVATE PkgConfig::OIIO parz::warnings)
+set_target_properties(parz_image_oiio PROPERTIES PREFIX "" OUTPUT_NAME parz_image_oiio CXX_VISIBILITY_PRESET hidden
+                      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/parzsweep)
+install(TARGETS parz_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/parzsweep)
+add_dependencies(parz_sweep parz_image_oiio)
+target_compile_definitions(parz_sweep PRIVATE
+  PARZ_IMAGE_PLUGIN_NAME="parz_image_oiio.so"
+  PARZ_IMAGE_PLUGIN_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
+  PARZ_IMAGE_PLUGIN_BUILD="$<TARGET_FILE:parz_image_oiio>"
+  PARZ_IMAGE_PLUGIN_INSTALL="${CMAKE_INSTALL_FULL_LIBDIR}/parzsweep/parz_image_oiio.so")

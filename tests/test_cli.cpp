@@ -200,6 +200,29 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK_THAT(run("render --help", dir.path()).out, Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
 }
 
+TEST_CASE("images go through a plugin loaded on the first image: other commands never load it", "[cli][errors]") {
+  // OpenImageIO lives in parz_image_oiio.so (sweep/src/image.cpp): a command that touches no
+  // image runs without it, and one that writes an image fails before its frame, naming what
+  // it tried, when the plugin cannot be loaded.
+  test::ScratchDir dir("cli-plugin");
+  const std::string missing = (dir / "no-such-plugin.so").string();
+  const std::string env = "PARZ_IMAGE_PLUGIN='" + missing + "'";
+  const Run p = test::run_program(PARZ_CLI_PATH, "policies", dir.path(), env);
+  CHECK(p.code == 0);
+  CHECK_THAT(p.out, Contains("work-stealing"));
+  test::write_text(dir / "s.json", small_scene().dump());
+  const Run r = test::run_program(PARZ_CLI_PATH, "render '" + (dir / "s.json").string() + "' --out '" +
+                                                     (dir / "x.png").string() + "'", dir.path(), env);
+  INFO(r.out << r.err);
+  CHECK(r.code == 4);
+  CHECK_THAT(r.err, Contains(missing) && Contains("PARZ_IMAGE_PLUGIN") && Contains("parz_image_oiio"));
+  CHECK_FALSE(Catch::contains(r.out, "frame"));  // refused before rendering
+  CHECK(count_files(dir.path()) == 1);           // s.json only: nothing half-written
+  const Run ok = run("render '" + (dir / "s.json").string() + "' --out '" + (dir / "x.png").string() + "'", dir.path());
+  CHECK(ok.code == 0);
+  CHECK(fs::file_size(dir / "x.png") > 0);
+}
+
 TEST_CASE("profile, simulate and report: files, keys and agreement with the library", "[cli]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());

@@ -1,17 +1,89 @@
+// Images: the buffer, PNG/EXR encoding and reading through OpenImageIO, and comparison.
+// OpenImageIO lives in a plugin (image_oiio.cpp, the module parz_image_oiio) loaded on the
+// first image encoded or read, so that a process that never touches an image does not load
+// its ~260 shared libraries (0.4-0.5 s of every start-up here).
 #include "parz/sweep/image.hpp"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
+#include "image_plugin.hpp"
 #include "parz/sweep/error.hpp"
 
 namespace parz::sweep {
 namespace fs = std::filesystem;
+
+namespace {
+
+struct ImagePlugin {
+  detail::EncodeFn encode = nullptr;
+  detail::ReadFn read = nullptr;
+};
+
+/// Where the plugin may be, in order: $PARZ_IMAGE_PLUGIN alone when set; beside the binary
+/// holding this code as an installed tree lays it out (BIN/../LIBDIR/parzsweep/, and from the
+/// Python module's directory), so that an installed or moved tree finds its own; the build
+/// tree's; the configured install path.
+std::vector<std::string> plugin_candidates() {
+  if (const char* env = std::getenv("PARZ_IMAGE_PLUGIN"); env && *env) return {env};
+  std::vector<std::string> out;
+  Dl_info info{};
+  static const int anchor = 0;
+  if (dladdr(&anchor, &info) && info.dli_fname && *info.dli_fname) {
+    std::error_code ec;
+    const fs::path self = fs::canonical(fs::path(info.dli_fname), ec);
+    if (!ec) {
+      const fs::path d = self.parent_path();
+      out.push_back((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());  // BIN/parzsweep
+      // the Python module, installed as LIBDIR/python3/dist-packages/parzsweep/_parzsweep*.so
+      out.push_back((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());
+    }
+  }
+  out.push_back(PARZ_IMAGE_PLUGIN_BUILD);
+  out.push_back(PARZ_IMAGE_PLUGIN_INSTALL);
+  return out;
+}
+
+ImagePlugin load_plugin() {
+  std::string tried;
+  for (const std::string& path : plugin_candidates()) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) {
+      tried += (tried.empty() ? "" : "; ") + path + " (not found)";
+      continue;
+    }
+    void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+      const char* why = dlerror();
+      tried += (tried.empty() ? "" : "; ") + path + " (" + (why ? why : "dlopen failed") + ")";
+      continue;
+    }
+    ImagePlugin p;
+    p.encode = reinterpret_cast<detail::EncodeFn>(dlsym(h, detail::kEncodeSymbol));
+    p.read = reinterpret_cast<detail::ReadFn>(dlsym(h, detail::kReadSymbol));
+    if (p.encode && p.read) return p;  // kept loaded for the process's life
+    tried += (tried.empty() ? "" : "; ") + path + " (not parzsweep's image plugin)";
+    dlclose(h);
+  }
+  throw std::runtime_error("images: cannot load the OpenImageIO plugin " PARZ_IMAGE_PLUGIN_NAME "; tried " + tried +
+                           " (PARZ_IMAGE_PLUGIN=PATH names it)");
+}
+
+/// The plugin, loaded once per process (thread-safe; a failed load is retried next time).
+const ImagePlugin& plugin() {
+  static const ImagePlugin p = load_plugin();
+  return p;
+}
+
+}  // namespace
+
+void require_image_io() { plugin(); }
 
 Image::Image(int w, int h) : width(w), height(h) {
   if (w < 0 || h < 0) throw InputError("image: negative size " + std::to_string(w) + "x" + std::to_string(h));
@@ -51,31 +123,22 @@ std::string encode_image(const Image& image, const fs::path& path, const ImageWr
   if (image.width <= 0 || image.height <= 0)
     throw OutputError(path.string() + ": cannot write an empty " + std::to_string(image.width) + "x" +
                       std::to_string(image.height) + " image");
-  // Encoded in memory (OIIO's IOVecOutput): the bytes then go through our checked writes,
-  // because OpenImageIO's PNG writer does not report a short write.
-  std::vector<unsigned char> bytes;
-  OIIO::Filesystem::IOVecOutput proxy(bytes);
-  auto out = OIIO::ImageOutput::create(ext.substr(1));  // by format name: "png", "exr"
-  if (!out || !out->supports("ioproxy"))
-    throw OutputError(path.string() + ": no in-memory image writer for '" + ext + "': " + OIIO::geterror());
   int channels = 4;
   std::vector<unsigned char> q;
   if (png) q = png_pixels(image, options, channels);
-  OIIO::ImageSpec spec(image.width, image.height, channels, png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-  if (channels == 4) spec.alpha_channel = 3;
-  // The data we hand over is already what the file must hold (straight alpha in a PNG, the
-  // premultiplied buffer in an EXR): "unassociated" stops OIIO from converting it.
-  spec.attribute("oiio:UnassociatedAlpha", 1);
-  if (!png) spec.attribute("compression", "zip");
-  out->set_ioproxy(&proxy);
-  if (!out->open(path.string(), spec)) {
-    const std::string err = out->geterror();
-    throw OutputError(path.string() + ": cannot encode: " + err);
-  }
-  bool ok = png ? out->write_image(OIIO::TypeDesc::UINT8, q.data()) : out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
-  const std::string err = ok ? std::string() : out->geterror();
-  ok = out->close() && ok;
-  if (!ok) throw OutputError(path.string() + ": cannot encode: " + err);
+  detail::EncodeRequest rq;
+  const std::string format = ext.substr(1), where = path.string();  // by format name: "png", "exr"
+  rq.format = format.c_str();
+  rq.path = where.c_str();
+  rq.pixels = png ? static_cast<const void*>(q.data()) : static_cast<const void*>(image.rgba.data());
+  rq.uint8 = png;
+  rq.width = image.width;
+  rq.height = image.height;
+  rq.channels = channels;
+  rq.zip = !png;
+  std::vector<unsigned char> bytes;
+  std::string err;
+  if (!plugin().encode(rq, bytes, err)) throw OutputError(where + ": " + err);
   return std::string(bytes.begin(), bytes.end());
 }
 
@@ -91,20 +154,13 @@ void write_image(const Image& image, const fs::path& path, const ImageWriteOptio
 }
 
 Image read_image(const fs::path& path) {
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);  // return stored values; no premultiplication on read
-  auto in = OIIO::ImageInput::open(path.string(), &config);
-  if (!in) throw InputError(path.string() + ": cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  const int nc = spec.nchannels;
-  std::vector<float> buf(static_cast<std::size_t>(spec.width) * spec.height * nc);
-  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, buf.data())) {
-    const std::string err = in->geterror();
-    throw InputError(path.string() + ": cannot decode image: " + err);
-  }
-  Image img(spec.width, spec.height);
-  for (std::size_t p = 0; p < static_cast<std::size_t>(spec.width) * spec.height; ++p) {
-    const float* s = &buf[p * nc];
+  detail::DecodedImage buf;
+  std::string err;
+  if (!plugin().read(path.string().c_str(), buf, err)) throw InputError(path.string() + ": " + err);
+  const int nc = buf.channels;
+  Image img(buf.width, buf.height);
+  for (std::size_t p = 0; p < static_cast<std::size_t>(buf.width) * buf.height; ++p) {
+    const float* s = &buf.pixels[p * nc];
     float* d = &img.rgba[p * 4];
     if (nc >= 3) { d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; }
     else { d[0] = d[1] = d[2] = s[0]; }

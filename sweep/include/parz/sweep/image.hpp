@@ -1,5 +1,5 @@
 // RGBA float image buffer (premultiplied alpha, row 0 at the top), PNG/EXR output through
-// OpenImageIO and image comparison metrics. Images are encoded in memory and written through
+// OpenImageIO (a plugin loaded on the first image: image.cpp) and image comparison metrics. Images are encoded in memory and written through
 // a StagedFile (output.hpp): a failed write leaves nothing behind. Image is a plain value; distinct pixels may be written
 // concurrently by different threads.
 #pragma once
@@ -47,6 +47,11 @@ void write_image(const Image& image, const std::filesystem::path& path, const Im
 std::vector<unsigned char> png_pixels(const Image& image, const ImageWriteOptions& options, int& channels);
 /// Read any format OpenImageIO reads, as float RGBA (missing channels: alpha 1, grey copied).
 Image read_image(const std::filesystem::path& path);
+
+/// Load the image plugin now (it loads itself on the first image anyway): a program that will
+/// write images calls this before its long work, so that a broken installation fails first.
+/// Throws std::runtime_error naming the paths it tried.
+void require_image_io();
 
 /// 8-bit quantisation used by the PNG writer (exposed so tests can predict a round trip).
 unsigned char quantize8(float v);
