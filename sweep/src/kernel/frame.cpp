@@ -1,6 +1,7 @@
 // A frame's set-up (bricks binned on screen, footprint offsets: Frame::Impl's constructor is
 // in frame_impl.hpp) and the public Frame: render in blocks, the oracle, point estimates.
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -123,6 +124,24 @@ void Frame::Impl::count_points() const {
         if (brick_row[static_cast<std::size_t>(cy / kBrick + nb[1] * (cz / kBrick))]) return true;
     return false;
   };
+  // f(i) for each i in [0, n) with live[i] != 0 (every i when live is null); eight flags at a
+  // time are passed over when all are zero (a row's dead stretches outnumber its live ones)
+  auto for_live = [](const std::uint8_t* live, std::int64_t n, auto&& f) {
+    if (!live) {
+      for (std::int64_t i = 0; i < n; ++i) f(i);
+      return;
+    }
+    std::int64_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      std::uint64_t word;
+      std::memcpy(&word, live + i, sizeof word);
+      if (word == 0) continue;
+      for (std::int64_t q = i; q < i + 8; ++q)
+        if (live[q]) f(q);
+    }
+    for (; i < n; ++i)
+      if (live[i]) f(i);
+  };
   const bool skip = set.skip_empty, persp = cam.perspective();
   const std::int64_t ni = n[0];
   const std::array<double, 2>* const rx = row_x.data();
@@ -135,15 +154,13 @@ void Frame::Impl::count_points() const {
       const std::uint8_t* const live = skip ? cls.block_row(j - 1, k - 1) : nullptr;
       const double fj = static_cast<double>(j), fk = static_cast<double>(k);
       if (persp) {
-        for (std::int64_t i = 0; i < ni; ++i)
-          if (!live || live[i]) {
-            const auto p = project(i, j, k);
-            count(p[0], p[1]);
-          }
+        for_live(live, ni, [&](std::int64_t i) {
+          const auto p = project(i, j, k);
+          count(p[0], p[1]);
+        });
       } else {
         const double y0 = fj * a10, y1 = fj * a11, z0 = fk * a20, z1 = fk * a21;
-        for (std::int64_t i = 0; i < ni; ++i)
-          if (!live || live[i]) count(rx[i][0] + y0 + z0, rx[i][1] + y1 + z1);
+        for_live(live, ni, [&](std::int64_t i) { count(rx[i][0] + y0 + z0, rx[i][1] + y1 + z1); });
       }
     }
   for (std::size_t y = 1; y <= static_cast<std::size_t>(h); ++y)
