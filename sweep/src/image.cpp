@@ -33,18 +33,20 @@ struct ImagePlugin {
 std::vector<std::string> plugin_candidates() {
   if (const char* env = std::getenv("PARZ_IMAGE_PLUGIN"); env && *env) return {env};
   std::vector<std::string> out;
+  auto beside = [&out](const fs::path& binary) {
+    std::error_code ec;
+    const fs::path d = fs::canonical(binary, ec).parent_path();
+    if (ec) return;
+    out.push_back((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());  // BIN/parzsweep
+    // the Python module, installed as LIBDIR/python3/dist-packages/parzsweep/_parzsweep*.so
+    out.push_back((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());
+  };
+  // the object holding this code: the program (dladdr names it by its argv[0], which may be a
+  // bare name found on PATH, so /proc/self/exe too) or the Python module
   Dl_info info{};
   static const int anchor = 0;
-  if (dladdr(&anchor, &info) && info.dli_fname && *info.dli_fname) {
-    std::error_code ec;
-    const fs::path self = fs::canonical(fs::path(info.dli_fname), ec);
-    if (!ec) {
-      const fs::path d = self.parent_path();
-      out.push_back((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());  // BIN/parzsweep
-      // the Python module, installed as LIBDIR/python3/dist-packages/parzsweep/_parzsweep*.so
-      out.push_back((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());
-    }
-  }
+  beside("/proc/self/exe");
+  if (dladdr(&anchor, &info) && info.dli_fname && *info.dli_fname) beside(info.dli_fname);
   out.push_back(PARZ_IMAGE_PLUGIN_BUILD);
   out.push_back(PARZ_IMAGE_PLUGIN_INSTALL);
   return out;
