@@ -7,8 +7,8 @@
 # pixels (bench/error_time.py --no-vtk); then bench/thesis.py writes the document and its
 # charts (docs/thesis/). Results go to OUT (default build/thesis); an interrupted run resumes
 # where it stopped. About 18-23 minutes on the project's 2-core machine from a clean clone, the
-# builds included (1358 s on 2026-12-16; 1056 s on 2026-12-19, the builds already there); run it with nothing else running, the real runs are
-# timings.
+# builds included (1358 s on 2026-12-16; 1056 s on 2026-12-19 with the builds already there);
+# run it with nothing else running, the real runs are timings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-build/thesis}

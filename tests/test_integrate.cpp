@@ -71,9 +71,10 @@ TEST_CASE("steep pieces: tau from 0 to its peak, or from its peak to 0, in every
 }
 
 TEST_CASE("the weights are continuous across the regime switch and in tau_b", "[stability][integrate]") {
-  // m = 1/16: 6 to 8 quadrature nodes; 1/8, 1/4, 1/2: where the quadrature's expm1 takes one
-  // more doubling. Either side of each switch must agree with the long-double reference, and
-  // with each other; b = +-0.1 puts tau_b at 9x and 1/9 of tau_f at m = 1/16.
+  // m = 1/16: 6 to 8 quadrature nodes; 1/8, 1/4: where the quadrature's expm1 takes one more
+  // doubling; 1/2: one more doubling and 8 to 10 nodes. Either side of each switch must agree
+  // with the long-double reference, and with each other; b = +-0.1 puts tau_b at 9x and 1/9
+  // of tau_f at m = 1/16.
   for (double m : {0.0625, 0.125, 0.25, 0.5})
     for (double b : {0.0, 0.05, -0.05, 0.1, -0.1}) {
       const double a0 = m - b / 2;

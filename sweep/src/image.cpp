@@ -6,6 +6,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -33,13 +34,16 @@ struct ImagePlugin {
 std::vector<std::string> plugin_candidates() {
   if (const char* env = std::getenv("PARZ_IMAGE_PLUGIN"); env && *env) return {env};
   std::vector<std::string> out;
-  auto beside = [&out](const fs::path& binary) {
+  auto add = [&out](const std::string& path) {  // once each: the program is often found twice
+    if (std::find(out.begin(), out.end(), path) == out.end()) out.push_back(path);
+  };
+  auto beside = [&add](const fs::path& binary) {
     std::error_code ec;
     const fs::path d = fs::canonical(binary, ec).parent_path();
     if (ec) return;
-    out.push_back((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());  // BIN/parzsweep
+    add((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).lexically_normal().string());  // BIN/parzsweep
     // the Python module, installed as LIBDIR/python3/dist-packages/parzsweep/_parzsweep*.so
-    out.push_back((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).string());
+    add((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).lexically_normal().string());
   };
   // the object holding this code: the program (dladdr names it by its argv[0], which may be a
   // bare name found on PATH, so /proc/self/exe too) or the Python module
@@ -47,30 +51,33 @@ std::vector<std::string> plugin_candidates() {
   static const int anchor = 0;
   beside("/proc/self/exe");
   if (dladdr(&anchor, &info) && info.dli_fname && *info.dli_fname) beside(info.dli_fname);
-  out.push_back(PARZ_IMAGE_PLUGIN_BUILD);
-  out.push_back(PARZ_IMAGE_PLUGIN_INSTALL);
+  add(PARZ_IMAGE_PLUGIN_BUILD);
+  add(PARZ_IMAGE_PLUGIN_INSTALL);
   return out;
 }
 
 ImagePlugin load_plugin() {
   std::string tried;
+  auto failed = [&tried](const std::string& path, const std::string& why) {
+    tried += (tried.empty() ? "" : "; ") + path + " (" + why + ")";
+  };
   for (const std::string& path : plugin_candidates()) {
     std::error_code ec;
     if (!fs::exists(path, ec)) {
-      tried += (tried.empty() ? "" : "; ") + path + " (not found)";
+      failed(path, "not found");
       continue;
     }
     void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!h) {
       const char* why = dlerror();
-      tried += (tried.empty() ? "" : "; ") + path + " (" + (why ? why : "dlopen failed") + ")";
+      failed(path, why ? why : "dlopen failed");
       continue;
     }
     ImagePlugin p;
     p.encode = reinterpret_cast<detail::EncodeFn>(dlsym(h, detail::kEncodeSymbol));
     p.read = reinterpret_cast<detail::ReadFn>(dlsym(h, detail::kReadSymbol));
     if (p.encode && p.read) return p;  // kept loaded for the process's life
-    tried += (tried.empty() ? "" : "; ") + path + " (not parzsweep's image plugin)";
+    failed(path, "not parzsweep's image plugin");
     dlclose(h);
   }
   throw std::runtime_error("images: cannot load the OpenImageIO plugin " PARZ_IMAGE_PLUGIN_NAME "; tried " + tried +

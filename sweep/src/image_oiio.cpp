@@ -7,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <exception>
+#include <type_traits>
 
 #include "image_plugin.hpp"
 
@@ -73,3 +74,7 @@ extern "C" __attribute__((visibility("default"))) bool parz_image_read(const cha
     return false;
   }
 }
+
+// the loader casts what dlsym finds to these types: the definitions must match them
+static_assert(std::is_same_v<decltype(&parz_image_encode), parz::sweep::detail::EncodeFn>);
+static_assert(std::is_same_v<decltype(&parz_image_read), parz::sweep::detail::ReadFn>);

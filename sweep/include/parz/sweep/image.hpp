@@ -1,7 +1,8 @@
 // RGBA float image buffer (premultiplied alpha, row 0 at the top), PNG/EXR output through
-// OpenImageIO (a plugin loaded on the first image: image.cpp) and image comparison metrics. Images are encoded in memory and written through
-// a StagedFile (output.hpp): a failed write leaves nothing behind. Image is a plain value; distinct pixels may be written
-// concurrently by different threads.
+// OpenImageIO (a plugin loaded on the first image: image.cpp) and image comparison metrics.
+// Images are encoded in memory and written through a StagedFile (output.hpp): a failed write
+// leaves nothing behind. Image is a plain value; distinct pixels may be written concurrently
+// by different threads.
 #pragma once
 #include <cstddef>
 #include <array>
