@@ -150,7 +150,7 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
                           {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
                           {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
                           {"steals", m.steals}, {"shares", m.shares}, {"mode", mode},
-                          {"setup_host_s", trace.setup_host_s}});
+                          {"setup_host_s", trace.setup_host_s}, {"teardown_host_s", trace.teardown_host_s}});
             }
           }
         json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size());

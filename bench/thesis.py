@@ -419,9 +419,9 @@ def orbit_section(orbit_dir, w, chart_dir):
                 if os.path.exists(exact_path) else []
 
             def stats(rs):
-                """One policy's frames at one P: makespan / bound (mean, worst), mean makespan and set-up
-                (seconds), mean (makespan + set-up) / bound."""
-                setup = [r.get("setup_host_s", 0.0) for r in rs]
+                """One policy's frames at one P: makespan / bound (mean, worst), mean makespan and host time
+                outside the workers (set-up before them, wrap-up after; seconds), mean (makespan + both) / bound."""
+                setup = [r.get("setup_host_s", 0.0) + r.get("teardown_host_s", 0.0) for r in rs]
                 return {"mean": statistics.mean(r["makespan_over_bound"] for r in rs),
                         "worst": max(r["makespan_over_bound"] for r in rs),
                         "ms": statistics.mean(r["makespan_s"] for r in rs), "setup": statistics.mean(setup),
@@ -459,9 +459,9 @@ def orbit_section(orbit_dir, w, chart_dir):
                     row += cells(st)
                 table.append(row)
             w(f"**{scene}, {tiles} tiles** (makespan / bound over the 36 views; mean makespan and mean "
-              "set-up in ms)\n")
-            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=16 ms", "P=16 set-up ms", "P=64 mean",
-                        "P=64 worst view", "P=64 ms", "P=64 set-up ms"], table) + "\n")
+              "set-up + wrap-up in ms: the host time its run() spends before its workers start and after they end)\n")
+            w(md_table(["policy", "P=16 mean", "P=16 worst view", "P=16 ms", "P=16 set-up + wrap-up ms", "P=64 mean",
+                        "P=64 worst view", "P=64 ms", "P=64 set-up + wrap-up ms"], table) + "\n")
             verdicts = []
             for p in [16, 64]:
                 if ("previous-frame", p) not in at:
@@ -492,10 +492,11 @@ def orbit_section(orbit_dir, w, chart_dir):
       "tiling where previous-frame's mean makespan is shortest is marked: that is the one to use, and "
       "the goal is met there or not at all. \"fastest other\" is the shortest mean makespan any other "
       "policy reached at any of these tilings, so that a win at one tiling is not a loss against another. "
-      "The last three columns count each policy's set-up too: the host time its run() spends before its "
-      "workers start (previous-frame's plan, priority-points' sort), which virtual time does not charge "
-      "and which a real frame pays before its first tile (measured on this machine by `parzsweep "
-      "simulate`, `setup_host_s` in frames.jsonl).\n")
+      "The last three columns count each policy's set-up and wrap-up too: the host time its run() spends "
+      "before its workers start (previous-frame's plan, priority-points' sort) and after they end "
+      "(previous-frame keeping the frame's measured times for the next), which virtual time does not "
+      "charge and which a real frame pays (measured on this machine by `parzsweep simulate`, "
+      "`setup_host_s` and `teardown_host_s` in frames.jsonl).\n")
     def fastest_other(scene, p, key):
         return min((o for o in others if o["scene"] == scene and o["P"] == p), key=key)
 
@@ -513,8 +514,8 @@ def orbit_section(orbit_dir, w, chart_dir):
                          f"{o['policy']} {o['tiles']} {ms(o['ms'])}", f"{ms(x['ms'] + x['setup'])} ({x['charged']:.4f})",
                          f"{c['policy']} {c['tiles']} {ms(c['ms'] + c['setup'])}", met_charged])
     w(md_table(["dataset", "P", "tiles", "previous-frame ms", "previous-frame / bound", "best other, same tiles",
-                "goal met", "fastest other, any tiles, ms", "previous-frame ms + set-up (/ bound)",
-                "fastest other + set-up, ms", "met, set-up counted"], rows) + "\n")
+                "goal met", "fastest other, any tiles, ms", "previous-frame ms + set-up + wrap-up (/ bound)",
+                "fastest other + set-up + wrap-up, ms", "met, set-up and wrap-up counted"], rows) + "\n")
     pf64 = [x["setup"] for x in summary if x["P"] == 64]
     pp64 = [o["setup"] for o in others if o["P"] == 64 and o["policy"] == "priority-points"]
     if pf64 and pp64:
@@ -532,9 +533,9 @@ def orbit_section(orbit_dir, w, chart_dir):
             shares.append(best["charged"] - best["mean"])
             if best["charged"] > 1.05:
                 past.append(scene)
-        w(f"previous-frame's set-up at P = 64 (its plan: the cost estimates, pricing, the cut candidates "
-          f"and their LPT layouts) takes {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
-          f"priority-points' (estimates and sort) {1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms. Counted, it "
+        w(f"previous-frame's set-up and wrap-up at P = 64 (its plan: gathering the last frame's measured "
+          f"times, the cost estimates, pricing, the cut candidates and their LPT layouts) take {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
+          f"priority-points' (estimates and sort) {1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms. Counted, they "
           f"adds {min(shares):.3f}-{max(shares):.3f} to previous-frame's mean / bound at its fastest tiling, "
           f"which takes it past 1.05 at 64 workers on {', '.join(past) if past else 'none of the scenes'}; "
           f"it stays the fastest policy there on {', '.join(faster) if faster else 'none of the scenes'}. "

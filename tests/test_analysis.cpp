@@ -358,6 +358,38 @@ TEST_CASE("simulator: a policy's set-up before its workers start is measured on 
   CHECK(e.setup_host_s == Approx(e.prepare_s * 5));
 }
 
+namespace {
+/// Renders its tiles, then spends 20 ms on what it keeps for the next frame.
+class SlowBookkeeper final : public sched::Policy {
+ public:
+  std::string name() const override { return "slow-bookkeeper"; }
+  void run(sched::FrameContext& ctx) override {
+    std::atomic<std::size_t> next{0};
+    ctx.run_workers([&](int w) {
+      for (std::size_t i; (i = next.fetch_add(1)) < ctx.tiles().size();) ctx.run_task(w, ctx.tiles()[i]);
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+};
+}  // namespace
+
+TEST_CASE("simulator and executor: what a policy does after its workers end is measured on the host",
+          "[unit][analysis]") {
+  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
+  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
+  SlowBookkeeper slow;
+  const auto t = analysis::simulate(slow, profile, tiles, 2);
+  CHECK(t.teardown_host_s >= 0.020);  // the sleep, at least
+  CHECK(t.setup_host_s < 0.020);      // and not before the workers
+  auto fifo = policies::builtin_registry().create("fifo");
+  CHECK(analysis::simulate(*fifo, profile, tiles, 2).teardown_host_s < t.teardown_host_s);
+  // emulated: the trace's clock runs 5 times slow, the teardown is given in host seconds
+  SlowBookkeeper slow_emulated;
+  const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
+  CHECK(e.teardown_host_s >= 0.020);
+  CHECK(e.teardown_host_s == Approx((e.frame_s - e.work_end_s) * 5));
+}
+
 TEST_CASE("simulator: a policy that deadlocks is reported, not hung", "[unit][analysis]") {
   const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
   const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));

@@ -253,6 +253,9 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   // the policy's set-up, filled by the executor: a real frame's is part of its prepare_s
   CHECK(real["setup_host_s"].get<double>() >= 0);
   CHECK(real["setup_host_s"].get<double>() <= real["prepare_s"].get<double>());
+  // and its other end: after the workers, within the frame
+  CHECK(real["teardown_host_s"].get<double>() >= 0);
+  CHECK(real["teardown_host_s"].get<double>() + real["prepare_s"].get<double>() <= real["frame_s"].get<double>() * (1 + 1e-9));
   for (const auto& [key, value] : real.items()) {
     if (key == "load_s" || key == "classify_s" || key == "active_cells" || key == "error") continue;  // the scene's own
     INFO("key " << key);

@@ -12,6 +12,7 @@ nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, doub
   j["frame_s"] = m.frame_s + extra_prepare_s;
   j["prepare_s"] = m.prepare_s + extra_prepare_s;
   j["setup_host_s"] = trace.setup_host_s;
+  j["teardown_host_s"] = trace.teardown_host_s;
   j["makespan_s"] = m.makespan_s;
   j["work_s"] = m.work_s;
   j["lower_bound_s"] = m.lower_bound_s;

@@ -129,6 +129,7 @@ class SimContext final : public sched::FrameContext {
     driver_.acquire();
     pool().wait(workers_.size());
     for (auto& w : workers_) end_s_ = std::max(end_s_, w->t);
+    workers_done_ = std::chrono::steady_clock::now();
     if (!error_.empty()) throw std::logic_error(error_);
   }
 
@@ -194,10 +195,13 @@ class SimContext final : public sched::FrameContext {
   }
 
   sched::Trace finish(const std::string& policy) {
+    const double teardown_s =  // first: what follows is the simulator's own bookkeeping
+        started_ ? std::chrono::duration<double>(std::chrono::steady_clock::now() - workers_done_).count() : 0.0;
     sched::Trace trace;
     if (!started_) end_s_ = 0;
     log_.finish(trace, policy, end_s_, 0.0, end_s_);
     trace.setup_host_s = setup_host_s_;
+    trace.teardown_host_s = teardown_s;
     return trace;
   }
 
@@ -356,6 +360,7 @@ class SimContext final : public sched::FrameContext {
   double end_s_ = 0;
   std::chrono::steady_clock::time_point created_;  // the end of construction, just before Policy::run
   double setup_host_s_ = 0;                        // host time from created_ to run_workers
+  std::chrono::steady_clock::time_point workers_done_;  // run_workers returned (finish() follows Policy::run)
   std::binary_semaphore driver_{0};
 };
 

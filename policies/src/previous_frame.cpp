@@ -24,6 +24,11 @@
 // Then, with the estimates read at whole pixels, a square root for the default tile_trust
 // and the repeated caps skipped: lobster at 1600 tiles 160-189 -> 118-122 us, at 1024 tiles
 // 105-161 -> 86-99 us, medians of 30 frames, 3 alternating runs; the same makespans.)
+// What a frame keeps for the next is kept as the workers wrote it (two buffers in turn, so
+// that a steady state allocates and frees nothing) and gathered tile by tile in the next
+// frame's set-up, where it is counted: the work after the workers end (teardown_host_s) fell
+// from 34-64 us to 11-20 us, set-up and teardown together by 0.78-0.85 of before in five of
+// six alternating runs (lobster 1600 tiles, mri_head 1024, 64 workers); the same makespans.
 //
 // The measured time of every piece is kept with its rows, so the next frame knows where in a
 // tile the cost lies and cuts it into pieces of equal measured cost; the redundant work a
@@ -54,8 +59,27 @@ class PreviousFramePolicy final : public sched::Policy {
 
   void run(sched::FrameContext& ctx) override {
     const auto tiles = ctx.tiles();
-    const bool have_history = !history_.empty() && last_tiles_.size() == tiles.size() &&
+    const bool have_history = last_ >= 0 && last_tiles_.size() == tiles.size() &&
                               std::equal(tiles.begin(), tiles.end(), last_tiles_.begin());
+    // the last frame's measured pieces, tile by tile in row order: tile i's are
+    // history[first[i] .. first[i + 1]) (one flat array, gathered here rather than after that
+    // frame, so that its cost is counted as this frame's set-up)
+    std::vector<std::size_t> first(tiles.size() + 1, 0);
+    std::vector<Segment> history;
+    if (have_history) {
+      for (const auto& m : measured_[last_])
+        for (const auto& [tile, g] : m) ++first[tile + 1];
+      for (std::size_t i = 0; i < tiles.size(); ++i) first[i + 1] += first[i];
+      history.resize(first.back());
+      std::vector<std::size_t> at(first.begin(), first.end() - 1);
+      for (const auto& m : measured_[last_])
+        for (const auto& [tile, g] : m) history[at[tile]++] = g;
+      for (std::size_t i = 0; i < tiles.size(); ++i)
+        if (first[i + 1] - first[i] > 1)
+          std::sort(history.begin() + static_cast<std::ptrdiff_t>(first[i]),
+                    history.begin() + static_cast<std::ptrdiff_t>(first[i + 1]),
+                    [](const Segment& a, const Segment& b) { return a.y0 < b.y0; });
+    }
     // Each tile's cost as row segments: measured pieces from the last frame, else one segment
     // priced by the renderer's estimate (or the tile's area).
     // (a view of the last frame's segments, each tile's scaled by what the camera's move
@@ -65,7 +89,8 @@ class PreviousFramePolicy final : public sched::Policy {
     const auto& est = ctx.cost_estimates();
     const bool have_est = est.size() == tiles.size();
     if (have_history) {
-      for (std::size_t i = 0; i < tiles.size(); ++i) segs[i] = {history_[i], 1.0};
+      for (std::size_t i = 0; i < tiles.size(); ++i)
+        segs[i] = {std::span<const Segment>(history).subspan(first[i], first[i + 1] - first[i]), 1.0};
     } else {
       for (std::size_t i = 0; i < tiles.size(); ++i) {
         single[i] = {tiles[i].y0, tiles[i].y1, have_est ? est[i] : static_cast<double>(tiles[i].area())};
@@ -227,7 +252,12 @@ class PreviousFramePolicy final : public sched::Policy {
     });
 
     // Each worker times its own pieces (ctx.now: virtual under simulation) into its own slot.
-    std::vector<std::vector<std::pair<std::size_t, Segment>>> measured(static_cast<std::size_t>(ctx.threads()));
+    // into the buffer the last frame did not fill, its vectors emptied (their memory kept: a
+    // steady state allocates and frees nothing here)
+    const int cur = last_ == 0 ? 1 : 0;
+    auto& measured = measured_[cur];
+    measured.resize(static_cast<std::size_t>(ctx.threads()));
+    for (auto& m : measured) m.clear();
     std::atomic<std::size_t> next{0};
     std::atomic<bool> failed{false};
     ctx.run_workers([&](int w) {
@@ -242,12 +272,11 @@ class PreviousFramePolicy final : public sched::Policy {
       }
     });
     if (failed || ctx.cancelled()) return;  // keep the last good history
-    history_.assign(tiles.size(), {});
-    for (const auto& m : measured)
-      for (const auto& [tile, g] : m) history_[tile].push_back(g);
-    for (auto& h : history_) std::sort(h.begin(), h.end(), [](const Segment& a, const Segment& b) { return a.y0 < b.y0; });
+    // what the frame leaves the next, kept as it is (the next frame's set-up gathers it)
+    last_ = cur;
     last_tiles_.assign(tiles.begin(), tiles.end());
-    last_est_ = have_est ? est : std::vector<double>{};
+    if (have_est) last_est_.assign(est.begin(), est.end());
+    else last_est_.clear();
   }
 
  private:
@@ -295,8 +324,11 @@ class PreviousFramePolicy final : public sched::Policy {
   int min_rows_;
   double overhead_rows_;
   double tile_trust_;
-  std::vector<std::vector<Segment>> history_;  // per tile, its pieces' measured times in the last complete frame
-  std::vector<sched::Rect> last_tiles_;        // the tiling that history_ belongs to
+  // per worker, the (tile, rows and time) of each piece it rendered: measured_[last_] in the
+  // last complete frame (last_ -1: none yet), the other buffer the frame being rendered
+  std::vector<std::vector<std::pair<std::size_t, Segment>>> measured_[2];
+  int last_ = -1;
+  std::vector<sched::Rect> last_tiles_;  // the tiling measured_[last_] belongs to
   std::vector<double> last_est_;               // the renderer's estimates of that frame's tiles
 };
 

@@ -253,6 +253,7 @@ void Executor::run(Policy& policy, TileRenderer& renderer, std::span<const Rect>
   tsan::acquire();
   ctx.finish(trace, policy.name());
   trace.setup_host_s = trace.prepare_s * clock_scale_;  // the trace's clock may be slowed; the set-up was not
+  trace.teardown_host_s = (trace.frame_s - trace.work_end_s) * clock_scale_;
 }
 
 }  // namespace parz::sched

@@ -60,6 +60,10 @@ struct Trace {
   /// planning), in host seconds whatever the trace's clock: prepare_s on a real frame, and
   /// what virtual time (simulated) or the slowed clock (emulated) does not show.
   double setup_host_s = 0;
+  /// The host's wall time from the workers' end to the return of the policy's run() (what a
+  /// policy keeps of the frame for the next), in host seconds: the other end of the frame that
+  /// the makespan does not show.
+  double teardown_host_s = 0;
 };
 
 /// The gaps on each worker between begin_s, its tasks and end_s: worker by worker, in time
