@@ -325,17 +325,23 @@ class Stuck final : public sched::Policy {
 }  // namespace
 
 namespace {
-/// Plans for a while (host time) before its workers start, then hands out tiles in order.
-class SlowPlanner final : public sched::Policy {
+/// Hands out tiles in order, spending 20 ms of host time before its workers start (a slow
+/// planner) or after they end (slow bookkeeping).
+class Sleeper final : public sched::Policy {
  public:
-  std::string name() const override { return "slow-planner"; }
+  explicit Sleeper(bool before) : before_(before) {}
+  std::string name() const override { return before_ ? "slow-planner" : "slow-bookkeeper"; }
   void run(sched::FrameContext& ctx) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (before_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     std::atomic<std::size_t> next{0};
     ctx.run_workers([&](int w) {
       for (std::size_t i; (i = next.fetch_add(1)) < ctx.tiles().size();) ctx.run_task(w, ctx.tiles()[i]);
     });
+    if (!before_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+
+ private:
+  bool before_;
 };
 }  // namespace
 
@@ -343,7 +349,7 @@ TEST_CASE("simulator: a policy's set-up before its workers start is measured on 
           "[unit][analysis]") {
   const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
   const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
-  SlowPlanner slow;
+  Sleeper slow(true);
   const auto t = analysis::simulate(slow, profile, tiles, 2);
   CHECK(t.setup_host_s >= 0.020);  // the sleep, at least
   CHECK(t.work_begin_s == 0.0);    // virtual time starts the workers at 0 all the same
@@ -352,39 +358,24 @@ TEST_CASE("simulator: a policy's set-up before its workers start is measured on 
   CHECK(f.setup_host_s < t.setup_host_s);
   CHECK(f.tasks.size() == t.tasks.size());
   // emulated: the trace is in model seconds (host / scale), the set-up is given in host seconds
-  SlowPlanner slow_emulated;
+  Sleeper slow_emulated(true);
   const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
   CHECK(e.setup_host_s >= 0.020);
   CHECK(e.setup_host_s == Approx(e.prepare_s * 5));
 }
 
-namespace {
-/// Renders its tiles, then spends 20 ms on what it keeps for the next frame.
-class SlowBookkeeper final : public sched::Policy {
- public:
-  std::string name() const override { return "slow-bookkeeper"; }
-  void run(sched::FrameContext& ctx) override {
-    std::atomic<std::size_t> next{0};
-    ctx.run_workers([&](int w) {
-      for (std::size_t i; (i = next.fetch_add(1)) < ctx.tiles().size();) ctx.run_task(w, ctx.tiles()[i]);
-    });
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-};
-}  // namespace
-
 TEST_CASE("simulator and executor: what a policy does after its workers end is measured on the host",
           "[unit][analysis]") {
   const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
   const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
-  SlowBookkeeper slow;
+  Sleeper slow(false);
   const auto t = analysis::simulate(slow, profile, tiles, 2);
   CHECK(t.teardown_host_s >= 0.020);  // the sleep, at least
   CHECK(t.setup_host_s < 0.020);      // and not before the workers
   auto fifo = policies::builtin_registry().create("fifo");
   CHECK(analysis::simulate(*fifo, profile, tiles, 2).teardown_host_s < t.teardown_host_s);
   // emulated: the trace's clock runs 5 times slow, the teardown is given in host seconds
-  SlowBookkeeper slow_emulated;
+  Sleeper slow_emulated(false);
   const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
   CHECK(e.teardown_host_s >= 0.020);
   CHECK(e.teardown_host_s == Approx((e.frame_s - e.work_end_s) * 5));
