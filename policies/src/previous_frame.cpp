@@ -348,7 +348,7 @@ sched::PolicyInfo detail::previous_frame_info() {
             "weight of a tile's own measured/estimated ratio against the frame-wide one (geometric)"}},
           "a row piece of a tile (at least min_rows rows); a tile is cut only before the frame starts",
           "no: the order is fixed by the costs, the worker that takes each piece is not",
-          "lock-free: one atomic index into the sorted pieces; per-worker timing slots merged after the frame",
+          "lock-free: one atomic index into the sorted pieces; per-worker timing slots, gathered by the next frame's plan",
           "this project's (frame-to-frame coherence; LPT order as in priority-points); the thesis's future work",
           [](const sched::ParamValues& p) {
             return std::make_unique<PreviousFramePolicy>(p.real("max_share"), static_cast<int>(p.integer("min_rows")),
