@@ -332,7 +332,7 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   REQUIRE(jrep.code == 0);
   std::ifstream jhtml(dir / "jit.html");
   const std::string jpage((std::istreambuf_iterator<char>(jhtml)), std::istreambuf_iterator<char>());
-  CHECK_THAT(jpage, Contains("<th>set-up ms</th>") && Contains("<th>runs: min..max ms</th>") && Contains("<td>5: "));
+  CHECK_THAT(jpage, Contains("<th>set-up ms</th>") && Contains("<th>wrap-up ms</th>") && Contains("<th>runs: min..max ms</th>") && Contains("<td>5: "));
   CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --emulate --jitter 0.01 --threads 2 --out '" +
                 (dir / "bad").string() + "'", dir.path()).code == 2);  // the emulation has the host's own noise
   CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p80.json").string() +

@@ -262,8 +262,8 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   }
   h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
     << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>efficiency</th><th>max/mean busy</th>"
-    << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>splits</th>"
-    << "<th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th></tr>";
+    << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>wrap-up ms</th>"
+    << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th></tr>";
   for (const auto& r : runs) {
     const double p = std::max(1.0, num(r, "threads", 1));
     const double mk = num(r, "makespan_s"), work = num(r, "work_s");
@@ -286,6 +286,7 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     // the policy's own planning before its workers start, host seconds (outside the makespan);
     // run.json files older than setup_host_s have it as prepare_s
     const double setup = num(r, "setup_host_s", num(r, "prepare_s"));
+    const double wrapup = num(r, "teardown_host_s");  // and after its workers end (0 in older files)
     std::string range = "-";  // several runs of the case (simulate --runs): this is the median one
     if (r.contains("runs_makespan_s") && r["runs_makespan_s"].is_array() && !r["runs_makespan_s"].empty()) {
       double lo_ms = 1e300, hi_ms = 0;
@@ -298,7 +299,7 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       << fmt(1e3 * num(r, "lower_bound_s")) << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
       << fmt(num(r, "efficiency")) << "</td><td>" << fmt(num(r, "imbalance_max_over_mean")) << "</td><td>"
       << fmt(num(r, "relative_imbalance")) << "</td><td>" << fmt(1e3 * idle / p) << "</td><td>" << fmt(1e3 * overhead)
-      << "</td><td>" << fmt(1e3 * setup) << "</td><td>" << num(r, "splits") << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares")
+      << "</td><td>" << fmt(1e3 * setup) << "</td><td>" << fmt(1e3 * wrapup) << "</td><td>" << num(r, "splits") << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares")
       << "</td><td>" << static_cast<long long>(pts) << "</td><td>"
       << (lo > 0 ? fmt(100 * (pts - lo) / lo, 1) + "%" : "-") << "</td><td>"
       << (r.contains("counters") ? static_cast<long long>(num(r["counters"], "fragments")) : 0) << "</td><td>"

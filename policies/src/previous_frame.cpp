@@ -329,7 +329,7 @@ class PreviousFramePolicy final : public sched::Policy {
   std::vector<std::vector<std::pair<std::size_t, Segment>>> measured_[2];
   int last_ = -1;
   std::vector<sched::Rect> last_tiles_;  // the tiling measured_[last_] belongs to
-  std::vector<double> last_est_;               // the renderer's estimates of that frame's tiles
+  std::vector<double> last_est_;         // the renderer's estimates of that frame's tiles
 };
 
 }  // namespace
