@@ -534,7 +534,8 @@ def orbit_section(orbit_dir, w, chart_dir):
             if best["charged"] > 1.05:
                 past.append(scene)
         w(f"previous-frame's set-up and wrap-up at P = 64 (its plan: gathering the last frame's measured "
-          f"times, the cost estimates, pricing, the cut candidates and their LPT layouts) take {1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
+          f"times, the cost estimates, pricing, the cut candidates and their LPT layouts) take "
+          f"{1e3 * min(pf64):.2f}-{1e3 * max(pf64):.2f} ms a frame here, "
           f"priority-points' (estimates and sort) {1e3 * min(pp64):.2f}-{1e3 * max(pp64):.2f} ms. Counted, they "
           f"add {min(shares):.3f}-{max(shares):.3f} to previous-frame's mean / bound at its fastest tiling, "
           f"which take it past 1.05 at 64 workers on {', '.join(past) if past else 'none of the scenes'}; "

@@ -343,40 +343,41 @@ class Sleeper final : public sched::Policy {
  private:
   bool before_;
 };
+
+/// A Sleeper(before) simulated and emulated (clock 5 times slow) on 2 workers, and fifo simulated
+/// on the same frame, for comparison.
+struct SleeperRuns {
+  sched::Trace simulated, fifo, emulated;
+};
+SleeperRuns sleeper_runs(bool before) {
+  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
+  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
+  Sleeper simulated(before), emulated(before);
+  auto fifo = policies::builtin_registry().create("fifo");
+  return {analysis::simulate(simulated, profile, tiles, 2), analysis::simulate(*fifo, profile, tiles, 2),
+          analysis::emulate(emulated, profile, tiles, 2, 5)};
+}
 }  // namespace
 
 TEST_CASE("simulator: a policy's set-up before its workers start is measured on the host, not charged",
           "[unit][analysis]") {
-  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
-  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
-  Sleeper slow(true);
-  const auto t = analysis::simulate(slow, profile, tiles, 2);
+  const auto [t, f, e] = sleeper_runs(true);
   CHECK(t.setup_host_s >= 0.020);  // the sleep, at least
   CHECK(t.work_begin_s == 0.0);    // virtual time starts the workers at 0 all the same
-  auto fifo = policies::builtin_registry().create("fifo");
-  const auto f = analysis::simulate(*fifo, profile, tiles, 2);
   CHECK(f.setup_host_s < t.setup_host_s);
   CHECK(f.tasks.size() == t.tasks.size());
   // emulated: the trace is in model seconds (host / scale), the set-up is given in host seconds
-  Sleeper slow_emulated(true);
-  const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
   CHECK(e.setup_host_s >= 0.020);
   CHECK(e.setup_host_s == Approx(e.prepare_s * 5));
 }
 
 TEST_CASE("simulator and executor: what a policy does after its workers end is measured on the host",
           "[unit][analysis]") {
-  const auto profile = linear_profile(32, 32, 1e-6, 1e-8);
-  const auto tiles = sched::make_tiles(32, 32, sched::TileSpec::by_count(2, 2));
-  Sleeper slow(false);
-  const auto t = analysis::simulate(slow, profile, tiles, 2);
+  const auto [t, f, e] = sleeper_runs(false);
   CHECK(t.teardown_host_s >= 0.020);  // the sleep, at least
   CHECK(t.setup_host_s < 0.020);      // and not before the workers
-  auto fifo = policies::builtin_registry().create("fifo");
-  CHECK(analysis::simulate(*fifo, profile, tiles, 2).teardown_host_s < t.teardown_host_s);
+  CHECK(f.teardown_host_s < t.teardown_host_s);
   // emulated: the trace's clock runs 5 times slow, the teardown is given in host seconds
-  Sleeper slow_emulated(false);
-  const auto e = analysis::emulate(slow_emulated, profile, tiles, 2, 5);
   CHECK(e.teardown_host_s >= 0.020);
   CHECK(e.teardown_host_s == Approx((e.frame_s - e.work_end_s) * 5));
 }

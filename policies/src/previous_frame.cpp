@@ -274,7 +274,7 @@ class PreviousFramePolicy final : public sched::Policy {
     if (failed || ctx.cancelled()) return;  // keep the last good history
     // what the frame leaves the next, kept as it is (the next frame's set-up gathers it)
     last_ = cur;
-    last_tiles_.assign(tiles.begin(), tiles.end());
+    if (!have_history) last_tiles_.assign(tiles.begin(), tiles.end());  // (with a history, they are equal)
     if (have_est) last_est_.assign(est.begin(), est.end());
     else last_est_.clear();
   }
