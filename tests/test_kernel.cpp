@@ -488,6 +488,46 @@ TEST_CASE("segment_samples: tilings, shared bands and both traversals give the s
   }
 }
 
+TEST_CASE("termination_fill: every path gives the same bits, stopped pixels opaque and closer to the reference",
+          "[invariant][stability][kernel]") {
+  // Early termination at 5% transmittance leaves up to 5% of each stopped pixel's light out;
+  // the fill gives that remainder the stopping segment's colour. Where the material goes on
+  // in the same colour (the bulk of a dense field) that is the light the pixel would have
+  // gathered, so the colour error against the converged reference must fall (to 0.33-0.35 of
+  // the stopped image's here; the bar is 0.5, where no fill at all reads 1); and the fill is
+  // per pixel, so every tiling, band split and traversal gives the same bits.
+  const json tf = {{"preset", "threshold"}, {"threshold", 0.2}, {"max_opacity", 0.9}};
+  json scene = generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}}, tf, 31, 23);
+  scene["render"] = {{"early_termination", 0.05}, {"termination_fill", true}};
+  check_invariance(scene, "marschner-lobb 17^3, 31x23, early_termination 0.05, termination_fill", true);
+  for (const auto& view : {views()[2], views()[3]}) {
+    INFO("view " << view.name);
+    auto fill = test::make_kernel(scene, view.set);
+    auto stop_set = view.set;
+    stop_set.push_back("render.termination_fill=false");
+    auto stop = test::make_kernel(scene, stop_set);
+    const Image a = fill->render_whole(), b = stop->render_whole();
+    std::size_t stopped = 0;
+    for (std::size_t i = 0; i < b.rgba.size(); i += 4) {
+      const float alpha = b.rgba[i + 3];
+      if (alpha > 0.95f + 1e-6f) {  // transmittance below 0.05: stopped (float rounding kept aside)
+        ++stopped;
+        CHECK(a.rgba[i + 3] == 1.0f);
+        for (int c = 0; c < 3; ++c) CHECK(a.rgba[i + c] >= b.rgba[i + c]);
+      } else if (alpha < 0.95f - 1e-6f) {  // never stopped: untouched
+        CHECK(std::memcmp(&a.rgba[i], &b.rgba[i], 4 * sizeof(float)) == 0);
+      }
+    }
+    INFO("stopped pixels " << stopped);
+    CHECK(stopped > 50);
+    Image ref = fill->blank();
+    sweep::render_reference(*fill->cls, *fill->camera, {0, 0, fill->width(), fill->height()}, ref, 1.0 / 64);
+    const double e_fill = sweep::compare_colour(a, ref).rmse, e_stop = sweep::compare_colour(b, ref).rmse;
+    INFO("colour rmse against the reference: fill " << e_fill << ", stop " << e_stop);
+    CHECK(e_fill < 0.5 * e_stop);
+  }
+}
+
 TEST_CASE("segment_samples converges to the reference as it grows", "[stability][kernel]") {
   // Sampling the trilinear field (a cubic along the ray) n - 1 times inside each segment and
   // integrating the pieces linearly is a second-order rule: each doubling of n should divide

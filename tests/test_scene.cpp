@@ -51,8 +51,12 @@ TEST_CASE("scene keys are validated with the JSON path of the bad key", "[unit][
   CHECK_THROWS_WITH(parse(j), Contains("render.segment_samples: expected an integer"));
   j["render"] = {{"traversal", "beams"}};
   CHECK_THROWS_WITH(parse(j), Contains("render.traversal: 'beams' (valid: sweep, rays)"));
-  j["render"] = {{"segment_samples", 4}, {"traversal", "rays"}};
+  j["render"] = {{"termination_fill", "yes"}};
+  CHECK_THROWS_WITH(parse(j), Contains("render.termination_fill: expected true or false"));
+  j["render"] = {{"segment_samples", 4}, {"traversal", "rays"}, {"termination_fill", true}};
   CHECK(parse(j).render.segment_samples == 4);
+  CHECK(parse(j).render.termination_fill);
+  CHECK_FALSE(parse(base()).render.termination_fill);
   j = base();
   j["camera"] = {{"projection", "fisheye"}};
   CHECK_THROWS_WITH(parse(j), Contains("'fisheye' (valid: orthographic, perspective)"));

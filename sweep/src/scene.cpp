@@ -252,10 +252,11 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     s.height = static_cast<int>(c.integer(j["image"], "image", "height", 512, 1, kMaxImageSide));
   }
   if (j.contains("render")) {
-    c.keys(j["render"], "render", {"early_termination", "skip_empty", "traversal", "segment_samples"});
+    c.keys(j["render"], "render", {"early_termination", "termination_fill", "skip_empty", "traversal", "segment_samples"});
     s.render.early_termination = c.number(j["render"], "render", "early_termination", 1e-4);
     if (s.render.early_termination < 0 || s.render.early_termination >= 1)
       c.fail("render.early_termination", "must be in [0, 1)");
+    s.render.termination_fill = c.boolean(j["render"], "render", "termination_fill", false);
     s.render.skip_empty = c.boolean(j["render"], "render", "skip_empty", true);
     const std::string tr = c.string(j["render"], "render", "traversal", "sweep");
     if (tr != "sweep" && tr != "rays") c.fail("render.traversal", "'" + short_text(tr) + "' (valid: sweep, rays)");
@@ -350,7 +351,7 @@ json default_scene_json() {
               {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.08}, {"max_opacity", 0.35}}},
               {"camera", {{"projection", "orthographic"}, {"azimuth", 30}, {"elevation", 20}}},
               {"image", {{"width", 384}, {"height", 384}}},
-              {"render", {{"early_termination", 1e-4}, {"skip_empty", true}, {"traversal", "sweep"}, {"segment_samples", 1}}}};
+              {"render", {{"early_termination", 1e-4}, {"termination_fill", false}, {"skip_empty", true}, {"traversal", "sweep"}, {"segment_samples", 1}}}};
 }
 
 }  // namespace parz::sweep

@@ -438,13 +438,16 @@ struct Frame::Impl {
   /// consecutive samples integrated as linear pieces, front to back. Along a ray the trilinear
   /// field is a cubic; the pieces converge to it as n grows (design §3.5's linear segment is
   /// n = 1). Per pixel and in fragment order, so every traversal and tiling gives the same bits.
-  void composite_sampled(PixelState& px, const Frag& f, const Ray& r, const std::int64_t* cell, double dz) const {
+  /// Returns the last piece's colour (for render.termination_fill).
+  SegmentColor composite_sampled(PixelState& px, const Frag& f, const Ray& r, const std::int64_t* cell,
+                                 double dz) const {
     const int ns = set.segment_samples;
     const std::int64_t sx = 1, sy = n[0], sz = n[0] * n[1];
     const float* c0 = vol.samples.data() + (cell[0] * sx + cell[1] * sy + cell[2] * sz);
     const double v[8] = {c0[0], c0[sx], c0[sy], c0[sx + sy], c0[sz], c0[sx + sz], c0[sy + sz], c0[sx + sy + sz]};
     const double piece = dz / ns * r.d_length;
     double s_prev = px.front.s;
+    SegmentColor sc{};
     for (int q = 1; q <= ns; ++q) {
       double s_next = f.s;
       if (q < ns) {
@@ -457,11 +460,22 @@ struct Frame::Impl {
         const double y0 = x00 + u[1] * (x10 - x00), y1 = x01 + u[1] * (x11 - x01);
         s_next = y0 + u[2] * (y1 - y0);
       }
-      const SegmentColor sc = detail::integrate_segment_inline(tf, s_prev, s_next, piece);
+      sc = detail::integrate_segment_inline(tf, s_prev, s_next, piece);
       for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
       px.T *= sc.zeta;
       s_prev = s_next;
     }
+    return sc;
+  }
+
+  /// render.termination_fill: the transmittance left at early termination takes the colour
+  /// the stopping segment emits per unit of opacity, rgb / (1 - zeta), a weighted mean of the
+  /// transfer function's colour along it (so within its range), and the pixel becomes opaque.
+  static void fill_remainder(PixelState& px, const SegmentColor& last) {
+    const double a = 1 - last.zeta;
+    if (a > 0)
+      for (int c = 0; c < 3; ++c) px.C[c] += px.T * (last.rgb[c] / a);
+    px.T = 0;
   }
 
   /// Composite the segment from the pixel's front fragment to `f`, then make `f` the front.
@@ -480,15 +494,23 @@ struct Frame::Impl {
         if (cls.active(cell[0], cell[1], cell[2])) {
           // one linear piece stays its own path: folding it into composite_sampled's loop
           // (same bits) cost 2-3% of a frame on lobster and cthead (A/B, one pinned core)
+          SegmentColor last;
           if (set.segment_samples <= 1) {
             const SegmentColor sc = detail::integrate_segment_inline(tf, px.front.s, f.s, dz * r.d_length);
             for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
             px.T *= sc.zeta;
           } else {
-            composite_sampled(px, f, r, cell, dz);
+            last = composite_sampled(px, f, r, cell, dz);
           }
           ++k.segments;
           if (px.T < set.early_termination) {
+            // the one-sample segment's colour is computed again, by the same code, rather than
+            // kept: kept live past its branch, or tested per segment, it cost 1.3% more
+            // instructions per frame (lobster, rays), for a branch taken once per pixel
+            if (set.termination_fill)
+              fill_remainder(px, set.segment_samples <= 1
+                                     ? detail::integrate_segment_inline(tf, px.front.s, f.s, dz * r.d_length)
+                                     : last);
             px.done = true;
             ++k.early_terminated;
           }

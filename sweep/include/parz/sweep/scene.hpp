@@ -7,7 +7,8 @@
 //                      or {"preset": "threshold", "threshold", "max_opacity"?, "unit_distance"?}
 //   camera             {"projection", "azimuth", "elevation", "roll", "zoom", "view_angle", "distance"}
 //   image              {"width", "height", "background"?: [r,g,b] in 0..1, default black}
-//   render             {"early_termination", "skip_empty", "traversal", "segment_samples"}
+//   render             {"early_termination", "termination_fill", "skip_empty", "traversal",
+//                       "segment_samples"}
 // Paths are relative to the scene file. Unknown keys and bad values are InputErrors naming
 // the file and the JSON path of the key, and listing the valid keys.
 #pragma once
@@ -44,6 +45,12 @@ enum class Traversal {
 
 struct RenderSettings {
   double early_termination = 1e-4;  ///< stop a pixel once transmittance < this; 0 disables
+  /// render.termination_fill: a pixel stopped by early termination gives its remaining
+  /// transmittance the colour of the segment that stopped it (emitted colour per opacity) and
+  /// becomes opaque, the expected remainder where the material goes on; false (the default)
+  /// leaves the remainder dark and transparent. Per pixel: both traversals and every tiling
+  /// give the same bits either way.
+  bool termination_fill = false;
   bool skip_empty = true;           ///< exact empty-space skipping (no pixel changes)
   Traversal traversal = Traversal::sweep;  ///< render.traversal: "sweep" | "rays"
   /// render.segment_samples: 1 = the scalar linear between a segment's two crossings (the
