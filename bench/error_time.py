@@ -4,7 +4,8 @@
 For each scene and image size: the converged reference (bench_kernel --reference-out, the
 trilinear field sampled every 1/16 cell in double), then, all on one pinned core, one after
 the other:
-  parzsweep  every render.traversal x render.segment_samples x render.early_termination
+  parzsweep  every render.traversal x render.segment_samples x render.early_termination, and
+             render.termination_fill at one sample, both traversals, early_termination 1e-2..2e-1
   VTK        vtkFixedPointVolumeRayCastMapper at sample distances 1, 0.5, 0.25, 0.125
              (../shared/peers/vtk_render.py, the scene's own model)
   VTK exact  on fuel at 512: vtkUnstructuredGridVolumeZSweepMapper, vtkProjectedTetrahedraMapper
@@ -46,6 +47,7 @@ PEER = os.path.join(ROOT, '../shared/peers/vtk_render.py')
 SCENES = os.path.join(ROOT, '../shared/scenes')
 ET = [1e-4, 1e-3, 1e-2, 3e-2]
 SS = [1, 2, 4]
+FILL_ET = [1e-2, 3e-2, 5e-2, 1e-1, 2e-1]  # render.termination_fill rows (segment_samples 1, both traversals)
 TRAV = ['sweep', 'rays']
 SD = [1, 0.5, 0.25, 0.125]
 EXACT = ['zsweep', 'projected-tetrahedra', 'ray-cast']
@@ -115,19 +117,20 @@ def measure(args):
                 info = last_json(run([KB, '--reference-out', ref + '.part.exr', '--scene', scene, '--sizes', str(size)]))
                 os.replace(ref + '.part.exr', ref)
                 log('%s: reference took %.1f s' % (name, info['seconds']))
-            cases = [(t, s, e) for t in TRAV for s in SS for e in ET]
-            for i, (t, s, e) in enumerate(cases):
-                key = 'parzsweep/%s/%s/ss%d/et%g' % (tag, t, s, e)
+            cases = [(t, s, e, False) for t in TRAV for s in SS for e in ET]
+            cases += [(t, 1, e, True) for t in TRAV for e in FILL_ET]
+            for i, (t, s, e, fill) in enumerate(cases):
+                key = 'parzsweep/%s/%s/ss%d/et%g%s' % (tag, t, s, e, '/fill' if fill else '')
                 if key in done:
                     continue
-                log('%s: parzsweep %d/%d: traversal %s, segment_samples %d, early_termination %g'
-                    % (tag, i + 1, len(cases), t, s, e))
+                log('%s: parzsweep %d/%d: traversal %s, segment_samples %d, early_termination %g%s'
+                    % (tag, i + 1, len(cases), t, s, e, ', termination_fill' if fill else ''))
                 img = os.path.join(args.work, 'parz.exr')
-                seconds = time_parzsweep(args, scene, size, t, s, e, img)
+                seconds = time_parzsweep(args, scene, size, t, s, e, img, fill)
                 rmse, mx = compare(img, ref)
                 rmse8, mx8 = compare(img, ref, quantize=True)
                 emit(dict(bench='error_time', key=key, scene=name, size=size, renderer='parzsweep', traversal=t,
-                          segment_samples=s, early_termination=e, seconds=seconds, rmse=rmse,
+                          segment_samples=s, early_termination=e, termination_fill=fill, seconds=seconds, rmse=rmse,
                           max_abs=mx, rmse_8bit=rmse8, max_abs_8bit=mx8))
             if x is None:
                 continue
@@ -162,13 +165,14 @@ def measure(args):
     return list(done.values())
 
 
-def time_parzsweep(args, scene, size, t, s, e, img):
+def time_parzsweep(args, scene, size, t, s, e, img, fill=False):
     """Median frame of one parzsweep setting, one thread on the pinned core."""
     rep = os.path.join(args.work, 'parz.json')
     run(pin() + [BIN, 'render', scene, '--threads', '1', '--repeat', str(args.frames), '--no-check',
                  '--set', 'image.width=%d' % size, '--set', 'image.height=%d' % size,
                  '--set', 'render.traversal="%s"' % t, '--set', 'render.segment_samples=%d' % s,
-                 '--set', 'render.early_termination=%g' % e, '--out', img, '--report', rep])
+                 '--set', 'render.early_termination=%g' % e, '--set', 'render.termination_fill=%s' % str(fill).lower(),
+                 '--out', img, '--report', rep])
     return json.load(open(rep))['frame_s_median']
 
 
@@ -191,6 +195,11 @@ def goal_candidates(parz, v):
     return out
 
 
+def goal_settings(g):
+    """The settings a goal round timed (older rounds stored only their candidates)."""
+    return g.get('settings', [setting(c) for c in g['candidates']])
+
+
 def retime_goals(args, x, scene, name, size, done, emit):
     """The goal check's pairs timed again, alternating: each round runs VTK at the sample distance and then
     the candidate parzsweep settings, so that the host's slow spells (here up to 2x for minutes) fall on
@@ -202,19 +211,24 @@ def retime_goals(args, x, scene, name, size, done, emit):
         cands = goal_candidates(parz, v)
         if not cands:
             continue
+        want = [setting(c) for c in cands]
+        have = {g['round'] for g in rows if g['renderer'] == 'goal' and g['sample_distance'] == v['sample_distance']
+                and goal_settings(g) == want}
         for rnd in range(args.goal_rounds):
-            key = 'goal/%s/sd%g/round%d' % (tag, v['sample_distance'], rnd)
-            if key in done:
+            # keyed by the candidates too: a setting added later (termination_fill) times the pair again
+            key = 'goal/%s/sd%g/round%d/%s' % (tag, v['sample_distance'], rnd, ' + '.join(want))
+            if key in done or rnd in have:
                 continue
             log('%s: goal pair, sample distance %g, round %d/%d' % (tag, v['sample_distance'], rnd + 1, args.goal_rounds))
             vtk_s = time_vtk(args, x, scene, size, v['sample_distance'], os.path.join(args.work, 'vtk.png'))
             timed = [dict(traversal=c['traversal'], segment_samples=c['segment_samples'],
-                          early_termination=c['early_termination'],
+                          early_termination=c['early_termination'], termination_fill=c.get('termination_fill', False),
                           seconds=time_parzsweep(args, scene, size, c['traversal'], c['segment_samples'],
-                                                 c['early_termination'], os.path.join(args.work, 'parz.exr')))
+                                                 c['early_termination'], os.path.join(args.work, 'parz.exr'),
+                                                 c.get('termination_fill', False)))
                      for c in cands]
             emit(dict(bench='error_time', key=key, scene=name, size=size, renderer='goal', sample_distance=v['sample_distance'],
-                      round=rnd, vtk_seconds=vtk_s, candidates=timed))
+                      round=rnd, vtk_seconds=vtk_s, candidates=timed, settings=[setting(c) for c in cands]))
 
 
 # ---- the document: tables and SVG charts --------------------------------------------------
@@ -253,13 +267,17 @@ def document(rows, doc, scenes, sizes):
             out += goals(parz, vtk, exact, goal)
             # charts
             series8, seriesf = [], []
-            for i, (t, s) in enumerate((t, s) for t in TRAV for s in SS):
-                pts = [r for r in parz if r['traversal'] == t and r['segment_samples'] == s]
-                c = COLOURS[i]
-                series8.append(('%s, %d sample%s' % (t, s, 's' if s > 1 else ''), c, t == 'rays',
-                                [(r['seconds'], r['rmse_8bit']) for r in pts], 'line'))
-                seriesf.append(('%s, %d sample%s' % (t, s, 's' if s > 1 else ''), c, t == 'rays',
-                                [(r['seconds'], r['rmse']) for r in pts], 'line'))
+            kinds = [(t, s, False) for t in TRAV for s in SS] + [(t, 1, True) for t in TRAV]
+            for i, (t, s, fill) in enumerate(kinds):
+                pts = [r for r in parz if r['traversal'] == t and r['segment_samples'] == s
+                       and r.get('termination_fill', False) == fill]
+                if not pts:
+                    continue
+                # the fill's two series share the last colour, dashed for rays as the others are
+                c = COLOURS[i] if not fill else COLOURS[9]
+                label = '%s, %d sample%s%s' % (t, s, 's' if s > 1 else '', ', fill' if fill else '')
+                series8.append((label, c, t == 'rays', [(r['seconds'], r['rmse_8bit']) for r in pts], 'line'))
+                seriesf.append((label, c, t == 'rays', [(r['seconds'], r['rmse']) for r in pts], 'line'))
             if vtk:
                 series8.append(('VTK FixedPoint', 'black', False, [(r['seconds'], r['rmse_8bit']) for r in vtk], 'line'))
             for j, m in enumerate(EXACT):
@@ -276,9 +294,11 @@ def document(rows, doc, scenes, sizes):
             out += ['<details><summary>every row</summary>', '',
                     '| renderer | setting | seconds | RMSE float | max float | RMSE 8-bit | max 8-bit |',
                     '|---|---|---|---|---|---|---|']
-            for r in sorted(parz, key=lambda r: (r['traversal'], r['segment_samples'], r['early_termination'])):
-                out.append('| parzsweep %s | segment_samples %d, early_termination %g | %s | %s | %s | %s | %s |'
-                           % (r['traversal'], r['segment_samples'], r['early_termination'], g3(r['seconds']),
+            for r in sorted(parz, key=lambda r: (r['traversal'], r.get('termination_fill', False), r['segment_samples'],
+                                                 r['early_termination'])):
+                out.append('| parzsweep %s | segment_samples %d, early_termination %g%s | %s | %s | %s | %s | %s |'
+                           % (r['traversal'], r['segment_samples'], r['early_termination'],
+                              ', termination_fill' if r.get('termination_fill') else '', g3(r['seconds']),
                               g3(r['rmse']), g3(r['max_abs']), g3(r['rmse_8bit']), g3(r['max_abs_8bit'])))
             for r in vtk:
                 out.append('| VTK FixedPoint | sample distance %g | %s | | | %s | %s |'
@@ -302,8 +322,9 @@ def document(rows, doc, scenes, sizes):
 
 
 def setting(r):
-    return '%s, %d sample%s, early_termination %g' % (r['traversal'], r['segment_samples'],
-                                                      's' if r['segment_samples'] > 1 else '', r['early_termination'])
+    return '%s, %d sample%s, early_termination %g%s' % (r['traversal'], r['segment_samples'],
+                                                        's' if r['segment_samples'] > 1 else '', r['early_termination'],
+                                                        ', termination_fill' if r.get('termination_fill') else '')
 
 
 def goals(parz, vtk, exact, goal):
@@ -322,7 +343,9 @@ def goals(parz, vtk, exact, goal):
             continue
         f = min(cands, key=lambda r: r['seconds'])
         first = f['seconds'] / v['seconds']
-        rounds = sorted((g for g in goal if g['sample_distance'] == v['sample_distance']), key=lambda g: g['round'])
+        want = [setting(c) for c in cands]  # the rounds that timed this pass's candidates
+        rounds = sorted((g for g in goal if g['sample_distance'] == v['sample_distance'] and goal_settings(g) == want),
+                        key=lambda g: g['round'])
         if not rounds:
             out.append('- VTK FixedPoint at sample distance %g (%s s, 8-bit RMSE %s): the fastest parzsweep setting with '
                        'lower error is %s, %s s (8-bit RMSE %s): **%.2fx VTK\'s time** (one pass, not re-timed).'
