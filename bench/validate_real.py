@@ -13,14 +13,18 @@ So every measurement is paired in time with a *reference frame* (fifo, 8x8 tiles
 thread count; P = 1 pinned to the profile's core):
 
 - the profile is bracketed by references and kept only when the two agree within 5% and the
-  profile prices the reference frame within 5% of their mean (up to 3 tries): that mean, ref0,
-  is the host's state the model was measured in;
+  profile prices the reference frame within 5% of their mean (up to 3 tries, else the try
+  closest to that): that mean, ref0, is the host's state the model was measured in;
 - then, for each tiling and P, the policies run one after another with a reference between
   each two: ref, A, ref, B, ..., ref. A run is *in the profile's state* when the references on
   either side of it (seconds before and after) both lie within 5% of ref0. Policies without
   ROUNDS runs in that state run again, up to MAX_ROUNDS tries each, and a case's in-state time
-  is the median of its in-state runs: measured in the state the model was, with nothing of the
-  simulation in the choice (it looks at the reference frames only). The fifo 8x8 cases are the
+  is the fastest of its in-state runs: measured in the state the model was, with nothing of the
+  simulation in the choice (it looks at the reference frames only). The fastest, as everywhere
+  here: the profile keeps each rect's fastest pass, a run its fastest frame, so the model
+  prices a frame without interference, and the measurement it is compared with is the least
+  disturbed one (work-stealing on lobster 8x8 at P = 2 ran one process at 90.7 ms, every frame,
+  and the next at 67.3, both between references of 63.5-65.4 ms). The fifo 8x8 cases are the
   reference frame itself, so their selection is not independent of what they measure.
 - every run is also reported corrected by ref0 / the mean of its two references (the median
   over the runs whose two references agree within 5%), and raw (the fastest of every try).
@@ -106,19 +110,28 @@ def main():
     # about one frame; 2 passes, the default, left fuel's 0.3 s profile pricing the reference
     # frame at 16.0 ms against 12.9 measured around it, 12 passes within 3% in 5 of 5 tries)
     passes = min(100, max(2, math.ceil(b.frames(1) / 3)))
+    tries = []  # (how far from agreeing, try, profile, ref0, priced)
     for attempt in range(1, 4):
         before = {p: b.reference(p) for p in (1, 2)}
-        run(b.pin + [a.cli, "profile", a.scene, "--repeat", str(passes), "--out", profile])
+        path = os.path.join(a.out, f"{name}.profile.try{attempt}.json")
+        run(b.pin + [a.cli, "profile", a.scene, "--repeat", str(passes), "--out", path])
         after = {p: b.reference(p) for p in (1, 2)}
         ref0 = {p: (before[p] + after[p]) / 2 for p in (1, 2)}
-        priced = b.simulate(profile, "fifo", 1, "8x8")
+        priced = b.simulate(path, "fifo", 1, "8x8")
         print(f"<!-- {name}: profile try {attempt} ({passes} passes), reference before {before[1]:.2f} ms, after "
               f"{after[1]:.2f} ms (at 2 threads {before[2]:.2f}, {after[2]:.2f}); the profile prices it at "
               f"{priced:.2f} ms -->", flush=True)
         # kept when the host held still around it and it was measured in that state: the second
         # test selects on one case, fifo 8x8 at P = 1, whose error is small by construction
-        if agree(before[1], after[1]) and agree(ref0[1], priced):
+        tries.append((max(abs(after[1] / before[1] - 1), abs(priced / ref0[1] - 1)), attempt, path, ref0, priced))
+        if tries[-1][0] <= 0.05:
             break
+    _, attempt, path, ref0, priced = min(tries, key=lambda t: t[0])  # none agreed: the closest try
+    os.replace(path, profile)
+    for _, _, other, _, _ in tries:
+        if os.path.exists(other):
+            os.remove(other)
+    print(f"<!-- {name}: profile try {attempt} kept -->", flush=True)
     policies = [line.split()[0] for line in subprocess.run([a.cli, "policies"], check=True, capture_output=True,
                                                            text=True).stdout.splitlines()
                 if line[:1].isalpha() and line[:1].islower()]
@@ -156,8 +169,9 @@ def main():
                                references_ms=[[round(r0, 3), round(r1, 3)] for _, r0, r1 in rs],
                                corrected_rounds_ms=[round(c, 3) for c in corrected])
                     if same:
-                        m = statistics.median(same)
-                        row.update(in_state_ms=m, rel_err_in_state=(sim[pol] - m) / m)
+                        m = min(same)
+                        row.update(in_state_ms=m, rel_err_in_state=(sim[pol] - m) / m,
+                                   in_state_median_ms=statistics.median(same))
                     jsonl.write(json.dumps(row) + "\n")
                     jsonl.flush()
                     print(f"| {name} | {tiles} | {pol} | {p} | real | {measured:.2f} | {sim[pol]:.2f} | "

@@ -36,85 +36,21 @@ command -v taskset > /dev/null && pin=(taskset -c 0)
 for s in $scenes; do
   f=../shared/scenes/$s.json
   [ -f "$f" ] || { echo "SKIPPED: $f not present"; continue; }
-  # This host switches between speed states about 1.35x apart (mri_head's reference frame: 775-
-  # 800 ms in one, 990-1115 in the other, minutes apart; docs/simulator.md). A reference frame
-  # (fifo, 8x8 tiles, one thread pinned to the profile's core, fastest of 3) brackets the profile,
-  # which is kept only if the two agree within 5% (up to 3 tries), and each policy's real runs,
-  # whose times are also reported scaled by reference-at-profiling / reference-during-the-runs.
-  # The runs at P = 2 use the second vCPU too, whose state a one-core reference does not see
-  # (fuel at P = 2 read -24..+20% corrected by it on 2026-12-16), so they have a reference of
-  # their own: the same frame at two threads, measured around the profile and the runs alike.
-  # Emulation compares the simulation with the same profile, whatever the host's state: no
-  # references there.
-  ref_ms() {  # ref_ms [P]: the reference frame at P threads (1: pinned to the profile's core)
-    local p=${1:-1} run=("$cli")
-    [ "$p" = 1 ] && run=("${pin[@]}" "$cli")
-    "${run[@]}" render "$f" --policy fifo --threads "$p" --tiles 8x8 --no-check --repeat 3 --report "$out/ref.json" > /dev/null
-    python3 -c "import json, sys; print(min(x['makespan_s'] for x in json.load(open(sys.argv[1]))['frames']) * 1e3)" "$out/ref.json"
-  }
-  mean() { python3 -c "import sys; a, b = map(float, sys.argv[1:]); print((a + b) / 2)" "$1" "$2"; }
-  for try in 1 2 3; do
-    [ "$against" = emulated ] || { ra=$(ref_ms); ra2=$(ref_ms 2); }
+  # Against real runs: bench/validate_real.py profiles the scene bracketed by reference frames
+  # and measures every policy at P = 1 and 2 with a reference frame before and after each run
+  # (the host's speed states; its docstring and docs/simulator.md). Emulation compares the
+  # simulation with the same profile, whatever the host's state: no references there.
+  if [ "$against" = emulated ]; then
     "${pin[@]}" "$cli" profile "$f" --out "$out/$s.profile.json" > /dev/null 2>&1
-    [ "$against" = emulated ] && break
-    rb=$(ref_ms)
-    rb2=$(ref_ms 2)
-    ref0=$(mean "$ra" "$rb")
-    ref0_2=$(mean "$ra2" "$rb2")
-    echo "<!-- $s: profile try $try, reference before $ra ms, after $rb ms (at 2 threads $ra2, $rb2) -->"
-    python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(abs(b / a - 1) > 0.05)" "$ra" "$rb" && break
-  done
+  else
+    python3 bench/validate_real.py "$cli" "$f" "$out" --tilings $tilings --rounds "${ROUNDS:-2}" --max-rounds "${MAX_ROUNDS:-5}" \
+      --repeat "${REPEAT:-5}" --real-ms "${REAL_MS:-400}"
+  fi
   frame_ms=$("$cli" simulate --profile "$out/$s.profile.json" --policies fifo --threads 1 --out "$out/sim1" |
              awk '$1 == "fifo" {print $3}')
   rm -rf "$out/sim1"
   echo "<!-- $s: one-worker frame $frame_ms ms in the model -->"
   for t in $tilings; do
-    for pol in $("$cli" policies | awk '/^[a-z]/ {print $1}'); do
-      [ "$against" = emulated ] || { ref=$(ref_ms); ref2=$(ref_ms 2); }
-      : > "$out/policy.jsonl"
-      [ "$against" = emulated ] || for p in 1 2; do
-        run=("$cli"); [ $p = 1 ] && run=("${pin[@]}" "$cli")
-        # the fastest of REPEAT frames (default 5), as the profile keeps each rect's fastest pass:
-        # the first frame runs cold, and single frames on this host vary by 10-25% (docs/simulator.md);
-        # and at least about REAL_MS (default 400) ms of frames, so that a short frame (fuel at P = 2,
-        # 6-8 ms) gets as many tries at the host's fast state as a long one
-        repeat=$(python3 -c "import sys, math; r, t, p, f = sys.argv[1:]; print(max(int(r), math.ceil(float(t) * int(p) / max(float(f), 1e-3))))" "${REPEAT:-5}" "${REAL_MS:-400}" $p "$frame_ms")
-        "${run[@]}" render "$f" --policy "$pol" --threads $p --tiles $t --no-check --repeat "$repeat" --report "$out/real.json" > /dev/null
-        "$cli" simulate --profile "$out/$s.profile.json" --policies "$pol" --threads $p --tiles $t --out "$out/sim" > /dev/null
-        python3 - "$out/real.json" "$out/sim" "$s" "$t" "$pol" $p real "$out/policy.jsonl" "$ref0" "$ref" <<'PY'
-import json, sys, glob
-real = json.load(open(sys.argv[1])); sim = json.load(open(sorted(glob.glob(sys.argv[2] + "/*-%st.json" % sys.argv[6]))[0]))
-frames = [f["makespan_s"] for f in real.get("frames", [real])]
-measured = min(frames)
-err = (sim["makespan_s"] - measured) / measured
-row = dict(scene=sys.argv[3], tiles=sys.argv[4], policy=sys.argv[5], P=int(sys.argv[6]), against=sys.argv[7],
-           measured_ms=1e3 * measured, simulated_ms=1e3 * sim["makespan_s"], rel_err=err,
-           frames_ms=[round(1e3 * x, 3) for x in frames])
-open(sys.argv[8], "a").write(json.dumps(row) + "\n")
-print("| %(scene)s | %(tiles)s | %(policy)s | %(P)d | %(against)s | %(measured_ms).2f | %(simulated_ms).2f | %(rel_err)+.1f%% |" % {**row, "rel_err": 100 * err})
-PY
-        rm -rf "$out/sim"
-      done
-      # the reference again after the policy's runs: the correction uses the mean of the two, and
-      # a case whose references differ by more than 5% ran across a change of the host's state
-      if [ "$against" != emulated ]; then
-        ref_after=$(ref_ms)
-        ref2_after=$(ref_ms 2)
-        python3 - "$out/policy.jsonl" "$out/validation.jsonl" "$ref0" "$ref" "$ref_after" "$ref0_2" "$ref2" "$ref2_after" <<'PY'
-import json, sys
-refs = {1: tuple(map(float, sys.argv[3:6])), 2: tuple(map(float, sys.argv[6:9]))}  # at profiling, before, after
-for line in open(sys.argv[1]):
-    row = json.loads(line)
-    ref0, before, after = refs[min(row["P"], 2)]  # each P against the reference at its own thread count
-    now = (before + after) / 2
-    corrected = row["measured_ms"] * ref0 / now
-    row.update(reference_at_profile_ms=ref0, reference_before_ms=before, reference_after_ms=after,
-               stable=abs(after / before - 1) <= 0.05, corrected_ms=corrected,
-               rel_err_corrected=(row["simulated_ms"] - corrected) / corrected)
-    open(sys.argv[2], "a").write(json.dumps(row) + "\n")
-PY
-      fi
-    done
     if [ "$against" != real ]; then  # every policy at P = 4..64, RUNS emulations and RUNS simulations each
       for p in 4 8 16 32 64; do
         "$cli" simulate --profile "$out/$s.profile.json" --policies all --threads $p --tiles $t --out "$out/plain" > /dev/null

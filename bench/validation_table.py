@@ -6,8 +6,9 @@ Usage: bench/validation_table.py [OUT/validation.jsonl]   (default out/validate-
 Against real runs: one row per scene, tiling and P, one column per policy, each cell
 "measured / simulated ms (error)" and, where the run has drift references, the error after
 scaling the measured time by reference-at-profiling / reference-during-the-runs (the mean of
-the references before and after the policy's runs; "state changed" where those two differ by
-more than 5%). Against emulated runs: median, 90th percentile and worst |error| per
+the references just before and after each run; bench/validate_real.py's rows give the median
+over the rounds whose two references agree within 5%, "[stable/rounds]", and "state changed"
+where no round's did). Against emulated runs: median, 90th percentile and worst |error| per
 policy, and per scene and P, of the median of the simulated runs (with jitter) against the
 median of the emulated runs; where the rows have them, the same for one deterministic
 simulation ("plain") and the count of cases whose simulated and emulated ranges overlap,
@@ -27,9 +28,27 @@ def quantile(xs, q):
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
+def in_state(row):
+    """bench/validate_real.py's in-state time, from the runs and their references: the fastest run
+    whose references on either side both lie within 5% of the one at profiling."""
+    r0 = row["reference_at_profile_ms"]
+    ok = [m for m, (a, b) in zip(row["rounds_ms"], row["references_ms"])
+          if abs(a / r0 - 1) <= 0.05 and abs(b / r0 - 1) <= 0.05]
+    if ok:
+        row["in_state_ms"] = min(ok)
+        row["rel_err_in_state"] = (row["simulated_ms"] - min(ok)) / min(ok)
+        row["in_state_rounds"] = len(ok)
+    else:
+        row.pop("rel_err_in_state", None)
+        row["in_state_rounds"] = 0
+
+
 def main():
     path = sys.argv[1] if len(sys.argv) > 1 else "out/validate-sim/validation.jsonl"
     rows = [json.loads(line) for line in open(path) if line.strip()]
+    for r in rows:
+        if "references_ms" in r and "rounds_ms" in r:
+            in_state(r)  # recomputed, so that older rows (the median of the runs) read the same
     real = [r for r in rows if r["against"] == "real"]
     if real:
         policies = list(dict.fromkeys(r["policy"] for r in real))
@@ -47,6 +66,10 @@ def main():
                 cell = f"{r['measured_ms']:.1f} / {r['simulated_ms']:.1f} ({100 * r['rel_err']:+.0f}%)"
                 if "rel_err_corrected" in r:
                     cell += f", corr. {100 * r['rel_err_corrected']:+.0f}%" + ("" if r.get("stable", True) else " (state changed)")
+                    if "rel_err_in_state" in r:
+                        cell += f", in state {100 * r['rel_err_in_state']:+.0f}%"
+                    elif "in_state_rounds" in r:
+                        cell += ", never in state"
                 cells.append(cell)
             print(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells) + " |")
         raw = [abs(r["rel_err"]) for r in real]
@@ -57,15 +80,47 @@ def main():
                   f"worst {pct(max(corr))}")
             stable = [abs(r["rel_err_corrected"]) for r in real if r.get("stable")]
             if stable:
-                print(f"real, corrected, cases whose references before and after agree within 5%: {len(stable)}, "
+                print(f"real, corrected, cases whose references before and after agree within 5%"
+                      f"{' (in at least one round)' if 'rounds' in real[0] else ''}: {len(stable)}, "
                       f"median |error| {pct(statistics.median(stable))}, worst {pct(max(stable))}")
             for p in sorted({r["P"] for r in real}):
                 cp = [abs(r["rel_err_corrected"]) for r in real if "rel_err_corrected" in r and r["P"] == p]
                 if cp:
                     print(f"real, corrected, P = {p}: {len(cp)} cases, median |error| {pct(statistics.median(cp))}, "
                           f"worst {pct(max(cp))}")
+            ins = [r for r in real if "rel_err_in_state" in r]
+            if any("in_state_rounds" in r for r in real):
+                e = [abs(r["rel_err_in_state"]) for r in ins]
+                print(f"real, measured in the profile's state (both references within 5% of the one at profiling): "
+                      f"{len(ins)} of {len(real)} cases" + (f", median |error| {pct(statistics.median(e))}, worst "
+                                                          f"{pct(max(e))}; above 15%: {sum(x > 0.15 for x in e)}" if e else ""))
+                for p in sorted({r["P"] for r in ins}):
+                    e = [abs(r["rel_err_in_state"]) for r in ins if r["P"] == p]
+                    print(f"real, in the profile's state, P = {p}: {len(e)} cases, median |error| "
+                          f"{pct(statistics.median(e))}, worst {pct(max(e))}")
+                e = [abs(r["rel_err_in_state"]) for r in ins if (r["policy"], r["tiles"]) != ("fifo", "8x8")]
+                if e:
+                    print(f"real, in the profile's state, without fifo 8x8 (the reference frame itself): {len(e)} cases, "
+                          f"median |error| {pct(statistics.median(e))}, worst {pct(max(e))}")
+            # the noise floor: the reference frame (fifo 8x8, as profiled) measured during the runs
+            # against itself at profiling, a perfect model's error; and two references a run apart
+            refs = [(r["scene"], r["P"], r["reference_at_profile_ms"], x) for r in real
+                    for pair in r.get("references_ms", []) for x in pair]
+            if refs:
+                e = sorted(abs(x / r0 - 1) for _, _, r0, x in refs)
+                print(f"noise floor, the reference frame during the runs against itself at profiling: {len(e)} "
+                      f"measurements, median {pct(statistics.median(e))}, p90 {pct(quantile(e, 0.9))}, worst {pct(max(e))}")
+                for p in sorted({q for _, q, _, _ in refs}):
+                    ep = [abs(x / r0 - 1) for _, q, r0, x in refs if q == p]
+                    print(f"noise floor, P = {p}: median {pct(statistics.median(ep))}, p90 {pct(quantile(ep, 0.9))}, "
+                          f"worst {pct(max(ep))}")
+                pairs = sorted(abs(b / a - 1) for r in real for a, b in r.get("references_ms", []))
+                print(f"noise floor, the two references around one run (seconds apart): {len(pairs)} pairs, median "
+                      f"{pct(statistics.median(pairs))}, p90 {pct(quantile(pairs, 0.9))}, worst {pct(max(pairs))}")
             drift = [0.5 * (r["reference_before_ms"] + r["reference_after_ms"]) / r["reference_at_profile_ms"]
                      for r in real if "reference_before_ms" in r]
+            drift += [0.5 * (b + a) / r["reference_at_profile_ms"]
+                      for r in real for b, a in r.get("references_ms", [])]
             if drift:
                 print(f"reference frame during the runs / at profiling: {min(drift):.3f} .. {max(drift):.3f}")
     emu = [r for r in rows if r["against"] == "emulated"]
