@@ -215,10 +215,11 @@ def retime_goals(args, x, scene, name, size, done, emit):
         have = {g['round'] for g in rows if g['renderer'] == 'goal' and g['sample_distance'] == v['sample_distance']
                 and goal_settings(g) == want}
         for rnd in range(args.goal_rounds):
-            # keyed by the candidates too: a setting added later (termination_fill) times the pair again
-            key = 'goal/%s/sd%g/round%d/%s' % (tag, v['sample_distance'], rnd, ' + '.join(want))
-            if key in done or rnd in have:
+            # a round counts for the settings it timed: a candidate added later (termination_fill)
+            # times the pair again, and the new round replaces the old one under its key
+            if rnd in have:
                 continue
+            key = 'goal/%s/sd%g/round%d' % (tag, v['sample_distance'], rnd)
             log('%s: goal pair, sample distance %g, round %d/%d' % (tag, v['sample_distance'], rnd + 1, args.goal_rounds))
             vtk_s = time_vtk(args, x, scene, size, v['sample_distance'], os.path.join(args.work, 'vtk.png'))
             timed = [dict(traversal=c['traversal'], segment_samples=c['segment_samples'],

@@ -45,6 +45,8 @@ import statistics
 import subprocess
 import sys
 
+from validation_table import agree, in_state_runs  # one definition of the host's state for both
+
 
 def run(cmd):
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -84,10 +86,6 @@ class Bench:
         ms = 1e3 * json.load(open(sorted(glob.glob(d + "/*-%dt.json" % p))[0]))["makespan_s"]
         shutil.rmtree(d, ignore_errors=True)
         return ms
-
-
-def agree(a, b):
-    return abs(b / a - 1) <= 0.05
 
 
 def main():
@@ -140,11 +138,11 @@ def main():
             for p in (1, 2):
                 sim = {pol: b.simulate(profile, pol, p, tiles) for pol in policies}
                 runs = {pol: [] for pol in policies}  # (fastest ms, reference before, after)
-                in_state = lambda r: agree(ref0[p], r)  # noqa: E731
+                def in_state(pol):  # its runs so far in the profile's state
+                    return in_state_runs(ref0[p], [m for m, _, _ in runs[pol]], [(r0, r1) for _, r0, r1 in runs[pol]])
                 ref = b.reference(p)
                 for _ in range(a.max_rounds):
-                    todo = [pol for pol in policies
-                            if sum(in_state(r0) and in_state(r1) for _, r0, r1 in runs[pol]) < a.rounds]
+                    todo = [pol for pol in policies if len(in_state(pol)) < a.rounds]
                     if not todo:
                         break
                     for pol in todo:
@@ -154,7 +152,7 @@ def main():
                         ref = nxt
                 for pol in policies:
                     rs = runs[pol]
-                    same = [m for m, r0, r1 in rs if in_state(r0) and in_state(r1)]
+                    same = in_state(pol)
                     corrected = [m * ref0[p] / ((r0 + r1) / 2) for m, r0, r1 in rs]
                     stable = [c for c, (_, r0, r1) in zip(corrected, rs) if agree(r0, r1)]
                     measured = min(m for m, _, _ in rs)
@@ -170,8 +168,7 @@ def main():
                                corrected_rounds_ms=[round(c, 3) for c in corrected])
                     if same:
                         m = min(same)
-                        row.update(in_state_ms=m, rel_err_in_state=(sim[pol] - m) / m,
-                                   in_state_median_ms=statistics.median(same))
+                        row.update(in_state_ms=m, rel_err_in_state=(sim[pol] - m) / m)
                     jsonl.write(json.dumps(row) + "\n")
                     jsonl.flush()
                     print(f"| {name} | {tiles} | {pol} | {p} | real | {measured:.2f} | {sim[pol]:.2f} | "

@@ -28,19 +28,26 @@ def quantile(xs, q):
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
+def agree(a, b):
+    """Two times of the reference frame that the validation takes for one state of the host."""
+    return abs(b / a - 1) <= 0.05
+
+
+def in_state_runs(ref0, runs_ms, references_ms):
+    """bench/validate_real.py's runs in the profile's state: those whose references on either side
+    both lie within 5% of the one at profiling (ref0)."""
+    return [m for m, (a, b) in zip(runs_ms, references_ms) if agree(ref0, a) and agree(ref0, b)]
+
+
 def in_state(row):
-    """bench/validate_real.py's in-state time, from the runs and their references: the fastest run
-    whose references on either side both lie within 5% of the one at profiling."""
-    r0 = row["reference_at_profile_ms"]
-    ok = [m for m, (a, b) in zip(row["rounds_ms"], row["references_ms"])
-          if abs(a / r0 - 1) <= 0.05 and abs(b / r0 - 1) <= 0.05]
+    """A row's in-state time: the fastest of its runs in the profile's state."""
+    ok = in_state_runs(row["reference_at_profile_ms"], row["rounds_ms"], row["references_ms"])
+    row["in_state_rounds"] = len(ok)
     if ok:
         row["in_state_ms"] = min(ok)
         row["rel_err_in_state"] = (row["simulated_ms"] - min(ok)) / min(ok)
-        row["in_state_rounds"] = len(ok)
     else:
         row.pop("rel_err_in_state", None)
-        row["in_state_rounds"] = 0
 
 
 def main():

@@ -25,7 +25,9 @@
 // and the repeated caps skipped: lobster at 1600 tiles 160-189 -> 118-122 us, at 1024 tiles
 // 105-161 -> 86-99 us, medians of 30 frames, 3 alternating runs; the same makespans.)
 // What a frame keeps for the next is kept as the workers wrote it (two buffers in turn, so
-// that a steady state allocates and frees nothing) and gathered tile by tile in the next
+// that the workers' slots allocate and free nothing in a steady state) and gathered tile by
+// tile, into arrays of the frame's own (keeping those as members too measured no different:
+// set-up + teardown 127.7-129.8 us either way, lobster 40x40, 64 workers), in the next
 // frame's set-up, where it is counted: the work after the workers end (teardown_host_s) fell
 // from 34-64 us to 11-20 us, set-up and teardown together by 0.78-0.85 of before in five of
 // six alternating runs (lobster 1600 tiles, mri_head 1024, 64 workers); the same makespans.
