@@ -36,7 +36,7 @@ for r in "${ranks[@]}"; do
   for s in "${strategies[@]}"; do
     for p in "${policies[@]}"; do
       out="$work/r$r-${s%%:*}-$p"
-      timeout 120 "${mpi[@]}" -np "$r" "$cli" render "$work/scene.json" --distribute "$s" --policy "$p" --threads 2 \
+      timeout -k 10 120 "${mpi[@]}" -np "$r" "$cli" render "$work/scene.json" --distribute "$s" --policy "$p" --threads 2 \
         --tiles 6x5 --report "$out.json" --out "$out.exr" > "$out.txt" 2>&1 || { cat "$out.txt"; echo "FAIL: R=$r $s $p exit $?"; exit 1; }
       n=$((n + 1))
     done
@@ -89,40 +89,43 @@ assert f"r{ranks - 1} t1" in html, "the Gantt chart does not label lanes by rank
 print(f"report and trace: {len(procs)} rank tracks, {len(slices)} slices")
 PY
 
-# a rank that throws mid-frame: its message, a non-zero exit, no hang
+# a rank that throws mid-frame: its message, a non-zero exit, no hang. Every mpirun here runs
+# under timeout -k 10: once (CI, 2026-12-20, the host loaded by another job) this run outlived
+# its 60 s and then ctest's 600 s, because a plain timeout only sends TERM and waits; now a hang
+# is killed 10 s later and reads as one (exit 124 or 137)
 start=$(date +%s)
 set +e
-timeout 60 "${mpi[@]}" -np 3 "$cli" render "$work/scene.json" --distribute dynamic:batch=2 --threads 1 --fail-rank 1 \
+timeout -k 10 60 "${mpi[@]}" -np 3 "$cli" render "$work/scene.json" --distribute dynamic:batch=2 --threads 1 --fail-rank 1 \
   > "$work/fail.txt" 2>&1
 rc=$?
 set -e
 took=$(( $(date +%s) - start ))
 grep -q "rank 1: injected failure" "$work/fail.txt" || { cat "$work/fail.txt"; echo "FAIL: the failing rank's message is missing"; exit 1; }
-[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { cat "$work/fail.txt"; echo "FAIL: a failed rank gave exit $rc"; exit 1; }
+[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && [ "$rc" -ne 137 ] || { cat "$work/fail.txt"; echo "FAIL: a failed rank gave exit $rc"; exit 1; }
 echo "a rank that throws: exit $rc after $took s, with its message"
 
 # a failing rank that is given no tile (one tile, three ranks: static gives it to rank 2) fails all the same: the case
 # above cannot tell, on a loaded machine, whether rank 1 got a batch before rank 0 took them all
 set +e
-timeout 60 "${mpi[@]}" -np 3 "$cli" render "$work/scene.json" --distribute static --threads 1 --tiles 1x1 --fail-rank 1 \
+timeout -k 10 60 "${mpi[@]}" -np 3 "$cli" render "$work/scene.json" --distribute static --threads 1 --tiles 1x1 --fail-rank 1 \
   > "$work/fail-idle.txt" 2>&1
 rc=$?
 set -e
 grep -q "rank 1: injected failure (--fail-rank 1) after 0 tiles" "$work/fail-idle.txt" \
   || { cat "$work/fail-idle.txt"; echo "FAIL: the idle failing rank's message is missing"; exit 1; }
-[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { cat "$work/fail-idle.txt"; echo "FAIL: an idle failed rank gave exit $rc"; exit 1; }
+[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && [ "$rc" -ne 137 ] || { cat "$work/fail-idle.txt"; echo "FAIL: an idle failed rank gave exit $rc"; exit 1; }
 echo "a rank that throws with no tile: exit $rc, with its message"
 
 # a scene that is bad on one rank only: every rank refuses, the run exits non-zero
 echo '{"volume": {"path": "missing-volume.nrrd"}}' > "$work/bad.json"
 set +e
-timeout 60 "${mpi[@]}" -np 1 "$cli" render "$work/scene.json" --distribute static : \
+timeout -k 10 60 "${mpi[@]}" -np 1 "$cli" render "$work/scene.json" --distribute static : \
   -np 1 "$cli" render "$work/bad.json" --distribute static > "$work/badrank.txt" 2>&1
 rc=$?
 set -e
 grep -q "rank 1: .*missing-volume.nrrd" "$work/badrank.txt" || { cat "$work/badrank.txt"; echo "FAIL: the bad rank's message is missing"; exit 1; }
 grep -q "rank 0: stopping: set-up failed on another rank" "$work/badrank.txt" || { cat "$work/badrank.txt"; echo "FAIL: rank 0 did not refuse"; exit 1; }
-[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { echo "FAIL: exit $rc"; exit 1; }
+[ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && [ "$rc" -ne 137 ] || { echo "FAIL: exit $rc"; exit 1; }
 echo "bad input on one rank: refused on all (exit $rc)"
 
 # an unknown strategy or parameter is a usage error before MPI starts
