@@ -488,6 +488,39 @@ TEST_CASE("segment_samples: tilings, shared bands and both traversals give the s
   }
 }
 
+TEST_CASE("a grey transfer function composites one channel with the three channels' bits", "[invariant][kernel]") {
+  // TransferFunction::grey() sends every pixel through a one-channel path (composite,
+  // write_pixel). Its channel must be what the three-channel path computes for each: a
+  // transfer function with the same red and green but another blue takes the general path,
+  // and its red, green and alpha must be the grey image's to the bit (each channel's
+  // arithmetic is its own). Several colour and opacity points, so that segments split.
+  const json grey_c = {{0, 0, 0, 0}, {0.35, 0.3, 0.3, 0.3}, {0.6, 0.9, 0.9, 0.9}, {1, 1, 1, 1}};
+  const json blue_c = {{0, 0, 0, 0.7}, {0.35, 0.3, 0.3, 0.1}, {0.6, 0.9, 0.9, 0.4}, {1, 1, 1, 0.2}};
+  const json opacity = {{0, 0}, {0.2, 0}, {0.5, 0.8}, {0.8, 0.1}, {1.2, 0.9}};
+  const json vol = {{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}};
+  const json grey = generated(vol, {{"color", grey_c}, {"opacity", opacity}}, 31, 23);
+  const json blue = generated(vol, {{"color", blue_c}, {"opacity", opacity}}, 31, 23);
+  CHECK(test::make_kernel(grey)->cls->transfer_function().grey());
+  CHECK_FALSE(test::make_kernel(blue)->cls->transfer_function().grey());
+  for (const auto& view : {views()[2], views()[3]})
+    for (const char* extra : {"render.traversal=\"sweep\"", "render.traversal=\"rays\"", "render.termination_fill=true"}) {
+      INFO("view " << view.name << ", " << extra);
+      auto set = view.set;
+      set.push_back(extra);
+      set.push_back("render.early_termination=0.05");
+      const Image a = test::make_kernel(grey, set)->render_whole(), b = test::make_kernel(blue, set)->render_whole();
+      CHECK(coverage(a) > 0.01);
+      std::size_t differ = 0, blue_differs = 0;
+      for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
+        differ += std::memcmp(&a.rgba[i], &b.rgba[i], 2 * sizeof(float)) != 0 || std::memcmp(&a.rgba[i + 3], &b.rgba[i + 3], sizeof(float)) != 0;
+        differ += a.rgba[i] != a.rgba[i + 1] || a.rgba[i] != a.rgba[i + 2];
+        blue_differs += a.rgba[i + 2] != b.rgba[i + 2];
+      }
+      CHECK(differ == 0);
+      CHECK(blue_differs > 0);  // the general path did run
+    }
+}
+
 TEST_CASE("termination_fill: every path gives the same bits, stopped pixels opaque and closer to the reference",
           "[invariant][stability][kernel]") {
   // Early termination at 5% transmittance leaves up to 5% of each stopped pixel's light out;

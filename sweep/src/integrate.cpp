@@ -139,11 +139,12 @@ PieceWeights piece_weights(double a, double b) {
   return w;
 }
 
-SegmentColor detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D, std::size_t i_f,
-                                     std::size_t i_b) {
+template <std::size_t N>
+SegmentColour<N> detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D, std::size_t i_f,
+                                                 std::size_t i_b) {
   // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
   // scalars from interval(lo) on, up to (not at) hi.
-  SegmentColor out;
+  SegmentColour<N> out;
   const bool up = s_b > s_f;
   const std::size_t i_lo = up ? i_f : i_b, i_hi = up ? i_b : i_f;
   const double hi = up ? s_b : s_f;
@@ -153,24 +154,24 @@ SegmentColor detail::integrate_segment_split(const TransferFunction& tf, double 
   const double ds = s_b - s_f;
   double u0 = 0, T = 1;
   double tau0 = tf.tau_in(i_f, s_f);
-  std::array<double, 3> L0 = tf.rgb_in(i_f, s_f);
+  std::array<double, N> L0 = tf.colour_in<N>(i_f, s_f);
   for (std::size_t p = 0; p <= n; ++p) {
     double u1, tau1;
-    std::array<double, 3> L1;
+    std::array<double, N> L1;
     if (p == n) {
       u1 = 1;
       tau1 = tf.tau_in(i_b, s_b);
-      L1 = tf.rgb_in(i_b, s_b);
+      L1 = tf.colour_in<N>(i_b, s_b);
     } else {
       const std::size_t q = up ? i_lo + p : i_lo + n - 1 - p;
       u1 = (cs[q] - s_f) / ds;
       tau1 = tf.tau_at_split(q);
-      L1 = tf.rgb_at_split(q);
+      L1 = tf.colour_at_split<N>(q);
     }
     const double len = D * (u1 - u0);
     if ((tau0 > 0 || tau1 > 0) && len > 0) {
       const PieceWeights w = piece_weights(tau0 * len, (tau1 - tau0) * len);
-      for (int c = 0; c < 3; ++c) out.rgb[c] += T * (L0[c] * w.front + L1[c] * w.back);
+      for (std::size_t c = 0; c < N; ++c) out.rgb[c] += T * (L0[c] * w.front + L1[c] * w.back);
       T *= w.zeta;
     }
     u0 = u1;
@@ -180,6 +181,11 @@ SegmentColor detail::integrate_segment_split(const TransferFunction& tf, double 
   out.zeta = T;
   return out;
 }
+
+template SegmentColour<1> detail::integrate_segment_split<1>(const TransferFunction&, double, double, double, std::size_t,
+                                                              std::size_t);
+template SegmentColour<3> detail::integrate_segment_split<3>(const TransferFunction&, double, double, double, std::size_t,
+                                                              std::size_t);
 
 SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D) {
   return detail::integrate_segment_inline(tf, s_f, s_b, D);

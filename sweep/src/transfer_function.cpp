@@ -33,6 +33,7 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
     if (o.alpha < 0 || o.alpha > 1)
       bad("opacity[" + std::to_string(i) + "]", "alpha " + std::to_string(o.alpha) + " outside [0, 1]");
   }
+  grey_ = std::all_of(color_.begin(), color_.end(), [](const ColorPoint& c) { return c.r == c.g && c.g == c.b; });
   std::stable_sort(color_.begin(), color_.end(), [](auto& a, auto& b) { return a.s < b.s; });
   std::stable_sort(opacity_.begin(), opacity_.end(), [](auto& a, auto& b) { return a.s < b.s; });
   for (std::size_t i = 1; i < color_.size(); ++i)

@@ -146,6 +146,9 @@ struct Frame::Impl {
   const Classification& cls;
   const Camera& cam;
   RenderSettings set;
+  /// The transfer function is grey and segments are one linear piece: pixels composite one
+  /// colour channel (composite, write_pixel). Same bits as three.
+  bool grey;
   std::int64_t n[3], nc[3];
   double sp[3];
   int fwd[3];  // forward direction along each axis (sign of the depth gradient, +1 at 0)
@@ -164,7 +167,8 @@ struct Frame::Impl {
   double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)
 
   Impl(const Classification& c, const Camera& camera, const RenderSettings& s)
-      : vol(c.volume()), tf(c.transfer_function()), cls(c), cam(camera), set(s) {
+      : vol(c.volume()), tf(c.transfer_function()), cls(c), cam(camera), set(s),
+        grey(tf.grey() && s.segment_samples <= 1) {
     for (int a = 0; a < 3; ++a) {
       n[a] = vol.dims[a];
       nc[a] = c.cells()[a];
@@ -495,7 +499,13 @@ struct Frame::Impl {
           // one linear piece stays its own path: folding it into composite_sampled's loop
           // (same bits) cost 2-3% of a frame on lobster and cthead (A/B, one pinned core)
           SegmentColor last;
-          if (set.segment_samples <= 1) {
+          if (grey) {
+            // one channel: C[0]'s bits are those the three-channel path gives every channel
+            // (write_pixel copies it to the others)
+            const SegmentColour<1> sc = detail::integrate_segment_inline<1>(tf, px.front.s, f.s, dz * r.d_length);
+            px.C[0] += px.T * sc.rgb[0];
+            px.T *= sc.zeta;
+          } else if (set.segment_samples <= 1) {
             const SegmentColor sc = detail::integrate_segment_inline(tf, px.front.s, f.s, dz * r.d_length);
             for (int c = 0; c < 3; ++c) px.C[c] += px.T * sc.rgb[c];
             px.T *= sc.zeta;
@@ -521,18 +531,21 @@ struct Frame::Impl {
     px.has_front = true;
   }
 
-  static void write_pixel(const PixelState& px, Image& img, int x, int y, std::vector<double>* exact = nullptr) {
+  void write_pixel(const PixelState& px, Image& img, int x, int y, std::vector<double>* exact = nullptr) const {
+    // the grey path composites channel 0 alone (render.termination_fill may have written the
+    // other two: the same value)
+    const double C[3] = {px.C[0], grey ? px.C[0] : px.C[1], grey ? px.C[0] : px.C[2]};
     if (exact) {
       double* e = exact->data() + (static_cast<std::size_t>(y) * img.width + x) * 4;
-      e[0] = px.C[0];
-      e[1] = px.C[1];
-      e[2] = px.C[2];
+      e[0] = C[0];
+      e[1] = C[1];
+      e[2] = C[2];
       e[3] = 1 - px.T;
     }
     float* o = img.pixel(x, y);
-    o[0] = static_cast<float>(px.C[0]);
-    o[1] = static_cast<float>(px.C[1]);
-    o[2] = static_cast<float>(px.C[2]);
+    o[0] = static_cast<float>(C[0]);
+    o[1] = static_cast<float>(C[1]);
+    o[2] = static_cast<float>(C[2]);
     o[3] = static_cast<float>(1 - px.T);
   }
 

@@ -8,6 +8,7 @@
 // Pure functions: thread-safe. Shared by the sweep, the oracle and the tests.
 #pragma once
 #include <array>
+#include <cstddef>
 
 #include "parz/sweep/transfer_function.hpp"
 
@@ -26,10 +27,14 @@ PieceWeights piece_weights(double a, double b);
 /// Psi by the closed forms only (erfcx / Dawson / expm1), for tests and the bench.
 double psi_closed_form(double a, double b);
 
-struct SegmentColor {
-  std::array<double, 3> rgb{0, 0, 0};  ///< premultiplied emission of the segment
-  double zeta = 1;                     ///< its transmittance
+/// A segment's premultiplied emission in N colour channels (3: RGB; 1: the one channel of a
+/// grey transfer function, TransferFunction::grey()) and its transmittance.
+template <std::size_t N>
+struct SegmentColour {
+  std::array<double, N> rgb{};  ///< premultiplied emission of the segment
+  double zeta = 1;              ///< its transmittance
 };
+using SegmentColor = SegmentColour<3>;
 
 /// Integrate a segment of length D (world units) from scalar s_f to s_b.
 SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D);

@@ -50,6 +50,22 @@ class TransferFunction {
   double tau_at_split(std::size_t i) const { return split_tau_[i]; }
   const std::array<double, 3>& rgb_at_split(std::size_t i) const { return split_rgb_[i]; }
 
+  /// True when every colour control point has r == g == b: then the three channels are the
+  /// same arithmetic on the same numbers, and rgb(s) holds one value three times, bit for bit.
+  bool grey() const { return grey_; }
+  /// The first N channels of rgb_in() and rgb_at_split(), computed alone (the same bits):
+  /// N = 3 is the colour, N = 1 a grey transfer function's one channel.
+  template <std::size_t N>
+  std::array<double, N> colour_in(std::size_t i, double s) const {
+    return spans_[i].rgb.template at<N>(s);
+  }
+  template <std::size_t N>
+  std::array<double, N> colour_at_split(std::size_t i) const {
+    std::array<double, N> y;
+    for (std::size_t c = 0; c < N; ++c) y[c] = split_rgb_[i][c];
+    return y;
+  }
+
   const std::vector<ColorPoint>& color_points() const { return color_; }
   const std::vector<OpacityPoint>& opacity_points() const { return opacity_; }
   double unit_distance() const { return unit_; }
@@ -72,12 +88,19 @@ class TransferFunction {
     double x0 = 0, inv_dx = 0;
     std::array<double, N> y0{}, dy{};
     bool constant = true;
-    std::array<double, N> at(double s) const {
-      if (constant || s == x0) return y0;
+    /// The first M channels at s (each channel's arithmetic is its own: the same bits for
+    /// any M).
+    template <std::size_t M = N>
+    std::array<double, M> at(double s) const {
+      static_assert(M <= N);
+      std::array<double, M> y;
+      if (constant || s == x0) {
+        for (std::size_t c = 0; c < M; ++c) y[c] = y0[c];
+        return y;
+      }
       // t <= 1, as the quotient would be: keeps tau and colours >= 0 on a piece falling to 0
       const double t = std::min((s - x0) * inv_dx, 1.0);
-      std::array<double, N> y;
-      for (std::size_t c = 0; c < N; ++c) y[c] = y0[c] + t * dy[c];
+      for (std::size_t c = 0; c < M; ++c) y[c] = y0[c] + t * dy[c];
       return y;
     }
   };
@@ -89,6 +112,7 @@ class TransferFunction {
   std::vector<double> split_tau_;
   std::vector<std::array<double, 3>> split_rgb_;
   double unit_ = 1.0;
+  bool grey_ = false;
 };
 
 }  // namespace parz::sweep
