@@ -45,8 +45,10 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     // (the face's half-open rules only matter on an edge), and inside the grid.
     const double pb = fia * gb + hb, pc = fia * gc + hc;
     const double eb = std::floor(pb), ec = std::floor(pc);
-    if (pb - eb > tol_b && eb + 1 - pb > tol_b && pc - ec > tol_c && ec + 1 - pc > tol_c) {
-      if (!(eb >= 0 && eb < fncB && ec >= 0 && ec < fncC)) continue;  // outside the grid on this plane
+    // (the tests combined without branches, NaN false as before: pb or pc not finite makes
+    // both differences NaN, and std::min returns its first)
+    if ((std::min(pb - eb, eb + 1 - pb) > tol_b) & (std::min(pc - ec, ec + 1 - pc) > tol_c)) {
+      if (!((eb >= 0) & (eb < fncB) & (ec >= 0) & (ec < fncC))) continue;  // outside the grid on this plane
       jb = static_cast<std::int64_t>(eb);
       jc = static_cast<std::int64_t>(ec);
     } else {  // near an edge (or not finite): hit()'s arithmetic decides
