@@ -14,6 +14,9 @@ counts the instructions of one frame as the difference between --repeat 2 and --
 (the load, the classification and the start-up cancel out, and so does what the first
 frame builds once for later ones: the ray traversal's distance field).
 
+Each side's binary is named by its sha256 in every line; A and B byte-identical with the same
+settings is refused (that A/B would time one build against itself).
+
 One line per side per round, one per side with instructions, and one summary per scene:
   {"bench": "ab_kernel", "scene": ..., "round": r, "side": "a", "min_ms": ...}
   {"bench": "ab_kernel", "scene": ..., "side": "a", "instructions_per_frame": ...}
@@ -21,6 +24,7 @@ One line per side per round, one per side with instructions, and one summary per
    "speedup_b": a_ms / b_ms, "round_ratios": [...], "same_pixels": true}
 """
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -96,6 +100,14 @@ def instructions(binary, scene, sets, tmp):
     return counts[1] - counts[0]
 
 
+def sha256_of(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--a", required=True, help="parzsweep binary of side A")
@@ -127,6 +139,12 @@ def main():
     if not scenes:
         sys.exit("ab_kernel: no scene found")
     sides = {"a": (args.a, args.a_set), "b": (args.b, args.b_set)}
+    # Each binary's content hash goes into every line, so that a result names exactly what it
+    # timed; and two byte-identical binaries with the same settings time nothing (a rebuild
+    # that did not happen once made such an A/B look like a measured change).
+    digest = {side: sha256_of(binary) for side, (binary, _) in sides.items()}
+    if digest["a"] == digest["b"] and args.a_set == args.b_set:
+        sys.exit(f"ab_kernel: A and B are the same binary (sha256 {digest['a'][:16]}...) with the same settings")
     with tempfile.TemporaryDirectory(prefix="ab_kernel.") as tmp:
         for scene in scenes:
             name = os.path.splitext(os.path.basename(scene))[0]
@@ -137,7 +155,7 @@ def main():
                     ms = frame_ms(render(binary, scene, sets, args.repeat, out, core=args.core), args.repeat)
                     times[side].append(ms)
                     print(json.dumps({"bench": "ab_kernel", "scene": name, "round": r, "side": side, "binary": binary,
-                                      "set": sets, "min_ms": ms}), flush=True)
+                                      "sha256": digest[side], "set": sets, "min_ms": ms}), flush=True)
             cmp = subprocess.run([args.bench_kernel, "--compare", os.path.join(tmp, "a.exr"), os.path.join(tmp, "b.exr")],
                                  capture_output=True, text=True)
             if cmp.returncode != 0:
@@ -145,7 +163,8 @@ def main():
             same = json.loads(cmp.stdout.strip().splitlines()[-1]).get("differing_pixels") == 0
             summary = {"bench": "ab_kernel", "scene": name, "summary": True, "a_ms": min(times["a"]), "b_ms": min(times["b"]),
                        "speedup_b": min(times["a"]) / min(times["b"]),
-                       "round_ratios": [round(a / b, 4) for a, b in zip(times["a"], times["b"])], "same_pixels": same}
+                       "round_ratios": [round(a / b, 4) for a, b in zip(times["a"], times["b"])], "same_pixels": same,
+                       "a_sha256": digest["a"], "b_sha256": digest["b"]}
             if args.instructions:
                 for side, (binary, sets) in sides.items():
                     n = instructions(binary, scene, sets, tmp)
