@@ -493,7 +493,8 @@ TEST_CASE("a grey transfer function composites one channel with the three channe
   // write_pixel). Its channel must be what the three-channel path computes for each: a
   // transfer function with the same red and green but another blue takes the general path,
   // and its red, green and alpha must be the grey image's to the bit (each channel's
-  // arithmetic is its own). Several colour and opacity points, so that segments split.
+  // arithmetic is its own). Several colour and opacity points, so that segments split; the
+  // fill and sampled segments too.
   const json grey_c = {{0, 0, 0, 0}, {0.35, 0.3, 0.3, 0.3}, {0.6, 0.9, 0.9, 0.9}, {1, 1, 1, 1}};
   const json blue_c = {{0, 0, 0, 0.7}, {0.35, 0.3, 0.3, 0.1}, {0.6, 0.9, 0.9, 0.4}, {1, 1, 1, 0.2}};
   const json opacity = {{0, 0}, {0.2, 0}, {0.5, 0.8}, {0.8, 0.1}, {1.2, 0.9}};
@@ -503,7 +504,8 @@ TEST_CASE("a grey transfer function composites one channel with the three channe
   CHECK(test::make_kernel(grey)->cls->transfer_function().grey());
   CHECK_FALSE(test::make_kernel(blue)->cls->transfer_function().grey());
   for (const auto& view : {views()[2], views()[3]})
-    for (const char* extra : {"render.traversal=\"sweep\"", "render.traversal=\"rays\"", "render.termination_fill=true"}) {
+    for (const char* extra : {"render.traversal=\"sweep\"", "render.traversal=\"rays\"", "render.termination_fill=true",
+                              "render.segment_samples=2"}) {
       INFO("view " << view.name << ", " << extra);
       auto set = view.set;
       set.push_back(extra);
