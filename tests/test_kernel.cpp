@@ -601,8 +601,9 @@ TEST_CASE("the sweep's fragment memory stays bounded", "[unit][kernel]") {
   INFO("fragments " << c.fragments << ", peak pending " << c.peak_pending);
   CHECK(c.fragments > 300000);
   // Target z keeps only fragments that are not final yet, and a pixel composites when its
-  // slots (4 to start with) are full: the peak is a couple of fragments per pixel, whatever
-  // the depth (measured: 24k held at most against 426k produced, 1.5 per pixel).
+  // slots (16 to start with) are full: the peak is a couple of fragments per pixel, whatever
+  // the depth (measured: 19.6k held at most against 426k produced, 1.2 per pixel; 24k with
+  // 4 slots). Without target z a pixel would hold all of its 26 on average.
   CHECK(c.peak_pending < 2 * 128 * 128);
   CHECK(c.peak_pending * 10 < c.fragments);
   CHECK(c.points > 0);

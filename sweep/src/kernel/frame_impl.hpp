@@ -100,7 +100,11 @@ struct Workspace {
   std::vector<std::uint32_t> bucket;
   std::vector<std::uint8_t> mark;
   std::vector<std::uint32_t> cand, bricks;
-  std::size_t K = 4;  // fragment slots per pixel; grows when a pixel needs more, and stays
+  // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
+  // when its slots are full, so K sets how often it stops to: 16 rather than 4 made lobster's
+  // and cthead's sweep 1.02x and 1.04x faster (mri_head 1.00x; docs/results.md). The slots
+  // a pixel does not fill are never touched, and it holds about as many fragments as before.
+  std::size_t K = 16;
 };
 inline Workspace& workspace() {
   thread_local Workspace ws;
