@@ -9,8 +9,9 @@ scaling the measured time by reference-at-profiling / reference-during-the-runs 
 the references just before and after each run; bench/validate_real.py's rows give the median
 over the rounds whose two references agree within 5%, "[stable/rounds]", and "state changed"
 where no round's did). Against emulated runs: median, 90th percentile and worst |error| per
-policy, and per scene and P, of the median of the simulated runs (with jitter) against the
-median of the emulated runs; where the rows have them, the same for one deterministic
+policy, and per scene and P, in two readings: the median of the simulated runs (with jitter)
+against the median of the emulated runs, and their means (the reading the goal is judged
+on since 2026-12-22: docs/simulator.md says why); where the rows have them, the same for one deterministic
 simulation ("plain") and the count of cases whose simulated and emulated ranges overlap,
 then the worst cases with both ranges.
 """
@@ -131,39 +132,55 @@ def main():
             if drift:
                 print(f"reference frame during the runs / at profiling: {min(drift):.3f} .. {max(drift):.3f}")
     emu = [r for r in rows if r["against"] == "emulated"]
+    for r in emu:
+        if "measured_runs_ms" in r:  # recomputed, so that older rows have it too
+            m = statistics.mean(r["measured_runs_ms"])
+            r["rel_err_mean"] = (statistics.mean(r["simulated_runs_ms"]) - m) / m
     if emu:
-        print("\n| policy | cases | median | p90 | worst |\n|---|---|---|---|---|")
-        for pol in dict.fromkeys(r["policy"] for r in emu):
-            e = [abs(r["rel_err"]) for r in emu if r["policy"] == pol]
-            print(f"| {pol} | {len(e)} | {pct(statistics.median(e))} | {pct(quantile(e, 0.9))} | {pct(max(e))} |")
-        ps = sorted(set(r["P"] for r in emu))
-        print("\n| scene | " + " | ".join(f"P={p}" for p in ps) + " |\n" + "|---" * (1 + len(ps)) + "|")
-        for scene in dict.fromkeys(r["scene"] for r in emu):
-            cells = []
-            for p in ps:
-                e = [abs(r["rel_err"]) for r in emu if r["scene"] == scene and r["P"] == p]
-                cells.append(f"{pct(statistics.median(e))} (worst {pct(max(e))})" if e else "")
-            print(f"| {scene} | " + " | ".join(cells) + " |")
-        e = [abs(r["rel_err"]) for r in emu]
-        below = sum(r["simulated_ms"] < r["measured_ms"] for r in emu)
-        print(f"\nemulated: {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}; "
-              f"above 15%: {sum(x > 0.15 for x in e)}, above 5%: {sum(x > 0.05 for x in e)}; simulated below emulated: {below}")
+        readings = [("rel_err", "the median of the simulated runs (with jitter) against the median of the emulated runs")]
+        if all("rel_err_mean" in r for r in emu):
+            readings.append(("rel_err_mean", "the mean of the simulated runs (with jitter) against the mean of the emulated runs"))
+        for key, what in readings:
+            emulated_tables(emu, key, what)
         plain = [abs(r["rel_err_plain"]) for r in emu if "rel_err_plain" in r]
         if plain:
-            print(f"emulated, one deterministic simulation against the emulated median: median |error| "
+            print(f"\nemulated, one deterministic simulation against the emulated median: median |error| "
                   f"{pct(statistics.median(plain))}, worst {pct(max(plain))}; above 15%: {sum(x > 0.15 for x in plain)}")
         ranged = [r for r in emu if "measured_runs_ms" in r]
         if ranged:
             print(f"emulated: simulated and emulated ranges overlap in {sum(r['overlap'] for r in ranged)} of {len(ranged)} "
                   f"cases ({len(ranged[0]['measured_runs_ms'])} runs a side)")
-            print("\n| scene | tiles | policy | P | emulated ms, median (range) | simulated ms, median (range) | error | one plain simulation |")
-            print("|---|---|---|---|---|---|---|---|")
-            for r in sorted(ranged, key=lambda r: -abs(r["rel_err"]))[:8]:
-                print(f"| {r['scene']} | {r['tiles']} | {r['policy']} | {r['P']} | {r['measured_ms']:.3f} "
-                      f"({min(r['measured_runs_ms']):.3f}..{max(r['measured_runs_ms']):.3f}) | {r['simulated_ms']:.3f} "
-                      f"({min(r['simulated_runs_ms']):.3f}..{max(r['simulated_runs_ms']):.3f}) | "
-                      f"{100 * r['rel_err']:+.1f}% | {100 * r['rel_err_plain']:+.1f}% |")
+            print("\n| scene | tiles | policy | P | emulated ms, median / mean (range) | simulated ms, median / mean (range) "
+                  "| error of medians | error of means | one plain simulation |")
+            print("|---|---|---|---|---|---|---|---|---|")
+            worst = sorted(ranged, key=lambda r: -max(abs(r["rel_err"]), abs(r.get("rel_err_mean", 0))))[:8]
+            for r in worst:
+                em, sm = r["measured_runs_ms"], r["simulated_runs_ms"]
+                print(f"| {r['scene']} | {r['tiles']} | {r['policy']} | {r['P']} | {r['measured_ms']:.3f} / "
+                      f"{statistics.mean(em):.3f} ({min(em):.3f}..{max(em):.3f}) | {r['simulated_ms']:.3f} / "
+                      f"{statistics.mean(sm):.3f} ({min(sm):.3f}..{max(sm):.3f}) | {100 * r['rel_err']:+.1f}% | "
+                      f"{100 * r.get('rel_err_mean', float('nan')):+.1f}% | {100 * r['rel_err_plain']:+.1f}% |")
 
+
+def emulated_tables(emu, key, what):
+    """Median, 90th percentile and worst |error| per policy and per scene and P, for one reading."""
+    print(f"\nemulated, {what}:")
+    print("\n| policy | cases | median | p90 | worst |\n|---|---|---|---|---|")
+    for pol in dict.fromkeys(r["policy"] for r in emu):
+        e = [abs(r[key]) for r in emu if r["policy"] == pol]
+        print(f"| {pol} | {len(e)} | {pct(statistics.median(e))} | {pct(quantile(e, 0.9))} | {pct(max(e))} |")
+    ps = sorted(set(r["P"] for r in emu))
+    print("\n| scene | " + " | ".join(f"P={p}" for p in ps) + " |\n" + "|---" * (1 + len(ps)) + "|")
+    for scene in dict.fromkeys(r["scene"] for r in emu):
+        cells = []
+        for p in ps:
+            e = [abs(r[key]) for r in emu if r["scene"] == scene and r["P"] == p]
+            cells.append(f"{pct(statistics.median(e))} (worst {pct(max(e))})" if e else "")
+        print(f"| {scene} | " + " | ".join(cells) + " |")
+    e = [abs(r[key]) for r in emu]
+    below = sum(r[key] < 0 for r in emu)
+    print(f"\nemulated ({key}): {len(e)} cases, median |error| {pct(statistics.median(e))}, worst {pct(max(e))}; "
+          f"above 15%: {sum(x > 0.15 for x in e)}, above 5%: {sum(x > 0.05 for x in e)}; simulated below emulated: {below}")
 
 if __name__ == "__main__":
     main()
