@@ -26,12 +26,16 @@ int cmd_profile(const ProfileArgs& a) {
   std::printf("%s: %dx%d, calibrated on", a.scene.c_str(), p.width, p.height);
   for (const auto& c : p.calibration) std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
   std::printf(", in %.2f s on one thread\n", p.measure_s);
-  std::printf("%-8s %12s %12s %14s %13s %12s %10s %8s\n", "block", "per call us", "per point ns", "per fragment ns",
-              "per segment ns", "empty us", "median err", "R^2");
+  std::printf("%-8s %12s %12s %14s %13s %12s %13s %10s %8s\n", "block", "per call us", "per point ns", "per fragment ns",
+              "per segment ns", "empty us", "empty excess", "median err", "R^2");
   for (const auto& m : p.models)
-    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
+    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %13.3f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
                 1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e6 * m.empty,
-                100 * m.fit.median_rel, m.fit.r2);
+                m.empty_excess, 100 * m.fit.median_rel, m.fit.r2);
+  std::printf("blocks without a point: %.3f us + %.3f ns/pixel + the size's empty excess x the finest cells' time above "
+              "their median empty one; on the %zu calibration rects without a point: median %.1f%%, p90 %.1f%%\n",
+              1e6 * p.empty_call, 1e9 * p.empty_per_pixel, p.empty_fit.samples, 100 * p.empty_fit.median_rel,
+              100 * p.empty_fit.p90_rel);
   std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
               "median %.1f%%, p90 %.1f%%\n",
               p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);

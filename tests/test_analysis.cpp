@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <thread>
 
 #include "parz/analysis/metrics.hpp"
@@ -127,6 +128,55 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
     CHECK(est[i] == Approx(pts).epsilon(1e-12).margin(1e-9));
   }
   CHECK(est[3] == 0);  // an empty rect
+}
+
+TEST_CASE("the cost model prices blocks without a point by their pixels and the cells' excess", "[unit][analysis]") {
+  // Points in the left half only. A rect without a point costs e0 + e1 * pixels, plus, in a
+  // strip next to the data (x in [48, 56): a shaft walking bricks that hold no point of it),
+  // x_extra per finest cell of the strip for the finest grid and k_g times the strip cells'
+  // excess for the coarser grids (cells of one rect share its walk). The fit must find e0,
+  // e1 and each k_g, and price rects it never saw.
+  const int w = 96, h = 80;
+  const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9, x_extra = 5e-7;
+  const std::map<int, double> kg = {{4, 1.0}, {8, 0.5}, {16, 0.25}};
+  analysis::Profile p;
+  p.width = w;
+  p.height = h;
+  p.density.assign(static_cast<std::size_t>(w) * h, 0.0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w / 2; ++x) p.density[static_cast<std::size_t>(y) * w + x] = double((x * 7 + y * 3) % 5 + 1);
+  auto strip_cells = [](const Rect& r) {  // finest (4-pixel) cells of the strip under r, by area
+    const int x0 = std::max(r.x0, 48), x1 = std::min(r.x1, 56);
+    return x1 > x0 ? double(x1 - x0) * r.height() / 16.0 : 0.0;
+  };
+  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + kr * x_extra * strip_cells(r); };
+  for (const auto& [s, ks] : kg) {
+    analysis::Calibration cal;
+    cal.size = s;
+    for (const auto& r : p.grid(s)) {
+      double pts = 0;
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * w + x];
+      sched::Counters ct;
+      ct.points = static_cast<std::uint64_t>(pts);
+      cal.counters.push_back(ct);
+      cal.time_s.push_back(pts > 0 ? c + k * pts : empty_cost(r, ks));
+    }
+    p.calibration.push_back(std::move(cal));
+  }
+  p.fit_model();
+  CHECK(p.empty_call == Approx(e0).epsilon(1e-6));
+  CHECK(p.empty_per_pixel == Approx(e1).epsilon(1e-6));
+  REQUIRE(p.models.size() == 3);
+  for (const auto& m : p.models) CHECK(m.empty_excess == Approx(kg.at(m.size)).epsilon(1e-6));
+  CHECK(p.empty_fit.median_rel < 1e-6);
+  // far from the data, sizes the fit never saw; and in the strip, at a side between two grids
+  // (12 px: log2 interpolation between the 8 and 16-pixel grids' k)
+  for (const Rect r : {Rect{60, 10, 90, 50}, Rect{57, 0, 58, 80}, Rect{64, 64, 96, 80}})
+    CHECK(p.predict_s(r) == Approx(empty_cost(r, 0)).epsilon(1e-6));
+  const Rect near{48, 20, 60, 32};
+  const double f = (std::log2(12.0) - 3) / (4 - 3);
+  CHECK(p.predict_s(near) == Approx(empty_cost(near, (1 - f) * 0.5 + f * 0.25)).epsilon(1e-6));
 }
 
 TEST_CASE("a profile survives JSON and malformed ones are refused by key", "[unit][analysis]") {

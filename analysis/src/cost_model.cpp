@@ -181,14 +181,11 @@ double Profile::block_s(const Rect& b) const {
   double f = 0;
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
-  if (pts < 0.5) {
-    const double fine_empty = models.front().empty;
-    const double cells = sum_cells(sat_ones_, b);
-    const double local = fine_empty > 0 && cells > 0 ? sum_cells(sat_time_, b) / cells / fine_empty : 1.0;
-    return mix(&SizeModel::empty) * local;
-  }
+  if (pts < 0.5)
+    return empty_call + empty_per_pixel * double(b.area()) + mix(&SizeModel::empty_excess) * sum_cells(sat_excess_, b);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
-         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b);
+         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
+         mix(&SizeModel::per_excess) * sum_cells(sat_excess_, b);
 }
 
 void Profile::build_tables() {
@@ -196,12 +193,17 @@ void Profile::build_tables() {
   cell_ = fine.size;
   cols_ = (width + cell_ - 1) / cell_;
   rows_ = (height + cell_ - 1) / cell_;
-  std::vector<double> frag(fine.counters.size()), seg(frag.size()), et(frag.size());
+  std::vector<double> frag(fine.counters.size()), seg(frag.size()), et(frag.size()), excess(frag.size());
+  std::vector<double> empties;
+  for (std::size_t i = 0; i < fine.counters.size(); ++i)
+    if (fine.counters[i].points == 0) empties.push_back(fine.time_s[i]);
+  const double fine_empty = quantile(empties, 0.5);
   double sum_faces = 0, sum_points = 0;
   for (std::size_t i = 0; i < fine.counters.size(); ++i) {
     frag[i] = double(fine.counters[i].fragments);
     seg[i] = double(fine.counters[i].segments);
     et[i] = double(fine.counters[i].early_terminated);
+    excess[i] = fine.counters[i].points == 0 ? std::max(0.0, fine.time_s[i] - fine_empty) : 0.0;
     sum_faces += double(fine.counters[i].faces);
     sum_points += double(fine.counters[i].points);
   }
@@ -210,7 +212,7 @@ void Profile::build_tables() {
   sat_seg_ = make_sat(seg, cols_, rows_);
   sat_et_ = make_sat(et, cols_, rows_);
   sat_time_ = make_sat(fine.time_s, cols_, rows_);
-  sat_ones_ = make_sat(std::vector<double>(fine.time_s.size(), 1.0), cols_, rows_);
+  sat_excess_ = make_sat(excess, cols_, rows_);
   sat_density_ = density.empty() ? std::vector<double>{} : make_sat(density, width, height);
 }
 
@@ -257,14 +259,14 @@ void Profile::fit_model() {
     for (std::size_t i = 0; i < rects.size(); ++i) {
       const auto& k = cal.counters[i];
       if (k.points == 0) continue;
-      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments)});
+      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments), sum_cells(sat_excess_, rects[i])});
       y.push_back(cal.time_s[i]);
     }
     SizeModel m;
     m.size = cal.size;
     if (!y.empty()) {
       const auto beta = nnls(X, y);
-      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3];
+      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3], m.per_excess = beta[4];
       std::vector<double> pred;
       for (const auto& row : X) {
         double p = 0;
@@ -279,6 +281,7 @@ void Profile::fit_model() {
     m.empty = quantile(empties, 0.5);
     models.push_back(m);
   }
+  fit_empty_model();
   // the whole model (predicted counters, interpolation, empty blocks) on every calibration rect
   std::vector<double> y, pred;
   for (const auto& cal : calibration) {
@@ -289,6 +292,49 @@ void Profile::fit_model() {
     }
   }
   fit = fit_error(y, pred);
+}
+
+void Profile::fit_empty_model() {
+  // Every calibration rect without a point, each row divided by its time: least squares on
+  // relative error, so that the 0.1 us cells of the finest grid and the 5 us rects of the
+  // coarsest weigh alike. Columns: 1, pixels, then excess(b) in its grid's own column.
+  std::vector<std::vector<double>> X;
+  std::vector<double> y, t;
+  for (std::size_t g = 0; g < calibration.size(); ++g) {
+    const auto rects = grid(calibration[g].size);
+    for (std::size_t i = 0; i < rects.size(); ++i) {
+      const double s = calibration[g].time_s[i];
+      if (calibration[g].counters[i].points != 0 || !(s > 0)) continue;
+      std::vector<double> row(2 + calibration.size(), 0.0);
+      row[0] = 1 / s;
+      row[1] = double(rects[i].area()) / s;
+      row[2 + g] = sum_cells(sat_excess_, rects[i]) / s;
+      X.push_back(std::move(row));
+      y.push_back(1.0);
+      t.push_back(s);
+    }
+  }
+  empty_call = empty_per_pixel = 0;
+  for (auto& m : models) m.empty_excess = 0;
+  empty_fit = {};
+  if (y.size() < 2 + calibration.size()) {  // too few to fit: each size's median, per pixel
+    double px = 0, s = 0;
+    for (std::size_t g = 0; g < models.size(); ++g)
+      if (models[g].empty > 0) px += double(calibration[g].size) * calibration[g].size, s += models[g].empty;
+    empty_per_pixel = px > 0 ? s / px : 0;
+    return;
+  }
+  const auto beta = nnls(X, y);
+  empty_call = beta[0];
+  empty_per_pixel = beta[1];
+  for (std::size_t g = 0; g < models.size(); ++g) models[g].empty_excess = beta[2 + g];
+  std::vector<double> pred;
+  for (std::size_t r = 0; r < X.size(); ++r) {
+    double p = 0;
+    for (std::size_t j = 0; j < beta.size(); ++j) p += beta[j] * X[r][j];
+    pred.push_back(p * t[r]);
+  }
+  empty_fit = fit_error(t, pred);
 }
 
 sched::Counters Profile::predict_counters(const Rect& rect) const {

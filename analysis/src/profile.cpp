@@ -252,8 +252,9 @@ nlohmann::json Profile::to_json() const {
   json fitted = {{"margin_px", margin}, {"fit", fit_json(fit)}, {"sizes", json::array()}};
   for (const auto& m : models)
     fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
-                               {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment},
-                               {"empty_block_s", m.empty}, {"fit", fit_json(m.fit)}});
+                               {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment}, {"per_excess", m.per_excess},
+                               {"empty_block_s", m.empty}, {"empty_excess", m.empty_excess}, {"fit", fit_json(m.fit)}});
+  fitted["empty"] = {{"call_s", empty_call}, {"per_pixel_s", empty_per_pixel}, {"fit", fit_json(empty_fit)}};
   j["model"] = std::move(fitted);
   json grids = json::array();
   for (const auto& cal : calibration) {

@@ -4,11 +4,20 @@
 // interface (profile.hpp) and read back from JSON. Immutable once built: thread-safe reads.
 //
 // The model (docs/simulator.md): a renderer sweeps a rect in blocks of at most `block`
-// pixels a side (0: in one piece). A block whose shaft holds no point costs its size's median
-// empty time (it still clears its pixels and bins the bricks near it), scaled by what the
-// finest grid's cells under it cost against that grid's median empty cell (near the data a
-// shaft's set-up meets bricks that hold no point of the block). Any other block b costs
+// pixels a side (0: in one piece). A block whose shaft holds no point still clears and writes
+// its pixels, and near the data its shaft's set-up walks bricks that hold no point of the
+// block. It costs
+//   empty_call + empty_per_pixel * pixels(b) + empty_excess * excess(b)
+// where excess(b) is what the finest grid's cells without a point under b cost above that
+// grid's median empty cell (area-weighted: nothing far from the data). empty_call and
+// empty_per_pixel are shared by all sizes; empty_excess, the part of the cells' excess a
+// block of that size pays (cells of one block share its walk of a brick), is per calibration
+// size, interpolated as the other coefficients are. They are fitted on every calibration rect without a point, by
+// least squares on relative error (non-negative). Any other block b costs
 //   per_call + per_point * points(b) + per_fragment * fragments(b) + per_segment * segments(b)
+//     + per_excess * excess(b)
+// (the last term: a block with a few points near the edge of the data pays the same walk of
+// bricks as its empty neighbours, which no count of its own sees)
 // with coefficients that depend on the block's size: its pixels (per_call; within one grid
 // the pixel count is nearly constant, so a separate per-pixel term could not be told apart
 // from it) and its working set (pixel state and fragments stay in L1 for small blocks, not
@@ -57,7 +66,10 @@ struct FitError {
 struct SizeModel {
   int size = 0;  ///< calibration tile side in pixels
   double per_call = 0, per_point = 0, per_fragment = 0, per_segment = 0;
-  double empty = 0;  ///< a block with no point (median of the grid's)
+  double per_excess = 0;  ///< seconds per second of excess(b) (see above)
+  double empty = 0;  ///< the median time of the grid's rects with no point (reported only)
+  /// Seconds a block of this size without a point pays per second of excess(b) (see above).
+  double empty_excess = 0;
   FitError fit;  ///< on that grid's rects with points
 };
 
@@ -102,6 +114,9 @@ class Profile {
   // --- fitted by fit_model() ---
   double margin = 0;   ///< pixels a block grows by when counting points
   std::vector<SizeModel> models;  ///< one per calibration grid
+  /// Blocks without a point: seconds per block and per pixel (see above).
+  double empty_call = 0, empty_per_pixel = 0;
+  FitError empty_fit;             ///< that model on the calibration rects without a point
   FitError fit;                   ///< the whole model on every calibration rect
 
   /// The rects of a calibration grid of side `size`.
@@ -129,7 +144,7 @@ class Profile {
 
  private:
   // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells
-  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_, sat_ones_;
+  std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_, sat_excess_;
   int cell_ = 1, cols_ = 0, rows_ = 0;
   double faces_per_point_ = 0;
   double sum_density(double x0, double y0, double x1, double y1) const;
@@ -137,6 +152,7 @@ class Profile {
   double points_of_block(const sched::Rect& b) const;
   double block_s(const sched::Rect& b) const;
   void build_tables();
+  void fit_empty_model();
 };
 
 }  // namespace parz::analysis
