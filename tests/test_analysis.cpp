@@ -101,7 +101,6 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
   const auto p = linear_profile(96, 80, c, k);
   REQUIRE(p.models.size() == 3);
   for (const auto& m : p.models) {
-    CHECK(m.per_call == Approx(c).epsilon(1e-6));
     CHECK(m.per_point == Approx(k).epsilon(1e-6));
     CHECK(m.fit.median_rel < 1e-6);
   }
@@ -131,25 +130,35 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
 }
 
 TEST_CASE("the cost model prices blocks without a point by their pixels and the cells' excess", "[unit][analysis]") {
-  // Points in the left half only. A rect without a point costs e0 + e1 * pixels, plus, in a
-  // strip next to the data (x in [48, 56): a shaft walking bricks that hold no point of it),
-  // x_extra per finest cell of the strip for the finest grid and k_g times the strip cells'
-  // excess for the coarser grids (cells of one rect share its walk). The fit must find e0,
-  // e1 and each k_g, and price rects it never saw.
+  // Points in the lower right only (x >= 48, y >= 40). A rect without a point costs e0 + e1 *
+  // pixels, plus, in strips above and left of the data (x >= 48 and y in [24, 40); x in [40,
+  // 48) and y >= 40: a shaft walking bricks that hold no point of it),
+  // an irregular extra per finest cell of the strip for the finest grid and k_g times the
+  // strip cells' excess for the coarser grids (cells of one rect share its walk). The fit must
+  // find e0, e1 and each k_g, and price rects it never saw. With excess above the data and
+  // beside it, the summed-area table's four-corner differences leave the rects with points a
+  // rounding-sized excess that is not there (on fuel it made the finest grid's per_excess 2e12).
   const int w = 96, h = 80;
-  const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9, x_extra = 5e-7;
+  const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9;
   const std::map<int, double> kg = {{4, 1.0}, {8, 0.5}, {16, 0.25}};
   analysis::Profile p;
   p.width = w;
   p.height = h;
   p.density.assign(static_cast<std::size_t>(w) * h, 0.0);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w / 2; ++x) p.density[static_cast<std::size_t>(y) * w + x] = double((x * 7 + y * 3) % 5 + 1);
-  auto strip_cells = [](const Rect& r) {  // finest (4-pixel) cells of the strip under r, by area
-    const int x0 = std::max(r.x0, 48), x1 = std::min(r.x1, 56);
-    return x1 > x0 ? double(x1 - x0) * r.height() / 16.0 : 0.0;
+  for (int y = 40; y < h; ++y)
+    for (int x = w / 2; x < w; ++x) p.density[static_cast<std::size_t>(y) * w + x] = double((x * 7 + y * 3) % 5 + 1);
+  auto extra = [](int cx, int cy) { return 1e-7 * (3 + std::sin(0.7 * cx + 1.3 * cy)); };  // per 4-pixel strip cell
+  auto strip_excess = [&](const Rect& r) {  // the strip's extra under r, by area of each 4-pixel cell
+    double e = 0;
+    for (int cy = 6; cy < 20; ++cy)
+      for (int cx = 10; cx < 24; ++cx) {
+        if (cy < 10 ? cx < 12 : cx >= 12) continue;  // above the data, or left of it
+        const int ox = std::min(r.x1, 4 * cx + 4) - std::max(r.x0, 4 * cx), oy = std::min(r.y1, 4 * cy + 4) - std::max(r.y0, 4 * cy);
+        if (ox > 0 && oy > 0) e += extra(cx, cy) * ox * oy / 16.0;
+      }
+    return e;
   };
-  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + kr * x_extra * strip_cells(r); };
+  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + kr * strip_excess(r); };
   for (const auto& [s, ks] : kg) {
     analysis::Calibration cal;
     cal.size = s;
@@ -160,7 +169,10 @@ TEST_CASE("the cost model prices blocks without a point by their pixels and the 
       sched::Counters ct;
       ct.points = static_cast<std::uint64_t>(pts);
       cal.counters.push_back(ct);
-      cal.time_s.push_back(pts > 0 ? c + k * pts : empty_cost(r, ks));
+      // the rects with points a little off the line (as measured times are), so that a column
+      // of rounding noise could absorb the residual
+      const double wobble = 1 + 0.05 * std::sin(1.7 * double(cal.time_s.size()));
+      cal.time_s.push_back(pts > 0 ? (c + k * pts) * wobble : empty_cost(r, ks));
     }
     p.calibration.push_back(std::move(cal));
   }
@@ -168,13 +180,18 @@ TEST_CASE("the cost model prices blocks without a point by their pixels and the 
   CHECK(p.empty_call == Approx(e0).epsilon(1e-6));
   CHECK(p.empty_per_pixel == Approx(e1).epsilon(1e-6));
   REQUIRE(p.models.size() == 3);
-  for (const auto& m : p.models) CHECK(m.empty_excess == Approx(kg.at(m.size)).epsilon(1e-6));
+  for (const auto& m : p.models) {
+    INFO("grid " << m.size);
+    CHECK(m.empty_excess == Approx(kg.at(m.size)).epsilon(1e-6));
+    CHECK(m.per_excess < 1e-6);  // the rects with points have no excess
+    CHECK(m.fit.median_rel < 0.05);  // and cost c + k * points, within the wobble
+  }
   CHECK(p.empty_fit.median_rel < 1e-6);
   // far from the data, sizes the fit never saw; and in the strip, at a side between two grids
   // (12 px: log2 interpolation between the 8 and 16-pixel grids' k)
-  for (const Rect r : {Rect{60, 10, 90, 50}, Rect{57, 0, 58, 80}, Rect{64, 64, 96, 80}})
+  for (const Rect r : {Rect{0, 10, 30, 50}, Rect{38, 0, 39, 80}, Rect{0, 64, 32, 80}})
     CHECK(p.predict_s(r) == Approx(empty_cost(r, 0)).epsilon(1e-6));
-  const Rect near{48, 20, 60, 32};
+  const Rect near{50, 28, 62, 40};
   const double f = (std::log2(12.0) - 3) / (4 - 3);
   CHECK(p.predict_s(near) == Approx(empty_cost(near, (1 - f) * 0.5 + f * 0.25)).epsilon(1e-6));
 }

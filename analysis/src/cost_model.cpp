@@ -169,6 +169,15 @@ double Profile::points_of_block(const Rect& b) const {
   return sum_density(b.x0 - margin, b.y0 - margin, b.x1 + margin, b.y1 + margin);
 }
 
+double Profile::excess_of(const Rect& b) const {
+  // The table's four-corner difference leaves rounding of about 1e-16 of its running sums where
+  // the cells hold no excess; a fit on such a column would give it an absurd coefficient (fuel:
+  // 2e12 seconds per second on the finest grid, whose rects with points have none), so what is
+  // below a billionth of the frame's total excess is none.
+  const double e = sum_cells(sat_excess_, b);
+  return e > 1e-9 * sat_excess_.back() ? e : 0.0;
+}
+
 double Profile::block_s(const Rect& b) const {
   const double pts = points_of_block(b);
   if (models.empty()) return 0;
@@ -182,10 +191,10 @@ double Profile::block_s(const Rect& b) const {
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
   if (pts < 0.5)
-    return empty_call + empty_per_pixel * double(b.area()) + mix(&SizeModel::empty_excess) * sum_cells(sat_excess_, b);
+    return empty_call + empty_per_pixel * double(b.area()) + mix(&SizeModel::empty_excess) * excess_of(b);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
          mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
-         mix(&SizeModel::per_excess) * sum_cells(sat_excess_, b);
+         mix(&SizeModel::per_excess) * excess_of(b);
 }
 
 void Profile::build_tables() {
@@ -259,7 +268,7 @@ void Profile::fit_model() {
     for (std::size_t i = 0; i < rects.size(); ++i) {
       const auto& k = cal.counters[i];
       if (k.points == 0) continue;
-      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments), sum_cells(sat_excess_, rects[i])});
+      X.push_back({1.0, double(k.points), double(k.fragments), double(k.segments), excess_of(rects[i])});
       y.push_back(cal.time_s[i]);
     }
     SizeModel m;
@@ -308,7 +317,7 @@ void Profile::fit_empty_model() {
       std::vector<double> row(2 + calibration.size(), 0.0);
       row[0] = 1 / s;
       row[1] = double(rects[i].area()) / s;
-      row[2 + g] = sum_cells(sat_excess_, rects[i]) / s;
+      row[2 + g] = excess_of(rects[i]) / s;
       X.push_back(std::move(row));
       y.push_back(1.0);
       t.push_back(s);

@@ -150,6 +150,7 @@ class Profile {
   double sum_density(double x0, double y0, double x1, double y1) const;
   double sum_cells(const std::vector<double>& sat, const sched::Rect& r) const;
   double points_of_block(const sched::Rect& b) const;
+  double excess_of(const sched::Rect& b) const;  ///< excess(b) (see the top of this file)
   double block_s(const sched::Rect& b) const;
   void build_tables();
   void fit_empty_model();
