@@ -24,6 +24,26 @@ using sched::Rect;
 
 namespace {
 
+/// One calibration grid per size: each rect's points summed from p's density, its time
+/// time(rect, points, grid size, index in the grid).
+template <class Time>
+void add_calibration(analysis::Profile& p, const std::vector<int>& sizes, Time time) {
+  for (int s : sizes) {
+    analysis::Calibration cal;
+    cal.size = s;
+    for (const auto& r : p.grid(s)) {
+      double pts = 0;
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * p.width + x];
+      sched::Counters ct;
+      ct.points = static_cast<std::uint64_t>(pts);
+      cal.counters.push_back(ct);
+      cal.time_s.push_back(time(r, pts, s, cal.time_s.size()));
+    }
+    p.calibration.push_back(std::move(cal));
+  }
+}
+
 /// A profile whose every calibration rect costs exactly c + k * points, with points = the
 /// sum of a per-pixel density (margin 0, no blocks): the fit must find c and k.
 /// hot_far: the hot spot in the opposite (bottom-right) corner, as after the camera moved
@@ -36,20 +56,7 @@ analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<i
     for (int x = 0; x < w; ++x)  // a hot spot in one corner, a little everywhere else
       p.density[static_cast<std::size_t>(y) * w + x] =
           (hot_far ? (x >= w - w / 4 && y >= h - h / 3) : (x < w / 4 && y < h / 3)) ? 40.0 : double((x * 7 + y * 3) % 5 + 1);
-  for (int s : sizes) {
-    analysis::Calibration cal;
-    cal.size = s;
-    for (const auto& r : p.grid(s)) {
-      double pts = 0;
-      for (int y = r.y0; y < r.y1; ++y)
-        for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * w + x];
-      sched::Counters ct;
-      ct.points = static_cast<std::uint64_t>(pts);
-      cal.counters.push_back(ct);
-      cal.time_s.push_back(c + k * pts);
-    }
-    p.calibration.push_back(std::move(cal));
-  }
+  add_calibration(p, sizes, [&](const Rect&, double pts, int, std::size_t) { return c + k * pts; });
   p.task_overhead_s = 0;
   p.fit_model();
   return p;
@@ -159,23 +166,12 @@ TEST_CASE("the cost model prices blocks without a point by their pixels and the 
     return e;
   };
   auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + kr * strip_excess(r); };
-  for (const auto& [s, ks] : kg) {
-    analysis::Calibration cal;
-    cal.size = s;
-    for (const auto& r : p.grid(s)) {
-      double pts = 0;
-      for (int y = r.y0; y < r.y1; ++y)
-        for (int x = r.x0; x < r.x1; ++x) pts += p.density[static_cast<std::size_t>(y) * w + x];
-      sched::Counters ct;
-      ct.points = static_cast<std::uint64_t>(pts);
-      cal.counters.push_back(ct);
-      // the rects with points a little off the line (as measured times are), so that a column
-      // of rounding noise could absorb the residual
-      const double wobble = 1 + 0.05 * std::sin(1.7 * double(cal.time_s.size()));
-      cal.time_s.push_back(pts > 0 ? (c + k * pts) * wobble : empty_cost(r, ks));
-    }
-    p.calibration.push_back(std::move(cal));
-  }
+  add_calibration(p, {4, 8, 16}, [&](const Rect& r, double pts, int size, std::size_t i) {
+    // the rects with points a little off the line (as measured times are), so that a column
+    // of rounding noise could absorb the residual
+    const double wobble = 1 + 0.05 * std::sin(1.7 * double(i));
+    return pts > 0 ? (c + k * pts) * wobble : empty_cost(r, kg.at(size));
+  });
   p.fit_model();
   CHECK(p.empty_call == Approx(e0).epsilon(1e-6));
   CHECK(p.empty_per_pixel == Approx(e1).epsilon(1e-6));
