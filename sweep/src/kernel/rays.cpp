@@ -47,7 +47,8 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
     const double eb = std::floor(pb), ec = std::floor(pc);
     // (the tests combined without branches, NaN false as before: pb or pc not finite makes
     // both differences NaN, and std::min returns its first)
-    if ((std::min(pb - eb, eb + 1 - pb) > tol_b) & (std::min(pc - ec, ec + 1 - pc) > tol_c)) {
+    const bool clear_b = std::min(pb - eb, eb + 1 - pb) > tol_b, clear_c = std::min(pc - ec, ec + 1 - pc) > tol_c;
+    if (clear_b & clear_c) {
       if (!((eb >= 0) & (eb < fncB) & (ec >= 0) & (ec < fncC))) continue;  // outside the grid on this plane
       jb = static_cast<std::int64_t>(eb);
       jc = static_cast<std::int64_t>(ec);
