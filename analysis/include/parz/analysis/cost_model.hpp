@@ -12,8 +12,9 @@
 // grid's median empty cell (area-weighted: nothing far from the data). empty_call and
 // empty_per_pixel are shared by all sizes; empty_excess, the part of the cells' excess a
 // block of that size pays (cells of one block share its walk of a brick), is per calibration
-// size, interpolated as the other coefficients are. They are fitted on every calibration rect without a point, by
-// least squares on relative error (non-negative). Any other block b costs
+// size, interpolated as the other coefficients are. They are fitted on every calibration
+// rect without a point, by least squares on relative error (non-negative). Any other block b
+// costs
 //   per_call + per_point * points(b) + per_fragment * fragments(b) + per_segment * segments(b)
 //     + per_excess * excess(b)
 // (the last term: a block with a few points near the edge of the data pays the same walk of
