@@ -27,7 +27,8 @@ scale_for() { python3 -c "import sys; f, m, t = map(float, sys.argv[1:]); print(
 # 9) times on both sides, the emulation as it comes and the simulation with JITTER (default
 # 0.02) noise on each band's price (the size of an emulated task's own overshoot over its
 # modelled time: median +0.2-0.4%, 90th percentile +1.9-2.6%), and the means are compared
-# (rel_err_mean; the medians, rel_err, are kept). Where a case's runs fall into two schedules,
+# (bench/validation_table.py's rel_err_mean, from the runs each row keeps; the medians,
+# rel_err, are kept). Where a case's runs fall into two schedules,
 # the median of a few runs jumps from one to the other as the share of each moves by one run,
 # while the mean moves with that share by 1/RUNS of the gap: at 5 runs a side, lobster 8x8
 # timestamp-resplit P = 32 read +42.9% by medians and +14.7% by means (2026-12-22, out/validate-emu3).
@@ -77,7 +78,6 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.json")):
     row = dict(scene=sys.argv[4], tiles=sys.argv[5], policy=emu["policy"], P=emu["threads"], against="emulated",
                scale=float(sys.argv[7]), measured_ms=1e3 * m, simulated_ms=1e3 * sim["makespan_s"],
                rel_err=(sim["makespan_s"] - m) / m, plain_ms=1e3 * plain["makespan_s"],
-               rel_err_mean=(sum(s_runs) / len(s_runs)) / (sum(e_runs) / len(e_runs)) - 1,
                rel_err_plain=(plain["makespan_s"] - m) / m,
                measured_runs_ms=[round(1e3 * x, 4) for x in e_runs], simulated_runs_ms=[round(1e3 * x, 4) for x in s_runs],
                overlap=min(s_runs) <= max(e_runs) and min(e_runs) <= max(s_runs))

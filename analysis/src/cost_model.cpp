@@ -114,6 +114,14 @@ double quantile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
+/// The median time of a calibration grid's rects without a point (0 when it has none).
+static double median_empty(const Calibration& cal) {
+  std::vector<double> empties;
+  for (std::size_t i = 0; i < cal.time_s.size(); ++i)
+    if (cal.counters[i].points == 0) empties.push_back(cal.time_s[i]);
+  return quantile(empties, 0.5);
+}
+
 static FitError fit_error(const std::vector<double>& y, const std::vector<double>& pred) {
   FitError f;
   std::vector<double> rel;
@@ -203,10 +211,7 @@ void Profile::build_tables() {
   cols_ = (width + cell_ - 1) / cell_;
   rows_ = (height + cell_ - 1) / cell_;
   std::vector<double> frag(fine.counters.size()), seg(frag.size()), et(frag.size()), excess(frag.size());
-  std::vector<double> empties;
-  for (std::size_t i = 0; i < fine.counters.size(); ++i)
-    if (fine.counters[i].points == 0) empties.push_back(fine.time_s[i]);
-  const double fine_empty = quantile(empties, 0.5);
+  const double fine_empty = median_empty(fine);
   double sum_faces = 0, sum_points = 0;
   for (std::size_t i = 0; i < fine.counters.size(); ++i) {
     frag[i] = double(fine.counters[i].fragments);
@@ -284,10 +289,7 @@ void Profile::fit_model() {
       }
       m.fit = fit_error(y, pred);
     }
-    std::vector<double> empties;
-    for (std::size_t i = 0; i < rects.size(); ++i)
-      if (cal.counters[i].points == 0) empties.push_back(cal.time_s[i]);
-    m.empty = quantile(empties, 0.5);
+    m.empty = median_empty(cal);
     models.push_back(m);
   }
   fit_empty_model();
