@@ -30,6 +30,7 @@ struct BlockShaft {
   std::vector<Vert> live_v;  // the current band's vertices, in sweep order
   std::vector<int> live_y1;
   int next_strip = 0;  // the first strip not merged into live yet
+  int asked_y1 = 0;    // the rows above it have had their output lines asked for (prefetch_pixels)
 };
 
 /// The shafts of one row of a task's blocks, kept while bands go down that row.
@@ -83,6 +84,7 @@ void bucket(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sorted
   b.live_v.clear();
   b.live_y1.clear();
   b.next_strip = 0;
+  b.asked_y1 = gy0;
 }
 
 /// Make b's list that of the band from row y0 to strip `last`: drop the vertices that reach
@@ -164,8 +166,13 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
           bucket(*impl_, bs, bw.sorted, gy0, gy1);
           bw.built[static_cast<std::size_t>(s)] = 1;
         }
+        // the band's first rows, those the band above did not ask for (while the list is merged);
+        // project() asks for the rest, and for the next band's first rows
+        if (const int pf0 = std::max(y, bs.asked_y1), pf1 = std::min(y1, y + kPrefetchRows); pf0 < pf1)
+          impl_->prefetch_pixels({col(s), pf0, col(s + 1), pf1}, image);
         advance(bs, y, (y1 - 1 - gy0) / kStrip, bw);
-        impl_->project({col(s), y, col(s + 1), y1}, bs.live_v, image, nullptr, k);
+        impl_->project({col(s), y, col(s + 1), y1}, bs.live_v, image, nullptr, k, gy1);
+        bs.asked_y1 = std::min(gy1, y1 + kPrefetchRows);
       }
       y = y1;
     }

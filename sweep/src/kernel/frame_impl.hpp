@@ -33,6 +33,7 @@ namespace kernel_detail {
 constexpr std::int64_t kBrick = Classification::kBrick;
 constexpr int kBin = 32;             // screen bin side in pixels
 constexpr int kBlock = Frame::kBlockPixels;
+constexpr int kPrefetchRows = 4;    // rows of output lines asked for ahead of their writes (prefetch_pixels)
 constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
 constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
 constexpr int kCoordBits = 20;       // per axis in a packed vertex key
@@ -615,8 +616,32 @@ struct Frame::Impl {
   /// sweep.cpp: project the faces of `verts` (in sweep order) onto `rect` and composite
   /// every pixel of it. `verts` may hold more than the rect's shaft (bands.cpp passes a
   /// superset): extra vertices' faces cross none of its rays.
+  /// It asks for output lines ahead of its writes down to row `ahead_y1` (rect.y1, or the
+  /// end of a band's block: the next band's rows).
   void project(const PixelRect& rect, std::span<const Vert> verts, Image& img, std::vector<double>* exact,
-               SweepCounters& k) const;
+               SweepCounters& k, int ahead_y1) const;
+  /// Asks the cache for the lines of `rect`'s output pixels ahead of their writes (a hint:
+  /// no bits change). The callers ask for a rect's first kPrefetchRows rows before its shaft
+  /// work, and project() for each later row while it writes the one kPrefetchRows above.
+  /// Without it a tile's cost depended on the tile before it: on lobster, mri_head and
+  /// cthead (one thread, 8x8 tiles, in order) the first tile of each row of tiles cost
+  /// 14-15 us where its empty neighbours cost 5.5-7, 23-24 us against 7.5-11 in bands of one
+  /// row; reversing the order moved the extra cost to the last column, so it is the memory
+  /// met before, not the place. (Presumably the hardware prefetcher: each row of a tile
+  /// continues a run of lines that the tile to its left wrote.) With it, 6.7-7.3 us against
+  /// 5.5-5.7, and 7.9-8.3 against 7.5-7.6 in bands of one row.
+  /// Inlined before GCC's pure-const pass: left a function of its own, GCC 12 at -O2 found
+  /// it had no side effect (a prefetch is not one) and deleted every call.
+  [[gnu::always_inline]] static void prefetch_pixels(const PixelRect& rect, const Image& img) {
+    if (rect.empty()) return;
+    constexpr std::ptrdiff_t kLine = 64;
+    for (int y = rect.y0; y < rect.y1; ++y) {
+      const auto* a = reinterpret_cast<const char*>(img.pixel(rect.x0, y));
+      const auto* last = reinterpret_cast<const char*>(img.pixel(rect.x1 - 1, y) + 4) - 1;  // the row's last byte
+      for (const char* c = a; c < last; c += kLine) __builtin_prefetch(c, 1, 3);
+      __builtin_prefetch(last, 1, 3);  // the line the stride may have stepped over
+    }
+  }
   /// shaft + project on one rect.
   SweepCounters sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
   /// bands.cpp: the pixel rows a vertex's projected faces can reach (for project's filter).

@@ -8,7 +8,7 @@
 namespace parz::sweep {
 
 void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Image& img, std::vector<double>* exact,
-                          SweepCounters& k) const {
+                          SweepCounters& k, int ahead_y1) const {
   Workspace& ws = workspace();
   const int w = rect.width(), h = rect.height();
   const Pixels rpx(rect);
@@ -130,19 +130,24 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     }
     k.pending_capacity = npix * K;
   }
-  for (int y = 0; y < h; ++y)
+  // the caller asked for the first kPrefetchRows rows' lines (prefetch_pixels); each row
+  // written asks for the row that many below, down to ahead_y1
+  for (int y = 0; y < h; ++y) {
+    if (const int ya = rect.y0 + y + kPrefetchRows; ya < ahead_y1) prefetch_pixels({rect.x0, ya, rect.x1, ya + 1}, img);
     for (int x = 0; x < w; ++x) {
       const std::size_t p = static_cast<std::size_t>(y) * w + x;
       if (ws.touched[p]) write_pixel(ws.px[p], img, rect.x0 + x, rect.y0 + y, exact);
       else write_pixel(PixelState{}, img, rect.x0 + x, rect.y0 + y, exact);
     }
+  }
 }
 
 SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const {
   SweepCounters k;
   Workspace& ws = workspace();
+  prefetch_pixels({rect.x0, rect.y0, rect.x1, std::min(rect.y1, rect.y0 + kPrefetchRows)}, img);  // while the shaft is walked
   build_shaft(rect, ws.verts, k);
-  project(rect, ws.verts, img, exact, k);
+  project(rect, ws.verts, img, exact, k, rect.y1);
   return k;
 }
 
