@@ -3,7 +3,7 @@
 
     bench/ab_kernel.py --a OLD/parzsweep --b NEW/parzsweep [--a-set K=V ...] [--b-set K=V ...]
                        [--scenes ../shared/scenes/{fuel,lobster,cthead,mri_head}.json]
-                       [--rounds 3] [--repeat 3] [--core 1] [--instructions]
+                       [--rounds 3] [--repeat 3] [--core 1] [--instructions] [--render-args "--tile-size 16x16"]
 
 Each round renders every scene with A, then with B (`parzsweep render SCENE --threads 1
 --no-check --repeat R`), alternating so that the host's speed changes hit both sides alike;
@@ -37,12 +37,15 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
+RENDER_ARGS = []  # --render-args: the same extra `render` options for both sides (e.g. a tiling)
+
+
 def run_render(binary, scene, sets, repeat, out, core=None, prefix=(), env=None):
     """One `parzsweep render`: (the command, its exit status, its stdout and stderr)."""
     cmd = list(prefix)
     if core is not None:
         cmd = ["taskset", "-c", str(core)] + cmd
-    cmd += [binary, "render", scene, "--threads", "1", "--no-check", "--repeat", str(repeat), "--out", out]
+    cmd += [binary, "render", scene, "--threads", "1", "--no-check", "--repeat", str(repeat), "--out", out] + RENDER_ARGS
     for s in sets:
         cmd += ["--set", s]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -119,10 +122,13 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--repeat", type=int, default=3, help="frames per render (its minimum is the round's time)")
     ap.add_argument("--core", type=int, default=1, help="the core both sides are pinned to")
+    ap.add_argument("--render-args", default="",
+                    help="extra `parzsweep render` options for both sides, one string (e.g. '--tile-size 16x16')")
     ap.add_argument("--instructions", action="store_true", help="also count one frame's instructions (cachegrind)")
     ap.add_argument("--bench-kernel", default=os.path.join(ROOT, "build", "release-bench", "bench", "bench_kernel"),
                     help="bench_kernel, for the pixel comparison")
     args = ap.parse_args()
+    RENDER_ARGS[:] = args.render_args.split()
     if args.rounds < 1 or args.repeat < 1:
         sys.exit("ab_kernel: --rounds and --repeat must be at least 1")
     for b in (args.a, args.b, args.bench_kernel):
@@ -164,7 +170,7 @@ def main():
             summary = {"bench": "ab_kernel", "scene": name, "summary": True, "a_ms": min(times["a"]), "b_ms": min(times["b"]),
                        "speedup_b": min(times["a"]) / min(times["b"]),
                        "round_ratios": [round(a / b, 4) for a, b in zip(times["a"], times["b"])], "same_pixels": same,
-                       "a_sha256": digest["a"], "b_sha256": digest["b"]}
+                       "a_sha256": digest["a"], "b_sha256": digest["b"], "render_args": args.render_args}
             if args.instructions:
                 for side, (binary, sets) in sides.items():
                     n = instructions(binary, scene, sets, tmp)

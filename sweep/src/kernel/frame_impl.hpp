@@ -99,7 +99,8 @@ struct Workspace {
   std::vector<Frag> pend;
   std::vector<std::pair<double, std::int64_t>> verts, sorted;
   std::vector<std::uint32_t> bucket;
-  std::vector<std::uint8_t> mark;
+  std::vector<std::uint64_t> mark;        // the shaft walk's visited vertices, a bit each (shaft.cpp)
+  std::vector<std::uint32_t> owner_slot;  // their words, by owning brick
   std::vector<std::uint32_t> cand, bricks;
   // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
   // when its slots are full, so K sets how often it stops to: 16 rather than 4 made lobster's

@@ -1,12 +1,20 @@
 // The shaft of a rect (design §3.4): the live bricks binned under it, then the vertices of
 // their live cells whose footprint meets it, each with the faces it projects, sorted into
 // the sweep order.
+#include <bit>
+#include <cmath>
 #include <cstddef>
 
 #include "frame_impl.hpp"
 
 namespace parz::sweep {
 namespace {
+
+static_assert((kBrick & (kBrick - 1)) == 0 && kBrick * kBrick * kBrick % 64 == 0, "vertex marks: whole words a brick");
+constexpr int kBrickShift = std::countr_zero(static_cast<std::uint64_t>(kBrick));
+constexpr std::size_t kSlotWords = kBrick * kBrick * kBrick / 64;  // a brick's vertex marks
+constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};
+static_assert(kShaftPad < 0.25, "the shaft's bin range below widens by a quarter pixel");
 
 /// The order std::sort would give on (depth, index), in expected linear time: a counting
 /// sort into depth buckets (monotone in depth), then a comparison sort inside each bucket.
@@ -52,19 +60,26 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
   auto& cand = ws.cand;
   cand.clear();
   {
-    const int bx0 = std::clamp(static_cast<int>(std::floor((rect.x0 - 1.0) / kBin)), 0, bins_x - 1);
-    const int bx1 = std::clamp(static_cast<int>(std::floor((rect.x1 + 1.0) / kBin)), 0, bins_x - 1);
-    const int by0 = std::clamp(static_cast<int>(std::floor((rect.y0 - 1.0) / kBin)), 0, bins_y - 1);
-    const int by1 = std::clamp(static_cast<int>(std::floor((rect.y1 + 1.0) / kBin)), 0, bins_y - 1);
+    // A brick passes the box test below only if its box reaches [x0 + 0.5 - pad, x1 - 0.5 +
+    // pad] (the rect's first and last pixel centres, padded), and likewise in y; so only the
+    // bins that range meets (taken from x0 + 1/4 to x1 - 1/4: wider, against rounding). A
+    // rect on the bin grid's lines, as tiles of 32-pixel multiples are, used to gather the
+    // bins on both sides of each line too: 16 bins instead of 4 for a 64-pixel tile.
+    const int bx0 = std::clamp(static_cast<int>(std::floor((rect.x0 + 0.25) / kBin)), 0, bins_x - 1);
+    const int bx1 = std::clamp(static_cast<int>(std::floor((rect.x1 - 0.25) / kBin)), 0, bins_x - 1);
+    const int by0 = std::clamp(static_cast<int>(std::floor((rect.y0 + 0.25) / kBin)), 0, bins_y - 1);
+    const int by1 = std::clamp(static_cast<int>(std::floor((rect.y1 - 0.25) / kBin)), 0, bins_y - 1);
     for (int by = by0; by <= by1; ++by)
       for (int bxi = bx0; bxi <= bx1; ++bxi) {
         const auto& bin = bins[static_cast<std::size_t>(by) * bins_x + bxi];
         cand.insert(cand.end(), bin.begin(), bin.end());
       }
-    std::sort(cand.begin(), cand.end());
-    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    if (bx1 > bx0 || by1 > by0) {  // one bin's list is sorted and unique already
+      std::sort(cand.begin(), cand.end());
+      cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    }
   }
-  std::int64_t lo[3] = {n[0], n[1], n[2]}, hi[3] = {-1, -1, -1};
+  std::int64_t lo[3] = {nb[0], nb[1], nb[2]}, hi[3] = {-1, -1, -1};  // in bricks
   auto& bricks = ws.bricks;
   bricks.clear();
   for (const auto id : cand) {
@@ -73,20 +88,44 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
     bricks.push_back(id);
     const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
     for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], b[a] * kBrick);
-      hi[a] = std::max(hi[a], std::min((b[a] + 1) * kBrick, nc[a]));  // last vertex index of the brick
+      lo[a] = std::min(lo[a], b[a]);
+      hi[a] = std::max(hi[a], b[a]);
     }
   }
   verts.clear();
   if (!bricks.empty()) {
-    const std::int64_t ex[3] = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
-    ws.mark.assign(static_cast<std::size_t>(ex[0] * ex[1] * ex[2]), 0);
+    // Each vertex visited once. Vertex g is owned by brick g / kBrick (a brick's vertices on
+    // its upper faces belong to the next brick, which may lie outside the shaft or the grid),
+    // and each owner holds one bit per vertex it owns, in kSlotWords words. So the marks cost
+    // what the shaft's bricks cost, not what their bounding box in vertices does: a thin
+    // oblique shaft's box spans most of the volume, and clearing a byte per vertex of it was
+    // the larger part of a small block's set-up (docs/kernel.md).
+    const std::int64_t ex[3] = {hi[0] - lo[0] + 2, hi[1] - lo[1] + 2, hi[2] - lo[2] + 2};  // owners
+    auto owner_index = [&](std::int64_t bx, std::int64_t by, std::int64_t bz) {
+      return static_cast<std::size_t>((bx - lo[0]) + ex[0] * ((by - lo[1]) + ex[1] * (bz - lo[2])));
+    };
+    ws.owner_slot.assign(static_cast<std::size_t>(ex[0] * ex[1] * ex[2]), kNoSlot);
+    std::uint32_t slots = 0;
+    for (const auto id : bricks) {  // slots for each brick and the 7 owners of its upper faces
+      const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
+      for (int q = 0; q < 8; ++q) {
+        auto& s = ws.owner_slot[owner_index(b[0] + (q & 1), b[1] + ((q >> 1) & 1), b[2] + ((q >> 2) & 1))];
+        if (s == kNoSlot) s = slots++;
+      }
+    }
+    ws.mark.assign(static_cast<std::size_t>(slots) * kSlotWords, 0);
+    std::uint32_t own[8];  // the walked brick's slots, by (dx, dy, dz) of a vertex's owner
+    std::int64_t walked[3] = {0, 0, 0};
     // a vertex of the shaft, once: which of its 3 faces are projected is decided here, where
     // the walk is in memory order (in depth order the cell lookups would miss the cache)
     auto visit = [&](std::int64_t gx, std::int64_t gy, std::int64_t gz) {
-      auto& m = ws.mark[static_cast<std::size_t>((gx - lo[0]) + ex[0] * ((gy - lo[1]) + ex[1] * (gz - lo[2])))];
-      if (m) return;
-      m = 1;
+      const auto q = static_cast<unsigned>(((gx >> kBrickShift) - walked[0]) | ((gy >> kBrickShift) - walked[1]) << 1 |
+                                           ((gz >> kBrickShift) - walked[2]) << 2);
+      const auto bit = static_cast<unsigned>((gx & (kBrick - 1)) + kBrick * ((gy & (kBrick - 1)) + kBrick * (gz & (kBrick - 1))));
+      auto& w = ws.mark[static_cast<std::size_t>(own[q]) * kSlotWords + (bit >> 6)];
+      const std::uint64_t m = std::uint64_t{1} << (bit & 63);
+      if (w & m) return;
+      w |= m;
       ++k.points;
       const std::int64_t g[3] = {gx, gy, gz};
       // face_projected for its 3 faces: every vertex visited has a live cell among its 8 (a
@@ -106,8 +145,41 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       if (!mask) return;  // swept, but it owns nothing to project
       verts.emplace_back(vdepth(gx, gy, gz), pack_vertex(g) << 3 | mask);
     };
+    // Orthographic, a brick across the rect's edge: a vertex passes the test below only if
+    // its screen position p lies in [lo, hi] on both axes (the test's bounds before rounding
+    // to pixel centres: necessary, and sufficient when the star is a pixel wide). p is affine
+    // along a row of vertices, so that window cuts each row to the vertices that can pass,
+    // widened by one on each side against rounding; those are then tested as before. Same
+    // vertices, in the same order: the walk no longer tests the whole brick, which for a
+    // small rect was most of its set-up (docs/kernel.md).
+    const double win_lo[2] = {rpx.x0 + 0.5 - kShaftPad - star_offsets.x1, rpx.y0 + 0.5 - kShaftPad - star_offsets.y1};
+    const double win_hi[2] = {rpx.x1 + 0.5 + kShaftPad - star_offsets.x0, rpx.y1 + 0.5 + kShaftPad - star_offsets.y0};
+    const double inv_slope[2] = {1.0 / aff[0][0], 1.0 / aff[0][1]};  // the window is widened anyway
+    auto star_row = [&](std::int64_t vy, std::int64_t vz, std::int64_t& xa, std::int64_t& xb) {
+      const double fy = static_cast<double>(vy), fz = static_cast<double>(vz);
+      double va = static_cast<double>(xa), vb = static_cast<double>(xb);
+      for (int s = 0; s < 2; ++s) {
+        const double base = aff0[s] + fy * aff[1][s] + fz * aff[2][s], slope = aff[0][s];
+        if (std::abs(slope) > 1e-9) {
+          double t0 = (win_lo[s] - base) * inv_slope[s], t1 = (win_hi[s] - base) * inv_slope[s];
+          if (slope < 0) std::swap(t0, t1);
+          if (!(std::isfinite(t0) && std::isfinite(t1))) continue;  // NaN camera: the test decides
+          va = std::max(va, std::floor(t0) - 1);
+          vb = std::min(vb, std::ceil(t1) + 1);
+        } else {  // the row projects to one point on this axis (to 1e-9 px a vertex)
+          const double q = base + slope * va;
+          if (q < win_lo[s] - 1e-6 || q > win_hi[s] + 1e-6) return false;
+        }
+      }
+      if (!(va <= vb)) return false;
+      xa = static_cast<std::int64_t>(va);
+      xb = static_cast<std::int64_t>(vb);
+      return true;
+    };
     for (const auto id : bricks) {
       const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
+      for (int a = 0; a < 3; ++a) walked[a] = b[a];
+      for (int q = 0; q < 8; ++q) own[q] = ws.owner_slot[owner_index(b[0] + (q & 1), b[1] + ((q >> 1) & 1), b[2] + ((q >> 2) & 1))];
       const std::int64_t c0[3] = {b[0] * kBrick, b[1] * kBrick, b[2] * kBrick};
       const std::int64_t c1[3] = {std::min(c0[0] + kBrick, nc[0]), std::min(c0[1] + kBrick, nc[1]),
                                   std::min(c0[2] + kBrick, nc[2])};
@@ -126,8 +198,10 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       const bool inside = bb.x0 >= rect.x0 && bb.x1 <= rect.x1 && bb.y0 >= rect.y0 && bb.y1 <= rect.y1;
       if (inside || !cam.perspective()) {
         for (std::int64_t vz = c0[2]; vz <= c1[2]; ++vz)
-          for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy)
-            for (std::int64_t vx = c0[0]; vx <= c1[0]; ++vx) {
+          for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy) {
+            std::int64_t xa = c0[0], xb = c1[0];
+            if (!inside && !star_row(vy, vz, xa, xb)) continue;
+            for (std::int64_t vx = xa; vx <= xb; ++vx) {
               if (set.skip_empty && !cls.block_active(vx - 1, vy - 1, vz - 1)) continue;
               if (!inside) {
                 const auto p = project(vx, vy, vz);
@@ -138,6 +212,7 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
               }
               visit(vx, vy, vz);
             }
+          }
         continue;
       }
       // perspective, across the edge: the live cells whose footprint holds a pixel centre
