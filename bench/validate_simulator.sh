@@ -13,15 +13,17 @@ against=${AGAINST:-both}  # real, emulated or both
 # Emulation scale: sleeps must dwarf the real overhead of each task and band on this machine (a
 # wake-up, a lock, a few us of policy code on 2 cores shared by up to 64 threads), which does
 # not shrink as the frame does. So the scale is the largest of: 10; 4 s of sleeping per
-# one-worker frame; and TARGET_MS (default 500) ms of emulated makespan, the median over the
+# one-worker frame; and TARGET_MS (default 2000) ms of emulated makespan, the median over the
 # policies of their simulated makespans at that P and tiling. (The first rule alone left
 # lobster's 64-worker frames at 98-667 ms, job-sharing 16x16's at 126 ms, where its shares paid
 # the host's wake-ups: 5.48 ms emulated at scale 23 against 4.65 ms at 92. The last rule alone, at
 # 250 ms, gave fuel scales of 73-185 instead of 330, and its job-sharing at P = 64 went from
 # -8.6% to -17.4%.) A policy that splits on timing can need more: lobster 8x8 timestamp-resplit
 # at P = 32 emulates 6.7-9.2 ms at the scale 39 these rules give it and settles on the simulated
-# 8.96 ms from scale 71 on (docs/simulator.md, run 6); TARGET_MS=2000 checks a scene that way.
-scale_for() { python3 -c "import sys; f, m, t = map(float, sys.argv[1:]); print(max(10, round(4000 / max(f, 1e-6)), round(t / max(m, 1e-6))))" "$1" "$2" "${TARGET_MS:-500}"; }
+# 8.96 ms from scale 71 on (docs/simulator.md, run 6). Hence the default of 2000 ms: the
+# emulated validation then takes about 75 min here instead of 30 (TARGET_MS=500 for the quicker
+# check, whose worst case that one is).
+scale_for() { python3 -c "import sys; f, m, t = map(float, sys.argv[1:]); print(max(10, round(4000 / max(f, 1e-6)), round(t / max(m, 1e-6))))" "$1" "$2" "${TARGET_MS:-2000}"; }
 # A policy whose decisions hang on timing (timestamp-resplit splits when a worker is idle, job-
 # sharing shares with whoever asks first, work-stealing draws victims) can turn a change of a
 # fraction of a per cent into another schedule: lobster 16x16 at P = 64, timestamp-resplit
