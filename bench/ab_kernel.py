@@ -28,6 +28,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -128,7 +129,7 @@ def main():
     ap.add_argument("--bench-kernel", default=os.path.join(ROOT, "build", "release-bench", "bench", "bench_kernel"),
                     help="bench_kernel, for the pixel comparison")
     args = ap.parse_args()
-    RENDER_ARGS[:] = args.render_args.split()
+    RENDER_ARGS[:] = shlex.split(args.render_args)
     if args.rounds < 1 or args.repeat < 1:
         sys.exit("ab_kernel: --rounds and --repeat must be at least 1")
     for b in (args.a, args.b, args.bench_kernel):
