@@ -79,6 +79,9 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
     }
   }
+  auto brick_of = [&](std::uint32_t id, std::int64_t* b) {  // (bi, bj, bk) of brick id
+    b[0] = id % nb[0], b[1] = (id / nb[0]) % nb[1], b[2] = id / (nb[0] * nb[1]);
+  };
   std::int64_t lo[3] = {nb[0], nb[1], nb[2]}, hi[3] = {-1, -1, -1};  // in bricks
   auto& bricks = ws.bricks;
   bricks.clear();
@@ -86,7 +89,8 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
     int xa, xb, ya, yb;
     if (!pixel_range(brick_box[id], kShaftPad, rpx, xa, xb, ya, yb)) continue;
     bricks.push_back(id);
-    const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
+    std::int64_t b[3];
+    brick_of(id, b);
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::min(lo[a], b[a]);
       hi[a] = std::max(hi[a], b[a]);
@@ -105,15 +109,8 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       return static_cast<std::size_t>((bx - lo[0]) + ex[0] * ((by - lo[1]) + ex[1] * (bz - lo[2])));
     };
     ws.owner_slot.assign(static_cast<std::size_t>(ex[0] * ex[1] * ex[2]), kNoSlot);
+    ws.mark.clear();  // grows by a cleared slot per owner, as the walk meets them
     std::uint32_t slots = 0;
-    for (const auto id : bricks) {  // slots for each brick and the 7 owners of its upper faces
-      const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
-      for (int q = 0; q < 8; ++q) {
-        auto& s = ws.owner_slot[owner_index(b[0] + (q & 1), b[1] + ((q >> 1) & 1), b[2] + ((q >> 2) & 1))];
-        if (s == kNoSlot) s = slots++;
-      }
-    }
-    ws.mark.assign(static_cast<std::size_t>(slots) * kSlotWords, 0);
     std::uint32_t own[8];  // the walked brick's slots, by (dx, dy, dz) of a vertex's owner
     std::int64_t walked[3] = {0, 0, 0};
     // a vertex of the shaft, once: which of its 3 faces are projected is decided here, where
@@ -177,9 +174,15 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       return true;
     };
     for (const auto id : bricks) {
-      const std::int64_t b[3] = {id % nb[0], (id / nb[0]) % nb[1], id / (nb[0] * nb[1])};
+      std::int64_t b[3];
+      brick_of(id, b);
       for (int a = 0; a < 3; ++a) walked[a] = b[a];
-      for (int q = 0; q < 8; ++q) own[q] = ws.owner_slot[owner_index(b[0] + (q & 1), b[1] + ((q >> 1) & 1), b[2] + ((q >> 2) & 1))];
+      for (int q = 0; q < 8; ++q) {  // the brick and the 7 owners of its upper faces
+        auto& slot = ws.owner_slot[owner_index(b[0] + (q & 1), b[1] + ((q >> 1) & 1), b[2] + ((q >> 2) & 1))];
+        if (slot == kNoSlot) slot = slots++;
+        own[q] = slot;
+      }
+      ws.mark.resize(static_cast<std::size_t>(slots) * kSlotWords, 0);
       const std::int64_t c0[3] = {b[0] * kBrick, b[1] * kBrick, b[2] * kBrick};
       const std::int64_t c1[3] = {std::min(c0[0] + kBrick, nc[0]), std::min(c0[1] + kBrick, nc[1]),
                                   std::min(c0[2] + kBrick, nc[2])};
