@@ -32,9 +32,9 @@ int cmd_profile(const ProfileArgs& a) {
     std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %13.3f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
                 1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e6 * m.empty,
                 m.empty_excess, 100 * m.fit.median_rel, m.fit.r2);
-  std::printf("blocks without a point: %.3f us + %.3f ns/pixel + the size's empty excess x the finest cells' time above "
+  std::printf("blocks without a point: %.3f us + %.3f ns/pixel + %.3f ns/row + the size's empty excess x the finest cells' time above "
               "their median empty one; on the %zu calibration rects without a point: median %.1f%%, p90 %.1f%%\n",
-              1e6 * p.empty_call, 1e9 * p.empty_per_pixel, p.empty_fit.samples, 100 * p.empty_fit.median_rel,
+              1e6 * p.empty_call, 1e9 * p.empty_per_pixel, 1e9 * p.empty_per_row, p.empty_fit.samples, 100 * p.empty_fit.median_rel,
               100 * p.empty_fit.p90_rel);
   std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
               "median %.1f%%, p90 %.1f%%\n",
@@ -44,7 +44,10 @@ int cmd_profile(const ProfileArgs& a) {
               "as separate rects %.2f ms",
               p.shared_bands ? "share" : "do not share", bc.tiles, bc.rows, 1e3 * bc.banded_s, 1e3 * bc.whole_s,
               1e3 * bc.separate_s);
-  if (p.shared_bands) std::printf("; each band after a task's first repeats %.2f rows' worth of its work", p.band_rows_repeated());
+  if (p.shared_bands && !p.band_repeats.empty()) {
+    std::printf("; each band after a task's first costs %.3f us and repeats, in rows' worth of its work:", 1e6 * p.band_call_s);
+    for (const auto& r : p.band_repeats) std::printf(" %.2f (%d-row bands)", r.rows_repeated, r.rows);
+  }
   std::printf("\n");
   nlohmann::json out = p.to_json();
   if (a.validate) {

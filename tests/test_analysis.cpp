@@ -136,17 +136,17 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
   CHECK(est[3] == 0);  // an empty rect
 }
 
-TEST_CASE("the cost model prices blocks without a point by their pixels and the cells' excess", "[unit][analysis]") {
+TEST_CASE("the cost model prices blocks without a point by their pixels, rows and the cells' excess", "[unit][analysis]") {
   // Points in the lower right only (x >= 48, y >= 40). A rect without a point costs e0 + e1 *
-  // pixels, plus, in strips above and left of the data (x >= 48 and y in [24, 40); x in [40,
+  // pixels + e2 * rows, plus, in strips above and left of the data (x >= 48 and y in [24, 40); x in [40,
   // 48) and y >= 40: a shaft walking bricks that hold no point of it),
   // an irregular extra per finest cell of the strip for the finest grid and k_g times the
   // strip cells' excess for the coarser grids (cells of one rect share its walk). The fit must
-  // find e0, e1 and each k_g, and price rects it never saw. With excess above the data and
+  // find e0, e1, e2 and each k_g (three square sizes tell 1, pixels and rows apart), and price rects it never saw. With excess above the data and
   // beside it, the summed-area table's four-corner differences leave the rects with points a
   // rounding-sized excess that is not there (on fuel it made the finest grid's per_excess 2e12).
   const int w = 96, h = 80;
-  const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9;
+  const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9, e2 = 6e-9;
   const std::map<int, double> kg = {{4, 1.0}, {8, 0.5}, {16, 0.25}};
   analysis::Profile p;
   p.width = w;
@@ -165,7 +165,7 @@ TEST_CASE("the cost model prices blocks without a point by their pixels and the 
       }
     return e;
   };
-  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + kr * strip_excess(r); };
+  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + e2 * r.height() + kr * strip_excess(r); };
   add_calibration(p, {4, 8, 16}, [&](const Rect& r, double pts, int size, std::size_t i) {
     // the rects with points a little off the line (as measured times are), so that a column
     // of rounding noise could absorb the residual
@@ -175,6 +175,7 @@ TEST_CASE("the cost model prices blocks without a point by their pixels and the 
   p.fit_model();
   CHECK(p.empty_call == Approx(e0).epsilon(1e-6));
   CHECK(p.empty_per_pixel == Approx(e1).epsilon(1e-6));
+  CHECK(p.empty_per_row == Approx(e2).epsilon(1e-6));
   REQUIRE(p.models.size() == 3);
   for (const auto& m : p.models) {
     INFO("grid " << m.size);
@@ -203,6 +204,41 @@ TEST_CASE("a profile survives JSON and malformed ones are refused by key", "[uni
   j["image"]["width"] = -3;
   CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("image.width"));
   CHECK_THROWS_WITH(analysis::Profile::from_json(nlohmann::json::object()), Catch::Contains("format"));
+}
+
+TEST_CASE("what a band repeats is read at its height: measured heights interpolated in log2, ends held",
+          "[unit][analysis]") {
+  auto p = linear_profile(64, 64, 1e-6, 1e-8);
+  p.shared_bands = true;
+  p.band_repeats = {{1, 0, 0, 0.6}, {4, 0, 0, 0.2}, {16, 0, 0, 0.1}};
+  p.band_call_s = 2e-8;
+  CHECK(p.band_rows_repeated(1) == Approx(0.6));
+  CHECK(p.band_rows_repeated(2) == Approx(0.4));  // halfway from 1 to 4 in log2
+  CHECK(p.band_rows_repeated(8) == Approx(0.15));
+  CHECK(p.band_rows_repeated(64) == Approx(0.1));
+  // a band after the first pays its own cost and the repeat at its height on top of its share
+  // of the task; the first band is the task's rows, nothing more
+  const Rect task{0, 0, 64, 64};
+  const double per_row = p.predict_s(task) / 64;
+  CHECK(p.predict_band_s(task, 8, 9) - std::max(0.0, p.predict_s(task.rows(0, 9)) - p.predict_s(task.rows(0, 8))) ==
+        Approx(2e-8 + 0.6 * per_row));
+  CHECK(p.predict_band_s(task, 0, 4) == p.predict_s(task.rows(0, 4)));
+  const auto q = analysis::Profile::from_json(p.to_json());
+  REQUIRE(q.band_repeats.size() == 3);
+  CHECK(q.band_rows_repeated(2) == p.band_rows_repeated(2));
+  CHECK(q.band_call_s == p.band_call_s);
+  // a profile from before band_repeats: its one number holds at every height
+  auto j = p.to_json();
+  j.erase("band_repeats");
+  j["band_rows_repeated"] = 0.25;
+  CHECK(analysis::Profile::from_json(j).band_rows_repeated(1) == 0.25);
+  CHECK(analysis::Profile::from_json(j).band_rows_repeated(16) == 0.25);
+  j = p.to_json();
+  j["band_repeats"][1]["rows"] = 1;
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("band_repeats[1].rows"));
+  j = p.to_json();
+  j["band_repeats"][2]["rows_repeated"] = -1;
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("band_repeats[2].rows_repeated"));
 }
 
 TEST_CASE("simulator: every policy renders each rect once, conserves work and respects the bound",

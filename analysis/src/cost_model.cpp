@@ -199,7 +199,8 @@ double Profile::block_s(const Rect& b) const {
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
   if (pts < 0.5)
-    return empty_call + empty_per_pixel * double(b.area()) + mix(&SizeModel::empty_excess) * excess_of(b);
+    return empty_call + empty_per_pixel * double(b.area()) + empty_per_row * double(b.height()) +
+           mix(&SizeModel::empty_excess) * excess_of(b);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
          mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
          mix(&SizeModel::per_excess) * excess_of(b);
@@ -279,7 +280,20 @@ void Profile::fit_model() {
     SizeModel m;
     m.size = cal.size;
     if (!y.empty()) {
-      const auto beta = nnls(X, y);
+      // Weighted least squares, each row by 1/sqrt(its time): a rect's timing noise grows with
+      // its time (variance about proportional to it), so a plain fit let the largest rects set
+      // the per-call cost, which their totals cannot resolve, and priced the blocks with few
+      // points at the data's edge 1.5-4x over (cthead, 56-px grid: per_call 43-77 us where a
+      // block with 17 points costs 17 us). A fit on relative error (weights 1/time) gave the
+      // small rects the say instead and met fewer rows (docs/simulator.md).
+      std::vector<std::vector<double>> Xw = X;
+      std::vector<double> yw = y;
+      for (std::size_t r = 0; r < y.size(); ++r) {
+        const double w = 1.0 / std::sqrt(std::max(y[r], 1e-12));
+        for (double& v : Xw[r]) v *= w;
+        yw[r] *= w;
+      }
+      const auto beta = nnls(Xw, yw);
       m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3], m.per_excess = beta[4];
       std::vector<double> pred;
       for (const auto& row : X) {
@@ -308,7 +322,9 @@ void Profile::fit_model() {
 void Profile::fit_empty_model() {
   // Every calibration rect without a point, each row divided by its time: least squares on
   // relative error, so that the 0.1 us cells of the finest grid and the 5 us rects of the
-  // coarsest weigh alike. Columns: 1, pixels, then excess(b) in its grid's own column.
+  // coarsest weigh alike. Columns: 1, pixels, rows, then excess(b) in its grid's own column
+  // (the grids' ragged last rows and columns give rects of other shapes, so that pixels and
+  // rows are told apart).
   std::vector<std::vector<double>> X;
   std::vector<double> y, t;
   for (std::size_t g = 0; g < calibration.size(); ++g) {
@@ -316,19 +332,20 @@ void Profile::fit_empty_model() {
     for (std::size_t i = 0; i < rects.size(); ++i) {
       const double s = calibration[g].time_s[i];
       if (calibration[g].counters[i].points != 0 || !(s > 0)) continue;
-      std::vector<double> row(2 + calibration.size(), 0.0);
+      std::vector<double> row(3 + calibration.size(), 0.0);
       row[0] = 1 / s;
       row[1] = double(rects[i].area()) / s;
-      row[2 + g] = excess_of(rects[i]) / s;
+      row[2] = double(rects[i].height()) / s;
+      row[3 + g] = excess_of(rects[i]) / s;
       X.push_back(std::move(row));
       y.push_back(1.0);
       t.push_back(s);
     }
   }
-  empty_call = empty_per_pixel = 0;
+  empty_call = empty_per_pixel = empty_per_row = 0;
   for (auto& m : models) m.empty_excess = 0;
   empty_fit = {};
-  if (y.size() < 2 + calibration.size()) {  // too few to fit: each size's median, per pixel
+  if (y.size() < 3 + calibration.size()) {  // too few to fit: each size's median, per pixel
     double px = 0, s = 0;
     for (std::size_t g = 0; g < models.size(); ++g)
       if (models[g].empty > 0) px += double(calibration[g].size) * calibration[g].size, s += models[g].empty;
@@ -338,7 +355,8 @@ void Profile::fit_empty_model() {
   const auto beta = nnls(X, y);
   empty_call = beta[0];
   empty_per_pixel = beta[1];
-  for (std::size_t g = 0; g < models.size(); ++g) models[g].empty_excess = beta[2 + g];
+  empty_per_row = beta[2];
+  for (std::size_t g = 0; g < models.size(); ++g) models[g].empty_excess = beta[3 + g];
   std::vector<double> pred;
   for (std::size_t r = 0; r < X.size(); ++r) {
     double p = 0;
@@ -361,7 +379,16 @@ sched::Counters Profile::predict_counters(const Rect& rect) const {
   return k;
 }
 
-double Profile::band_rows_repeated() const { return band_rows_repeated_; }
+double Profile::band_rows_repeated(int rows) const {
+  const auto& r = band_repeats;
+  if (r.empty() || rows < 1) return 0;
+  if (rows <= r.front().rows) return r.front().rows_repeated;
+  if (rows >= r.back().rows) return r.back().rows_repeated;
+  std::size_t hi = 1;
+  while (r[hi].rows < rows) ++hi;
+  const double f = std::log2(double(rows) / r[hi - 1].rows) / std::log2(double(r[hi].rows) / r[hi - 1].rows);
+  return (1 - f) * r[hi - 1].rows_repeated + f * r[hi].rows_repeated;
+}
 
 double Profile::predict_band_s(const Rect& task, int y0, int y1) const {
   if (y1 <= y0) return 0;
@@ -369,8 +396,16 @@ double Profile::predict_band_s(const Rect& task, int y0, int y1) const {
   // what the band adds; the prefix's price is not monotone everywhere (its blocks change as
   // it grows), so a band never costs less than nothing
   if (y0 <= task.y0) return predict_s(task.rows(task.y0, y1));
-  const double repeated = band_rows_repeated_ > 0 ? band_rows_repeated_ * predict_s(task) / task.height() : 0.0;
-  return std::max(0.0, predict_s(task.rows(task.y0, y1)) - predict_s(task.rows(task.y0, y0))) + repeated;
+  // the repeat is of face-level work: a row's worth of the task less what its pixels cost
+  // empty (a task without a point repeats nothing; band_call_s is what its bands cost)
+  const double per_row = band_rows_repeated(y1 - y0);
+  double repeated = 0;
+  if (per_row > 0) {
+    double empty = 0;
+    for (const auto& b : blocks(task)) empty += empty_call + empty_per_pixel * double(b.area()) + empty_per_row * double(b.height());
+    repeated = per_row * std::max(0.0, predict_s(task) - empty) / task.height();
+  }
+  return std::max(0.0, predict_s(task.rows(task.y0, y1)) - predict_s(task.rows(task.y0, y0))) + band_call_s + repeated;
 }
 
 sched::Counters Profile::predict_band_counters(const Rect& task, int y0, int y1) const {

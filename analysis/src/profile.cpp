@@ -26,6 +26,28 @@ double time_render(sched::TileRenderer& r, const Rect& rect, sched::Counters* co
   return s;
 }
 
+/// The order a pass renders `rects` in (row-major tiles): odd passes go right to left along
+/// each row (each run of rects with the same top edge). A rect's time depends on the rect
+/// rendered before it: one right after its left neighbour finds much of its output on the
+/// way to the cache, one after a jump (the first of each row of tiles) does not, and pays up
+/// to twice an empty tile's time for it in some processes and not in others (the state of the
+/// caches, docs/simulator.md "The tile after a jump"). That is the frame's history, not the
+/// rect's cost; with the fastest of the two directions every rect is timed at least once right
+/// after a neighbour on its row, and its two times still lie a whole pass apart (a pass run
+/// backwards from the end would time the last rows twice in a row, in one noisy moment).
+std::vector<std::size_t> pass_order(int pass, const std::vector<Rect>& rects) {
+  std::vector<std::size_t> order(rects.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (pass % 2 == 0) return order;
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    while (j < order.size() && rects[j].y0 == rects[i].y0) ++j;
+    std::reverse(order.begin() + static_cast<std::ptrdiff_t>(i), order.begin() + static_cast<std::ptrdiff_t>(j));
+    i = j;
+  }
+  return order;
+}
+
 /// Hands out a rect's rows `rows` at a time (what a banded policy does to a task).
 class FixedBands final : public sched::BandSource {
  public:
@@ -106,7 +128,7 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
     cal.time_s.assign(rects.size(), 0.0);
     cal.counters.resize(rects.size());
     for (int pass = 0; pass < o.repeat; ++pass) {
-      for (std::size_t i = 0; i < rects.size(); ++i) {
+      for (const std::size_t i : pass_order(pass, rects)) {
         sched::Counters k;
         const double s = time_render(renderer, rects[i], &k);
         if (pass == 0 || s < cal.time_s[i]) cal.time_s[i] = s;
@@ -129,36 +151,72 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   if (!any) p.density.clear();
   // Do the renderer's bands share their task's set-up? Its costliest tiles of the largest grid
   // in 4-row bands through render_bands, against the same tiles whole and as band rects of
-  // their own: whichever the banded time is closer to decides (Profile::shared_bands).
+  // their own: whichever the banded time is closer to decides (Profile::shared_bands). The
+  // same tiles in bands of 1 and 16 rows give what a band repeats at other heights.
   {
     const Calibration& mid = p.calibration.back();  // the largest tiles: tasks as policies see them
     const auto rects = p.grid(mid.size);
     std::vector<std::size_t> order(rects.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return mid.time_s[a] > mid.time_s[b]; });
+    // a band's own cost: the 16 cheapest tiles (most hold nothing) in 1-row bands, against whole
+    {
+      double whole = 0, banded = 0;
+      int extra_bands = 0;
+      for (std::size_t n = order.size() > 16 ? order.size() - 16 : 0; n < order.size(); ++n) {
+        const Rect& r = rects[order[n]];
+        double w = -1, b = -1;
+        for (int pass = 0; pass < o.repeat; ++pass) {
+          const double tw = time_render(renderer, r, nullptr), tb = time_bands(renderer, r, 1);
+          w = w < 0 ? tw : std::min(w, tw);
+          b = b < 0 ? tb : std::min(b, tb);
+        }
+        whole += w;
+        banded += b;
+        extra_bands += r.height() - 1;
+      }
+      p.band_call_s = extra_bands > 0 ? std::max(0.0, (banded - whole) / extra_bands) : 0.0;
+    }
     order.resize(std::min<std::size_t>(order.size(), 16));
+    constexpr int kHeights[] = {1, 4, 16};
+    constexpr int kDecide = 1;  // the height the decision is made at: 4 rows
     auto& bc = p.band_check;
-    double row_work = 0;  // sum over the tiles of (bands - 1) * (whole time / rows)
-    bc.rows = 4;
+    bc.rows = kHeights[kDecide];
     bc.tiles = static_cast<int>(order.size());
+    p.band_repeats.clear();
+    for (int rows : kHeights) p.band_repeats.push_back({rows, 0, 0, 0});
+    std::vector<double> row_work(std::size(kHeights), 0.0);  // sum over the tiles of (bands - 1) * whole / rows
     for (const std::size_t i : order) {
-      double whole = -1, banded = -1, separate = -1;
+      double whole = -1, separate = -1;
+      double banded[std::size(kHeights)];
       for (int pass = 0; pass < o.repeat; ++pass) {
-        const double w = time_render(renderer, rects[i], nullptr), b = time_bands(renderer, rects[i], bc.rows),
-                     s = time_separate_bands(renderer, rects[i], bc.rows);
+        const double w = time_render(renderer, rects[i], nullptr);
         whole = whole < 0 ? w : std::min(whole, w);
-        banded = banded < 0 ? b : std::min(banded, b);
+        for (std::size_t h = 0; h < std::size(kHeights); ++h) {
+          const double b = time_bands(renderer, rects[i], kHeights[h]);
+          banded[h] = pass == 0 ? b : std::min(banded[h], b);
+        }
+        const double s = time_separate_bands(renderer, rects[i], bc.rows);
         separate = separate < 0 ? s : std::min(separate, s);
       }
-      const int nbands = (rects[i].height() + bc.rows - 1) / bc.rows;
-      bc.bands += nbands;
-      row_work += double(nbands - 1) * whole / rects[i].height();
+      for (std::size_t h = 0; h < std::size(kHeights); ++h) {
+        auto& r = p.band_repeats[h];
+        const int nbands = (rects[i].height() + r.rows - 1) / r.rows;
+        r.bands += nbands;
+        r.banded_s += banded[h];
+        row_work[h] += double(nbands - 1) * whole / rects[i].height();
+      }
       bc.whole_s += whole;
-      bc.banded_s += banded;
       bc.separate_s += separate;
     }
+    for (std::size_t h = 0; h < std::size(kHeights); ++h) {
+      auto& r = p.band_repeats[h];
+      const double calls = p.band_call_s * double(r.bands - bc.tiles);  // every band after each tile's first
+      r.rows_repeated = row_work[h] > 0 ? std::max(0.0, (r.banded_s - bc.whole_s - calls) / row_work[h]) : 0.0;
+    }
+    bc.banded_s = p.band_repeats[kDecide].banded_s;
+    bc.bands = p.band_repeats[kDecide].bands;
     p.shared_bands = std::abs(bc.banded_s - bc.whole_s) < std::abs(bc.banded_s - bc.separate_s);
-    p.band_rows_repeated_ = row_work > 0 ? std::max(0.0, (bc.banded_s - bc.whole_s) / row_work) : 0.0;
   }
   p.fit_model();
   p.measure_s = seconds_since(t0);
@@ -186,7 +244,7 @@ std::vector<ValidationResult> validate_profile(const Profile& profile, sched::Ti
     res.rects = vc.rects;
     res.measured_s.assign(vc.rects.size(), 0.0);
     for (int pass = 0; pass < std::max(repeat, 1); ++pass)
-      for (std::size_t i = 0; i < vc.rects.size(); ++i) {
+      for (const std::size_t i : pass_order(pass, vc.rects)) {
         const double s = vc.band_rows > 0 ? time_bands(renderer, vc.rects[i], vc.band_rows)
                                           : time_render(renderer, vc.rects[i], nullptr);
         if (pass == 0 || s < res.measured_s[i]) res.measured_s[i] = s;
@@ -245,7 +303,10 @@ nlohmann::json Profile::to_json() const {
   j["task_overhead_s"] = task_overhead_s;
   j["measure_s"] = measure_s;
   j["shared_bands"] = shared_bands;
-  j["band_rows_repeated"] = band_rows_repeated_;
+  j["band_call_s"] = band_call_s;
+  j["band_repeats"] = json::array();
+  for (const auto& r : band_repeats)
+    j["band_repeats"].push_back({{"rows", r.rows}, {"banded_s", r.banded_s}, {"bands", r.bands}, {"rows_repeated", r.rows_repeated}});
   j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"bands", band_check.bands},
                      {"whole_s", band_check.whole_s},
                      {"banded_s", band_check.banded_s}, {"separate_s", band_check.separate_s}};
@@ -254,7 +315,7 @@ nlohmann::json Profile::to_json() const {
     fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
                                {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment}, {"per_excess", m.per_excess},
                                {"empty_block_s", m.empty}, {"empty_excess", m.empty_excess}, {"fit", fit_json(m.fit)}});
-  fitted["empty"] = {{"call_s", empty_call}, {"per_pixel_s", empty_per_pixel}, {"fit", fit_json(empty_fit)}};
+  fitted["empty"] = {{"call_s", empty_call}, {"per_pixel_s", empty_per_pixel}, {"per_row_s", empty_per_row}, {"fit", fit_json(empty_fit)}};
   j["model"] = std::move(fitted);
   json grids = json::array();
   for (const auto& cal : calibration) {
@@ -330,10 +391,31 @@ Profile Profile::from_json(const nlohmann::json& j) {
     if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
     p.shared_bands = j["shared_bands"].get<bool>();
   }
-  if (j.contains("band_rows_repeated")) {
-    p.band_rows_repeated_ = num(j, "band_rows_repeated", "");
-    if (p.band_rows_repeated_ < 0 || p.band_rows_repeated_ > 1e6)
-      throw std::invalid_argument("profile: 'band_rows_repeated' must be in 0..1e6");
+  if (j.contains("band_call_s")) {
+    p.band_call_s = num(j, "band_call_s", "");
+    if (!(p.band_call_s >= 0 && p.band_call_s <= 1)) throw std::invalid_argument("profile: 'band_call_s' must be in 0..1 s");
+  }
+  auto repeated = [](double v, const std::string& key) {
+    if (!(v >= 0 && v <= 1e6)) throw std::invalid_argument("profile: '" + key + "' must be in 0..1e6");
+    return v;
+  };
+  if (j.contains("band_repeats")) {
+    const auto& br = j["band_repeats"];
+    if (!br.is_array()) throw std::invalid_argument("profile: 'band_repeats' must be an array");
+    for (std::size_t i = 0; i < br.size(); ++i) {
+      const std::string where = "band_repeats[" + std::to_string(i) + "].";
+      Profile::BandRepeat r;
+      r.rows = integer(br[i], "rows", where, 1, 1 << 16);
+      if (!p.band_repeats.empty() && r.rows <= p.band_repeats.back().rows)
+        throw std::invalid_argument("profile: '" + where + "rows' must increase");
+      r.banded_s = num(br[i], "banded_s", where);
+      r.bands = integer(br[i], "bands", where, 0, 1 << 30);
+      r.rows_repeated = repeated(num(br[i], "rows_repeated", where), where + "rows_repeated");
+      p.band_repeats.push_back(r);
+    }
+  } else if (j.contains("band_rows_repeated")) {  // profiles before band_repeats: one height, band_check's
+    const int rows = j.contains("band_check") ? integer(j["band_check"], "rows", "band_check.", 0, 1 << 16) : 4;
+    p.band_repeats.push_back({std::max(rows, 1), 0, 0, repeated(num(j, "band_rows_repeated", ""), "band_rows_repeated")});
   }
   if (j.contains("band_check")) {
     const auto& bc = j["band_check"];

@@ -7,10 +7,12 @@
 // pixels a side (0: in one piece). A block whose shaft holds no point still clears and writes
 // its pixels, and near the data its shaft's set-up walks bricks that hold no point of the
 // block. It costs
-//   empty_call + empty_per_pixel * pixels(b) + empty_excess * excess(b)
+//   empty_call + empty_per_pixel * pixels(b) + empty_per_row * rows(b) + empty_excess * excess(b)
 // where excess(b) is what the finest grid's cells without a point under b cost above that
-// grid's median empty cell (area-weighted: nothing far from the data). empty_call and
-// empty_per_pixel are shared by all sizes; empty_excess, the part of the cells' excess a
+// grid's median empty cell (area-weighted: nothing far from the data). Each pixel row of a
+// block is a run of output lines of its own, so a narrow block pays more per pixel than a
+// wide one (rows(b): its height). empty_call, empty_per_pixel and empty_per_row are shared
+// by all sizes; empty_excess, the part of the cells' excess a
 // block of that size pays (cells of one block share its walk of a brick), is per calibration
 // size, interpolated as the other coefficients are. They are fitted on every calibration
 // rect without a point, by least squares on relative error (non-negative). Any other block b
@@ -37,8 +39,9 @@
 // kernel's shared shaft), what the band adds to the rows above it in its task: the price of
 // the task's rows down to the band's end less the price of those down to its start, so
 // that a task's bands add up to the task as one rect, plus, for each band after the first,
-// a measured fraction of a row's worth of the task (band_rows_repeated). Which of the two a renderer does is measured (measure_profile), not
-// declared.
+// a measured fixed cost (band_call_s) and a measured fraction of a row's worth of the task
+// (band_rows_repeated, measured at band heights of 1, 4 and 16 rows). Which of the two a renderer does is measured
+// (measure_profile), not declared.
 //
 // A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
 // the finest grid's measured times under it, area-weighted (right for per-pixel work such as
@@ -106,17 +109,29 @@ class Profile {
   } band_check;
   /// With shared_bands: what each band after a task's first costs beyond its share of the
   /// task, in rows' worth of that task's work (the kernel repeats the face-level work of the
-  /// faces that reach over a band's edge, about a quarter of a row). Fitted from band_check:
-  /// (banded - whole) / sum over its tiles of (bands - 1) * whole / rows, never below 0.
-  double band_rows_repeated() const;
-  double band_rows_repeated_ = 0;  ///< set by measure_profile / from_json (band_check)
+  /// faces that reach over a band's edge, and its list of a band's vertices moves in strips of
+  /// 4 rows, so bands thinner than that repeat more). Measured on band_check's tiles at each
+  /// height: (banded - whole) / sum over the tiles of (bands - 1) * whole / rows, never below 0.
+  struct BandRepeat {
+    int rows = 0;         ///< band height
+    double banded_s = 0;  ///< the tiles in bands of that height through render_bands
+    int bands = 0;
+    double rows_repeated = 0;
+  };
+  std::vector<BandRepeat> band_repeats;  ///< increasing rows; set by measure_profile / from_json
+  /// With shared_bands: seconds each band after a task's first costs in itself, whatever it
+  /// holds (the renderer's hand-over between bands), measured on the largest grid's 16
+  /// cheapest tiles in 1-row bands against the same tiles whole; band_repeats are net of it.
+  double band_call_s = 0;
+  /// band_repeats interpolated in log2 of the band's height (the ends held beyond them); 0 without.
+  double band_rows_repeated(int rows) const;
   double measure_s = 0;         ///< wall time the measurement took
 
   // --- fitted by fit_model() ---
   double margin = 0;   ///< pixels a block grows by when counting points
   std::vector<SizeModel> models;  ///< one per calibration grid
   /// Blocks without a point: seconds per block and per pixel (see above).
-  double empty_call = 0, empty_per_pixel = 0;
+  double empty_call = 0, empty_per_pixel = 0, empty_per_row = 0;
   FitError empty_fit;             ///< that model on the calibration rects without a point
   FitError fit;                   ///< the whole model on every calibration rect
 
