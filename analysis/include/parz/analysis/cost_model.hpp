@@ -109,9 +109,10 @@ class Profile {
   } band_check;
   /// With shared_bands: what each band after a task's first costs beyond its share of the
   /// task, in rows' worth of that task's work (the kernel repeats the face-level work of the
-  /// faces that reach over a band's edge, and its list of a band's vertices moves in strips of
-  /// 4 rows, so bands thinner than that repeat more). Measured on band_check's tiles at each
-  /// height: (banded - whole) / sum over the tiles of (bands - 1) * whole / rows, never below 0.
+  /// faces that reach over a band's edge). It depends on the band's height in a way no count
+  /// predicts (the kernel, 56-px tiles: 0.1-0.3 rows at 1 and 4 rows, 0.1-1.3 at 16), so it
+  /// is measured on band_check's tiles at each height: (banded - whole - band_call_s per extra
+  /// band) / sum over the tiles of (bands - 1) * whole / rows, never below 0.
   struct BandRepeat {
     int rows = 0;         ///< band height
     double banded_s = 0;  ///< the tiles in bands of that height through render_bands
