@@ -186,6 +186,10 @@ double Profile::excess_of(const Rect& b) const {
   return e > 1e-9 * sat_excess_.back() ? e : 0.0;
 }
 
+double Profile::empty_base_s(const Rect& b) const {
+  return empty_call + empty_per_pixel * double(b.area()) + empty_per_row * double(b.height());
+}
+
 double Profile::block_s(const Rect& b) const {
   const double pts = points_of_block(b);
   if (models.empty()) return 0;
@@ -198,9 +202,7 @@ double Profile::block_s(const Rect& b) const {
   double f = 0;
   if (a != c) f = (side - std::log2(double(a->size))) / (std::log2(double(c->size)) - std::log2(double(a->size)));
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
-  if (pts < 0.5)
-    return empty_call + empty_per_pixel * double(b.area()) + empty_per_row * double(b.height()) +
-           mix(&SizeModel::empty_excess) * excess_of(b);
+  if (pts < 0.5) return empty_base_s(b) + mix(&SizeModel::empty_excess) * excess_of(b);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
          mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
          mix(&SizeModel::per_excess) * excess_of(b);
@@ -402,7 +404,7 @@ double Profile::predict_band_s(const Rect& task, int y0, int y1) const {
   double repeated = 0;
   if (per_row > 0) {
     double empty = 0;
-    for (const auto& b : blocks(task)) empty += empty_call + empty_per_pixel * double(b.area()) + empty_per_row * double(b.height());
+    for (const auto& b : blocks(task)) empty += empty_base_s(b);
     repeated = per_row * std::max(0.0, predict_s(task) - empty) / task.height();
   }
   return std::max(0.0, predict_s(task.rows(task.y0, y1)) - predict_s(task.rows(task.y0, y0))) + band_call_s + repeated;

@@ -40,8 +40,8 @@
 // the task's rows down to the band's end less the price of those down to its start, so
 // that a task's bands add up to the task as one rect, plus, for each band after the first,
 // a measured fixed cost (band_call_s) and a measured fraction of a row's worth of the task
-// (band_rows_repeated, measured at band heights of 1, 4 and 16 rows). Which of the two a renderer does is measured
-// (measure_profile), not declared.
+// (band_rows_repeated, measured at band heights of 1, 4 and 16 rows). Which of the two a
+// renderer does is measured (measure_profile), not declared.
 //
 // A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
 // the finest grid's measured times under it, area-weighted (right for per-pixel work such as
@@ -168,6 +168,8 @@ class Profile {
   double sum_cells(const std::vector<double>& sat, const sched::Rect& r) const;
   double points_of_block(const sched::Rect& b) const;
   double excess_of(const sched::Rect& b) const;  ///< excess(b) (see the top of this file)
+  /// An empty block's price without its excess: empty_call + per pixel + per row.
+  double empty_base_s(const sched::Rect& b) const;
   double block_s(const sched::Rect& b) const;
   void build_tables();
   void fit_empty_model();
