@@ -48,6 +48,9 @@ std::vector<std::size_t> pass_order(int pass, const std::vector<Rect>& rects) {
   return order;
 }
 
+/// best < 0 (none yet) or the fastest time so far; keeps the faster of it and s.
+void keep_fastest(double& best, double s) { best = best < 0 ? s : std::min(best, s); }
+
 /// Hands out a rect's rows `rows` at a time (what a banded policy does to a task).
 class FixedBands final : public sched::BandSource {
  public:
@@ -168,8 +171,8 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
         double w = -1, b = -1;
         for (int pass = 0; pass < o.repeat; ++pass) {
           const double tw = time_render(renderer, r, nullptr), tb = time_bands(renderer, r, 1);
-          w = w < 0 ? tw : std::min(w, tw);
-          b = b < 0 ? tb : std::min(b, tb);
+          keep_fastest(w, tw);
+          keep_fastest(b, tb);
         }
         whole += w;
         banded += b;
@@ -189,15 +192,16 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
     for (const std::size_t i : order) {
       double whole = -1, separate = -1;
       double banded[std::size(kHeights)];
+      std::fill(std::begin(banded), std::end(banded), -1.0);  // none yet (keep_fastest)
       for (int pass = 0; pass < o.repeat; ++pass) {
         const double w = time_render(renderer, rects[i], nullptr);
-        whole = whole < 0 ? w : std::min(whole, w);
+        keep_fastest(whole, w);
         for (std::size_t h = 0; h < std::size(kHeights); ++h) {
           const double b = time_bands(renderer, rects[i], kHeights[h]);
-          banded[h] = pass == 0 ? b : std::min(banded[h], b);
+          keep_fastest(banded[h], b);
         }
         const double s = time_separate_bands(renderer, rects[i], bc.rows);
-        separate = separate < 0 ? s : std::min(separate, s);
+        keep_fastest(separate, s);
       }
       for (std::size_t h = 0; h < std::size(kHeights); ++h) {
         auto& r = p.band_repeats[h];
