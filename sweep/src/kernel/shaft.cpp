@@ -16,6 +16,8 @@ constexpr std::size_t kSlotWords = kBrick * kBrick * kBrick / 64;  // a brick's 
 constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};
 static_assert(kShaftPad < 0.25, "the shaft's bin range below widens by a quarter pixel");
 
+constexpr std::size_t kInsertionMax = 16;  // buckets up to this size sorted by insertion
+
 /// The order std::sort would give on (depth, index), in expected linear time: a counting
 /// sort into depth buckets (monotone in depth), then a comparison sort inside each bucket.
 void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws) {
@@ -32,7 +34,8 @@ void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws)
   const std::size_t nb = n / 2 + 1;
   const double scale = hi > lo ? static_cast<double>(nb) / (hi - lo) : 0.0;
   auto bucket_of = [nb, lo, scale](double d) {  // by value: lo and hi stay in registers above
-    return std::min(nb - 1, static_cast<std::size_t>((d - lo) * scale));  // monotone in d
+    // (d - lo) * scale >= 0: the signed conversion is one instruction, the unsigned one a branch
+    return std::min(nb - 1, static_cast<std::size_t>(static_cast<std::int64_t>((d - lo) * scale)));  // monotone in d
   };
   ws.bucket.assign(nb + 1, 0);
   for (const auto& e : v) ++ws.bucket[bucket_of(e.first) + 1];
@@ -43,7 +46,19 @@ void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws)
   std::size_t start = 0;
   for (std::size_t i = 0; i < nb; ++i) {
     const std::size_t end = ws.bucket[i];
-    if (end - start > 1) std::sort(ws.sorted.begin() + static_cast<std::ptrdiff_t>(start), ws.sorted.begin() + static_cast<std::ptrdiff_t>(end));
+    if (end - start > kInsertionMax) {
+      std::sort(ws.sorted.begin() + static_cast<std::ptrdiff_t>(start), ws.sorted.begin() + static_cast<std::ptrdiff_t>(end));
+    } else {
+      // a bucket holds 2 on average: insertion in place, with no call (std::sort's set-up
+      // for a few elements cost more than the sorting)
+      auto* b = ws.sorted.data();
+      for (std::size_t i = start + 1; i < end; ++i) {
+        const auto e = b[i];
+        std::size_t j = i;
+        for (; j > start && e < b[j - 1]; --j) b[j] = b[j - 1];
+        b[j] = e;
+      }
+    }
     start = end;
   }
   v.swap(ws.sorted);
@@ -152,6 +167,24 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
     const double win_lo[2] = {rpx.x0 + 0.5 - kShaftPad - star_offsets.x1, rpx.y0 + 0.5 - kShaftPad - star_offsets.y1};
     const double win_hi[2] = {rpx.x1 + 0.5 + kShaftPad - star_offsets.x0, rpx.y1 + 0.5 + kShaftPad - star_offsets.y0};
     const double inv_slope[2] = {1.0 / aff[0][0], 1.0 / aff[0][1]};  // the window is widened anyway
+    // The per-vertex test: the star's footprint, a fixed offset from the vertex, holds a
+    // pixel centre of the rect.
+    auto star_passes = [&](const std::array<double, 2>& p) {
+      const Box2 bx{p[0] + star_offsets.x0, p[0] + star_offsets.x1, p[1] + star_offsets.y0, p[1] + star_offsets.y1};
+      int xa, xb, ya, yb;
+      return pixel_range(bx, kShaftPad, rpx, xa, xb, ya, yb);
+    };
+    // When the star is at least a pixel wide on both axes, the vertices of a row that pass
+    // star_passes form one run, so testing inwards from each end of the row finds it. On x
+    // the test is max(L, X0) <= min(H, X1), with L = ceil(p + o0 - pad - 1/2), H = floor(p +
+    // o1 + pad - 1/2) and X0, X1 the rect's first and last pixel. A footprint a pixel wide
+    // has L <= H at every p, so the test is L <= X1 and X0 <= H. L and H are nondecreasing in
+    // p (each rounding is monotone), and p is monotone along the row: project() computes
+    // ((aff0 + fi a) + fj b) + fk c left to right, with no contraction, each step monotone in
+    // fi. So the vertices that pass on x are a run, likewise on y, and so are those that
+    // pass both. The same vertices as testing each one: only the tests inside the run are
+    // left out.
+    const bool star_interval = star_offsets.x1 - star_offsets.x0 >= 1 && star_offsets.y1 - star_offsets.y0 >= 1;
     auto star_row = [&](std::int64_t vy, std::int64_t vz, std::int64_t& xa, std::int64_t& xb) {
       const double fy = static_cast<double>(vy), fz = static_cast<double>(vz);
       double va = static_cast<double>(xa), vb = static_cast<double>(xb);
@@ -204,15 +237,23 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
           for (std::int64_t vy = c0[1]; vy <= c1[1]; ++vy) {
             std::int64_t xa = c0[0], xb = c1[0];
             if (!inside && !star_row(vy, vz, xa, xb)) continue;
+            // live[vx]: block_active(vx - 1, vy - 1, vz - 1), the row's lookups from one base
+            const std::uint8_t* const live = set.skip_empty ? cls.block_row(vy - 1, vz - 1) : nullptr;
+            if (!inside && star_interval) {
+              // the vertices that pass form one run [xa, xb] (star_interval): find its ends
+#ifndef NDEBUG  // the sanitizer builds check the run against the test of every vertex
+              const std::int64_t row_a = xa, row_b = xb;
+#endif
+              while (xa <= xb && !star_passes(project(xa, vy, vz))) ++xa;
+              while (xb > xa && !star_passes(project(xb, vy, vz))) --xb;
+#ifndef NDEBUG
+              for (std::int64_t vx = row_a; vx <= row_b; ++vx)
+                assert(star_passes(project(vx, vy, vz)) == (vx >= xa && vx <= xb));
+#endif
+            }
             for (std::int64_t vx = xa; vx <= xb; ++vx) {
-              if (set.skip_empty && !cls.block_active(vx - 1, vy - 1, vz - 1)) continue;
-              if (!inside) {
-                const auto p = project(vx, vy, vz);
-                const Box2 bx{p[0] + star_offsets.x0, p[0] + star_offsets.x1, p[1] + star_offsets.y0,
-                              p[1] + star_offsets.y1};
-                int xa, xb, ya, yb;
-                if (!pixel_range(bx, kShaftPad, rpx, xa, xb, ya, yb)) continue;
-              }
+              if (live && !live[vx]) continue;
+              if (!inside && !star_interval && !star_passes(project(vx, vy, vz))) continue;
               visit(vx, vy, vz);
             }
           }

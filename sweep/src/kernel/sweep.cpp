@@ -49,7 +49,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         for (int x = xa; x <= xb; ++x) {
           const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
           // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
-          if (ws.touched[p] == 2) continue;
+          if (ws.touched[p] == 2) [[unlikely]] continue;
           if (!have_f) {
             f = face_geom<A>(vi[A], jb, jc, d_owner);
             have_f = true;
@@ -64,7 +64,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           if (!hit<A>(ws.rays[p], f, fr)) continue;
           PixelState& st = ws.px[p];
           ++k.fragments;
-          if (st.count == K) {
+          if (st.count == K) [[unlikely]] {
             // Full: composite what is final. Everything in front of this face's owner is: no
             // later face can precede it. Compositing waits until a pixel's slots are full, so
             // that it runs a few fragments at a time; the order it goes in is the same.
@@ -82,7 +82,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
               st.count -= used;
               pending_now -= used;
             }
-            if (st.count == K) grow();
+            if (st.count == K) [[unlikely]] grow();
           }
           Frag* q = ws.pend.data() + p * K;
           std::uint32_t m = st.count++;
