@@ -36,6 +36,29 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
       K = K2;
       ws.K = K2;
     };
+    // A pixel's slots are full: composite what is final. Everything in front of the
+    // arriving face's owner is: no later face can precede it. Compositing waits until a
+    // pixel's slots are full, so that it runs a few fragments at a time; the order it goes in
+    // is the same. True when the pixel terminated. Out of line: it is rare, and kept out of
+    // the face loop's code.
+    auto make_room = [&](std::size_t p, PixelState& st, double d_owner) __attribute__((noinline)) {
+      Frag* q = ws.pend.data() + p * K;
+      std::uint32_t used = 0;
+      while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
+      if (st.done) {
+        pending_now -= st.count;
+        st.count = 0;
+        ws.touched[p] = 2;
+        return true;
+      }
+      if (used) {
+        std::copy(q + used, q + st.count, q);
+        st.count -= used;
+        pending_now -= used;
+      }
+      if (st.count == K) grow();
+      return false;
+    };
     // one face with normal axis A, owned by vertex vi at depth d_owner, over the pixel
     // centres x in [xa, xb], y in [ya, yb] of its box
     auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
@@ -65,24 +88,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           PixelState& st = ws.px[p];
           ++k.fragments;
           if (st.count == K) [[unlikely]] {
-            // Full: composite what is final. Everything in front of this face's owner is: no
-            // later face can precede it. Compositing waits until a pixel's slots are full, so
-            // that it runs a few fragments at a time; the order it goes in is the same.
-            Frag* q = ws.pend.data() + p * K;
-            std::uint32_t used = 0;
-            while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
-            if (st.done) {
-              pending_now -= st.count;
-              st.count = 0;
-              ws.touched[p] = 2;
-              continue;
-            }
-            if (used) {
-              std::copy(q + used, q + st.count, q);
-              st.count -= used;
-              pending_now -= used;
-            }
-            if (st.count == K) [[unlikely]] grow();
+            if (make_room(p, st, d_owner)) continue;  // the pixel terminated
           }
           Frag* q = ws.pend.data() + p * K;
           std::uint32_t m = st.count++;
