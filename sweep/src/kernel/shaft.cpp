@@ -52,9 +52,9 @@ void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws)
       // a bucket holds 2 on average: insertion in place, with no call (std::sort's set-up
       // for a few elements cost more than the sorting)
       auto* b = ws.sorted.data();
-      for (std::size_t i = start + 1; i < end; ++i) {
-        const auto e = b[i];
-        std::size_t j = i;
+      for (std::size_t m = start + 1; m < end; ++m) {
+        const auto e = b[m];
+        std::size_t j = m;
         for (; j > start && e < b[j - 1]; --j) b[j] = b[j - 1];
         b[j] = e;
       }
