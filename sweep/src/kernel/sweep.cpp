@@ -105,30 +105,34 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // so that the faces whose box holds no pixel centre (about a third, when cells project
     // to about a pixel) cost no call. Orthographic: a fixed offset from the owner's position
     // (centre_offsets).
-    const bool ortho = !cam.perspective();
     // a local copy: the member would be re-read after every store to pixel state (both are
     // doubles, so the compiler must assume they may alias)
     const Box2 centre[3] = {centre_offsets[0], centre_offsets[1], centre_offsets[2]};
-    for (const Vert& vertex : verts) {
-      const double d_owner = vertex.first;  // named copies: clang 14 cannot capture structured bindings
-      const std::int64_t key = vertex.second;
-      std::int64_t vi[3];
-      unpack_vertex(key >> 3, vi);
-      const std::array<double, 2> pv = ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
-      auto each = [&]<int A>(std::integral_constant<int, A> axis) {
-        int xa, xb, ya, yb;
-        if (ortho) {
-          const Box2& o = centre[A];
-          if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, xa, xb, ya, yb)) return;
-        } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
-          return;
-        }
-        project_face(axis, vi, d_owner, xa, xb, ya, yb);
-      };
-      if (key & 1) each(std::integral_constant<int, 0>{});
-      if (key & 2) each(std::integral_constant<int, 1>{});
-      if (key & 4) each(std::integral_constant<int, 2>{});
-    }
+    // one loop per projection, so that each holds only its own footprint code
+    auto sweep_vertices = [&]<bool Ortho>(std::bool_constant<Ortho>) {
+      for (const Vert& vertex : verts) {
+        const double d_owner = vertex.first;  // named copies: clang 14 cannot capture structured bindings
+        const std::int64_t key = vertex.second;
+        std::int64_t vi[3];
+        unpack_vertex(key >> 3, vi);
+        const std::array<double, 2> pv = Ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
+        auto each = [&]<int A>(std::integral_constant<int, A> axis) {
+          int xa, xb, ya, yb;
+          if constexpr (Ortho) {
+            const Box2& o = centre[A];
+            if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, xa, xb, ya, yb)) return;
+          } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
+            return;
+          }
+          project_face(axis, vi, d_owner, xa, xb, ya, yb);
+        };
+        if (key & 1) each(std::integral_constant<int, 0>{});
+        if (key & 2) each(std::integral_constant<int, 1>{});
+        if (key & 4) each(std::integral_constant<int, 2>{});
+      }
+    };
+    if (cam.perspective()) sweep_vertices(std::false_type{});
+    else sweep_vertices(std::true_type{});
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
       const Frag* q = ws.pend.data() + p * K;
