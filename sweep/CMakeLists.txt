@@ -20,6 +20,10 @@ parz_add_module(sweep
   COMPILE_OPTIONS -ffp-contract=off -fno-fast-math ${_sweep_arch}
   EXPORT ${PARZ_EXPORT_SWEEP})
 target_include_directories(parz_sweep PRIVATE ${PARZ_NIFTI_INCLUDE})
+# The kernel at -O3 in the default RelWithDebInfo build too (its -O2 otherwise): at -O2 a
+# sweep frame took 1.20-1.25x as long, one thread (docs/results.md), with the same pixels.
+# Release is -O3 already; the sanitizer and Debug builds keep their own levels.
+target_compile_options(parz_sweep PRIVATE $<$<CONFIG:RelWithDebInfo>:-O3>)
 
 # OpenImageIO in a plugin that src/image.cpp loads with dlopen on the first image it encodes or
 # reads: linked in, its ~260 shared libraries cost every process 0.4-0.5 s of start-up, also
