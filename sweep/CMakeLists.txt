@@ -21,7 +21,7 @@ parz_add_module(sweep
   EXPORT ${PARZ_EXPORT_SWEEP})
 target_include_directories(parz_sweep PRIVATE ${PARZ_NIFTI_INCLUDE})
 # The kernel at -O3 in the default RelWithDebInfo build too (its -O2 otherwise): at -O2 a
-# sweep frame took 1.20-1.25x as long, one thread (docs/results.md), with the same pixels.
+# sweep frame took 1.22-1.25x as long, one thread (docs/results.md), with the same pixels.
 # Release is -O3 already; the sanitizer and Debug builds keep their own levels.
 target_compile_options(parz_sweep PRIVATE $<$<CONFIG:RelWithDebInfo>:-O3>)
 

@@ -118,7 +118,7 @@ double psi_closed_form(double a, double b) {
 
 // Out of line and whole: GCC otherwise splits off the checks above the quadrature
 // (partial inlining), and a call from the kernel's other files then pays a second call to
-// the split-off body (1.004-1.01x without it: docs/results.md).
+// the split-off body. Kept whole, a sweep frame ran 1.004-1.01x faster (docs/results.md).
 [[gnu::noinline]] PieceWeights piece_weights(double a, double b) {
   PieceWeights w;
   const double a_back = a + b;  // tau_b * D
