@@ -266,6 +266,26 @@ TEST_CASE("pixel centres exactly on grid planes", "[invariant][kernel]") {
   }
 }
 
+TEST_CASE("views a hair off an axis: the sweep's crossing estimate keeps every crossing", "[invariant][kernel]") {
+  // Orthographic rays nearly parallel to a grid axis's planes cross them far along the ray,
+  // where hit()'s rounding grows with the distance: the face loop's estimate (cross_est) must
+  // widen its tolerance with it, or reject a pixel hit() takes. The sanitizer builds also
+  // check every rejection against hit() (sweep.cpp).
+  const json scene = generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}},
+                               {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, 41, 37);
+  for (const auto& [azimuth, elevation] : {std::pair{"1e-9", "0"}, std::pair{"1e-5", "1e-7"}, std::pair{"89.99999", "1e-6"},
+                                          std::pair{"45", "89.9999"}}) {
+    INFO("reproduce: marschner-lobb 17^3, 41x37, azimuth " << azimuth << ", elevation " << elevation);
+    auto k = test::make_kernel(scene, {std::string("camera.azimuth=") + azimuth, std::string("camera.elevation=") + elevation});
+    const Image whole = k->render_whole();
+    CHECK(coverage(whole) > 0.01);
+    Image oracle = k->blank();
+    k->frame->render_oracle({0, 0, 41, 37}, oracle);
+    CHECK(same(whole, oracle));
+    CHECK(same(whole, k->render(pixels(41, 37, 8, 8))));
+  }
+}
+
 TEST_CASE("tilings, bands, skipping and the oracle give the same bits: fuel and lobster", "[invariant][kernel][data]") {
   const auto dir = test::data_dir();
   if (!dir) {

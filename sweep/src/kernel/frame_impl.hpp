@@ -168,6 +168,16 @@ struct Frame::Impl {
   Box2 owner_offsets[3]{};        // orthographic: footprint of a face relative to its owner vertex
   Box2 centre_offsets[3]{};       // orthographic: owner_offsets padded by kFacePad, minus half a pixel
   struct { double y0, y1; } mask_rows[8]{};  // orthographic: union of centre_offsets' rows per face mask
+  /// Orthographic: hit()'s in-plane crossing coordinate along axis B (j = 0) or C (j = 1) of a
+  /// face with normal axis A, as an affine estimate in the pixel (x, y) and the plane index:
+  /// c + gx x + gy y + gi ia, within tol of hit()'s value for every pixel and plane of the
+  /// frame (crossing_estimate). The sweep's face loop rejects a pixel whose estimate lies
+  /// farther than tol outside the face's cell without hit()'s division (a miss certain).
+  struct CrossEstimate {
+    double c = 0, gx = 0, gy = 0, gi = 0;
+    double tol = std::numeric_limits<double>::infinity();  // infinite: never rejects
+  };
+  CrossEstimate cross_est[3][2];
   double inv_sp[3];
   double depth_span[3];                     // upper bound of a face's depth extent beyond its owner
   double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)
@@ -232,6 +242,7 @@ struct Frame::Impl {
         // folded in (rounding of about 1e-13 px, far inside kFacePad)
         centre_offsets[a] = {o.x0 - kFacePad - 0.5, o.x1 + kFacePad - 0.5, o.y0 - kFacePad - 0.5, o.y1 + kFacePad - 0.5};
       }
+      for (int a = 0; a < 3; ++a) crossing_estimate(a);
       for (int m = 0; m < 8; ++m) {
         mask_rows[m] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
         for (int a = 0; a < 3; ++a)
@@ -313,6 +324,55 @@ struct Frame::Impl {
       bin_range(bx, x0, x1, y0, y1);
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) bins[static_cast<std::size_t>(y) * bins_x + x].push_back(static_cast<std::uint32_t>(id));
+    }
+  }
+
+  /// Orthographic: hit()'s in-plane coordinates of the crossing of pixel (x, y)'s ray with
+  /// plane ia of axis A, in hit()'s arithmetic.
+  template <int A>
+  std::array<double, 2> crossing_coords(int x, int y, std::int64_t ia) const {
+    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
+    const Ray r = cam.ray(x, y);
+    const double t = (static_cast<double>(ia) * sp[A] - r.o[A]) / r.d[A];
+    return {(r.o[B] + t * r.d[B]) * inv_sp[B], (r.o[C] + t * r.d[C]) * inv_sp[C]};
+  }
+  /// cross_est[a] from hit()'s values at three corners of the screen and the last plane. The
+  /// ideal crossing is affine in (x, y, ia): the origin is affine in the pixel and the
+  /// direction fixed. hit()'s value lies within a few roundings (unit u = 2^-53) of terms no
+  /// larger than M = ((n_a sp_a + |o_a|) / |d_a| |d_b| + |o_b|) / sp_b, |o| its largest over the
+  /// screen's corners (o is affine in the pixel, so the corners bound it); so do the corner
+  /// values, and the estimate, whose slopes are corner differences over the screen's size and
+  /// whose sum's terms are bounded by E. tol = 1e-9 (M + E) is over 10^5 times their sum. A
+  /// view along the planes (d_a = 0, where hit() takes none) or any value not finite leaves
+  /// tol infinite.
+  void crossing_estimate(int a) {
+    const int W = cam.width(), H = cam.height();
+    if (cam.dop()[a] == 0 || W < 1 || H < 1) return;
+    const std::int64_t last = n[a] - 1;
+    auto at = [&](int x, int y, std::int64_t ia) {
+      return a == 0 ? crossing_coords<0>(x, y, ia) : (a == 1 ? crossing_coords<1>(x, y, ia) : crossing_coords<2>(x, y, ia));
+    };
+    const auto p00 = at(0, 0, 0), px = at(W - 1, 0, 0), py = at(0, H - 1, 0), pi = at(0, 0, last);
+    double omax[3] = {0, 0, 0};
+    for (const auto& [x, y] : {std::pair{0, 0}, std::pair{W - 1, 0}, std::pair{0, H - 1}, std::pair{W - 1, H - 1}}) {
+      const Ray r = cam.ray(x, y);
+      for (int e = 0; e < 3; ++e) omax[e] = std::max(omax[e], std::abs(r.o[e]));
+    }
+    const Vec3& d = cam.dop();
+    for (int j = 0; j < 2; ++j) {
+      const int b = (a + 1 + j) % 3;
+      CrossEstimate e;
+      e.c = p00[j];
+      e.gx = W > 1 ? (px[j] - p00[j]) / (W - 1) : 0.0;
+      e.gy = H > 1 ? (py[j] - p00[j]) / (H - 1) : 0.0;
+      e.gi = last > 0 ? (pi[j] - p00[j]) / static_cast<double>(last) : 0.0;
+      const double m = ((static_cast<double>(n[a]) * sp[a] + omax[a]) / std::abs(d[a]) * std::abs(d[b]) + omax[b]) * inv_sp[b];
+      const double terms = std::abs(e.c) + std::abs(e.gx) * W + std::abs(e.gy) * H + std::abs(e.gi) * static_cast<double>(n[a]) +
+                           static_cast<double>(nc[b]) + 1;
+      e.tol = 1e-9 * (m + terms);
+      if (!std::isfinite(e.c) || !std::isfinite(e.gx) || !std::isfinite(e.gy) || !std::isfinite(e.gi) || !std::isfinite(e.tol))
+        e.tol = std::numeric_limits<double>::infinity();
+      cross_est[a][j] = e;
     }
   }
 

@@ -61,15 +61,43 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     };
     // one face with normal axis A, owned by vertex vi at depth d_owner, over the pixel
     // centres x in [xa, xb], y in [ya, yb] of its box
-    auto project_face = [&]<int A>(std::integral_constant<int, A>, const std::int64_t* vi, double d_owner,
-                                   int xa, int xb, int ya, int yb) {
+    auto project_face = [&]<int A, bool Ortho>(std::integral_constant<int, A>, std::bool_constant<Ortho>,
+                                               const std::int64_t* vi, double d_owner, int xa, int xb, int ya, int yb) {
       constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
       const std::int64_t jb = fwd[B] > 0 ? vi[B] : vi[B] - 1;
       const std::int64_t jc = fwd[C] > 0 ? vi[C] : vi[C] - 1;
+      // Orthographic: hit()'s in-plane coordinates relative to the face's cell, estimated
+      // (cross_est): a pixel whose estimate is farther than tol outside [0, 1] on either axis
+      // is a miss, known without the division (27-38% of the pixels tested on the real scenes)
+      // (in locals: a store to a `touched` byte may alias the members)
+      [[maybe_unused]] double fb = 0, fc = 0, gyb = 0, gyc = 0, gxb = 0, gxc = 0, lob = 0, hib = 0, loc = 0, hic = 0;
+      if constexpr (Ortho) {
+        const CrossEstimate &eb = cross_est[A][0], &ec = cross_est[A][1];
+        const double fia = static_cast<double>(vi[A]);
+        fb = eb.c + eb.gi * fia - static_cast<double>(jb);
+        fc = ec.c + ec.gi * fia - static_cast<double>(jc);
+        gyb = eb.gy, gyc = ec.gy, gxb = eb.gx, gxc = ec.gx;
+        lob = -eb.tol, hib = 1 + eb.tol, loc = -ec.tol, hic = 1 + ec.tol;
+      }
       FaceGeom f;
-      bool have_f = false;  // its samples are read at its first pixel that is not done
-      for (int y = ya; y <= yb; ++y)
+      bool have_f = false;   // its samples are read at its first pixel the estimate keeps
+      for (int y = ya; y <= yb; ++y) {
+        [[maybe_unused]] double rb = 0, rc = 0;
+        if constexpr (Ortho) {
+          rb = fb + gyb * y;
+          rc = fc + gyc * y;
+        }
         for (int x = xa; x <= xb; ++x) {
+          if constexpr (Ortho) {
+            const double ub = rb + gxb * x, uc = rc + gxc * x;
+            if (ub < lob || ub > hib || uc < loc || uc > hic) {
+#ifndef NDEBUG
+              Frag miss;  // the sanitizer builds check every rejection against hit()
+              assert(!hit<A>(cam.ray(x, y), face_geom<A>(vi[A], jb, jc, d_owner), miss));
+#endif
+              continue;
+            }
+          }
           const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
           // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
           if (ws.touched[p] == 2) [[unlikely]] continue;
@@ -100,6 +128,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           ++pending_now;
           k.peak_pending = std::max(k.peak_pending, pending_now);
         }
+      }
     };
     // Which faces it projects was decided in the shaft walk. The pixel ranges are found here,
     // so that the faces whose box holds no pixel centre (about a third, when cells project
@@ -124,7 +153,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           } else if (!pixel_range(face_box<A>(vi), kFacePad, rpx, xa, xb, ya, yb)) {
             return;
           }
-          project_face(axis, vi, d_owner, xa, xb, ya, yb);
+          project_face(axis, std::bool_constant<Ortho>{}, vi, d_owner, xa, xb, ya, yb);
         };
         if (key & 1) each(std::integral_constant<int, 0>{});
         if (key & 2) each(std::integral_constant<int, 1>{});
