@@ -80,6 +80,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         lob = -eb.tol, hib = 1 + eb.tol, loc = -ec.tol, hic = 1 + ec.tol;
       }
       FaceGeom f;
+      bool counted = false;  // k.faces: faces with a pixel that is not done
       bool have_f = false;   // its samples are read at its first pixel the estimate keeps
       for (int y = ya; y <= yb; ++y) {
         [[maybe_unused]] double rb = 0, rc = 0;
@@ -88,6 +89,13 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           rc = fc + gyc * y;
         }
         for (int x = xa; x <= xb; ++x) {
+          const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
+          // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
+          if (ws.touched[p] == 2) [[unlikely]] continue;
+          if (!counted) {
+            counted = true;
+            ++k.faces;
+          }
           if constexpr (Ortho) {
             const double ub = rb + gxb * x, uc = rc + gxc * x;
             if (ub < lob || ub > hib || uc < loc || uc > hic) {
@@ -98,13 +106,9 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
               continue;
             }
           }
-          const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
-          // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
-          if (ws.touched[p] == 2) [[unlikely]] continue;
           if (!have_f) {
             f = face_geom<A>(vi[A], jb, jc, d_owner);
             have_f = true;
-            ++k.faces;
           }
           if (!ws.touched[p]) {
             ws.touched[p] = 1;
