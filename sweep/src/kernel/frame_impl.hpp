@@ -171,11 +171,12 @@ struct Frame::Impl {
   /// Orthographic: hit()'s in-plane crossing coordinate along axis B (j = 0) or C (j = 1) of a
   /// face with normal axis A, as an affine estimate in the pixel (x, y) and the plane index:
   /// c + gx x + gy y + gi ia, within tol of hit()'s value for every pixel and plane of the
-  /// frame (crossing_estimate). The sweep's face loop rejects a pixel whose estimate lies
-  /// farther than tol outside the face's cell without hit()'s division (a miss certain).
+  /// frame (crossing_estimate). The sweep's face loop rejects a pixel whose estimate less the
+  /// face's cell index lies outside [lo, hi] without hit()'s division (a miss certain).
   struct CrossEstimate {
     double c = 0, gx = 0, gy = 0, gi = 0;
-    double tol = std::numeric_limits<double>::infinity();  // infinite: never rejects
+    // [lo, hi] = [-tol, 1 + tol]; infinite: never rejects
+    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
   };
   CrossEstimate cross_est[3][2];
   double inv_sp[3];
@@ -327,15 +328,6 @@ struct Frame::Impl {
     }
   }
 
-  /// Orthographic: hit()'s in-plane coordinates of the crossing of pixel (x, y)'s ray with
-  /// plane ia of axis A, in hit()'s arithmetic.
-  template <int A>
-  std::array<double, 2> crossing_coords(int x, int y, std::int64_t ia) const {
-    constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
-    const Ray r = cam.ray(x, y);
-    const double t = (static_cast<double>(ia) * sp[A] - r.o[A]) / r.d[A];
-    return {(r.o[B] + t * r.d[B]) * inv_sp[B], (r.o[C] + t * r.d[C]) * inv_sp[C]};
-  }
   /// cross_est[a] from hit()'s values at three corners of the screen and the last plane. The
   /// ideal crossing is affine in (x, y, ia): the origin is affine in the pixel and the
   /// direction fixed. hit()'s value lies within a few roundings (unit u = 2^-53) of terms no
@@ -344,13 +336,18 @@ struct Frame::Impl {
   /// values, and the estimate, whose slopes are corner differences over the screen's size and
   /// whose sum's terms are bounded by E. tol = 1e-9 (M + E) is over 10^5 times their sum. A
   /// view along the planes (d_a = 0, where hit() takes none) or any value not finite leaves
-  /// tol infinite.
+  /// the bounds infinite: nothing rejected.
   void crossing_estimate(int a) {
     const int W = cam.width(), H = cam.height();
     if (cam.dop()[a] == 0 || W < 1 || H < 1) return;
     const std::int64_t last = n[a] - 1;
-    auto at = [&](int x, int y, std::int64_t ia) {
-      return a == 0 ? crossing_coords<0>(x, y, ia) : (a == 1 ? crossing_coords<1>(x, y, ia) : crossing_coords<2>(x, y, ia));
+    auto at = [&](int x, int y, std::int64_t ia) {  // hit()'s in-plane coordinates at pixel (x, y)
+      const Ray r = cam.ray(x, y);
+      double t, xb, xc;
+      if (a == 0) crossing<0>(r, ia, t, xb, xc);
+      else if (a == 1) crossing<1>(r, ia, t, xb, xc);
+      else crossing<2>(r, ia, t, xb, xc);
+      return std::array<double, 2>{xb, xc};
     };
     const auto p00 = at(0, 0, 0), px = at(W - 1, 0, 0), py = at(0, H - 1, 0), pi = at(0, 0, last);
     double omax[3] = {0, 0, 0};
@@ -369,9 +366,11 @@ struct Frame::Impl {
       const double m = ((static_cast<double>(n[a]) * sp[a] + omax[a]) / std::abs(d[a]) * std::abs(d[b]) + omax[b]) * inv_sp[b];
       const double terms = std::abs(e.c) + std::abs(e.gx) * W + std::abs(e.gy) * H + std::abs(e.gi) * static_cast<double>(n[a]) +
                            static_cast<double>(nc[b]) + 1;
-      e.tol = 1e-9 * (m + terms);
-      if (!std::isfinite(e.c) || !std::isfinite(e.gx) || !std::isfinite(e.gy) || !std::isfinite(e.gi) || !std::isfinite(e.tol))
-        e.tol = std::numeric_limits<double>::infinity();
+      const double tol = 1e-9 * (m + terms);
+      if (!std::isfinite(e.c) || !std::isfinite(e.gx) || !std::isfinite(e.gy) || !std::isfinite(e.gi) || !std::isfinite(tol))
+        continue;  // this axis's estimate stays unused: it never rejects
+      e.lo = -tol;
+      e.hi = 1 + tol;
       cross_est[a][j] = e;
     }
   }
@@ -475,11 +474,19 @@ struct Frame::Impl {
   /// upper boundary), its depth clamped into the face's range and its scalar bilinear.
   template <int A>
   bool hit(const Ray& r, const FaceGeom& f, Frag& out) const {
+    if (r.d[A] == 0) return false;  // ray parallel to the face
+    double t, xb, xc;
+    crossing<A>(r, f.ia, t, xb, xc);
+    return hit_at<A>(f, t, xb, xc, out);
+  }
+  /// hit()'s crossing of a ray with plane ia of axis A (d[A] != 0): the ray's parameter t and
+  /// the in-plane grid coordinates xb, xc. The estimate's fit (crossing_estimate) uses it too.
+  template <int A>
+  void crossing(const Ray& r, std::int64_t ia, double& t, double& xb, double& xc) const {
     constexpr int B = (A + 1) % 3, C = (A + 2) % 3;
-    const double da = r.d[A];
-    if (da == 0) return false;  // ray parallel to the face
-    const double t = (static_cast<double>(f.ia) * sp[A] - r.o[A]) / da;
-    return hit_at<A>(f, t, (r.o[B] + t * r.d[B]) * inv_sp[B], (r.o[C] + t * r.d[C]) * inv_sp[C], out);
+    t = (static_cast<double>(ia) * sp[A] - r.o[A]) / r.d[A];
+    xb = (r.o[B] + t * r.d[B]) * inv_sp[B];
+    xc = (r.o[C] + t * r.d[C]) * inv_sp[C];
   }
   /// hit() past its crossing: `t` is the ray's parameter at the face's plane and xb, xc the
   /// crossing's in-plane grid coordinates, computed with hit()'s expressions (the ray

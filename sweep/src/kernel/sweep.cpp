@@ -77,7 +77,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         fb = eb.c + eb.gi * fia - static_cast<double>(jb);
         fc = ec.c + ec.gi * fia - static_cast<double>(jc);
         gyb = eb.gy, gyc = ec.gy, gxb = eb.gx, gxc = ec.gx;
-        lob = -eb.tol, hib = 1 + eb.tol, loc = -ec.tol, hic = 1 + ec.tol;
+        lob = eb.lo, hib = eb.hi, loc = ec.lo, hic = ec.hi;
       }
       FaceGeom f;
       bool counted = false;  // k.faces: faces with a pixel that is not done
