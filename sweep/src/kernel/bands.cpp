@@ -3,42 +3,47 @@
 // rect of its own would walk and sort the shaft of every band again, and a band of 4 rows
 // has nearly as many shaft vertices as a whole 64-row block. Here the task's blocks (the
 // same 64-pixel blocks render() sweeps it in) find and sort their shaft once, when the first
-// band reaches them, and every band then projects only the vertices whose faces can reach
-// its rows: the shaft is bucketed by the first row a vertex reaches (strips of kStrip rows,
-// each in sweep order), and a band's list is the previous band's, less the vertices that
-// reach no row below it, merged with the strips it enters. Merging sublists of one sorted
-// list keeps its order, so every band sweeps in the order the whole shaft had. A pixel gets
-// the fragments of the faces that cross its ray, in the strict order, whichever shaft holds
-// them (design §3.7): the bits are those of render() on each band.
+// band reaches them, and keep it with the first and last pixel row each vertex's faces can
+// reach (a byte each). A band's list is then the vertices whose rows meet the band's, read
+// out of the sorted shaft in its order: 64 vertices' row bytes are compared at a time into a
+// mask, and only the vertices the mask holds are read. Every band sweeps a sublist of the
+// whole shaft, in its order, and that sublist holds every face that can reach the band's
+// rows. A pixel gets the fragments of the faces that cross its ray, in the strict order,
+// whichever shaft holds them (design §3.7): the bits are those of render() on each band.
+#include <bit>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "frame_impl.hpp"
 
 namespace parz::sweep {
 namespace {
 
-constexpr int kStrip = 4;  // rows per bucket: a band enters about one strip
+static_assert(Frame::kBlockPixels < 256, "a block's rows fit the byte BlockShaft keeps a vertex's last row in");
 
-/// A vertex of a strip: its sweep entry and the last row it reaches.
-struct StripVert {
-  Vert v;
-  int y1;
-};
+constexpr std::uint8_t kNoRow = 127;  // a first row after every band's (and positive as a signed byte)
 
-/// One block's shaft, bucketed, and the list of the band going down it.
+/// One block's shaft, with the rows each vertex reaches.
 struct BlockShaft {
-  std::vector<std::vector<StripVert>> strips;  // by the first row reached; each in sweep order
-  int nstrips = 0;
-  std::vector<Vert> live_v;  // the current band's vertices, in sweep order
-  std::vector<int> live_y1;
-  int next_strip = 0;  // the first strip not merged into live yet
-  int asked_y1 = 0;    // the rows above it have had their output lines asked for (prefetch_pixels)
+  // The block's shaft in sweep order, less what reaches none of its rows: each vertex's key
+  // (its depth is computed again when listed, by the same code: the same bits) and the first
+  // and last row its faces reach, from gy0 and clamped to the block. 10 bytes a vertex: a
+  // band's vertices are spread over the whole shaft, which for mri_head (72 k vertices a
+  // block) then stays in the second-level cache.
+  std::vector<std::int64_t> keys;
+  std::vector<std::uint8_t> first_row, last_row;
+  std::size_t size = 0;
+  std::vector<Vert> band;  // the current band's list (its first `band_size` entries)
+  std::size_t band_size = 0;
+  int asked_y1 = 0;  // the rows above it have had their output lines asked for (prefetch_pixels)
 };
 
 /// The shafts of one row of a task's blocks, kept while bands go down that row.
 struct BandWorkspace {
   std::vector<BlockShaft> blocks;
   std::vector<std::uint8_t> built;
-  std::vector<Vert> sorted, tmp_v;
-  std::vector<int> tmp_y1;
+  std::vector<Vert> sorted;
 };
 BandWorkspace& band_workspace() {
   thread_local BandWorkspace ws;
@@ -68,61 +73,71 @@ RowSpan Frame::Impl::row_span(std::int64_t key) const {
 
 namespace {
 
-/// Bucket the sorted shaft of block rows [gy0, gy1) by the first row each vertex reaches, in
-/// one pass (stable: each strip keeps the sweep order); vertices that reach none of those
-/// rows are dropped.
-void bucket(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sorted, int gy0, int gy1) {
-  b.nstrips = (gy1 - gy0 + kStrip - 1) / kStrip;
-  if (b.strips.size() < static_cast<std::size_t>(b.nstrips)) b.strips.resize(static_cast<std::size_t>(b.nstrips));
-  for (int s = 0; s < b.nstrips; ++s) b.strips[static_cast<std::size_t>(s)].clear();
+/// Keep the sorted shaft of block rows [gy0, gy1) with the rows each vertex reaches, from gy0;
+/// the vertices that reach none of those rows are dropped.
+void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sorted, int gy0, int gy1) {
+  const std::size_t n = sorted.size(), padded = (n + 63) / 64 * 64;  // list_band reads whole words of 64
+  if (b.keys.size() < padded) {
+    b.keys.resize(padded);
+    b.first_row.resize(padded);
+    b.last_row.resize(padded);
+  }
   const bool ortho = !f.cam.perspective();
+  std::size_t o = 0;
   for (const Vert& v : sorted) {
     const RowSpan r = ortho ? f.row_span_ortho(v.second) : f.row_span(v.second);
     if (!(r.y0 <= r.y1 && r.y1 >= gy0 && r.y0 < gy1)) continue;
-    b.strips[static_cast<std::size_t>((std::max(r.y0, gy0) - gy0) / kStrip)].push_back({v, r.y1});
+    b.keys[o] = v.second;
+    b.first_row[o] = static_cast<std::uint8_t>(std::max(r.y0, gy0) - gy0);
+    b.last_row[o++] = static_cast<std::uint8_t>(std::min(r.y1, gy1 - 1) - gy0);
   }
-  b.live_v.clear();
-  b.live_y1.clear();
-  b.next_strip = 0;
+  b.size = o;
+  std::fill(b.first_row.begin() + static_cast<std::ptrdiff_t>(o), b.first_row.begin() + static_cast<std::ptrdiff_t>((o + 63) / 64 * 64),
+            kNoRow);  // the last word's tail: in no band
+  if (b.band.size() < o) b.band.resize(o);
+  b.band_size = 0;
   b.asked_y1 = gy0;
 }
 
-/// Make b's list that of the band from row y0 to strip `last`: drop the vertices that reach
-/// no row from y0 on, merge in the strips up to `last` (dropping in the first merge's pass).
-void advance(BlockShaft& b, int y0, int last, BandWorkspace& ws) {
-  bool dropped = false;
-  for (; b.next_strip <= last; ++b.next_strip) {
-    const auto& strip = b.strips[static_cast<std::size_t>(b.next_strip)];
-    if (strip.empty()) continue;
-    const int keep_from = dropped ? std::numeric_limits<int>::min() : y0;
-    ws.tmp_v.resize(b.live_v.size() + strip.size());
-    ws.tmp_y1.resize(ws.tmp_v.size());
-    std::size_t i = 0, j = 0, o = 0;
-    const std::size_t n = b.live_v.size(), m = strip.size();
-    while (i < n && j < m) {  // the keys are distinct: a strict merge
-      if (b.live_v[i] < strip[j].v) {
-        if (b.live_y1[i] >= keep_from) ws.tmp_v[o] = b.live_v[i], ws.tmp_y1[o++] = b.live_y1[i];
-        ++i;
-      } else {
-        ws.tmp_v[o] = strip[j].v;
-        ws.tmp_y1[o++] = strip[j++].y1;
-      }
-    }
-    for (; i < n; ++i)
-      if (b.live_y1[i] >= keep_from) ws.tmp_v[o] = b.live_v[i], ws.tmp_y1[o++] = b.live_y1[i];
-    for (; j < m; ++j, ++o) ws.tmp_v[o] = strip[j].v, ws.tmp_y1[o] = strip[j].y1;
-    ws.tmp_v.resize(o);
-    ws.tmp_y1.resize(o);
-    b.live_v.swap(ws.tmp_v);
-    b.live_y1.swap(ws.tmp_y1);
-    dropped = true;
-  }
-  if (dropped) return;
+/// Make b's list that of the band of rows [y0, y1) (block rows from gy0): the vertices that
+/// reach one of its rows, in sweep order. Which they are is found 64 at a time, as a mask
+/// from the two row bytes (SSE2 compares 16 at once; no branch per vertex), and only those are
+/// read and listed. Against a list kept from band to band and merged with each new row's
+/// vertices, this made 4-row bands 1.02-1.03x and 16-row bands 1.05-1.07x faster
+/// (docs/policies.md).
+void list_band(const Frame::Impl& f, BlockShaft& b, int y0, int y1, int gy0) {
+  const std::int64_t* const keys = b.keys.data();
+  const std::uint8_t* const first = b.first_row.data();
+  const std::uint8_t* const last = b.last_row.data();
+  const int r0 = y0 - gy0, r1 = y1 - gy0;
+  Vert* const out = b.band.data();
   std::size_t o = 0;
-  for (std::size_t i = 0; i < b.live_v.size(); ++i)
-    if (b.live_y1[i] >= y0) b.live_v[o] = b.live_v[i], b.live_y1[o++] = b.live_y1[i];
-  b.live_v.resize(o);
-  b.live_y1.resize(o);
+#if defined(__SSE2__)
+  // the rows are below 128, so the signed byte comparisons are the unsigned ones
+  const __m128i before = _mm_set1_epi8(static_cast<char>(r1)), after = _mm_set1_epi8(static_cast<char>(r0 - 1));
+#endif
+  for (std::size_t base = 0; base < b.size; base += 64) {
+    std::uint64_t w = 0;
+#if defined(__SSE2__)
+    for (int q = 0; q < 4; ++q) {
+      const __m128i fr = _mm_loadu_si128(reinterpret_cast<const __m128i*>(first + base + 16 * q));
+      const __m128i lr = _mm_loadu_si128(reinterpret_cast<const __m128i*>(last + base + 16 * q));
+      const __m128i in = _mm_and_si128(_mm_cmpgt_epi8(before, fr), _mm_cmpgt_epi8(lr, after));
+      w |= static_cast<std::uint64_t>(static_cast<std::uint32_t>(_mm_movemask_epi8(in))) << (16 * q);
+    }
+#else
+    for (std::size_t t = 0; t < 64; ++t)
+      w |= static_cast<std::uint64_t>(first[base + t] < r1 && last[base + t] >= r0) << t;
+#endif
+    while (w) {
+      const std::size_t r = base + static_cast<std::size_t>(std::countr_zero(w));
+      std::int64_t g[3];
+      unpack_vertex(static_cast<std::uint64_t>(keys[r]) >> 3, g);
+      out[o++] = {f.vdepth(g[0], g[1], g[2]), keys[r]};
+      w &= w - 1;
+    }
+  }
+  b.band_size = o;
 }
 
 }  // namespace
@@ -163,15 +178,15 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
         }
         if (!bw.built[static_cast<std::size_t>(s)]) {
           impl_->build_shaft({col(s), gy0, col(s + 1), gy1}, bw.sorted, k);
-          bucket(*impl_, bs, bw.sorted, gy0, gy1);
+          keep_rows(*impl_, bs, bw.sorted, gy0, gy1);
           bw.built[static_cast<std::size_t>(s)] = 1;
         }
-        // the band's first rows, those the band above did not ask for (while the list is merged);
+        // the band's first rows, those the band above did not ask for (while the list is made);
         // project() asks for the rest, and for the next band's first rows
         if (const int pf0 = std::max(y, bs.asked_y1), pf1 = std::min(y1, y + kPrefetchRows); pf0 < pf1)
           impl_->prefetch_pixels({col(s), pf0, col(s + 1), pf1}, image);
-        advance(bs, y, (y1 - 1 - gy0) / kStrip, bw);
-        impl_->project({col(s), y, col(s + 1), y1}, bs.live_v, image, nullptr, k, gy1);
+        list_band(*impl_, bs, y, y1, gy0);
+        impl_->project({col(s), y, col(s + 1), y1}, std::span<const Vert>(bs.band.data(), bs.band_size), image, nullptr, k, gy1);
         bs.asked_y1 = std::min(gy1, y1 + kPrefetchRows);
       }
       y = y1;

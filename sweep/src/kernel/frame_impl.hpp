@@ -168,6 +168,9 @@ struct Frame::Impl {
   Box2 owner_offsets[3]{};        // orthographic: footprint of a face relative to its owner vertex
   Box2 centre_offsets[3]{};       // orthographic: owner_offsets padded by kFacePad, minus half a pixel
   struct { double y0, y1; } mask_rows[8]{};  // orthographic: union of centre_offsets' rows per face mask
+  /// Orthographic: project()'s products for the screen row, fi * aff[0][1], fj * aff[1][1] and
+  /// fk * aff[2][1] by vertex index (row_span_ortho reads them instead of multiplying).
+  std::vector<double> row_terms[3];
   /// Orthographic: hit()'s in-plane crossing coordinate along axis B (j = 0) or C (j = 1) of a
   /// face with normal axis A, as an affine estimate in the pixel (x, y) and the plane index:
   /// c + gx x + gy y + gi ia, within tol of hit()'s value for every pixel and plane of the
@@ -213,6 +216,10 @@ struct Frame::Impl {
         const auto p = cam.project(position(e[0], e[1], e[2]));
         aff[a][0] = p[0] - o[0];
         aff[a][1] = p[1] - o[1];
+      }
+      for (int a = 0; a < 3; ++a) {
+        row_terms[a].resize(static_cast<std::size_t>(n[a]));
+        for (std::int64_t i = 0; i < n[a]; ++i) row_terms[a][static_cast<std::size_t>(i)] = static_cast<double>(i) * aff[a][1];
       }
       const auto p0 = project(0, 0, 0);
       cell_offsets = {0, 0, 0, 0};
@@ -716,11 +723,18 @@ struct Frame::Impl {
   RowSpan row_span(std::int64_t key) const;
   /// The same for orthographic views, inline: the union of the faces' offsets for the
   /// vertex's face mask, added once (rounding is monotone, so the sum with the smallest
-  /// offset is the smallest of the sums).
+  /// offset is the smallest of the sums). The row is project()'s, its sum in the same order
+  /// with the products read from row_terms: the same bits, without three conversions and
+  /// three multiplications (render_bands computes this for every vertex of a task's shaft).
   RowSpan row_span_ortho(std::int64_t key) const {
     std::int64_t vi[3];
     unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
-    const double y = project(vi[0], vi[1], vi[2])[1];
+    const double y = ((aff0[1] + row_terms[0][static_cast<std::size_t>(vi[0])]) + row_terms[1][static_cast<std::size_t>(vi[1])]) +
+                     row_terms[2][static_cast<std::size_t>(vi[2])];
+#ifndef NDEBUG  // the sanitizer builds check the bits against project()'s
+    const double py = project(vi[0], vi[1], vi[2])[1];
+    assert(y == py || (y != y && py != py));
+#endif
     const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
     if (!(lo <= hi)) return {1, 0};
     return {to_row(lo, false), to_row(hi, true)};
