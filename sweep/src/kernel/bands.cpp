@@ -11,9 +11,7 @@
 // rows. A pixel gets the fragments of the faces that cross its ray, in the strict order,
 // whichever shaft holds them (design §3.7): the bits are those of render() on each band.
 #include <bit>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include <cstring>
 
 #include "frame_impl.hpp"
 
@@ -22,7 +20,7 @@ namespace {
 
 static_assert(Frame::kBlockPixels < 256, "a block's rows fit the byte BlockShaft keeps a vertex's last row in");
 
-constexpr std::uint8_t kNoRow = 127;  // a first row after every band's (and positive as a signed byte)
+constexpr std::uint8_t kNoRow = 127;  // a first row after every band's (list_band's bytes stay below 128)
 
 /// One block's shaft, with the rows each vertex reaches.
 struct BlockShaft {
@@ -101,9 +99,9 @@ void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sor
 
 /// Make b's list that of the band of rows [y0, y1) (block rows from gy0): the vertices that
 /// reach one of its rows, in sweep order. Which they are is found 64 at a time, as a mask
-/// from the two row bytes (SSE2 compares 16 at once; no branch per vertex), and only those are
-/// read and listed. Against a list kept from band to band and merged with each new row's
-/// vertices, this made 4-row bands 1.02-1.03x and 16-row bands 1.05-1.07x faster
+/// from the two row bytes (eight at once; no branch per vertex), and only those are read and
+/// listed. Against a list kept from band to band and merged with each new strip's
+/// vertices, this made 4-row bands 1.01-1.03x and 16-row bands 1.06-1.07x faster
 /// (docs/policies.md).
 void list_band(const Frame::Impl& f, BlockShaft& b, int y0, int y1, int gy0) {
   const std::int64_t* const keys = b.keys.data();
@@ -112,22 +110,29 @@ void list_band(const Frame::Impl& f, BlockShaft& b, int y0, int y1, int gy0) {
   const int r0 = y0 - gy0, r1 = y1 - gy0;
   Vert* const out = b.band.data();
   std::size_t o = 0;
-#if defined(__SSE2__)
-  // the rows are below 128, so the signed byte comparisons are the unsigned ones
-  const __m128i before = _mm_set1_epi8(static_cast<char>(r1)), after = _mm_set1_epi8(static_cast<char>(r0 - 1));
-#endif
+  // Eight row bytes at a time in a 64-bit word, the same code on every machine. Rows are at
+  // most 63 (kNoRow 127), so in each byte (0x80 + r1 - 1) - first and (0x80 + last) - r0
+  // neither borrow from the next byte nor go below 0, and their high bit is first < r1 and
+  // last >= r0. The multiplication gathers the 8 high bits into the top byte, byte i at bit
+  // 56 + i: every product of a bit and the constant lands on a bit of its own, so none
+  // carries.
+  constexpr std::uint64_t kOnes = 0x0101010101010101, kHigh = 0x8080808080808080, kGather = 0x0102040810204080;
+  const std::uint64_t before = kOnes * static_cast<std::uint64_t>(0x80 + r1 - 1), after = kOnes * static_cast<std::uint64_t>(r0);
   for (std::size_t base = 0; base < b.size; base += 64) {
     std::uint64_t w = 0;
-#if defined(__SSE2__)
-    for (int q = 0; q < 4; ++q) {
-      const __m128i fr = _mm_loadu_si128(reinterpret_cast<const __m128i*>(first + base + 16 * q));
-      const __m128i lr = _mm_loadu_si128(reinterpret_cast<const __m128i*>(last + base + 16 * q));
-      const __m128i in = _mm_and_si128(_mm_cmpgt_epi8(before, fr), _mm_cmpgt_epi8(lr, after));
-      w |= static_cast<std::uint64_t>(static_cast<std::uint32_t>(_mm_movemask_epi8(in))) << (16 * q);
+    for (int q = 0; q < 8; ++q) {
+      std::uint64_t fr, lr;
+      std::memcpy(&fr, first + base + 8 * q, 8);
+      std::memcpy(&lr, last + base + 8 * q, 8);
+      if constexpr (std::endian::native == std::endian::big) {  // byte i at bits 8i .. 8i + 7
+        fr = __builtin_bswap64(fr);
+        lr = __builtin_bswap64(lr);
+      }
+      const std::uint64_t in = (before - fr) & ((lr | kHigh) - after) & kHigh;
+      w |= ((in >> 7) * kGather >> 56) << (8 * q);
     }
-#else
-    for (std::size_t t = 0; t < 64; ++t)
-      w |= static_cast<std::uint64_t>(first[base + t] < r1 && last[base + t] >= r0) << t;
+#ifndef NDEBUG  // the sanitizer builds check the mask against the test it stands for
+    for (int t = 0; t < 64; ++t) assert(((w >> t) & 1) == (first[base + t] < r1 && last[base + t] >= r0 ? 1u : 0u));
 #endif
     while (w) {
       const std::size_t r = base + static_cast<std::size_t>(std::countr_zero(w));
