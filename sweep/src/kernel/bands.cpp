@@ -18,7 +18,8 @@
 namespace parz::sweep {
 namespace {
 
-static_assert(Frame::kBlockPixels < 256, "a block's rows fit the byte BlockShaft keeps a vertex's last row in");
+static_assert(Frame::kBlockPixels < 128,
+              "a block's rows are bytes below 128 (BlockShaft keeps them; list_band tests eight at once)");
 
 constexpr std::uint8_t kNoRow = 127;  // a first row after every band's (list_band's bytes stay below 128)
 
@@ -90,8 +91,9 @@ void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sor
     b.last_row[o++] = static_cast<std::uint8_t>(std::min(r.y1, gy1 - 1) - gy0);
   }
   b.size = o;
-  std::fill(b.first_row.begin() + static_cast<std::ptrdiff_t>(o), b.first_row.begin() + static_cast<std::ptrdiff_t>((o + 63) / 64 * 64),
-            kNoRow);  // the last word's tail: in no band
+  // the last word's tail: in no band
+  std::fill(b.first_row.begin() + static_cast<std::ptrdiff_t>(o),
+            b.first_row.begin() + static_cast<std::ptrdiff_t>((o + 63) / 64 * 64), kNoRow);
   if (b.band.size() < o) b.band.resize(o);
   b.band_size = 0;
   b.asked_y1 = gy0;
@@ -110,12 +112,12 @@ void list_band(const Frame::Impl& f, BlockShaft& b, int y0, int y1, int gy0) {
   const int r0 = y0 - gy0, r1 = y1 - gy0;
   Vert* const out = b.band.data();
   std::size_t o = 0;
-  // Eight row bytes at a time in a 64-bit word, the same code on every machine. Rows are at
-  // most 63 (kNoRow 127), so in each byte (0x80 + r1 - 1) - first and (0x80 + last) - r0
-  // neither borrow from the next byte nor go below 0, and their high bit is first < r1 and
-  // last >= r0. The multiplication gathers the 8 high bits into the top byte, byte i at bit
-  // 56 + i: every product of a bit and the constant lands on a bit of its own, so none
-  // carries.
+  // Eight row bytes at a time in a 64-bit word, the same code on every machine. Rows are
+  // below kBlockPixels and kNoRow is 127, so in each byte (0x80 + r1 - 1) - first and
+  // (0x80 + last) - r0 neither borrow from the next byte nor go below 0, and their high bits
+  // are first < r1 and last >= r0. The multiplication gathers the 8 high bits into the top
+  // byte, byte i at bit 56 + i: every product of a bit and the constant lands on a bit of its
+  // own, so none carries.
   constexpr std::uint64_t kOnes = 0x0101010101010101, kHigh = 0x8080808080808080, kGather = 0x0102040810204080;
   const std::uint64_t before = kOnes * static_cast<std::uint64_t>(0x80 + r1 - 1), after = kOnes * static_cast<std::uint64_t>(r0);
   for (std::size_t base = 0; base < b.size; base += 64) {
