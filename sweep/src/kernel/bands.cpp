@@ -83,12 +83,33 @@ void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sor
   }
   const bool ortho = !f.cam.perspective();
   std::size_t o = 0;
+  const double block0 = gy0, block1 = gy1 - 1;
   for (const Vert& v : sorted) {
-    const RowSpan r = ortho ? f.row_span_ortho(v.second) : f.row_span(v.second);
-    if (!(r.y0 <= r.y1 && r.y1 >= gy0 && r.y0 < gy1)) continue;
+    double first, last;  // the rows, clamped to the block's
+    if (ortho) {
+      // row_span_ortho()'s rows, with the clamp to the block in place of to_row()'s (the
+      // same rows inside it; a NaN or empty span fails the test below either way)
+      const double y = f.ortho_row(v.second);
+      const auto& m = f.mask_rows[v.second & 7];
+      first = std::max(std::ceil(y + m.y0), block0);
+      last = std::min(std::floor(y + m.y1), block1);
+    } else {
+      const RowSpan r = f.row_span(v.second);
+      first = r.y0 <= r.y1 ? std::max<double>(r.y0, block0) : 1;
+      last = r.y0 <= r.y1 ? std::min<double>(r.y1, block1) : 0;
+    }
+#ifndef NDEBUG  // the sanitizer builds check the shortcut against the rows row_span() gives
+    {
+      const RowSpan r = ortho ? f.row_span_ortho(v.second) : f.row_span(v.second);
+      const bool kept = r.y0 <= r.y1 && r.y1 >= gy0 && r.y0 < gy1;
+      assert(kept == (first <= last));
+      assert(!kept || (first == std::max(r.y0, gy0) && last == std::min(r.y1, gy1 - 1)));
+    }
+#endif
+    if (!(first <= last)) continue;
     b.keys[o] = v.second;
-    b.first_row[o] = static_cast<std::uint8_t>(std::max(r.y0, gy0) - gy0);
-    b.last_row[o++] = static_cast<std::uint8_t>(std::min(r.y1, gy1 - 1) - gy0);
+    b.first_row[o] = static_cast<std::uint8_t>(static_cast<int>(first) - gy0);
+    b.last_row[o++] = static_cast<std::uint8_t>(static_cast<int>(last) - gy0);
   }
   b.size = o;
   // the last word's tail: in no band

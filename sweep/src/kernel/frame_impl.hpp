@@ -727,6 +727,13 @@ struct Frame::Impl {
   /// with the products read from row_terms: the same bits, without three conversions and
   /// three multiplications (render_bands computes this for every vertex of a task's shaft).
   RowSpan row_span_ortho(std::int64_t key) const {
+    const double y = ortho_row(key);
+    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
+    if (!(lo <= hi)) return {1, 0};
+    return {to_row(lo, false), to_row(hi, true)};
+  }
+  /// Orthographic: project()'s screen row of the vertex of `key`, from row_terms.
+  double ortho_row(std::int64_t key) const {
     std::int64_t vi[3];
     unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
     const double y = ((aff0[1] + row_terms[0][static_cast<std::size_t>(vi[0])]) + row_terms[1][static_cast<std::size_t>(vi[1])]) +
@@ -735,9 +742,7 @@ struct Frame::Impl {
     const double py = project(vi[0], vi[1], vi[2])[1];
     assert(y == py || (y != y && py != py));
 #endif
-    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
-    if (!(lo <= hi)) return {1, 0};
-    return {to_row(lo, false), to_row(hi, true)};
+    return y;
   }
   /// rays.cpp: each pixel's fragments generated along its ray (render.traversal "rays").
   SweepCounters rays(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
