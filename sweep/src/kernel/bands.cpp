@@ -52,11 +52,18 @@ BandWorkspace& band_workspace() {
 }  // namespace
 
 RowSpan Frame::Impl::row_span(std::int64_t key) const {
-  std::int64_t vi[3];
-  unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
   // the same bounds sweep.cpp tests each face against, so no face that would reach a pixel
   // of a band is left out of its list
-  if (!cam.perspective()) return row_span_ortho(key);
+  if (!cam.perspective()) {
+    // the union of the faces' offsets for the vertex's face mask, added once (rounding is
+    // monotone, so the sum with the smallest offset is the smallest of the sums)
+    const double y = ortho_row(key);
+    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
+    if (!(lo <= hi)) return {1, 0};
+    return {to_row(lo, false), to_row(hi, true)};
+  }
+  std::int64_t vi[3];
+  unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
   double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
   auto face = [&]<int A>(std::integral_constant<int, A>) {
     const Box2 bx = face_box<A>(vi);
@@ -85,22 +92,24 @@ void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sor
   std::size_t o = 0;
   const double block0 = gy0, block1 = gy1 - 1;
   for (const Vert& v : sorted) {
-    double first, last;  // the rows, clamped to the block's
+    // the rows, clamped to the block's: an empty span, or one outside the block, leaves
+    // first > last
+    double first, last;
     if (ortho) {
-      // row_span_ortho()'s rows, with the clamp to the block in place of to_row()'s (the
-      // same rows inside it; a NaN or empty span fails the test below either way)
+      // row_span()'s rows, with the clamp to the block in place of to_row()'s (the same rows
+      // inside it; a NaN span fails the test below too)
       const double y = f.ortho_row(v.second);
       const auto& m = f.mask_rows[v.second & 7];
       first = std::max(std::ceil(y + m.y0), block0);
       last = std::min(std::floor(y + m.y1), block1);
     } else {
       const RowSpan r = f.row_span(v.second);
-      first = r.y0 <= r.y1 ? std::max<double>(r.y0, block0) : 1;
-      last = r.y0 <= r.y1 ? std::min<double>(r.y1, block1) : 0;
+      first = std::max<double>(r.y0, block0);
+      last = std::min<double>(r.y1, block1);
     }
 #ifndef NDEBUG  // the sanitizer builds check the shortcut against the rows row_span() gives
     {
-      const RowSpan r = ortho ? f.row_span_ortho(v.second) : f.row_span(v.second);
+      const RowSpan r = f.row_span(v.second);
       const bool kept = r.y0 <= r.y1 && r.y1 >= gy0 && r.y0 < gy1;
       assert(kept == (first <= last));
       assert(!kept || (first == std::max(r.y0, gy0) && last == std::min(r.y1, gy1 - 1)));

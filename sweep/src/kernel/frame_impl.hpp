@@ -169,7 +169,7 @@ struct Frame::Impl {
   Box2 centre_offsets[3]{};       // orthographic: owner_offsets padded by kFacePad, minus half a pixel
   struct { double y0, y1; } mask_rows[8]{};  // orthographic: union of centre_offsets' rows per face mask
   /// Orthographic: project()'s products for the screen row, fi * aff[0][1], fj * aff[1][1] and
-  /// fk * aff[2][1] by vertex index (row_span_ortho reads them instead of multiplying).
+  /// fk * aff[2][1] by vertex index (ortho_row reads them instead of multiplying).
   std::vector<double> row_terms[3];
   /// Orthographic: hit()'s in-plane crossing coordinate along axis B (j = 0) or C (j = 1) of a
   /// face with normal axis A, as an affine estimate in the pixel (x, y) and the plane index:
@@ -721,18 +721,9 @@ struct Frame::Impl {
   SweepCounters sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const;
   /// bands.cpp: the pixel rows a vertex's projected faces can reach (for project's filter).
   RowSpan row_span(std::int64_t key) const;
-  /// The same for orthographic views, inline: the union of the faces' offsets for the
-  /// vertex's face mask, added once (rounding is monotone, so the sum with the smallest
-  /// offset is the smallest of the sums). The row is project()'s, its sum in the same order
+  /// Orthographic: project()'s screen row of the vertex of `key`, its sum in the same order
   /// with the products read from row_terms: the same bits, without three conversions and
-  /// three multiplications (render_bands computes this for every vertex of a task's shaft).
-  RowSpan row_span_ortho(std::int64_t key) const {
-    const double y = ortho_row(key);
-    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
-    if (!(lo <= hi)) return {1, 0};
-    return {to_row(lo, false), to_row(hi, true)};
-  }
-  /// Orthographic: project()'s screen row of the vertex of `key`, from row_terms.
+  /// three multiplications (render_bands computes it for every vertex of a task's shaft).
   double ortho_row(std::int64_t key) const {
     std::int64_t vi[3];
     unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
