@@ -240,3 +240,34 @@ TEST_CASE("tau and rgb by split interval match a plain table interpolation", "[u
   }
   CHECK(fall.tau(3) == 0);
 }
+
+TEST_CASE("a one-piece segment's colour is piece_weights' bit for bit, thin pieces included", "[unit][integrate]") {
+  // The kernel's common case (integrate_inline.hpp) is one piece: its colour must be exactly
+  // L_f front + L_b back and its transmittance zeta of piece_weights(), in every regime (on
+  // both sides of m = 1/16, where the rule changes) and with a transparent end. A faster
+  // path for any of these would have to keep these bits.
+  const TransferFunction tf({{0, 0.2, 0.4, 0.6}, {1, 1, 0.5, 0.25}}, {{0, 0.1}, {0.5, 0.9}, {1, 0.3}});
+  const TransferFunction clear_start({{0, 1, 1, 1}, {1, 0.5, 0.5, 0.5}}, {{0, 0}, {1, 0.8}});
+  int checked = 0;
+  auto check = [&](const TransferFunction& f, double s_f, double s_b, double D) {
+    const std::size_t i = f.interval(s_f);
+    REQUIRE(f.interval(s_b) == i);  // one piece
+    const double tau0 = f.tau_in(i, s_f), tau1 = f.tau_in(i, s_b);
+    const PieceWeights w = piece_weights(tau0 * D, (tau1 - tau0) * D);
+    const auto L0 = f.colour_in<3>(i, s_f), L1 = f.colour_in<3>(i, s_b);
+    const SegmentColor got = integrate_segment(f, s_f, s_b, D);
+    INFO("s_f = " << s_f << ", s_b = " << s_b << ", D = " << D << ", m = " << 0.5 * (tau0 + tau1) * D);
+    for (int c = 0; c < 3; ++c) CHECK(got.rgb[c] == L0[c] * w.front + L1[c] * w.back);
+    CHECK(got.zeta == w.zeta);
+    ++checked;
+  };
+  for (auto [s_f, s_b] : {std::pair{0.1, 0.4}, std::pair{0.4, 0.1}, std::pair{0.3, 0.3}, std::pair{0.6, 0.95}}) {
+    const std::size_t i = tf.interval(s_f);
+    const double mean_tau = 0.5 * (tf.tau_in(i, s_f) + tf.tau_in(i, s_b));
+    const double at = (1.0 / 16) / mean_tau;  // m = 1/16, the inline case's edge
+    for (double D : {1e-12, 1e-6, 1e-3, 0.01, 0.1, 0.5, 1.0, 3.0, 10.0}) check(tf, s_f, s_b, D);
+    for (double D : {std::nextafter(at, 0.0), at, std::nextafter(at, 1.0), 0.5 * at, 2 * at}) check(tf, s_f, s_b, D);
+  }
+  for (double D : {1e-9, 0.05, 0.2, 1.0, 20.0}) check(clear_start, 0.0, 0.2, D);  // tau 0 at the front
+  CHECK(checked == 61);
+}

@@ -24,7 +24,13 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     //    strict order and composited as soon as they are final (target-z)
     std::size_t K = ws.K;
     if (ws.pend.size() < npix * K) ws.pend.resize(npix * K);
+    // fragments held now, and the most held at once (k.peak_pending): the count only grows
+    // between make_room's calls, so its peak is taken there, before they are let go, and after
+    // the last vertex, rather than at every fragment
     std::uint64_t pending_now = 0;
+#ifndef NDEBUG  // the sanitizer builds take the peak at every fragment too, and compare
+    std::uint64_t peak_each = k.peak_pending;
+#endif
     auto grow = [&] {  // re-lay out in place, last pixel first (its new slots lie beyond its old ones)
       const std::size_t K2 = 2 * K;
       if (ws.pend.size() < npix * K2) ws.pend.resize(npix * K2);
@@ -42,6 +48,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // is the same. True when the pixel terminated. Out of line: it is rare, and kept out of
     // the face loop's code.
     auto make_room = [&](std::size_t p, PixelState& st, double d_owner) __attribute__((noinline)) {
+      k.peak_pending = std::max(k.peak_pending, pending_now);
       Frag* q = ws.pend.data() + p * K;
       std::uint32_t used = 0;
       while (used < st.count && q[used].z < d_owner && !st.done) composite(st, q[used++], ws.rays[p], k);
@@ -130,7 +137,9 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
           }
           q[m] = fr;
           ++pending_now;
-          k.peak_pending = std::max(k.peak_pending, pending_now);
+#ifndef NDEBUG
+          peak_each = std::max(peak_each, pending_now);
+#endif
         }
       }
     };
@@ -166,6 +175,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     };
     if (cam.perspective()) sweep_vertices(std::false_type{});
     else sweep_vertices(std::true_type{});
+    k.peak_pending = std::max(k.peak_pending, pending_now);
+    assert(k.peak_pending == peak_each);
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
       const Frag* q = ws.pend.data() + p * K;
