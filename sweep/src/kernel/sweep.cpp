@@ -11,6 +11,9 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
                           SweepCounters& k, int ahead_y1) const {
   Workspace& ws = workspace();
   const int w = rect.width(), h = rect.height();
+  // the rect's corner in locals: read through `rect`, it would be loaded again after every
+  // store to a `touched` byte (which may alias anything)
+  const int rx0 = rect.x0, ry0 = rect.y0;
   const Pixels rpx(rect);
   const std::size_t npix = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   if (ws.px.size() < npix) {
@@ -90,13 +93,14 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
       bool counted = false;  // k.faces: faces with a pixel that is not done
       bool have_f = false;   // its samples are read at its first pixel the estimate keeps
       for (int y = ya; y <= yb; ++y) {
+        const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(y - ry0) * w - rx0;  // pixel (x, y) is row + x
         [[maybe_unused]] double rb = 0, rc = 0;
         if constexpr (Ortho) {
           rb = fb + gyb * y;
           rc = fc + gyc * y;
         }
         for (int x = xa; x <= xb; ++x) {
-          const std::size_t p = static_cast<std::size_t>(y - rect.y0) * w + (x - rect.x0);
+          const std::size_t p = static_cast<std::size_t>(row + x);
           // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
           if (ws.touched[p] == 2) [[unlikely]] continue;
           if (!counted) {
