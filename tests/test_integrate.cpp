@@ -264,7 +264,7 @@ TEST_CASE("a one-piece segment's colour is piece_weights' bit for bit, thin piec
   for (auto [s_f, s_b] : {std::pair{0.1, 0.4}, std::pair{0.4, 0.1}, std::pair{0.3, 0.3}, std::pair{0.6, 0.95}}) {
     const std::size_t i = tf.interval(s_f);
     const double mean_tau = 0.5 * (tf.tau_in(i, s_f) + tf.tau_in(i, s_b));
-    const double at = (1.0 / 16) / mean_tau;  // m = 1/16, the inline case's edge
+    const double at = (1.0 / 16) / mean_tau;  // m = 1/16, where piece_weights goes from 6 to 8 points
     for (double D : {1e-12, 1e-6, 1e-3, 0.01, 0.1, 0.5, 1.0, 3.0, 10.0}) check(tf, s_f, s_b, D);
     for (double D : {std::nextafter(at, 0.0), at, std::nextafter(at, 1.0), 0.5 * at, 2 * at}) check(tf, s_f, s_b, D);
   }
