@@ -4,6 +4,7 @@
     bench/ab_kernel.py --a OLD/parzsweep --b NEW/parzsweep [--a-set K=V ...] [--b-set K=V ...]
                        [--scenes ../shared/scenes/{fuel,lobster,cthead,mri_head}.json]
                        [--rounds 3] [--repeat 3] [--core 1] [--instructions] [--render-args "--tile-size 16x16"]
+                       [--no-fresh-copies]
 
 Each round renders every scene with A, then with B (`parzsweep render SCENE --threads 1
 --no-check --repeat R`), alternating so that the host's speed changes hit both sides alike;
@@ -17,8 +18,16 @@ frame builds once for later ones: the ray traversal's distance field).
 Each side's binary is named by its sha256 in every line; A and B byte-identical with the same
 settings is refused (that A/B would time one build against itself).
 
+Each round runs each side from a fresh copy of its binary (--no-fresh-copies: from the file
+itself). Where a binary's pages land in the host's memory can move its time by several per
+cent: on 2026-12-25 one file ran lobster in 84.0-85.0 ms where eight byte-identical copies of it
+ran in 79.3-80.5 ms, and after `echo 3 > /proc/sys/vm/drop_caches` (its pages read in again)
+the same file ran in 78.8-79.2 ms. A fixed file is a fixed draw of that placement for the
+whole A/B, a bias no alternation cancels; a fresh copy per round makes it one more noise that
+the rounds' minimum and their ratios show (docs/results.md, "A binary's placement in memory").
+
 One line per side per round, one per side with instructions, and one summary per scene:
-  {"bench": "ab_kernel", "scene": ..., "round": r, "side": "a", "min_ms": ...}
+  {"bench": "ab_kernel", "scene": ..., "round": r, "side": "a", "fresh_copy": true, "min_ms": ...}
   {"bench": "ab_kernel", "scene": ..., "side": "a", "instructions_per_frame": ...}
   {"bench": "ab_kernel", "scene": ..., "summary": true, "a_ms": ..., "b_ms": ...,
    "speedup_b": a_ms / b_ms, "round_ratios": [...], "same_pixels": true}
@@ -104,6 +113,15 @@ def instructions(binary, scene, sets, tmp):
     return counts[1] - counts[0]
 
 
+def fresh_copy(binary, tmp):
+    """A new file with the binary's bytes (new page-cache pages, so a new placement in memory)."""
+    fd, path = tempfile.mkstemp(prefix="parzsweep.", dir=tmp)
+    with os.fdopen(fd, "wb") as dst, open(binary, "rb") as src:
+        shutil.copyfileobj(src, dst)
+    os.chmod(path, 0o755)
+    return path
+
+
 def sha256_of(path):
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -126,6 +144,8 @@ def main():
     ap.add_argument("--render-args", default="",
                     help="extra `parzsweep render` options for both sides, one string (e.g. '--tile-size 16x16')")
     ap.add_argument("--instructions", action="store_true", help="also count one frame's instructions (cachegrind)")
+    ap.add_argument("--no-fresh-copies", dest="fresh_copies", action="store_false",
+                    help="run each side's binary file itself, not a fresh copy of it per round (see above)")
     ap.add_argument("--bench-kernel", default=os.path.join(ROOT, "build", "release-bench", "bench", "bench_kernel"),
                     help="bench_kernel, for the pixel comparison")
     args = ap.parse_args()
@@ -159,10 +179,16 @@ def main():
             for r in range(args.rounds):
                 for side, (binary, sets) in sides.items():
                     out = os.path.join(tmp, f"{side}.exr")
-                    ms = frame_ms(render(binary, scene, sets, args.repeat, out, core=args.core), args.repeat)
+                    run = fresh_copy(binary, tmp) if args.fresh_copies else binary
+                    try:
+                        ms = frame_ms(render(run, scene, sets, args.repeat, out, core=args.core), args.repeat)
+                    finally:
+                        if run != binary:
+                            os.remove(run)
                     times[side].append(ms)
                     print(json.dumps({"bench": "ab_kernel", "scene": name, "round": r, "side": side, "binary": binary,
-                                      "sha256": digest[side], "set": sets, "min_ms": ms}), flush=True)
+                                      "sha256": digest[side], "fresh_copy": args.fresh_copies, "set": sets, "min_ms": ms}),
+                          flush=True)
             cmp = subprocess.run([args.bench_kernel, "--compare", os.path.join(tmp, "a.exr"), os.path.join(tmp, "b.exr")],
                                  capture_output=True, text=True)
             if cmp.returncode != 0:
