@@ -102,6 +102,7 @@ struct Workspace {
   std::vector<std::uint64_t> mark;        // the shaft walk's visited vertices, a bit each (shaft.cpp)
   std::vector<std::uint32_t> owner_slot;  // their words, by owning brick
   std::vector<std::uint32_t> cand, bricks;
+  std::vector<std::uint64_t> done_bits;   // the sweep's done pixels (touched == 2), a bit each by row
   // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
   // when its slots are full, so K sets how often it stops to: 16 rather than 4 made lobster's
   // and cthead's sweep 1.02x and 1.04x faster (mri_head 1.00x; docs/results.md). The slots

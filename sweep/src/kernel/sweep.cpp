@@ -21,6 +21,10 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     ws.rays.resize(npix);
   }
   ws.touched.assign(npix, 0);
+  // the done pixels (touched == 2) also as bits, by row, so that a vertex whose faces can
+  // reach only done pixels is passed over with a word test a row (orthographic; below)
+  const std::size_t row_words = (static_cast<std::size_t>(w) + 63) >> 6;
+  ws.done_bits.assign(row_words * static_cast<std::size_t>(h), 0);
 
   if (cls.has_cells()) {
     // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
@@ -31,6 +35,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // between make_room's calls, so its peak is taken there, before they are let go, and after
     // the last vertex, rather than at every fragment
     std::uint64_t pending_now = 0;
+    std::size_t done_px = 0;  // pixels done so far (touched == 2)
 #ifndef NDEBUG  // the sanitizer builds take the peak at every fragment too, and compare
     std::uint64_t peak_each = k.peak_pending;
 #endif
@@ -59,6 +64,9 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         pending_now -= st.count;
         st.count = 0;
         ws.touched[p] = 2;
+        const std::size_t py = p / static_cast<std::size_t>(w), px = p - py * static_cast<std::size_t>(w);
+        ws.done_bits[py * row_words + (px >> 6)] |= std::uint64_t{1} << (px & 63);
+        ++done_px;
         return true;
       }
       if (used) {
@@ -154,6 +162,39 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // a local copy: the member would be re-read after every store to pixel state (both are
     // doubles, so the compiler must assume they may alias)
     const Box2 centre[3] = {centre_offsets[0], centre_offsets[1], centre_offsets[2]};
+    // Orthographic: a vertex whose faces can reach only done pixels would insert nothing, but
+    // finding that out face by face costs about what a live vertex costs (mri_head: a third of
+    // its vertices; told in advance which vertices insert nothing, a frame ran 1.10x faster). So
+    // once an eighth of the rect's pixels are done, each vertex is first tested as a whole:
+    // the pixel centres of the union of its faces' boxes (unite, by face mask; the boxes are
+    // fixed offsets from its position, so the union holds each face's pixels: the same
+    // rounding, monotone) are looked up in done_bits, a word a row. None, or all done: the
+    // vertex is passed over. The same fragments reach the same pixels in the same order, and
+    // the counters are the same (a face that reaches only done pixels counts in none of them).
+    // Below an eighth it seldom passes over anything (lobster: 0.988x with it always on).
+    Box2 unite[8];
+    for (int m = 0; m < 8; ++m) {
+      unite[m] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                  std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+      for (int a = 0; a < 3; ++a)
+        if (m >> a & 1)
+          unite[m] = {std::min(unite[m].x0, centre[a].x0), std::max(unite[m].x1, centre[a].x1),
+                      std::min(unite[m].y0, centre[a].y0), std::max(unite[m].y1, centre[a].y1)};
+    }
+    const std::uint64_t* const done_bits = ws.done_bits.data();
+    // every pixel x in [xa, xb], y in [ya, yb] (rect-relative, non-empty) is done
+    auto all_done = [&](int xa, int xb, int ya, int yb) {
+      for (int y = ya; y <= yb; ++y) {
+        const std::uint64_t* row = done_bits + static_cast<std::size_t>(y) * row_words;
+        for (int x = xa; x <= xb;) {
+          const int wi = x >> 6, lo = x & 63, hi = std::min(xb - (wi << 6), 63);
+          const std::uint64_t m = (~std::uint64_t{0} >> (63 - hi)) & (~std::uint64_t{0} << lo);
+          if ((row[wi] & m) != m) return false;
+          x = (wi + 1) << 6;
+        }
+      }
+      return true;
+    };
     // one loop per projection, so that each holds only its own footprint code
     auto sweep_vertices = [&]<bool Ortho>(std::bool_constant<Ortho>) {
       for (const Vert& vertex : verts) {
@@ -162,6 +203,24 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         std::int64_t vi[3];
         unpack_vertex(key >> 3, vi);
         const std::array<double, 2> pv = Ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
+        if (Ortho && done_px * 8 >= npix) {
+          const Box2& u = unite[key & 7];
+          int xa, xb, ya, yb;
+          if (!centre_range({pv[0] + u.x0, pv[0] + u.x1, pv[1] + u.y0, pv[1] + u.y1}, rpx, xa, xb, ya, yb) ||
+              all_done(xa - rx0, xb - rx0, ya - ry0, yb - ry0)) {
+#ifndef NDEBUG  // the sanitizer builds check that each face reaches only done pixels
+            for (int a = 0; a < 3; ++a) {
+              if (!(key >> a & 1)) continue;
+              const Box2& o = centre[a];
+              int fa, fb, ga, gb;
+              if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, fa, fb, ga, gb)) continue;
+              for (int y = ga; y <= gb; ++y)
+                for (int x = fa; x <= fb; ++x) assert(ws.touched[static_cast<std::size_t>((y - ry0) * w + (x - rx0))] == 2);
+            }
+#endif
+            continue;
+          }
+        }
         auto each = [&]<int A>(std::integral_constant<int, A> axis) {
           int xa, xb, ya, yb;
           if constexpr (Ortho) {
@@ -181,6 +240,12 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     else sweep_vertices(std::true_type{});
     k.peak_pending = std::max(k.peak_pending, pending_now);
     assert(k.peak_pending == peak_each);
+#ifndef NDEBUG  // done_bits mirrors the done bytes
+    for (std::size_t p = 0; p < npix; ++p) {
+      const std::size_t py = p / static_cast<std::size_t>(w), px = p - py * static_cast<std::size_t>(w);
+      assert(((ws.done_bits[py * row_words + (px >> 6)] >> (px & 63)) & 1) == (ws.touched[p] == 2));
+    }
+#endif
     for (std::size_t p = 0; p < npix; ++p) {
       if (!ws.touched[p]) continue;
       const Frag* q = ws.pend.data() + p * K;
