@@ -77,16 +77,16 @@ inline double neg_expm1_taylor(double x) {
 /// Gauss-Legendre on e(u) = expm1(-E(u)), E(u) = a u + b u^2 / 2, for m < 1 (6 nodes below
 /// m = 1/16, 8 below 1/2, else 10): 1 - Psi = -sum w e, Psi - zeta = sum w (e - expm1(-m)). All values of
 /// expm1(-x) (the nodes and m; every node has E <= m) come from the Taylor polynomial at
-/// x / 2^h < 1/8 (the caller picks h) and h doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the
+/// x / 2^H < 1/8 (the caller picks H) and H doublings expm1(-2y) = e (e + 2), e = expm1(-y), which keep the
 /// relative accuracy (a few ulps in all). No libm call, no branch per node: the loops vectorise.
-template <std::size_t N>
-PieceWeights quadrature(const Rule<N>& rule, double a, double b, double m, int h) {
-  const double scale = h == 0 ? 1.0 : (h == 1 ? 0.5 : (h == 2 ? 0.25 : 0.125));  // exact
+template <std::size_t N, int H>
+PieceWeights quadrature(const Rule<N>& rule, double a, double b, double m) {
+  constexpr double scale = H == 0 ? 1.0 : (H == 1 ? 0.5 : (H == 2 ? 0.25 : 0.125));  // exact
   std::array<double, N + 1> e;
   for (std::size_t i = 0; i < N; ++i) e[i] = a * rule.node[i] + 0.5 * b * rule.node[i] * rule.node[i];
   e[N] = m;
   for (double& x : e) x = neg_expm1_taylor(x * scale);
-  for (int r = 0; r < h; ++r)
+  for (int r = 0; r < H; ++r)
     for (double& x : e) x = x * (x + 2);
   const double em = e[N];
   std::array<double, N> f, g;
@@ -130,10 +130,14 @@ double psi_closed_form(double a, double b) {
   }
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
-  // m < 1, the common case: h doublings where m / 2^h < 1/8
-  if (m < kVeryThin) return quadrature(kGL6, a, b, m, 0);
-  if (m < 4 * kThin) return quadrature(kGL8, a, b, m, m < kThin ? 0 : (m < 2 * kThin ? 1 : 2));
-  if (m < 1) return quadrature(kGL10, a, b, m, 3);
+  // m < 1, the common case: H doublings where m / 2^H < 1/8. H is a template parameter, so
+  // each case's doublings are unrolled, with no loop exit to predict: 1.015x on lobster's frame,
+  // 1.007x cthead, 1.000x mri_head (docs/results.md, 2026-12-25); the same operations, the same bits
+  if (m < kVeryThin) return quadrature<6, 0>(kGL6, a, b, m);
+  if (m < kThin) return quadrature<8, 0>(kGL8, a, b, m);
+  if (m < 2 * kThin) return quadrature<8, 1>(kGL8, a, b, m);
+  if (m < 4 * kThin) return quadrature<8, 2>(kGL8, a, b, m);
+  if (m < 1) return quadrature<10, 3>(kGL10, a, b, m);
   w.zeta = m > 690 ? 0.0 : std::exp(-m);
   if (w.zeta < 1e-300) w.zeta = 0;
   const double psi = psi_closed_form(a, b);
