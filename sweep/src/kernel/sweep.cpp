@@ -204,6 +204,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         unpack_vertex(key >> 3, vi);
         const std::array<double, 2> pv = Ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
         if (Ortho && done_px * 8 >= npix) {
+          if (done_px == npix) break;  // every pixel is done: the rest would all be passed over
           const Box2& u = unite[key & 7];
           int xa, xb, ya, yb;
           if (!centre_range({pv[0] + u.x0, pv[0] + u.x1, pv[1] + u.y0, pv[1] + u.y1}, rpx, xa, xb, ya, yb) ||
