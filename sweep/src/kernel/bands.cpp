@@ -58,7 +58,7 @@ RowSpan Frame::Impl::row_span(std::int64_t key) const {
     // the union of the faces' offsets for the vertex's face mask, added once (rounding is
     // monotone, so the sum with the smallest offset is the smallest of the sums)
     const double y = ortho_row(key);
-    const double lo = y + mask_rows[key & 7].y0, hi = y + mask_rows[key & 7].y1;
+    const double lo = y + mask_centres[key & 7].y0, hi = y + mask_centres[key & 7].y1;
     if (!(lo <= hi)) return {1, 0};
     return {to_row(lo, false), to_row(hi, true)};
   }
@@ -99,7 +99,7 @@ void keep_rows(const Frame::Impl& f, BlockShaft& b, const std::vector<Vert>& sor
       // row_span()'s rows, with the clamp to the block in place of to_row()'s (the same rows
       // inside it; a NaN span fails the test below too)
       const double y = f.ortho_row(v.second);
-      const auto& m = f.mask_rows[v.second & 7];
+      const auto& m = f.mask_centres[v.second & 7];
       first = std::max(std::ceil(y + m.y0), block0);
       last = std::min(std::floor(y + m.y1), block1);
     } else {

@@ -102,7 +102,7 @@ struct Workspace {
   std::vector<std::uint64_t> mark;        // the shaft walk's visited vertices, a bit each (shaft.cpp)
   std::vector<std::uint32_t> owner_slot;  // their words, by owning brick
   std::vector<std::uint32_t> cand, bricks;
-  std::vector<std::uint64_t> done_bits;   // the sweep's done pixels (touched == 2), a bit each by row
+  std::vector<std::uint64_t> done_bits;   // the sweep's done pixels (touched == 2): a word a row, a bit a pixel
   // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
   // when its slots are full, so K sets how often it stops to: 16 rather than 4 made lobster's
   // and cthead's sweep 1.02x and 1.04x faster (mri_head 1.00x; docs/results.md). The slots
@@ -168,7 +168,10 @@ struct Frame::Impl {
   Box2 star_offsets{0, 0, 0, 0};  // orthographic: footprint of a vertex's 8 cells relative to it
   Box2 owner_offsets[3]{};        // orthographic: footprint of a face relative to its owner vertex
   Box2 centre_offsets[3]{};       // orthographic: owner_offsets padded by kFacePad, minus half a pixel
-  struct { double y0, y1; } mask_rows[8]{};  // orthographic: union of centre_offsets' rows per face mask
+  /// Orthographic: the union of centre_offsets over the faces of each face mask (a vertex's
+  /// key & 7; mask 0 is empty, lower bounds above upper). The bands read its rows (row_span),
+  /// the sweep its whole box (a vertex passed over behind done pixels).
+  Box2 mask_centres[8]{};
   /// Orthographic: project()'s products for the screen row, fi * aff[0][1], fj * aff[1][1] and
   /// fk * aff[2][1] by vertex index (ortho_row reads them instead of multiplying).
   std::vector<double> row_terms[3];
@@ -253,10 +256,13 @@ struct Frame::Impl {
       }
       for (int a = 0; a < 3; ++a) crossing_estimate(a);
       for (int m = 0; m < 8; ++m) {
-        mask_rows[m] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+        constexpr double inf = std::numeric_limits<double>::infinity();
+        Box2& u = mask_centres[m];
+        u = {inf, -inf, inf, -inf};
         for (int a = 0; a < 3; ++a)
           if (m >> a & 1)
-            mask_rows[m] = {std::min(mask_rows[m].y0, centre_offsets[a].y0), std::max(mask_rows[m].y1, centre_offsets[a].y1)};
+            u = {std::min(u.x0, centre_offsets[a].x0), std::max(u.x1, centre_offsets[a].x1),
+                 std::min(u.y0, centre_offsets[a].y0), std::max(u.y1, centre_offsets[a].y1)};
       }
     }
     const std::size_t nbricks = static_cast<std::size_t>(nb[0] * nb[1] * nb[2]);

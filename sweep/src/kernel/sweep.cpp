@@ -21,10 +21,12 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     ws.rays.resize(npix);
   }
   ws.touched.assign(npix, 0);
-  // the done pixels (touched == 2) also as bits, by row, so that a vertex whose faces can
-  // reach only done pixels is passed over with a word test a row (orthographic; below)
-  const std::size_t row_words = (static_cast<std::size_t>(w) + 63) >> 6;
-  ws.done_bits.assign(row_words * static_cast<std::size_t>(h), 0);
+  // the done pixels (touched == 2) also as bits, a word a row, so that a vertex whose faces
+  // can reach only done pixels is passed over with a word test a row (orthographic; below).
+  // A rect swept here is at most a block wide (Frame::render and the bands cut it so).
+  static_assert(kBlock <= 64, "a row of a block's done pixels is one word");
+  assert(w <= kBlock);
+  ws.done_bits.assign(static_cast<std::size_t>(h), 0);
 
   if (cls.has_cells()) {
     // 3. sweep: each vertex projects the 3 faces it owns; fragments are kept per pixel in the
@@ -64,8 +66,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         pending_now -= st.count;
         st.count = 0;
         ws.touched[p] = 2;
-        const std::size_t py = p / static_cast<std::size_t>(w), px = p - py * static_cast<std::size_t>(w);
-        ws.done_bits[py * row_words + (px >> 6)] |= std::uint64_t{1} << (px & 63);
+        const std::size_t py = p / static_cast<std::size_t>(w);
+        ws.done_bits[py] |= std::uint64_t{1} << (p - py * static_cast<std::size_t>(w));
         ++done_px;
         return true;
       }
@@ -166,33 +168,18 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // finding that out face by face costs about what a live vertex costs (mri_head: a third of
     // its vertices; told in advance which vertices insert nothing, a frame ran 1.10x faster). So
     // once an eighth of the rect's pixels are done, each vertex is first tested as a whole:
-    // the pixel centres of the union of its faces' boxes (unite, by face mask; the boxes are
-    // fixed offsets from its position, so the union holds each face's pixels: the same
+    // the pixel centres of the union of its faces' boxes (mask_centres, by face mask; the boxes
+    // are fixed offsets from its position, so the union holds each face's pixels: the same
     // rounding, monotone) are looked up in done_bits, a word a row. None, or all done: the
     // vertex is passed over. The same fragments reach the same pixels in the same order, and
     // the counters are the same (a face that reaches only done pixels counts in none of them).
     // Below an eighth it seldom passes over anything (lobster: 0.988x with it always on).
-    Box2 unite[8];
-    for (int m = 0; m < 8; ++m) {
-      unite[m] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                  std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-      for (int a = 0; a < 3; ++a)
-        if (m >> a & 1)
-          unite[m] = {std::min(unite[m].x0, centre[a].x0), std::max(unite[m].x1, centre[a].x1),
-                      std::min(unite[m].y0, centre[a].y0), std::max(unite[m].y1, centre[a].y1)};
-    }
     const std::uint64_t* const done_bits = ws.done_bits.data();
     // every pixel x in [xa, xb], y in [ya, yb] (rect-relative, non-empty) is done
-    auto all_done = [&](int xa, int xb, int ya, int yb) {
-      for (int y = ya; y <= yb; ++y) {
-        const std::uint64_t* row = done_bits + static_cast<std::size_t>(y) * row_words;
-        for (int x = xa; x <= xb;) {
-          const int wi = x >> 6, lo = x & 63, hi = std::min(xb - (wi << 6), 63);
-          const std::uint64_t m = (~std::uint64_t{0} >> (63 - hi)) & (~std::uint64_t{0} << lo);
-          if ((row[wi] & m) != m) return false;
-          x = (wi + 1) << 6;
-        }
-      }
+    auto all_done = [done_bits](int xa, int xb, int ya, int yb) {
+      const std::uint64_t m = (~std::uint64_t{0} >> (63 - (xb - xa))) << xa;
+      for (int y = ya; y <= yb; ++y)
+        if ((done_bits[y] & m) != m) return false;
       return true;
     };
     // one loop per projection, so that each holds only its own footprint code
@@ -205,7 +192,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         const std::array<double, 2> pv = Ortho ? project(vi[0], vi[1], vi[2]) : std::array<double, 2>{0, 0};
         if (Ortho && done_px * 8 >= npix) {
           if (done_px == npix) break;  // every pixel is done: the rest would all be passed over
-          const Box2& u = unite[key & 7];
+          const Box2& u = mask_centres[key & 7];
           int xa, xb, ya, yb;
           if (!centre_range({pv[0] + u.x0, pv[0] + u.x1, pv[1] + u.y0, pv[1] + u.y1}, rpx, xa, xb, ya, yb) ||
               all_done(xa - rx0, xb - rx0, ya - ry0, yb - ry0)) {
@@ -243,8 +230,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     assert(k.peak_pending == peak_each);
 #ifndef NDEBUG  // done_bits mirrors the done bytes
     for (std::size_t p = 0; p < npix; ++p) {
-      const std::size_t py = p / static_cast<std::size_t>(w), px = p - py * static_cast<std::size_t>(w);
-      assert(((ws.done_bits[py * row_words + (px >> 6)] >> (px & 63)) & 1) == (ws.touched[p] == 2));
+      const std::size_t py = p / static_cast<std::size_t>(w);
+      assert(((ws.done_bits[py] >> (p - py * static_cast<std::size_t>(w))) & 1) == (ws.touched[p] == 2));
     }
 #endif
     for (std::size_t p = 0; p < npix; ++p) {
