@@ -90,7 +90,7 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
     }
     analysis::ReportOptions ro;
     ro.title = "parzsweep demo: every policy on the built-in scene";
-    ro.image_png = app::read_file((fs::path(dir) / "serial.png").string());
+    ro.image_png = app::read_file((fs::path(dir) / "serial.png").string(), "PNG image");
     const fs::path report = fs::path(dir) / "report.html";
     app::write_text_file(analysis::html_report(runs, ro), report.string());
     std::printf("\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s keeps "

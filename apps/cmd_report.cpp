@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "parz/analysis/html_report.hpp"
+#include "parz/analysis/run_check.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/json_input.hpp"
 #include "parz/sweep/output.hpp"
@@ -19,12 +20,8 @@ namespace parz::app {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw sweep::InputError(path + ": cannot open");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+std::string read_file(const std::string& path, const std::string& kind) {
+  return sweep::read_regular_file(path, kind, std::uint64_t{1} << 30);
 }
 
 void write_text_file(const std::string& text, const std::string& path) { sweep::write_file_atomically(path, text); }
@@ -43,14 +40,26 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
       if (from_dir) return;
       throw sweep::InputError(f.string() + ": not a run.json (no 'makespan_s' and 'tasks')");
     }
+    try {  // a record is refused whole, naming its file and key, before anything is drawn
+      analysis::check_run_record(j, sweep::short_text(f.string(), 400));
+    } catch (const std::invalid_argument& e) {
+      throw sweep::InputError(e.what());
+    }
     runs.push_back(std::move(j));
   };
   for (const auto& in : inputs) {
     std::error_code ec;
     if (fs::is_directory(in, ec)) {
       std::vector<fs::path> files;
-      for (const auto& e : fs::directory_iterator(in))
-        if (e.path().extension() == ".json") files.push_back(e.path());
+      for (const auto& e : fs::directory_iterator(in)) {
+        if (e.path().extension() != ".json") continue;
+        std::error_code fec;
+        if (!e.is_regular_file(fec)) {  // a FIFO or device named *.json would block or never end
+          std::fprintf(stderr, "report: skipping %s: not a regular file\n", sweep::short_text(e.path().string(), 400).c_str());
+          continue;
+        }
+        files.push_back(e.path());
+      }
       std::sort(files.begin(), files.end());
       for (const auto& f : files) add(f, true);
     } else {
@@ -68,7 +77,7 @@ int cmd_report(const ReportArgs& a) {
   analysis::ReportOptions o;
   if (!a.title.empty()) o.title = a.title;
   if (!a.image.empty()) {
-    o.image_png = read_file(a.image);
+    o.image_png = read_file(a.image, "PNG image");
     if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
       throw sweep::InputError(a.image + ": not a PNG file");
   }

@@ -3,10 +3,13 @@
 // once for the simulated modes). Every run appends one line to DIR/results.jsonl as it ends;
 // SIGINT or SIGTERM stops after the current run and says how to resume.
 #include <fcntl.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -75,35 +78,100 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
-/// results.jsonl: the recorded lines; a torn last line (SIGKILL mid-write) is dropped and cut.
-std::vector<json> load_results(const fs::path& path) {
+/// A recorded line the rest of the sweep can use: an object with a 16-hex-digit key and the
+/// metrics results.csv reads (numbers, counters an object of numbers).
+void check_result_line(const json& j, const std::string& where) {
+  auto bad = [&](const std::string& what) { throw sweep::InputError(where + ": " + what); };
+  if (!j.is_object()) bad("not a JSON object");
+  if (!j.contains("key") || !j["key"].is_string()) bad("'key' missing or not a string");
+  const std::string key = j["key"].get<std::string>();
+  if (key.size() != 16 || key.find_first_not_of("0123456789abcdef") != std::string::npos)
+    bad("'key' must be 16 hex digits, not '" + sweep::short_text(key) + "'");
+  if (!j.contains("counters") || !j["counters"].is_object()) bad("'counters' missing or not an object");
+  for (const auto& [k, v] : j["counters"].items())
+    if (!v.is_number()) bad("counters." + sweep::short_text(k) + " must be a number");
+  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
+                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares"})
+    if (!j.contains(k) || !j[k].is_number()) bad(std::string("'") + k + "' missing or not a number");
+}
+
+/// results.jsonl: the recorded lines. Only a torn last line (no newline: a write cut by
+/// SIGKILL or a full disk) is dropped, and cut from the file when `cut_torn`; any other bad
+/// line is refused with its number, and nothing is changed. A symlink is refused.
+std::vector<json> load_results(const fs::path& path, bool cut_torn) {
   std::vector<json> out;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return out;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  std::size_t pos = 0, good_end = 0;
+  std::error_code ec;
+  const auto st = fs::symlink_status(path, ec);
+  if (ec || st.type() == fs::file_type::not_found) return out;
+  if (st.type() == fs::file_type::symlink)
+    throw sweep::InputError(path.string() + ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
+  const std::string text = sweep::read_regular_file(path, "results.jsonl", sweep::kMaxJsonBytes);
+  std::size_t pos = 0, line_no = 0;
   while (pos < text.size()) {
     const std::size_t nl = text.find('\n', pos);
     if (nl == std::string::npos) break;  // no newline: torn
-    try {
-      json j = sweep::parse_json(std::string_view(text).substr(pos, nl - pos), path.string());
-      if (!j.is_object() || !j.contains("key")) break;
-      out.push_back(std::move(j));
-    } catch (const sweep::InputError&) {
-      break;
-    }
+    ++line_no;
+    const std::string where = path.string() + ":" + std::to_string(line_no);
+    const std::string_view line = std::string_view(text).substr(pos, nl - pos);
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos)
+      throw sweep::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
+    json j = sweep::parse_json(line, where);
+    check_result_line(j, where);
+    out.push_back(std::move(j));
     pos = nl + 1;
-    good_end = pos;
   }
-  if (good_end < text.size()) {
-    std::fprintf(stderr, "sweep: %s: dropped a torn or malformed line at byte %zu (an interrupted write)\n",
-                 path.string().c_str(), good_end);
-    if (::truncate(path.c_str(), static_cast<off_t>(good_end)) != 0)
-      throw sweep::OutputError(path.string() + ": cannot cut the torn line");
+  if (pos < text.size()) {
+    std::fprintf(stderr, "sweep: %s: dropped the torn last line at byte %zu (%zu bytes without a newline: an interrupted write)\n",
+                 path.string().c_str(), pos, text.size() - pos);
+    if (cut_torn) {
+      const int fd = ::open(path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
+      if (fd < 0 || ::ftruncate(fd, static_cast<off_t>(pos)) != 0) {
+        if (fd >= 0) ::close(fd);
+        throw sweep::OutputError(path.string() + ": cannot cut the torn line");
+      }
+      ::close(fd);
+    }
   }
   return out;
+}
+
+/// The output directory, held by one sweep at a time (flock on DIR/.sweep.lock, which holds
+/// the owner's pid). The lock ends with the process, however it ends.
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& dir) {
+    const fs::path p = dir / ".sweep.lock";
+    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw sweep::OutputError(p.string() + ": cannot open the lock file: " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+      ::close(fd_);
+      const std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "?";
+      throw sweep::OutputError(dir.string() + ": another sweep (pid " + sweep::short_text(pid.substr(0, pid.find('\n'))) +
+                               ") is writing this directory; wait for it to end, or give another --out");
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+      // the lock holds without the pid; a second sweep's message then says "pid ?"
+    }
+  }
+  ~DirLock() { ::close(fd_); }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+/// `s` as one shell word (single quotes when it needs any).
+std::string shell_word(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
 }
 
 std::string csv_field(const json& v) {
@@ -145,13 +213,32 @@ int cmd_sweep(const SweepArgs& a) {
   auto scene_job = [&](const SweepRun& run) -> const RenderJob& {
     auto& st = scenes[run.scene_index];
     if (!st.job) {
-      json j = sweep::read_scene_json(run.scene_path);
-      for (const auto& [k, v] : run.set.items()) sweep::apply_override(j, k + "=" + v.dump());
-      st.job = std::make_unique<RenderJob>(j, run.scene_path.parent_path(), run.scene);
+      const std::string entry = "scenes[" + std::to_string(run.scene_index) + "]";
+      try {
+        json j = sweep::read_scene_json(run.scene_path);
+        for (const auto& [k, v] : run.set.items()) sweep::apply_override(j, k + "=" + v.dump(), entry + ".set");
+        st.job = std::make_unique<RenderJob>(j, run.scene_path.parent_path(), run.scene);
+      } catch (const sweep::InputError& e) {
+        throw sweep::InputError(a.spec + ": " + entry + ": " + e.what());
+      }
     }
     return *st.job;
   };
+  // Every configuration still to run is checked before the first run: each scene loads with
+  // its overrides, each tiling fits its scene's image.
+  auto check_runs = [&](const std::set<std::string>& done) {
+    for (const auto& run : spec.runs) {
+      if (done.count(run.key())) continue;
+      const auto& sc = scene_job(run).scene();
+      try {
+        (void)sched::make_fitting_tiles(sc.width, sc.height, run.tile_spec);
+      } catch (const std::invalid_argument& e) {
+        throw sweep::InputError(a.spec + ": " + run.origin + ": " + e.what() + " (scene " + run.scene + ")");
+      }
+    }
+  };
   if (a.dry_run) {
+    check_runs({});
     // the estimate: one timed single-thread frame per scene, divided by the threads a run has
     // (a real run cannot go faster than the cores); a profile (about 8 frames: 3 calibration
     // grids, 2 passes, smaller shafts) per scene for the simulated modes; 10 ms a simulated run
@@ -177,15 +264,20 @@ int cmd_sweep(const SweepArgs& a) {
   if (a.out.empty()) throw sweep::OutputError("sweep: give --out DIR");
   const fs::path dir(a.out), results = dir / "results.jsonl";
   std::error_code ec;
-  if (fs::exists(results, ec) && !a.resume)
+  const bool have_results = fs::symlink_status(results, ec).type() != fs::file_type::not_found;
+  if (have_results && !a.resume)
     throw sweep::OutputError(results.string() + " exists: give --resume to continue that sweep, or another --out");
+  std::set<std::string> done;
+  for (const auto& line : load_results(results, false)) done.insert(line["key"].get<std::string>());
+  check_runs(done);  // before the directory is made: a bad spec leaves nothing
   fs::create_directories(dir / "runs");
+  const DirLock lock(dir);  // held to the end: a second sweep into DIR is refused, naming this one
+  done.clear();             // read again under the lock, and a torn last line cut
+  for (const auto& line : load_results(results, true)) done.insert(line["key"].get<std::string>());
   if (spec.images) {
     sweep::require_image_io();  // a broken installation fails before the sweep, not at its first image
     fs::create_directories(dir / "images");
   }
-  std::set<std::string> done;
-  for (const auto& line : load_results(results)) done.insert(line["key"].get<std::string>());
   std::size_t skipped = 0;
   for (const auto& run : spec.runs) skipped += done.count(run.key());
   if (a.resume) std::printf("resume: %zu of %zu runs already recorded in %s, skipped\n", skipped, total, results.c_str());
@@ -196,7 +288,7 @@ int cmd_sweep(const SweepArgs& a) {
   struct sigaction old_int {}, old_term {};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
-  const int fd = ::open(results.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  const int fd = ::open(results.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) throw sweep::OutputError(results.string() + ": cannot open for appending");
   Progress progress(total, skipped);
   const auto& reg = policies::builtin_registry();
@@ -212,6 +304,7 @@ int cmd_sweep(const SweepArgs& a) {
     const RenderJob& job = scene_job(run);
     const std::string policy_spec = run.params.empty() ? run.policy : run.policy + ":" + run.params;
     json r;
+    fs::path image_file;  // this run's outputs are removed again when its line cannot be recorded
     if (run.mode == "real") {
       RenderOptions o;
       o.policy = policy_spec;
@@ -219,7 +312,10 @@ int cmd_sweep(const SweepArgs& a) {
       o.tiles = run.tile_spec;
       auto res = job.run(o);
       r = std::move(res.report);
-      if (spec.images) sweep::write_image(res.image, dir / "images" / (key + ".exr"));
+      if (spec.images) {
+        image_file = dir / "images" / (key + ".exr");
+        sweep::write_image(res.image, image_file);
+      }
     } else {
       auto& st = scenes[run.scene_index];
       if (!st.profile) st.profile = std::make_unique<analysis::Profile>(job.profile({}));
@@ -235,15 +331,25 @@ int cmd_sweep(const SweepArgs& a) {
     }
     r["sweep"] = run.config();
     r["sweep"]["key"] = key;
-    write_json_file(r, dir / "runs" / (key + ".json"));
+    const fs::path run_file = dir / "runs" / (key + ".json");
+    write_json_file(r, run_file);
     const std::string line = sweep::dump_for_file(result_line(run, r), -1) + "\n";
-    if (::write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
+    const ssize_t wrote = ::write(fd, line.data(), line.size());
+    if (wrote != static_cast<ssize_t>(line.size())) {
+      const int err = wrote < 0 ? errno : ENOSPC;
+      if (wrote > 0 && ::ftruncate(fd, ::lseek(fd, 0, SEEK_END) - wrote) != 0) {
+        // left torn: the next --resume cuts a last line without its newline
+      }
       ::close(fd);
-      throw sweep::OutputError(results.string() + ": append failed (disk full?)");
+      fs::remove(run_file, ec);  // nothing of a run that is not recorded
+      if (!image_file.empty()) fs::remove(image_file, ec);
+      throw sweep::OutputError(results.string() + ": append failed: " + std::strerror(err) +
+                               "; the run was not recorded (resume once there is room)");
     }
     done.insert(key);
     ++ran;
-    progress.step(run.policy + ", " + std::to_string(run.threads) + " threads, " + run.tiles);
+    progress.step(run.scene + ", " + run.policy + ", " + std::to_string(run.threads) +
+                  (run.threads == 1 ? " thread, " : " threads, ") + run.tiles);
   }
   progress.finish_line();
   ::close(fd);
@@ -252,7 +358,7 @@ int cmd_sweep(const SweepArgs& a) {
 
   // results.csv and report.html: the current spec's recorded runs, in spec order
   std::map<std::string, json> by_key;
-  for (auto& line : load_results(results)) {
+  for (auto& line : load_results(results, false)) {
     std::string key = line["key"].get<std::string>();  // before the move: `a[f(x)] = move(x)` reads x last
     by_key[key] = std::move(line);
   }
@@ -284,7 +390,7 @@ int cmd_sweep(const SweepArgs& a) {
   const std::size_t recorded = runs.size();
   if (interrupted) {
     std::printf("interrupted: %zu of %zu runs recorded (%zu this time); resume with:\n  parzsweep sweep %s --out %s --resume\n",
-                recorded, total, ran, a.spec.c_str(), a.out.c_str());
+                recorded, total, ran, shell_word(a.spec).c_str(), shell_word(a.out).c_str());
     return 130;
   }
   std::printf("%zu runs (%zu run now, %zu recorded before); results in %s/: results.jsonl, results.csv, runs/, report.html\n",

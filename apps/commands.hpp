@@ -95,8 +95,9 @@ struct ReportArgs {
 int cmd_report(const ReportArgs& a);
 /// run.json records from files and directories (sorted by name within a directory).
 std::vector<nlohmann::json> read_runs(const std::vector<std::string>& inputs);
-/// Read a whole file (throws sweep::InputError naming it).
-std::string read_file(const std::string& path);
+/// Read a whole regular file of at most 1 GiB (throws sweep::InputError naming it; `kind`
+/// says what it should be: "PNG image").
+std::string read_file(const std::string& path, const std::string& kind);
 /// Write `text` to `path` through a temporary name (nothing half-written).
 void write_text_file(const std::string& text, const std::string& path);
 

@@ -41,22 +41,31 @@ const json& array_of(const json& spec, const char* key, bool required) {
   return a;
 }
 
+std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+  if (a == 0 || b == 0) return 0;
+  return a > (std::uint64_t{1} << 62) / b ? std::uint64_t{1} << 62 : a * b;
+}
+
+std::string count_text(std::uint64_t n) { return n >= std::uint64_t{1} << 62 ? "more than 4.6e18" : std::to_string(n); }
+
 /// "name", "name:k=v,..." or {"policy": name, "params": {k: v}, "grid": {k: [v, ...]}}:
 /// the resolved specs (every parameter, defaults included), in grid order.
 std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, const std::string& path) {
   const auto& reg = policies::builtin_registry();
-  auto resolve = [&](const std::string& spec) -> std::pair<std::string, std::string> {
+  auto resolve = [&](const std::string& spec, const std::string& where) -> std::pair<std::string, std::string> {
     try {
       const std::size_t colon = spec.find(':');
       const std::string name = spec.substr(0, colon);
       const auto& info = reg.find(name);
+      if (colon != std::string::npos && colon + 1 == spec.size())
+        throw sched::PolicyError("policy '" + name + "': nothing after ':' (give key=value,... or no ':')");
       const auto values = reg.parse_params(info, colon == std::string::npos ? "" : spec.substr(colon + 1));
       return {name, values.str()};
     } catch (const sched::PolicyError& e) {
-      fail(path, e.what());
+      fail(where, e.what());
     }
   };
-  if (p.is_string()) return {resolve(p.get<std::string>())};
+  if (p.is_string()) return {resolve(p.get<std::string>(), path)};
   if (!p.is_object()) fail(path, "must be a policy spec string or an object {\"policy\", \"params\", \"grid\"}");
   known_keys(p, path, {"policy", "params", "grid"});
   if (!p.contains("policy") || !p["policy"].is_string()) fail(path + ".policy", "missing (a policy name)");
@@ -73,17 +82,31 @@ std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, co
     if (!p["params"].is_object()) fail(path + ".params", "must be an object {name: value}");
     for (const auto& [k, v] : p["params"].items()) fixed.push_back(k + "=" + value_text(v, path + ".params." + k));
   }
+  std::string fixed_text;
+  for (const auto& f : fixed) fixed_text += (fixed_text.empty() ? "" : ",") + f;
+  resolve(fixed_text.empty() ? base : base + ":" + fixed_text, path);  // the name and fixed parameters, before any grid
   std::vector<std::vector<std::string>> axes;
+  std::uint64_t count = 1;
   if (p.contains("grid")) {
     if (!p["grid"].is_object()) fail(path + ".grid", "must be an object {name: [values]}");
     for (const auto& [k, vals] : p["grid"].items()) {
       if (!vals.is_array() || vals.empty()) fail(path + ".grid." + k, "must be a non-empty array of values");
       std::vector<std::string> axis;
-      for (std::size_t i = 0; i < vals.size(); ++i)
-        axis.push_back(k + "=" + value_text(vals[i], path + ".grid." + k + "[" + std::to_string(i) + "]"));
+      for (std::size_t i = 0; i < vals.size(); ++i) {
+        const std::string where = path + ".grid." + k + "[" + std::to_string(i) + "]";
+        axis.push_back(k + "=" + value_text(vals[i], where));
+        // each value checked alone (unknown parameters and ranges), so that a bad one is
+        // named before the product of the axes is built
+        const std::string one = fixed_text.empty() ? axis.back() : fixed_text + "," + axis.back();
+        resolve(base + ":" + one, where);
+      }
+      count = saturating_mul(count, axis.size());
       axes.push_back(std::move(axis));
     }
   }
+  if (count > kMaxSweepRuns)
+    fail(path + ".grid", "expands to " + count_text(count) + " parameter combinations, more than the " +
+                             std::to_string(kMaxSweepRuns) + " runs a sweep may have");
   std::vector<std::string> combos = {""};
   for (const auto& axis : axes) {
     std::vector<std::string> next;
@@ -96,7 +119,7 @@ std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, co
     std::string params;
     for (const auto& f : fixed) params += (params.empty() ? "" : ",") + f;
     if (!c.empty()) params += (params.empty() ? "" : ",") + c;
-    out.push_back(resolve(params.empty() ? base : base + ":" + params));
+    out.push_back(resolve(params.empty() ? base : base + ":" + params, path));
   }
   return out;
 }
@@ -190,15 +213,25 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     }
     e.path = fs::path(e.file).is_absolute() ? fs::path(e.file) : dir / e.file;
     std::error_code ec;
-    if (!fs::is_regular_file(e.path, ec)) fail(path, "scene file '" + e.path.string() + "' not found");
+    if (!fs::exists(e.path, ec)) fail(path, "scene file '" + e.path.string() + "' not found");
+    if (!fs::is_regular_file(e.path, ec)) fail(path, "scene file '" + e.path.string() + "' is not a regular file");
     scenes.push_back(std::move(e));
   }
   out.scenes = scenes.size();
   // policies
-  std::vector<std::pair<std::string, std::string>> policies;
+  struct PolicyEntry {
+    std::string name, params;
+    std::size_t index;  // which policies[] entry
+  };
+  std::vector<PolicyEntry> policies;
   const json& pl = array_of(spec, "policies", true);
-  for (std::size_t i = 0; i < pl.size(); ++i)
-    for (auto& p : expand_policy(pl[i], "policies[" + std::to_string(i) + "]")) policies.push_back(std::move(p));
+  for (std::size_t i = 0; i < pl.size(); ++i) {
+    for (auto& [name, params] : expand_policy(pl[i], "policies[" + std::to_string(i) + "]")) {
+      policies.push_back({std::move(name), std::move(params), i});
+      if (policies.size() > kMaxSweepRuns)
+        fail("policies", "more than the " + std::to_string(kMaxSweepRuns) + " runs a sweep may have");
+    }
+  }
   // threads
   std::vector<int> threads;
   const json& th = array_of(spec, "threads", true);
@@ -234,27 +267,46 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     if (!ex[i].is_object() || ex[i].empty()) fail(path, "must be a non-empty object of scene, policy, threads, tiles, mode");
     known_keys(ex[i], path, {"scene", "policy", "threads", "tiles", "mode"});
   }
+  // counted before anything is built: a product of 10^12 must be refused, not allocated
+  std::uint64_t product = saturating_mul(scenes.size(), policies.size());
+  for (std::uint64_t f : {std::uint64_t(threads.size()), std::uint64_t(tilings.size()), std::uint64_t(repeat)})
+    product = saturating_mul(product, f);
+  if (product > kMaxSweepRuns)
+    fail("spec", "expands to " + count_text(product) + " runs (scenes x policies x threads x tiles x repeat), more than the " +
+                     std::to_string(kMaxSweepRuns) + " a sweep may have; split it into several specs");
+  std::map<std::string, std::string> origin_of;  // run key -> the entries that made it
   for (std::size_t s = 0; s < scenes.size(); ++s)
-    for (const auto& [name, params] : policies)
-      for (int t : threads)
-        for (const auto& [tname, tspec] : tilings)
+    for (const auto& pe : policies)
+      for (std::size_t ti = 0; ti < threads.size(); ++ti)
+        for (std::size_t li = 0; li < tilings.size(); ++li)
           for (int r = 0; r < repeat; ++r) {
             SweepRun run;
             run.scene = scenes[s].file;
             run.scene_path = scenes[s].path;
             run.set = scenes[s].set;
-            run.policy = name;
-            run.params = params;
-            run.threads = t;
-            run.tiles = tname;
-            run.tile_spec = tspec;
+            run.policy = pe.name;
+            run.params = pe.params;
+            run.threads = threads[ti];
+            run.tiles = tilings[li].first;
+            run.tile_spec = tilings[li].second;
             run.mode = mode;
             run.repeat = r;
             run.scene_index = s;
             bool excluded = false;
             for (const auto& e : ex) excluded = excluded || matches(e, run);
-            if (!excluded) out.runs.push_back(std::move(run));
+            if (excluded) continue;
+            const std::string origin = "scenes[" + std::to_string(s) + "], policies[" + std::to_string(pe.index) +
+                                       "], threads[" + std::to_string(ti) + "], tiles[" + std::to_string(li) + "]";
+            const auto [it, fresh] = origin_of.emplace(run.key(), origin);
+            run.origin = origin;
+            if (!fresh)
+              fail(origin, "the same run as " + it->second + " (" + run.policy + (run.params.empty() ? "" : ":" + run.params) +
+                               ", " + std::to_string(run.threads) + (run.threads == 1 ? " thread" : " threads") + ", tiles " +
+                               run.tiles + "): remove the duplicate entry");
+            out.runs.push_back(std::move(run));
           }
+  if (out.runs.empty())
+    fail("exclude", "removes every one of the " + std::to_string(product) + " runs: nothing to run");
   return out;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -14,6 +15,10 @@
 #include "parz/scheduling/rect.hpp"
 
 namespace parz::app {
+
+/// Most runs one spec may expand to (counted before expanding; 10^5 simulated runs take
+/// about 20 minutes here, real ones far longer): split a larger study into several specs.
+inline constexpr std::uint64_t kMaxSweepRuns = 100000;
 
 /// One run of a sweep, resolved.
 struct SweepRun {
@@ -28,6 +33,7 @@ struct SweepRun {
   std::string mode = "real";  ///< real, simulated, emulated
   int repeat = 0;          ///< repetition index, 0-based
   std::size_t scene_index = 0;  ///< which scene entry (for loading each scene once)
+  std::string origin;      ///< the spec entries that made it: "scenes[0], policies[2], threads[1], tiles[0]"
   nlohmann::json config() const;  ///< the resolved configuration (what the key hashes)
   std::string key() const;        ///< 16 hex digits: FNV-1a 64 of config().dump()
 };

@@ -534,7 +534,7 @@ TEST_CASE("sweep: killed midway and resumed equals an uninterrupted sweep", "[cl
   const Run resumed = run("sweep '" + (dir / "spec.json").string() + "' --out '" + part.string() + "' --resume", dir.path());
   INFO(resumed.out << resumed.err);
   REQUIRE(resumed.code == 0);
-  CHECK_THAT(resumed.err, Contains("dropped a torn or malformed line"));
+  CHECK_THAT(resumed.err, Contains("dropped the torn last line"));
   CHECK_THAT(resumed.out, Contains("resume: " + std::to_string(before.size()) + " of 24 runs already recorded"));
   const auto a = jsonl(dir / "full" / "results.jsonl"), b = jsonl(part / "results.jsonl");
   REQUIRE(b.size() == 24);  // every run recorded exactly once

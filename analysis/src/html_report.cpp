@@ -1,10 +1,13 @@
 // The HTML report, its SVG charts and the Chrome trace export.
 #include "parz/analysis/html_report.hpp"
 
+#include "parz/analysis/run_check.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace parz::analysis {
@@ -73,6 +76,7 @@ std::string base64(const std::string& in) {
 }
 
 std::string gantt_svg(const json& run) {
+  check_run_record(run, "run");
   const int workers = static_cast<int>(num(run, "threads", 1));
   const double span = std::max(num(run, "makespan_s"), 1e-12);
   const int lane = workers > 64 ? 3 : workers > 16 ? 8 : 18, left = 70, width = 760;
@@ -125,6 +129,7 @@ std::string gantt_svg(const json& run) {
 }
 
 std::string heatmap_svg(const json& run, const std::string& png) {
+  check_run_record(run, "run");
   const int w = run.contains("image") ? run["image"].value("width", 1) : 1;
   const int h = run.contains("image") ? run["image"].value("height", 1) : 1;
   const double scale = 420.0 / std::max(w, h);
@@ -206,6 +211,7 @@ std::string curves_svg(const std::vector<json>& runs, const std::string& metric)
 }
 
 json chrome_trace(const json& run) {
+  check_run_record(run, "run");
   json ev = json::array();
   const int workers = static_cast<int>(num(run, "threads", 1));
   // a distributed run (render --distribute, simulate --ranks): a process per rank, a thread per worker in it
@@ -213,8 +219,15 @@ json chrome_trace(const json& run) {
   const bool ranked = run.contains("threads_per_rank");
   auto pid = [&](int w) { return ranked ? w / per_rank : 0; };
   auto tid = [&](int w) { return ranked ? w % per_rank : w; };
-  for (int w = 0; w < workers; ++w) {
-    if (ranked && w % per_rank == 0)
+  // tracks for the workers that appear (a record may declare a million workers and use few)
+  std::set<int> used;
+  for (const char* list : {"tasks", "events"})
+    if (run.contains(list))
+      for (const auto& x : run[list]) used.insert(x.value("worker", 0));
+  std::set<int> ranks_named;
+  for (int w : used) {
+    if (w >= workers) continue;
+    if (ranked && ranks_named.insert(pid(w)).second)
       ev.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", pid(w)}, {"args", {{"name", "rank " + std::to_string(pid(w))}}}});
     ev.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid(w)}, {"tid", tid(w)},
                   {"args", {{"name", (ranked ? "thread " : "worker ") + std::to_string(tid(w))}}}});
@@ -239,6 +252,7 @@ json chrome_trace(const json& run) {
 }
 
 std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
+  for (std::size_t i = 0; i < runs.size(); ++i) check_run_record(runs[i], "run " + std::to_string(i));
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
     << esc(o.title) << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1300px}"

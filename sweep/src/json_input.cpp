@@ -1,5 +1,11 @@
 #include "parz/sweep/json_input.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -102,15 +108,46 @@ json parse_json(std::string_view text, const std::string& source) {
   }
 }
 
+std::string read_regular_file(const fs::path& path, const std::string& kind, std::uint64_t max_bytes) {
+  const std::string name = short_text(path.string(), 400);
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    if (e == ENOENT) throw InputError(name + ": cannot open " + kind + " (not found)");
+    throw InputError(name + ": cannot open " + kind + ": " + std::strerror(e));
+  }
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw InputError(name + ": cannot stat " + kind + ": " + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw InputError(name + ": is a directory, not a " + kind);
+  if (!S_ISREG(st.st_mode))
+    throw InputError(name + ": not a regular file (" +
+                     std::string(S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "a device" : "a socket or other special file") +
+                     "); a " + kind + " must be a regular file");
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (size > max_bytes)
+    throw InputError(name + ": " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes >> 20) +
+                     " MiB a " + kind + " may have");
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  std::size_t got = 0;
+  while (got < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(name + ": read error: " + std::strerror(errno));
+    if (n == 0) break;  // the file shrank while being read
+    got += static_cast<std::size_t>(n);
+  }
+  text.resize(got);
+  return text;
+}
+
 json read_json_file(const fs::path& path, const std::string& kind) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw InputError(short_text(path.string(), 400) + ": is a directory, not a " + kind);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(short_text(path.string(), 400) + ": cannot open " + kind);
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(short_text(path.string(), 400) + ": read error");
-  return parse_json(s.str(), short_text(path.string(), 400));
+  return parse_json(read_regular_file(path, kind, kMaxJsonBytes), short_text(path.string(), 400));
 }
 
 }  // namespace parz::sweep

@@ -266,25 +266,25 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
   return s;
 }
 
-void apply_override(json& j, const std::string& assignment) {
+void apply_override(json& j, const std::string& assignment, const std::string& label) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw InputError("--set " + short_text(assignment) + ": expected key.path=value (e.g. camera.azimuth=37)");
+    throw InputError(label + " " + short_text(assignment) + ": expected key.path=value (e.g. camera.azimuth=37)");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   json value;
   if (!json::accept(text)) {
     value = text;  // not JSON: a plain string
   } else {
-    value = parse_json(text, "--set " + short_text(key));  // depth, duplicates and 1e999 refused with the key
+    value = parse_json(text, label + " " + short_text(key));  // depth, duplicates and 1e999 refused with the key
   }
   json* node = &j;
   std::size_t pos = 0;
   while (true) {
     const auto dot = key.find('.', pos);
     const std::string part = key.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos);
-    if (part.empty()) throw InputError("--set " + short_text(assignment) + ": empty key in '" + short_text(key) + "'");
+    if (part.empty()) throw InputError(label + " " + short_text(assignment) + ": empty key in '" + short_text(key) + "'");
     if (!node->is_object())
-      throw InputError("--set " + short_text(assignment) + ": '" + short_text(key.substr(0, pos ? pos - 1 : 0)) +
+      throw InputError(label + " " + short_text(assignment) + ": '" + short_text(key.substr(0, pos ? pos - 1 : 0)) +
                        "' is not an object");
     if (dot == std::string::npos) {
       (*node)[part] = value;

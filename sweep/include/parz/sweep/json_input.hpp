@@ -6,6 +6,7 @@
 // and is cut to a readable length (short_text) however long the offending text was.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -15,6 +16,16 @@ namespace parz::sweep {
 
 /// Deepest nesting accepted; a scene needs 4 levels, a sweep spec 6, a run.json 5.
 constexpr int kMaxJsonDepth = 64;
+
+/// Largest JSON input read (scenes, specs, profiles, run.json, results.jsonl): a run.json of
+/// 1024 workers and a million tasks is about 200 MB.
+constexpr std::uint64_t kMaxJsonBytes = std::uint64_t{512} << 20;
+
+/// The bytes of a regular file of at most `max_bytes`. InputError "PATH: ..." for a missing
+/// file, a directory, or anything that is not a regular file (a FIFO would block forever,
+/// /dev/zero never ends), or one too large; `kind` names what was expected ("scene file").
+/// A FIFO is opened without blocking, so the refusal is immediate.
+std::string read_regular_file(const std::filesystem::path& path, const std::string& kind, std::uint64_t max_bytes);
 
 /// Parse `text` strictly; InputError "`source`: ..." with the line, column or key path.
 nlohmann::json parse_json(std::string_view text, const std::string& source);

@@ -78,7 +78,7 @@ nlohmann::json read_scene_json(const std::filesystem::path& path);
 Scene parse_scene(const nlohmann::json& j, const std::filesystem::path& base_dir, const std::string& source);
 /// Apply "key.path=value": the value is read as JSON (numbers, true/false, arrays, objects)
 /// and otherwise taken as a string. Validation happens in parse_scene.
-void apply_override(nlohmann::json& j, const std::string& assignment);
+void apply_override(nlohmann::json& j, const std::string& assignment, const std::string& label = "--set");
 
 /// Load or generate the scene's volume (spacing override applied).
 Volume load_volume(const Scene& scene);
