@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "parz/policies/builtin.hpp"
+#include "parz/scheduling/threads.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/generators.hpp"
 #include "parz/sweep/json_input.hpp"
@@ -412,6 +413,9 @@ int main(int argc, char** argv) {
   } catch (const sched::TileGridError& e) {
     error_line("error", e.what());
     return kExitUsage;
+  } catch (const sched::ThreadLimitError& e) {  // the threads asked for, against the system's limits
+    error_line("error", e.what());
+    return kExitInput;
   } catch (const std::invalid_argument& e) {  // a malformed profile, or a bad value the libraries refused
     error_line("error", e.what());
     return kExitInput;

@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "parz/policies/builtin.hpp"
+#include "parz/scheduling/threads.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/json_input.hpp"
@@ -260,6 +261,8 @@ PYBIND11_MODULE(_parzsweep, m) {
     } catch (const sweep::InputError& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const sweep::OutputError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const sched::ThreadLimitError& e) {  // the system would not start the threads asked for
       PyErr_SetString(PyExc_OSError, e.what());
     }
   });

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "parz/scheduling/executor.hpp"
+#include "parz/scheduling/threads.hpp"
 
 #if defined(__linux__)
 #include <sys/prctl.h>
@@ -30,7 +31,9 @@ std::uint64_t mix64(std::uint64_t x) {  // splitmix64
 
 /// Threads kept across simulations (one pool per calling thread): creating and joining 1024
 /// threads per run cost more than the simulation itself at P = 1024. Each pool thread runs
-/// one job at a time, handed over through its own semaphores.
+/// one job at a time, handed over through its own semaphores. Every thread a frame needs is
+/// started (reserve) before any job is handed out: a thread the system refuses then stops
+/// the frame before it began, with nothing waiting on it.
 class ThreadPool {
  public:
   ~ThreadPool() {
@@ -38,25 +41,31 @@ class ThreadPool {
       s->stop = true;
       s->start.release();
     }
-    for (auto& s : slots_) s->thread.join();
+    for (auto& s : slots_) pthread_join(s->thread, nullptr);
   }
-  /// Run `job` on pool thread i (created on first use).
-  void run(std::size_t i, std::function<void()> job) {
-    while (slots_.size() <= i) {
+  /// Start threads until there are `n`; throws sched::ThreadLimitError naming the limits.
+  void reserve(std::size_t n) {
+    while (slots_.size() < n) {
       auto slot = std::make_unique<Slot>();
       Slot* raw = slot.get();
-      slot->thread = std::thread([raw] {
-        while (true) {
-          raw->start.acquire();
-          if (raw->stop) return;
-          raw->job();
-          raw->job = nullptr;
-          raw->finished.release();
-        }
-      });
+      slot->thread = sched::start_thread(
+          [raw] {
+            while (true) {
+              raw->start.acquire();
+              if (raw->stop) return;
+              raw->job();
+              raw->job = nullptr;
+              raw->finished.release();
+            }
+          },
+          kStackBytes, "simulate (" + std::to_string(n) + " simulated workers)", static_cast<int>(slots_.size()),
+          static_cast<int>(n));
       slots_.push_back(std::move(slot));
     }
-    slots_[i]->job = std::move(job);
+  }
+  /// Run `job` on pool thread i (reserve(i + 1) first).
+  void run(std::size_t i, std::function<void()> job) {
+    slots_.at(i)->job = std::move(job);
     slots_[i]->start.release();
   }
   /// Wait until the jobs of threads 0..n-1 have returned (as join would).
@@ -65,8 +74,22 @@ class ThreadPool {
   }
 
  private:
+  // A simulated worker runs a policy's loop and the simulation's bookkeeping, never the
+  // kernel: 1 MiB of stack (the default 8 MiB made 1024 workers need 8 GiB of address
+  // space); the sanitizers' instrumented frames get the default.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  static constexpr std::size_t kStackBytes = 0;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+  static constexpr std::size_t kStackBytes = 0;
+#else
+  static constexpr std::size_t kStackBytes = std::size_t{1} << 20;
+#endif
+#else
+  static constexpr std::size_t kStackBytes = std::size_t{1} << 20;
+#endif
   struct Slot {
-    std::thread thread;
+    pthread_t thread{};
     std::function<void()> job;
     std::binary_semaphore start{0}, finished{0};
     bool stop = false;
@@ -120,6 +143,7 @@ class SimContext final : public sched::FrameContext {
     started_ = true;
     setup_host_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - created_).count();
     loops_left_ = threads();
+    pool().reserve(workers_.size());  // every thread up before any job: a refusal leaves none waiting
     for (auto& w : workers_) {
       ready_.push({0.0, seq_++, w.get()});
       pool().run(static_cast<std::size_t>(w->id), [this, &loop, w = w.get()] { body(*w, loop); });

@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include "parz/scheduling/threads.hpp"
 #include "parz/scheduling/tsan.hpp"
 
 #include <algorithm>
@@ -219,6 +220,10 @@ Executor::Executor(int threads) : threads_(threads) {
   if (threads < 1 || threads > kMaxThreads)
     throw std::invalid_argument("threads must be in 1.." + std::to_string(kMaxThreads) + ", got " +
                                 std::to_string(threads));
+  // TBB aborts the process when it cannot start a worker: check first that the system will
+  // start them all (at TBB's stack size), and say which limit stands in the way if not
+  const auto stack = tbb::global_control::active_value(tbb::global_control::thread_stack_size);
+  require_threads(threads - 1, stack, "executor (" + std::to_string(threads) + " threads)");
   impl_ = std::make_unique<Impl>(threads);
 }
 Executor::~Executor() = default;

@@ -2,7 +2,13 @@
 // reference implementation. We check the header's size field and magic ourselves first
 // (libnifti only prints to stderr and returns NULL), read the header alone, apply our sample
 // limit and memory estimate, and only then let libnifti load the data.
+#include <sys/mman.h>
+#include <unistd.h>
 #include <zlib.h>
+
+#include <cstdio>
+#include <mutex>
+#include <vector>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +16,7 @@
 #include <memory>
 
 #include "io_util.hpp"
+#include "parz/sweep/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 extern "C" {
@@ -77,6 +84,63 @@ void check_header(const std::string& what, const fs::path& path) {
                    std::to_string(want_bits) + " bits)");
 }
 
+/// The data file holds exactly `offset + bytes` (inflated when gzip'd): trailing bytes are
+/// refused as in every other reader (libnifti reads what it needs and ignores the rest).
+void check_data_length(const std::string& what, const char* data_file, std::int64_t offset, std::uint64_t bytes) {
+  if (!data_file || offset < 0) return;
+  const std::uint64_t expected = static_cast<std::uint64_t>(offset) + bytes;
+  const std::string name = data_file;
+  std::uint64_t found = 0;
+  if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0) {
+    gzFile f = gzopen(data_file, "rb");
+    if (!f) fail(what, "cannot open data file '" + short_text(name) + "'");
+    std::vector<char> buf(std::size_t{1} << 20);
+    for (int n; (n = gzread(f, buf.data(), static_cast<unsigned>(buf.size()))) > 0;) found += static_cast<std::uint64_t>(n);
+    gzclose(f);
+  } else {
+    found = file_size_or_fail(what, data_file);
+  }
+  if (found > expected)
+    fail(what, "trailing bytes: the header's vox_offset " + std::to_string(offset) + " and " + std::to_string(bytes) +
+                   " bytes of samples end at byte " + std::to_string(expected) + ", the data has " + std::to_string(found) +
+                   " (" + std::to_string(found - expected) + " extra)");
+}
+
+/// libnifti writes some messages to stderr whatever its debug level: while it runs, stderr
+/// goes to a memory file, and what it said is returned (to quote in our error, if any).
+/// One call at a time (the redirect is process-wide).
+template <typename F>
+std::string quietly(F&& call) {
+  static std::mutex mu;
+  std::lock_guard lock(mu);
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  const int mem = ::memfd_create("libnifti-stderr", MFD_CLOEXEC);
+  if (saved < 0 || mem < 0) {
+    if (saved >= 0) ::close(saved);
+    if (mem >= 0) ::close(mem);
+    call();
+    return {};
+  }
+  ::dup2(mem, 2);
+  struct Restore {
+    int saved, mem;
+    ~Restore() {
+      std::fflush(stderr);
+      ::dup2(saved, 2);
+      ::close(saved);
+    }
+  } restore{saved, mem};
+  call();
+  std::fflush(stderr);
+  std::string text(4096, '\0');
+  const ssize_t n = ::pread(mem, text.data(), text.size(), 0);
+  ::close(mem);
+  text.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text;
+}
+
 }  // namespace
 
 Volume read_nifti(const fs::path& path, const LoadOptions& options) {
@@ -84,8 +148,11 @@ Volume read_nifti(const fs::path& path, const LoadOptions& options) {
   file_size_or_fail(what, path);
   check_header(what, path);
   nifti_set_debug_level(0);  // its messages go to stderr; ours are thrown
-  std::unique_ptr<nifti_image, NiftiFree> nim(nifti_image_read(path.c_str(), 0));
-  if (!nim) fail(what, "libnifti could not read the header (inconsistent dimensions or a missing .img)");
+  std::unique_ptr<nifti_image, NiftiFree> nim;
+  const std::string said = quietly([&] { nim.reset(nifti_image_read(path.c_str(), 0)); });
+  if (!nim)
+    fail(what, "libnifti could not read the header (inconsistent dimensions or a missing .img)" +
+                   (said.empty() ? std::string() : ": " + short_text(said, 200)));
   if (nim->ndim > 3 && (nim->nt > 1 || nim->nu > 1 || nim->nv > 1 || nim->nw > 1))
     fail(what, "dim: " + std::to_string(nim->ndim) + "-D image with " + std::to_string(nim->nt) +
                    " time points; only 3-D scalar volumes are supported");
@@ -105,18 +172,29 @@ Volume read_nifti(const fs::path& path, const LoadOptions& options) {
     if (spacing[a] == 0) spacing[a] = 1;  // pixdim 0: "unknown", as ITK and nibabel read it
   const std::int64_t n = checked_sample_count(what + ": dim", dims, options, voxel_bytes(type));
   if (nim->nvox != n) fail(what, "dim: libnifti counts " + std::to_string(nim->nvox) + " voxels, the grid " + std::to_string(n));
-  if (nifti_image_load(nim.get()) != 0 || !nim->data)
+  int loaded = -1;
+  const std::string load_said = quietly([&] { loaded = nifti_image_load(nim.get()); });
+  if (loaded != 0 || !nim->data)
     fail(what, "data truncated or unreadable (expected " + std::to_string(n * static_cast<std::int64_t>(voxel_bytes(type))) +
-                   " bytes)");
+                   " bytes)" + (load_said.empty() ? std::string() : ": libnifti: " + short_text(load_said, 200)));
   // libnifti has swapped the data to this host's (little-endian) order
   Volume v = decode_samples(what, static_cast<const unsigned char*>(nim->data),
                             static_cast<std::size_t>(nim->nvox) * static_cast<std::size_t>(nim->nbyper), dims, type,
                             Endian::little, spacing, options);
+  check_data_length(what, nim->iname, nim->iname_offset,
+                     static_cast<std::uint64_t>(nim->nvox) * static_cast<std::uint64_t>(nim->nbyper));
   const double slope = nim->scl_slope, inter = nim->scl_inter;
   if (std::isfinite(slope) && slope != 0 && (slope != 1 || inter != 0)) {  // NIfTI: slope 0 means unscaled
+    if (!std::isfinite(inter)) fail(what, "scl_inter is " + gfmt(inter) + "; it must be finite");
     for (float& s : v.samples) s = static_cast<float>(slope * s + inter);
     v.type = VoxelType::float32;
     v.update_statistics();
+    // the scaled values are checked as the stored ones were: a slope of 3e38 makes Inf of them
+    if (v.non_finite_count > 0 && options.non_finite == NonFinitePolicy::reject)
+      fail(what, "scl_slope " + gfmt(slope) + " and scl_inter " + gfmt(inter) + " make " +
+                     std::to_string(v.non_finite_count) + " samples non-finite (first at index " +
+                     std::to_string(v.first_non_finite) + "): float32 holds at most 3.4e38; reject is the default, "
+                     "choose transparent to render them as empty");
   }
   return v;
 }

@@ -85,6 +85,14 @@ struct Reader {
     if (size < 3 * h) fail(what, "compressed array shorter than its header");
     const std::uint64_t blocks = read_uint(data), block = read_uint(data + h), last = read_uint(data + 2 * h);
     if (blocks > (size - 3 * h) / h) fail(what, "compressed array header declares " + std::to_string(blocks) + " blocks");
+    // Each size bounded by what the extent needs before any product: a header whose sizes
+    // wrap past 2^64 would otherwise pass and let one block inflate without limit.
+    if (blocks > 0 && (block == 0 || last > block))
+      fail(what, "compressed array header: block size " + std::to_string(block) + ", last block " + std::to_string(last) +
+                     " (a block holds at least a byte, the last at most a block)");
+    if (blocks > 1 && (block > expected || blocks - 1 > expected / block))
+      fail(what, "compressed array header: " + std::to_string(blocks) + " blocks of " + std::to_string(block) +
+                     " bytes exceed the " + std::to_string(expected) + " bytes the extent needs");
     const std::uint64_t total = blocks == 0 ? 0 : (blocks - 1) * block + (last == 0 ? block : last);
     if (total != expected)
       fail(what, "compressed array decompresses to " + std::to_string(total) + " bytes; the extent needs " +
@@ -135,7 +143,10 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
     fail(what, "VTKFile type '" + short_text(file.attribute("type").as_string()) + "'; only ImageData (.vti) is supported");
   Reader r;
   r.what = what;
-  r.big = std::string(file.attribute("byte_order").as_string("LittleEndian")) == "BigEndian";
+  const std::string order = file.attribute("byte_order").as_string("LittleEndian");
+  if (order != "LittleEndian" && order != "BigEndian")
+    fail(what, "byte_order '" + short_text(order) + "' (valid: LittleEndian, BigEndian)");
+  r.big = order == "BigEndian";
   const std::string header_type = file.attribute("header_type").as_string("UInt32");
   if (header_type != "UInt32" && header_type != "UInt64") fail(what, "header_type '" + short_text(header_type) + "' (valid: UInt32, UInt64)");
   r.uint64_headers = header_type == "UInt64";
@@ -151,6 +162,11 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
     std::istringstream in(image.attribute("WholeExtent").as_string());
     for (auto& e : ext)
       if (!(in >> e)) fail(what, "ImageData WholeExtent: expected 6 integers");
+    std::string rest;
+    if (in >> rest) fail(what, "ImageData WholeExtent: more than 6 integers ('" + short_text(rest) + "')");
+    for (auto e : ext)  // VTK's extents are ints: this also keeps hi - lo + 1 from overflowing
+      if (e < -(std::int64_t{1} << 31) || e >= (std::int64_t{1} << 31))
+        fail(what, "ImageData WholeExtent: " + std::to_string(e) + " is outside a 32-bit integer");
   }
   std::array<std::int64_t, 3> dims{};
   for (int a = 0; a < 3; ++a) {
@@ -217,12 +233,16 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
   if (format == "binary") {
     const auto raw = base64_decode(awhat, array.child_value());
     bytes = r.unpack(raw.data(), raw.size(), expected, used);
+    if (used != raw.size())
+      fail(awhat, std::to_string(raw.size() - used) + " bytes of inline data after the array's " + std::to_string(used) +
+                      " (trailing data)");
   } else if (format == "appended") {
     if (appended_at == std::string::npos) fail(awhat, "format appended but the file has no AppendedData");
     const auto ad = file.child("AppendedData");
     const std::string enc = ad.attribute("encoding").as_string("raw");
-    const std::int64_t off = array.attribute("offset").as_llong(-1);
-    if (off < 0) fail(awhat, "appended data without an offset");
+    if (!array.attribute("offset")) fail(awhat, "appended data without an offset");
+    const std::int64_t off = parse_int(awhat, "offset", trim(array.attribute("offset").as_string()));
+    if (off < 0) fail(awhat, "offset " + std::to_string(off) + " is negative");
     if (enc == "raw") {
       if (appended_at + static_cast<std::uint64_t>(off) > text.size()) fail(awhat, "offset runs past the end of the file");
       const auto* p = reinterpret_cast<const unsigned char*>(text.data()) + appended_at + off;
