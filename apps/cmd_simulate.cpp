@@ -19,6 +19,7 @@
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/json_input.hpp"
+#include "parz/sweep/output.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 
@@ -133,8 +134,9 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
         sched::Trace trace;
         for (int lap = 0; lap < laps; ++lap)
           for (std::size_t i = 0; i < sequence.size(); ++i) {
+            if (set.cancel && set.cancel->load()) throw analysis::Cancelled();  // between frames and cases
             if (set.emulate) {
-              trace = analysis::emulate(*policy, sequence[i], tiles, p, set.scale);
+              trace = analysis::emulate(*policy, sequence[i], tiles, p, set.scale, set.cancel);
             } else {
               analysis::SimOptions o;
               o.seed = seed;
@@ -209,6 +211,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
   double work = 0;
   for (const auto& t : tiles) work += profile.predict_s(t);
   std::size_t n = 0;
+  std::vector<std::pair<fs::path, std::string>> outputs;  // written together at the end
   for (const auto& st : strategies)
     for (const auto& spec : specs)
       for (int r : ranks)
@@ -235,14 +238,16 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           std::string file = st.spec() + "-" + spec;
           for (char& c : file)
             if (c == ':' || c == ',' || c == '=') c = '_';
-          write_json_file(j, fs::path(a.out) / (file + "-" + std::to_string(r) + "r" + std::to_string(t) + "t.json"));
+          outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r) + "r" + std::to_string(t) + "t.json"),
+                               sweep::dump_for_file(j) + "\n");
           std::printf("%-22s %-24s %5d %4d %12.3f %12.3f %9.2f %9.3f %10llu\n", st.spec().c_str(), spec.c_str(), r, t,
                       1e3 * res.makespan_s, 1e3 * res.frame_s, res.makespan_s > 0 ? work / res.makespan_s : 0.0,
                       j["makespan_over_lb"].get<double>(), static_cast<unsigned long long>(res.messages));
           std::fflush(stdout);
           ++n;
         }
-  std::printf("wrote %zu run.json files in %s/\n", n, a.out.c_str());
+  sweep::write_files_together(outputs);  // all of them or none, whatever signal comes
+  std::printf("wrote %zu run.json files in %s\n", n, fs::path(a.out).string().c_str());
   return 0;
 }
 
@@ -288,28 +293,27 @@ int cmd_simulate(const SimulateArgs& a) {
   std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s%s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
               "efficiency", "speedup", "splits", "steals", "shares", a.runs > 1 ? "   runs min..max ms" : "");
   // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
-  std::ofstream frames_out;
+  std::string frames_out;
   const fs::path frames_path = fs::path(a.out) / "frames.jsonl";
+  std::vector<std::pair<fs::path, std::string>> outputs;  // every file, written together at the end
   if (sequence.size() > 1) {
-    frames_out.open(frames_path.string() + ".part");
-    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": cannot write");
     std::printf("%zu frames in sequence, played %d time%s on one policy object per case; every frame of the last in %s\n",
                 sequence.size(), a.frames, a.frames > 1 ? "s" : "", frames_path.string().c_str());
   }
   auto each_frame = [&](json f) {
     f["profile"] = a.profiles[f["frame"].get<std::size_t>()];
-    frames_out << f.dump() << "\n";
-    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": write failed");
+    frames_out += sweep::dump_for_file(f, -1) + "\n";
   };
   const RunSettings settings{
-      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .runs = a.runs};
+      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .cancel = nullptr, .runs = a.runs};
   simulate_runs(sequence, source, specs, threads, a.tiles, settings, [&](const json& r) {
     const std::string params = r["params"].get<std::string>();
     const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
     std::string file = label;
     for (char& c : file)
       if (c == ':' || c == ',' || c == '=') c = '_';
-    write_json_file(r, fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"));
+    outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"),
+                         sweep::dump_for_file(r) + "\n");
     const double mk = r["makespan_s"].get<double>();
     std::string range;
     if (r.contains("runs_makespan_s")) {
@@ -326,12 +330,9 @@ int cmd_simulate(const SimulateArgs& a) {
                 r["shares"].get<unsigned long long>(), range.c_str());
     std::fflush(stdout);
   }, sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
-  if (sequence.size() > 1) {
-    frames_out.close();
-    if (!frames_out) throw sweep::OutputError(frames_path.string() + ": write failed");
-    fs::rename(frames_path.string() + ".part", frames_path);
-  }
-  std::printf("wrote %zu run.json files in %s/\n", specs.size() * threads.size(), a.out.c_str());
+  if (sequence.size() > 1) outputs.emplace_back(frames_path, std::move(frames_out));
+  sweep::write_files_together(outputs);  // an interrupted simulate leaves none of its files
+  std::printf("wrote %zu run.json files in %s\n", specs.size() * threads.size(), fs::path(a.out).string().c_str());
   return 0;
 }
 

@@ -2,6 +2,7 @@
 // command line and calls them. Each returns the process exit code and throws the library's
 // exceptions, which main turns into one line and an exit code.
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -69,6 +70,8 @@ struct RunSettings {
   std::uint64_t seed = 1;
   int laps = 1;        ///< times the sequence is played on one policy object; the last frame is recorded
   double jitter = 0;   ///< simulated only: analysis::SimOptions::jitter
+  const std::atomic<bool>* cancel = nullptr;  ///< optional: set, the study stops with analysis::Cancelled
+                                              ///< (between frames; within 50 ms in an emulated one)
   int runs = 1;        ///< > 1: the case is run this many times (seeds seed, seed+1, ...; one policy object
                        ///< each) and the run with the median makespan is recorded (the lower middle for
                        ///< an even count), with every run's makespan under "runs_makespan_s"

@@ -397,6 +397,8 @@ int main(int argc, char** argv) {
         } else if (!sa.distribute.empty()) {
           throw std::invalid_argument("simulate --distribute needs --ranks");
         }
+        if (!(sa.jitter >= 0 && sa.jitter <= 0.5))  // CLI::Range lets NaN through
+          throw std::invalid_argument("--jitter: Value " + std::to_string(sa.jitter) + " not in range 0 to 0.5");
         if (sa.emulate && sa.jitter != 0)
           throw std::invalid_argument("simulate --jitter is the simulator's noise; --emulate has the host's own");
         if (sa.runs > 1 && sa.profiles.size() > 1)

@@ -148,6 +148,9 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   try {
     if (provided < MPI_THREAD_SERIALIZED)
       throw std::runtime_error("the MPI library gives no thread support (MPI_THREAD_SERIALIZED or better needed)");
+    if (a.fail_rank >= ranks)
+      throw std::invalid_argument("--fail-rank " + std::to_string(a.fail_rank) + ": the job has ranks 0.." +
+                                  std::to_string(ranks - 1));
     if (rank == 0) {
       if (!a.out.empty()) check_output_path(a.out, {".png", ".exr"});
       if (!a.report.empty()) check_output_path(a.report, {".json"});

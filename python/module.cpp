@@ -6,6 +6,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <signal.h>
+
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -13,6 +16,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/threads.hpp"
 #include "parz/scheduling/executor.hpp"
@@ -107,6 +111,7 @@ py::list policies_list() {
 }
 
 py::object profile(const py::object& scene, const py::dict& set, std::vector<int> sizes, int repeat) {
+  if (repeat < 1 || repeat > 100) throw std::invalid_argument("repeat: " + std::to_string(repeat) + " is not in 1..100");
   auto job = load_scene(scene, set);
   analysis::ProfileOptions o;
   if (!sizes.empty()) o.sizes = sizes;
@@ -142,6 +147,49 @@ std::optional<std::pair<analysis::Profile, std::string>> profile_arg(const py::o
   if (!prof.source.empty()) source = prof.source;
   return std::make_pair(std::move(prof), source.empty() ? std::string("<dict>") : source);
 }
+
+/// While a long call runs without the GIL, Python's own SIGINT handler only notes the signal
+/// for later: the KeyboardInterrupt came when the call returned, a minute on. On the main
+/// thread (the only one Python sends KeyboardInterrupt to), this scope installs a handler that
+/// sets a flag the study polls between cases and within emulated frames, and restores
+/// Python's handler afterwards; raise_if_interrupted() then raises KeyboardInterrupt.
+class SigintScope {
+ public:
+  SigintScope() {
+    flag().store(false);
+    const auto threading = py::module_::import("threading");
+    active_ = threading.attr("current_thread")().is(threading.attr("main_thread")());
+    if (!active_) return;
+    struct sigaction sa {};
+    sa.sa_handler = [](int) { flag().store(true); };
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGINT, &sa, &old_);
+  }
+  ~SigintScope() { restore(); }
+  SigintScope(const SigintScope&) = delete;
+  SigintScope& operator=(const SigintScope&) = delete;
+  const std::atomic<bool>* cancel() const { return active_ ? &flag() : nullptr; }
+  void restore() {
+    if (active_) ::sigaction(SIGINT, &old_, nullptr);
+    active_ = false;
+  }
+  /// With the GIL held: KeyboardInterrupt if SIGINT came during the scope.
+  void raise_if_interrupted() {
+    restore();
+    if (flag().load()) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
+  }
+
+ private:
+  static std::atomic<bool>& flag() {
+    static std::atomic<bool> f{false};
+    return f;
+  }
+  bool active_ = false;
+  struct sigaction old_ {};
+};
 
 py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
@@ -186,14 +234,23 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
   for (int p : threads)
     if (p < 1 || p > sched::Executor::kMaxThreads) throw std::invalid_argument("threads: " + std::to_string(p) + " is not in 1..1024");
   std::vector<json> records, summaries;
-  {
+  SigintScope sigint;
+  try {
     py::gil_scoped_release release;
-    const app::RunSettings settings{
-        .emulate = emulate, .scale = scale, .seed = seed, .laps = frames, .jitter = jitter, .runs = runs};
+    const app::RunSettings settings{.emulate = emulate,
+                                    .scale = scale,
+                                    .seed = seed,
+                                    .laps = frames,
+                                    .jitter = jitter,
+                                    .cancel = sigint.cancel(),
+                                    .runs = runs};
     records = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), settings, {},
                               sequence.size() > 1 ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
                                                   : std::function<void(const json&)>());
+  } catch (const analysis::Cancelled&) {
+    // raised below, with the GIL
   }
+  sigint.raise_if_interrupted();
   // each case's per-frame summaries (the last lap) under "sequence", in frame order
   const std::size_t per_case = sequence.size();
   py::list out;
@@ -225,8 +282,11 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
         else fix(s);
       }
     sweep::write_file_atomically(a.spec, sweep::dump_for_file(j) + "\n");
-  } else {
+  } else if (py::isinstance<py::str>(spec) || py::hasattr(spec, "__fspath__")) {
     a.spec = py::str(spec).cast<std::string>();
+  } else {
+    throw py::type_error("spec: give a sweep spec file path or a dict, not " +
+                         py::str(py::type::of(spec).attr("__name__")).cast<std::string>());
   }
   int code;
   {

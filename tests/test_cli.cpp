@@ -594,7 +594,7 @@ TEST_CASE("sweep: every spec error names its JSON path before anything runs", "[
        "policies[1]: policy 'timestamp-resplit': unknown parameter 'quantm_ms' (valid:"},
       {spec([](json& s) { s["policies"][0] = "fifoo"; }), "policies[0]: unknown policy 'fifoo'"},
       {spec([](json& s) { s["policies"][0] = json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 0}}}}}; }),
-       "policies[0]: policy 'job-sharing': band_rows"},
+       "policies[0].grid.band_rows[1]: policy 'job-sharing': band_rows"},
       {spec([](json& s) { s["threds"] = 2; }), "threds: unknown key (valid: scenes"},
       {spec([](json& s) { s["threads"][1] = 0; }), "threads[1]: must be an integer in 1..1024"},
       {spec([](json& s) { s["tiles"][0] = "4by4"; }), "tiles[0]:"},

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <stdexcept>
 
@@ -363,6 +364,16 @@ int integer(const nlohmann::json& j, const char* key, const std::string& where, 
                                 std::to_string(hi));
   return static_cast<int>(d);
 }
+double seconds(const nlohmann::json& j, const char* key, const std::string& where, double hi = 1e6) {
+  const double d = num(j, key, where);
+  if (!(d >= 0 && d <= hi))
+  {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", d);
+    throw std::invalid_argument("profile: '" + where + key + "' must be in 0.." + (hi == 1 ? "1" : "1e6") + " s, not " + b);
+  }
+  return d;
+}
 std::vector<double> numbers(const nlohmann::json& j, const char* key, const std::string& where, std::size_t n) {
   const auto& v = need(j, key, where);
   if (!v.is_array() || v.size() != n)
@@ -370,8 +381,9 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, const std:
   std::vector<double> out;
   out.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0)
-      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number >= 0");
+    // at most 9e18: counters are cast to 64-bit integers
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0 || v[i].get<double>() > 9e18)
+      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number in 0..9e18");
     out.push_back(v[i].get<double>());
   }
   return out;
@@ -379,18 +391,23 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, const std:
 }  // namespace
 
 Profile Profile::from_json(const nlohmann::json& j) {
-  if (!j.is_object() || j.value("format", "") != "parzsweep-profile")
+  if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "parzsweep-profile")
     throw std::invalid_argument("profile: not a parzsweep profile (key 'format' must be \"parzsweep-profile\")");
   if (integer(j, "version", "", 1, 1000) != 1) throw std::invalid_argument("profile: unsupported version (this build reads 1)");
   Profile p;
-  p.source = j.value("source", "");
+  if (j.contains("source")) {
+    if (!j["source"].is_string()) throw std::invalid_argument("profile: 'source' must be a string");
+    p.source = j["source"].get<std::string>();
+  }
   const auto& img = need(j, "image", "");
   constexpr int kMaxSide = 1 << 16;
   p.width = integer(img, "width", "image.", 1, kMaxSide);
   p.height = integer(img, "height", "image.", 1, kMaxSide);
   p.block = integer(j, "block", "", 0, kMaxSide);
-  p.task_overhead_s = num(j, "task_overhead_s", "");
-  p.measure_s = j.value("measure_s", 0.0);
+  // Times in a profile are seconds of one frame's pieces: 0..1e6 s (a negative task overhead
+  // made tasks end before they began; 1e308 made every metric overflow to null).
+  p.task_overhead_s = seconds(j, "task_overhead_s", "", 1);
+  p.measure_s = j.contains("measure_s") ? seconds(j, "measure_s", "") : 0.0;
   if (j.contains("shared_bands")) {  // absent in profiles older than shared shafts: bands priced alone
     if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
     p.shared_bands = j["shared_bands"].get<bool>();
@@ -412,7 +429,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
       r.rows = integer(br[i], "rows", where, 1, 1 << 16);
       if (!p.band_repeats.empty() && r.rows <= p.band_repeats.back().rows)
         throw std::invalid_argument("profile: '" + where + "rows' must increase");
-      r.banded_s = num(br[i], "banded_s", where);
+      r.banded_s = seconds(br[i], "banded_s", where);
       r.bands = integer(br[i], "bands", where, 0, 1 << 30);
       r.rows_repeated = repeated(num(br[i], "rows_repeated", where), where + "rows_repeated");
       p.band_repeats.push_back(r);
@@ -423,8 +440,8 @@ Profile Profile::from_json(const nlohmann::json& j) {
   }
   if (j.contains("band_check")) {
     const auto& bc = j["band_check"];
-    p.band_check = {num(bc, "whole_s", "band_check."), num(bc, "banded_s", "band_check."),
-                    num(bc, "separate_s", "band_check."), integer(bc, "tiles", "band_check.", 0, 1 << 30),
+    p.band_check = {seconds(bc, "whole_s", "band_check."), seconds(bc, "banded_s", "band_check."),
+                    seconds(bc, "separate_s", "band_check."), integer(bc, "tiles", "band_check.", 0, 1 << 30),
                     integer(bc, "rows", "band_check.", 0, 1 << 16),
                     bc.contains("bands") ? integer(bc, "bands", "band_check.", 0, 1 << 30) : 0};
   }
@@ -434,8 +451,20 @@ Profile Profile::from_json(const nlohmann::json& j) {
     const std::string where = "calibration[" + std::to_string(g) + "].";
     Calibration cal;
     cal.size = integer(grids[g], "size", where, 1, kMaxSide);
-    const std::size_t n = p.grid(cal.size).size();
+    // the grid's tile count from the sizes alone, checked against the file's arrays before
+    // any tile is built (a 3 KB profile declaring 65536^2 pixels in 1-pixel tiles asked 4.3e9)
+    const std::size_t n = static_cast<std::size_t>((p.width + cal.size - 1) / cal.size) *
+                          static_cast<std::size_t>((p.height + cal.size - 1) / cal.size);
+    for (const char* k : {"time_s", "points", "faces", "fragments", "segments", "early_terminated"}) {
+      const auto& v = need(grids[g], k, where);
+      if (!v.is_array() || v.size() != n)
+        throw std::invalid_argument("profile: '" + where + k + "' must be an array of " + std::to_string(n) +
+                                    " numbers (one per " + std::to_string(cal.size) + "-pixel tile of the " +
+                                    std::to_string(p.width) + "x" + std::to_string(p.height) + " image)");
+    }
     cal.time_s = numbers(grids[g], "time_s", where, n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (cal.time_s[i] > 1e6) throw std::invalid_argument("profile: '" + where + "time_s[" + std::to_string(i) + "]' must be in 0..1e6 s");
     const auto pts = numbers(grids[g], "points", where, n), faces = numbers(grids[g], "faces", where, n),
                frag = numbers(grids[g], "fragments", where, n), seg = numbers(grids[g], "segments", where, n),
                et = numbers(grids[g], "early_terminated", where, n);

@@ -415,9 +415,24 @@ std::chrono::steady_clock::duration model_time(double s) {
 }
 }  // namespace
 
+void EmulatedRenderer::sleep_for_model(double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + model_time(seconds);
+  if (!cancel_) {
+    std::this_thread::sleep_until(deadline);
+    return;
+  }
+  // in slices, so that a cancel is seen within 50 ms (to the same absolute deadline)
+  while (true) {
+    if (cancel_->load(std::memory_order_relaxed)) throw Cancelled();
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) return;
+    std::this_thread::sleep_until(std::min(deadline, now + std::chrono::milliseconds(50)));
+  }
+}
+
 sched::Counters EmulatedRenderer::render(const Rect& rect) {
   tight_timer_slack();
-  std::this_thread::sleep_until(std::chrono::steady_clock::now() + model_time(scale_ * profile_.predict_s(rect)));
+  sleep_for_model(scale_ * profile_.predict_s(rect));
   return profile_.predict_counters(rect);
 }
 
@@ -425,8 +440,7 @@ sched::Counters EmulatedRenderer::render_bands(const Rect& rect, sched::BandSour
   tight_timer_slack();
   sched::Counters k;
   while (const auto band = bands.next_band()) {  // what the framework spends between bands is not slept off
-    std::this_thread::sleep_until(std::chrono::steady_clock::now() +
-                                  model_time(scale_ * profile_.predict_band_s(rect, band->y0, band->y1)));
+    sleep_for_model(scale_ * profile_.predict_band_s(rect, band->y0, band->y1));
     k += profile_.predict_band_counters(rect, band->y0, band->y1);
   }
   return k;
@@ -451,11 +465,11 @@ class ArenaWarmUp final : public sched::Policy {
 }  // namespace
 
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
-                     double scale) {
+                     double scale, const std::atomic<bool>* cancel) {
   if (threads < 1 || threads > kMaxEmulatedThreads)
     throw std::invalid_argument("emulation runs real threads: 1.." + std::to_string(kMaxEmulatedThreads) + ", got " +
                                 std::to_string(threads));
-  EmulatedRenderer renderer(profile, scale);
+  EmulatedRenderer renderer(profile, scale, cancel);
   sched::Executor ex(threads);
   ex.set_clock_scale(scale);
   ArenaWarmUp warm_up;

@@ -146,6 +146,23 @@ void commit_all(std::initializer_list<StagedFile*> files) {
   pthread_sigmask(SIG_SETMASK, &old, nullptr);
 }
 
+void write_files_together(const std::vector<std::pair<fs::path, std::string>>& files) {
+  sigset_t block, old;
+  sigemptyset(&block);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
+  pthread_sigmask(SIG_BLOCK, &block, &old);
+  std::size_t done = 0;
+  try {
+    for (; done < files.size(); ++done) write_file_atomically(files[done].first, files[done].second);
+  } catch (...) {
+    std::error_code ec;
+    for (std::size_t i = 0; i < done; ++i) fs::remove(files[i].first, ec);
+    pthread_sigmask(SIG_SETMASK, &old, nullptr);
+    throw;
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+}
+
 void write_file_atomically(const fs::path& path, std::string_view bytes) {
   StagedFile f(path);
   f.write(bytes);

@@ -14,6 +14,8 @@
 // Thread-safety: one simulate() call per Policy object at a time; calls on different
 // policies may run concurrently.
 #pragma once
+#include <atomic>
+#include <stdexcept>
 #include <cstdint>
 #include <span>
 
@@ -50,15 +52,27 @@ sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<c
 /// trace read in the profile's seconds.
 class EmulatedRenderer final : public sched::TileRenderer {
  public:
-  EmulatedRenderer(const Profile& profile, double scale) : profile_(profile), scale_(scale) {}
+  /// `cancel` (optional): when it becomes true, the band being slept ends within 50 ms and
+  /// render throws Cancelled.
+  EmulatedRenderer(const Profile& profile, double scale, const std::atomic<bool>* cancel = nullptr)
+      : profile_(profile), scale_(scale), cancel_(cancel) {}
   sched::Counters render(const sched::Rect& rect) override;
   /// Each band sleeps the profile's price of that band in its task (Profile::predict_band_s).
   sched::Counters render_bands(const sched::Rect& rect, sched::BandSource& bands) override;
   std::vector<double> estimate_costs(std::span<const sched::Rect> rects) override;
 
  private:
+  void sleep_for_model(double seconds);
   const Profile& profile_;
   double scale_;
+  const std::atomic<bool>* cancel_;
+};
+
+/// Thrown out of an emulated frame (and between the cases of a study) once its cancel flag
+/// is set: a caller's Ctrl-C, honoured within about 50 ms of model sleep.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled() : std::runtime_error("cancelled") {}
 };
 
 /// Emulation runs one real thread per worker, all sleeping: at most this many.
@@ -68,7 +82,8 @@ inline constexpr int kMaxEmulatedThreads = 256;
 /// with an EmulatedRenderer, its clock slowed by `scale`; one warm-up frame (the arena's threads
 /// start and sleep once, under a policy of its own, so that `policy` meets the measured frame as
 /// a simulated single frame does), then the measured one, whose trace is returned in model seconds.
+/// `cancel` (optional) stops the frame early with Cancelled (see EmulatedRenderer).
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const sched::Rect> tiles, int threads,
-                     double scale);
+                     double scale, const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace parz::analysis

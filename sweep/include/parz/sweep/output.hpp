@@ -8,6 +8,9 @@
 // renames. Only SIGKILL can leave a temporary behind.
 #pragma once
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 #include <initializer_list>
 #include <string>
 #include <string_view>
@@ -43,6 +46,12 @@ class StagedFile {
 
 /// Rename every file into place with SIGINT/SIGTERM/SIGHUP held back until the last one.
 void commit_all(std::initializer_list<StagedFile*> files);
+/// Write several whole files as one output: each through a staged temporary, with SIGINT,
+/// SIGTERM and SIGHUP held back until the last is in place (a signal meanwhile ends the
+/// process after it, with every file written), and on an error the ones already written
+/// removed again. For a command's set of run.json files, so that an interrupted command
+/// leaves all of them or none.
+void write_files_together(const std::vector<std::pair<std::filesystem::path, std::string>>& files);
 /// Write a whole file through a staged temporary (text, JSON, HTML).
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
 /// Install the handlers that remove registered temporaries on SIGINT, SIGTERM and SIGHUP,
