@@ -78,23 +78,6 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
-/// A recorded line the rest of the sweep can use: an object with a 16-hex-digit key and the
-/// metrics results.csv reads (numbers, counters an object of numbers).
-void check_result_line(const json& j, const std::string& where) {
-  auto bad = [&](const std::string& what) { throw sweep::InputError(where + ": " + what); };
-  if (!j.is_object()) bad("not a JSON object");
-  if (!j.contains("key") || !j["key"].is_string()) bad("'key' missing or not a string");
-  const std::string key = j["key"].get<std::string>();
-  if (key.size() != 16 || key.find_first_not_of("0123456789abcdef") != std::string::npos)
-    bad("'key' must be 16 hex digits, not '" + sweep::short_text(key) + "'");
-  if (!j.contains("counters") || !j["counters"].is_object()) bad("'counters' missing or not an object");
-  for (const auto& [k, v] : j["counters"].items())
-    if (!v.is_number()) bad("counters." + sweep::short_text(k) + " must be a number");
-  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
-                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares"})
-    if (!j.contains(k) || !j[k].is_number()) bad(std::string("'") + k + "' missing or not a number");
-}
-
 /// results.jsonl: the recorded lines. Only a torn last line (no newline: a write cut by
 /// SIGKILL or a full disk) is dropped, and cut from the file when `cut_torn`; any other bad
 /// line is refused with its number, and nothing is changed. A symlink is refused.
@@ -106,20 +89,8 @@ std::vector<json> load_results(const fs::path& path, bool cut_torn) {
   if (st.type() == fs::file_type::symlink)
     throw sweep::InputError(path.string() + ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
   const std::string text = sweep::read_regular_file(path, "results.jsonl", sweep::kMaxJsonBytes);
-  std::size_t pos = 0, line_no = 0;
-  while (pos < text.size()) {
-    const std::size_t nl = text.find('\n', pos);
-    if (nl == std::string::npos) break;  // no newline: torn
-    ++line_no;
-    const std::string where = path.string() + ":" + std::to_string(line_no);
-    const std::string_view line = std::string_view(text).substr(pos, nl - pos);
-    if (line.find_first_not_of(" \t\r") == std::string_view::npos)
-      throw sweep::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
-    json j = sweep::parse_json(line, where);
-    check_result_line(j, where);
-    out.push_back(std::move(j));
-    pos = nl + 1;
-  }
+  std::size_t pos = 0;
+  out = parse_results(text, path.string(), pos);
   if (pos < text.size()) {
     std::fprintf(stderr, "sweep: %s: dropped the torn last line at byte %zu (%zu bytes without a newline: an interrupted write)\n",
                  path.string().c_str(), pos, text.size() - pos);

@@ -8,6 +8,7 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/json_input.hpp"
 
 namespace parz::app {
 namespace fs = std::filesystem;
@@ -148,6 +149,41 @@ std::string SweepRun::key() const {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
+}
+
+void check_result_line(const json& j, const std::string& where) {
+  auto bad = [&](const std::string& what) { throw sweep::InputError(where + ": " + what); };
+  if (!j.is_object()) bad("not a JSON object");
+  if (!j.contains("key") || !j["key"].is_string()) bad("'key' missing or not a string");
+  const std::string key = j["key"].get<std::string>();
+  if (key.size() != 16 || key.find_first_not_of("0123456789abcdef") != std::string::npos)
+    bad("'key' must be 16 hex digits, not '" + sweep::short_text(key) + "'");
+  if (!j.contains("counters") || !j["counters"].is_object()) bad("'counters' missing or not an object");
+  for (const auto& [k, v] : j["counters"].items())
+    if (!v.is_number()) bad("counters." + sweep::short_text(k) + " must be a number");
+  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
+                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares"})
+    if (!j.contains(k) || !j[k].is_number()) bad(std::string("'") + k + "' missing or not a number");
+}
+
+std::vector<json> parse_results(std::string_view text, const std::string& name, std::size_t& end) {
+  std::vector<json> out;
+  std::size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) break;  // no newline: torn
+    ++line_no;
+    const std::string where = name + ":" + std::to_string(line_no);
+    const std::string_view line = text.substr(pos, nl - pos);
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos)
+      throw sweep::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
+    json j = sweep::parse_json(line, where);
+    check_result_line(j, where);
+    out.push_back(std::move(j));
+    pos = nl + 1;
+  }
+  end = pos;
+  return out;
 }
 
 const std::vector<std::string>& sweep_csv_columns() {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "parz/scheduling/rect.hpp"
@@ -49,6 +50,14 @@ struct SweepSpec {
 /// "policies[2]: unknown parameter 'quantm_ms' of timestamp-resplit; valid: ...". Throws
 /// sweep::InputError (bad spec) before anything runs.
 SweepSpec parse_sweep_spec(const nlohmann::json& spec, const std::filesystem::path& spec_dir);
+
+/// One results.jsonl record the sweep can use (an object with a 16-hex-digit key, counters
+/// and the metrics results.csv reads); InputError "`where`: ..." otherwise.
+void check_result_line(const nlohmann::json& line, const std::string& where);
+/// The complete lines of results.jsonl text, each checked; any bad line is an InputError
+/// "NAME:LINE: ..." (blank lines included). `end` receives where the complete lines end:
+/// before it is a torn last line (no newline) when `end` < text.size().
+std::vector<nlohmann::json> parse_results(std::string_view text, const std::string& name, std::size_t& end);
 
 /// The documented results.csv columns, in order.
 const std::vector<std::string>& sweep_csv_columns();

@@ -130,11 +130,11 @@ std::optional<std::pair<analysis::Profile, std::string>> profile_arg(const py::o
   bool is_profile = false;
   if (py::isinstance<py::dict>(obj)) {
     maybe = from_py(obj);
-    is_profile = maybe.value("format", "") == "parzsweep-profile";
+    is_profile = maybe.contains("format");  // Profile::from_json says what is wrong with it
   } else if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__")) {
     const std::string path = py::str(obj).cast<std::string>();
     maybe = sweep::read_json_file(path);
-    is_profile = maybe.is_object() && maybe.value("format", "") == "parzsweep-profile";
+    is_profile = maybe.is_object() && maybe.contains("format");
     source = path;
   }
   if (!is_profile) return std::nullopt;

@@ -80,8 +80,8 @@ target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsw
 add_dependencies(cli_tests parzsweep)
 
 parz_add_tests(hostile_tests
-  SOURCES test_hostile.cpp
-  LIBS parz::sweep parz::scheduling parz::policies nlohmann_json::nlohmann_json)
+  SOURCES test_hostile.cpp test_hostile_study.cpp
+  LIBS parz::sweep parz::scheduling parz::policies parz::analysis nlohmann_json::nlohmann_json)
 target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>" PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 add_dependencies(hostile_tests parzsweep)

@@ -116,6 +116,17 @@ grep -q "rank 1: injected failure (--fail-rank 1) after 0 tiles" "$work/fail-idl
 [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && [ "$rc" -ne 137 ] || { cat "$work/fail-idle.txt"; echo "FAIL: an idle failed rank gave exit $rc"; exit 1; }
 echo "a rank that throws with no tile: exit $rc, with its message"
 
+# --fail-rank beyond the job's ranks was ignored (the run "passed" the failure test): refused
+set +e
+timeout -k 10 60 "${mpi[@]}" -np 2 "$cli" render "$work/scene.json" --distribute static --threads 1 --fail-rank 5 \
+  > "$work/fail-range.txt" 2>&1
+rc=$?
+set -e
+grep -q -- "--fail-rank 5: the job has ranks 0..1" "$work/fail-range.txt" \
+  || { cat "$work/fail-range.txt"; echo "FAIL: --fail-rank past the ranks was not refused"; exit 1; }
+[ "$rc" -eq 1 ] || { cat "$work/fail-range.txt"; echo "FAIL: --fail-rank past the ranks gave exit $rc"; exit 1; }
+echo "--fail-rank past the ranks: refused, exit $rc"
+
 # a scene that is bad on one rank only: every rank refuses, the run exits non-zero
 echo '{"volume": {"path": "missing-volume.nrrd"}}' > "$work/bad.json"
 set +e

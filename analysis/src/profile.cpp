@@ -374,16 +374,20 @@ double seconds(const nlohmann::json& j, const char* key, const std::string& wher
   }
   return d;
 }
-std::vector<double> numbers(const nlohmann::json& j, const char* key, const std::string& where, std::size_t n) {
+std::vector<double> numbers(const nlohmann::json& j, const char* key, const std::string& where, std::size_t n,
+                            double max = 9e18) {
   const auto& v = need(j, key, where);
   if (!v.is_array() || v.size() != n)
     throw std::invalid_argument("profile: '" + where + key + "' must be an array of " + std::to_string(n) + " numbers");
   std::vector<double> out;
   out.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    // at most 9e18: counters are cast to 64-bit integers
-    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0 || v[i].get<double>() > 9e18)
-      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number in 0..9e18");
+    // counters at most 9e18 (they are cast to 64-bit integers), times at most 1e6 s
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0 || v[i].get<double>() > max) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", max);
+      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number in 0.." + b);
+    }
     out.push_back(v[i].get<double>());
   }
   return out;
@@ -462,9 +466,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
                                     " numbers (one per " + std::to_string(cal.size) + "-pixel tile of the " +
                                     std::to_string(p.width) + "x" + std::to_string(p.height) + " image)");
     }
-    cal.time_s = numbers(grids[g], "time_s", where, n);
-    for (std::size_t i = 0; i < n; ++i)
-      if (cal.time_s[i] > 1e6) throw std::invalid_argument("profile: '" + where + "time_s[" + std::to_string(i) + "]' must be in 0..1e6 s");
+    cal.time_s = numbers(grids[g], "time_s", where, n, 1e6);
     const auto pts = numbers(grids[g], "points", where, n), faces = numbers(grids[g], "faces", where, n),
                frag = numbers(grids[g], "fragments", where, n), seg = numbers(grids[g], "segments", where, n),
                et = numbers(grids[g], "early_terminated", where, n);

@@ -5,3 +5,11 @@ foreach(t nrrd raw_name scene policy_spec metaimage vti nifti)
   target_link_libraries(fuzz_${t} PRIVATE parz::sweep parz::scheduling parz::policies)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The report's input (run.json) and the sweep's (specs, results.jsonl) need the analysis
+# module and the sweep engine of apps/.
+add_executable(fuzz_report fuzz_report.cpp)
+target_link_libraries(fuzz_report PRIVATE parz::sweep parz::analysis)
+target_link_options(fuzz_report PRIVATE -fsanitize=fuzzer)
+add_executable(fuzz_sweep_spec fuzz_sweep_spec.cpp)
+target_link_libraries(fuzz_sweep_spec PRIVATE parz_app)
+target_link_options(fuzz_sweep_spec PRIVATE -fsanitize=fuzzer)
