@@ -21,44 +21,16 @@
 #include "parz/sweep/scene.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "parz/policies/builtin.hpp"
+#include "hostile_support.hpp"
 #include "support/support.hpp"
 
 namespace fs = std::filesystem;
 using namespace parz;
 using nlohmann::json;
 using Catch::Matchers::Contains;
+using namespace parz::test::hostile;
 
 namespace {
-
-test::Run cli(const std::string& args, const fs::path& dir, const std::string& prefix = "") {
-  return test::run_program(PARZ_CLI_PATH, args, dir, prefix);
-}
-
-json small_scene() {
-  return {{"volume", {{"generator", "marschner-lobb"}, {"size", {16, 16, 16}}}},
-          {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}},
-          {"camera", {{"azimuth", 30}, {"elevation", 20}}},
-          {"image", {{"width", 32}, {"height", 24}}}};
-}
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
-
-/// Names in `dir` other than the ones listed (the inputs a test wrote).
-std::vector<std::string> leftovers(const fs::path& dir, const std::vector<std::string>& inputs) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string n = e.path().filename().string();
-    if (std::find(inputs.begin(), inputs.end(), n) == inputs.end()) out.push_back(n);
-  }
-  return out;
-}
-
-/// One error line on stderr, of a readable length.
-void check_one_line(const test::Run& r) {
-  INFO(r.err);
-  CHECK(r.err.size() < 2000);
-  CHECK(r.err.find('\n') == r.err.size() - 1);
-}
 
 std::string nested(int depth) { return std::string(depth, '[') + "1" + std::string(depth, ']'); }
 

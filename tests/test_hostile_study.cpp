@@ -19,34 +19,16 @@
 #include "parz/sweep/error.hpp"
 #include "parz/sweep/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
+#include "hostile_support.hpp"
 #include "support/support.hpp"
 
 namespace fs = std::filesystem;
 using namespace parz;
 using nlohmann::json;
 using Catch::Matchers::Contains;
+using namespace parz::test::hostile;
 
 namespace {
-
-test::Run cli(const std::string& args, const fs::path& dir, const std::string& prefix = "") {
-  return test::run_program(PARZ_CLI_PATH, args, dir, prefix);
-}
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
-
-json small_scene() {
-  return {{"volume", {{"generator", "marschner-lobb"}, {"size", {16, 16, 16}}}},
-          {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}},
-          {"camera", {{"azimuth", 30}, {"elevation", 20}}},
-          {"image", {{"width", 32}, {"height", 24}}}};
-}
-
-/// One error line on stderr, of a readable length.
-void check_one_line(const test::Run& r) {
-  INFO(r.err);
-  CHECK(r.err.size() < 2000);
-  CHECK(r.err.find('\n') == r.err.size() - 1);
-}
 
 /// A scene and its profile in `dir` (scene.json, p.json).
 void make_profile(const test::ScratchDir& dir) {
@@ -125,6 +107,19 @@ TEST_CASE("a run.json is validated by type and range before the report draws it"
   const std::string html = test::read_text(dir / "r.html");
   CHECK(html.find("<script") == std::string::npos);
   CHECK_THAT(html, Contains("&lt;/title&gt;&lt;script&gt;"));
+  // found by fuzz_report: a task with a start and no end made the heat map's colour NaN (UB)
+  j = good;
+  j["tasks"][0].erase("end_s");
+  j["tasks"][0]["start_s"] = 1.0;
+  CHECK(analysis::heatmap_svg(j).find("nan") == std::string::npos);
+  // found by fuzz_report: an event without a rect was read past in the Chrome trace (ASan)
+  j = good;
+  j["events"] = {{{"kind", "steal"}, {"worker", 1}, {"other", 0}, {"t_s", 1e-6}}};
+  CHECK(analysis::chrome_trace(j)["traceEvents"].back()["args"]["rect"].is_null());
+  // times beyond 1e9 s overflowed the report's differences
+  j = good;
+  j["tasks"][0]["end_s"] = 1e300;
+  CHECK_THROWS_WITH(analysis::check_run_record(j, "r.json"), Contains("r.json: tasks[0].end_s: must be a finite number in"));
   // a record that declares a million workers and uses two: the trace names only those two
   j = good;
   j["threads"] = analysis::kMaxRecordWorkers;

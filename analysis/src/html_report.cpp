@@ -45,7 +45,7 @@ std::string label(const json& r) {
 
 /// Colour ramp for t in [0, 1]: dark blue -> yellow (viridis-like, by hand).
 std::string ramp(double t) {
-  t = std::clamp(t, 0.0, 1.0);
+  t = t >= 0 ? std::min(t, 1.0) : 0.0;  // NaN too
   const int r = static_cast<int>(68 + t * (253 - 68)), g = static_cast<int>(1 + t * (231 - 1)),
             b = static_cast<int>(84 + t * (37 - 84));
   char buf[16];
@@ -139,7 +139,7 @@ std::string heatmap_svg(const json& run, const std::string& png) {
     for (const auto& t : run["tasks"]) {
       const auto& r = t["rect"];
       const double area = std::max(1.0, double(r[2].get<int>() - r[0].get<int>()) * (r[3].get<int>() - r[1].get<int>()));
-      hi = std::max(hi, (num(t, "end_s") - num(t, "start_s")) / area);
+      hi = std::max(hi, std::max(0.0, num(t, "end_s") - num(t, "start_s")) / area);  // a task without its end: 0
     }
   std::ostringstream s;
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(w * scale + 20, 0) << "\" height=\""
@@ -152,7 +152,7 @@ std::string heatmap_svg(const json& run, const std::string& png) {
     for (const auto& t : run["tasks"]) {
       const auto& r = t["rect"];
       const int x0 = r[0], y0 = r[1], x1 = r[2], y1 = r[3];
-      const double d = num(t, "end_s") - num(t, "start_s");
+      const double d = std::max(0.0, num(t, "end_s") - num(t, "start_s"));
       const double v = hi > 0 ? std::sqrt(d / std::max(1.0, double(x1 - x0) * (y1 - y0)) / hi) : 0;
       s << "<rect class=\"cell\" x=\"" << fmt(x0 * scale, 1) << "\" y=\"" << fmt(y0 * scale, 1) << "\" width=\""
         << fmt((x1 - x0) * scale, 1) << "\" height=\"" << fmt((y1 - y0) * scale, 1) << "\" fill=\"" << ramp(v)
@@ -246,7 +246,7 @@ json chrome_trace(const json& run) {
     for (const auto& e : run["events"])
       ev.push_back({{"name", e.value("kind", "event")}, {"cat", "decision"}, {"ph", "i"}, {"s", "t"},
                     {"pid", pid(e.value("worker", 0))}, {"tid", tid(e.value("worker", 0))}, {"ts", 1e6 * num(e, "t_s")},
-                    {"args", {{"rect", e["rect"]}, {"other", e.value("other", -1)}}}});
+                    {"args", {{"rect", e.contains("rect") ? e["rect"] : json()}, {"other", e.value("other", -1)}}}});
   return {{"traceEvents", ev}, {"displayTimeUnit", "ms"},
           {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};
 }

@@ -7,6 +7,8 @@ namespace parz::analysis {
 namespace {
 using nlohmann::json;
 
+constexpr double kMaxSeconds = 1e9;
+
 class Checker {
  public:
   explicit Checker(const std::string& source) : source_(source) {}
@@ -16,7 +18,9 @@ class Checker {
   }
 
   /// A finite number (negative allowed only where `min` allows).
-  double number(const json& v, const std::string& key, double min = -1e300, double max = 1e300) const {
+  // Seconds lie within +-1e9 (30 years) and counts within 1e18: beyond, the report's
+  // differences and ratios overflow to Inf and NaN.
+  double number(const json& v, const std::string& key, double min = -1e9, double max = 1e18) const {
     if (!v.is_number()) fail(key, "must be a number, not " + kind(v));
     const double d = v.get<double>();
     if (!std::isfinite(d) || d < min || d > max)
@@ -37,8 +41,9 @@ class Checker {
   void string(const json& run, const char* key) const {
     if (run.contains(key) && !run[key].is_string()) fail(key, "must be a string, not " + kind(run[key]));
   }
-  void optional_number(const json& obj, const std::string& prefix, const char* key, double min = -1e300) const {
-    if (obj.contains(key)) number(obj[key], prefix + key, min);
+  void optional_number(const json& obj, const std::string& prefix, const char* key, double min = -1e9,
+                       double max = 1e18) const {
+    if (obj.contains(key)) number(obj[key], prefix + key, min, max);
   }
   const json& array(const json& v, const std::string& key) const {
     if (!v.is_array()) fail(key, "must be an array, not " + kind(v));
@@ -65,8 +70,6 @@ class Checker {
  private:
   static std::string kind(const json& v) { return v.type_name(); }
   static std::string text(double d) {
-    if (d <= -1e300) return "-inf";
-    if (d >= 1e300) return "inf";
     char b[32];
     std::snprintf(b, sizeof b, "%g", d);
     return b;
@@ -81,9 +84,10 @@ void check_run_record(const json& run, const std::string& source) {
   if (!run.is_object()) c.fail("record", "must be a JSON object");
   for (const char* k : {"policy", "params", "mode", "tiles", "scene", "distribute"}) c.string(run, k);
   if (!run.contains("makespan_s")) c.fail("makespan_s", "missing");
-  c.number(run["makespan_s"], "makespan_s", 0);
-  for (const char* k : {"frame_s", "prepare_s", "setup_host_s", "teardown_host_s", "work_s", "lower_bound_s",
-                        "efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance", "splits",
+  c.number(run["makespan_s"], "makespan_s", 0, kMaxSeconds);
+  for (const char* k : {"frame_s", "prepare_s", "setup_host_s", "teardown_host_s", "work_s", "lower_bound_s"})
+    c.optional_number(run, "", k, 0, kMaxSeconds);
+  for (const char* k : {"efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance", "splits",
                         "steals", "shares"})
     c.optional_number(run, "", k, 0);
   long long workers = 1;
@@ -104,7 +108,8 @@ void check_run_record(const json& run, const std::string& source) {
     for (std::size_t i = 0; i < ws.size(); ++i) {
       const std::string k = "workers[" + std::to_string(i) + "]";
       c.object(ws[i], k);
-      for (const char* f : {"busy_s", "idle_s", "tasks"}) c.optional_number(ws[i], k + ".", f, 0);
+      for (const char* f : {"busy_s", "idle_s"}) c.optional_number(ws[i], k + ".", f, 0, kMaxSeconds);
+      c.optional_number(ws[i], k + ".", "tasks", 0);
     }
   }
   if (!run.contains("tasks")) c.fail("tasks", "missing");
@@ -115,8 +120,8 @@ void check_run_record(const json& run, const std::string& source) {
     if (!t.contains("rect")) c.fail(k + ".rect", "missing");
     c.rect(t["rect"], k + ".rect", width, height);
     if (t.contains("worker")) c.integer(t["worker"], k + ".worker", 0, workers - 1, " (the run's threads - 1)");
-    const double a = t.contains("start_s") ? c.number(t["start_s"], k + ".start_s") : 0;
-    if (t.contains("end_s")) c.number(t["end_s"], k + ".end_s", a);
+    const double a = t.contains("start_s") ? c.number(t["start_s"], k + ".start_s", -kMaxSeconds, kMaxSeconds) : 0;
+    if (t.contains("end_s")) c.number(t["end_s"], k + ".end_s", a, kMaxSeconds);
     if (t.contains("counters")) c.counters(t["counters"], k + ".counters");
   }
   if (run.contains("events")) {
@@ -128,12 +133,12 @@ void check_run_record(const json& run, const std::string& source) {
       if (e.contains("worker")) c.integer(e["worker"], k + ".worker", 0, workers - 1, " (the run's threads - 1)");
       if (e.contains("other")) c.integer(e["other"], k + ".other", -1, workers - 1, " (-1 or a worker)");
       if (e.contains("rect")) c.rect(e["rect"], k + ".rect", width, height);
-      if (e.contains("t_s")) c.number(e["t_s"], k + ".t_s");
+      if (e.contains("t_s")) c.number(e["t_s"], k + ".t_s", -kMaxSeconds, kMaxSeconds);
     }
   }
   if (run.contains("runs_makespan_s")) {
     const json& r = c.array(run["runs_makespan_s"], "runs_makespan_s");
-    for (std::size_t i = 0; i < r.size(); ++i) c.number(r[i], "runs_makespan_s[" + std::to_string(i) + "]", 0);
+    for (std::size_t i = 0; i < r.size(); ++i) c.number(r[i], "runs_makespan_s[" + std::to_string(i) + "]", 0, kMaxSeconds);
   }
 }
 
