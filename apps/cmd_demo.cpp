@@ -2,10 +2,12 @@
 // needed): real runs of every policy at 1 and 2 threads checked bit for bit against the serial
 // render, the same policies simulated at P = 4..256 on the frame's cost profile, and
 // report.html with the charts. A failed demo leaves no directory it created.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "commands.hpp"
+#include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/html_report.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/report.hpp"
@@ -65,36 +67,52 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
     analysis::Profile profile = job.profile({});
     app::write_json_file(profile.to_json(), fs::path(dir) / "profile.json");
     const auto tiles = sched::make_tiles(profile.width, profile.height, sched::TileSpec::by_count(16, 16));
-    std::printf("%-18s", "policy  (mksp/LB)");
+    // every policy against one bound per P (the common bound: the tiling's whole tiles' work
+    // over P, or its costliest row), so that the numbers rank the policies
+    const auto bound = analysis::common_bound(profile, tiles, 1);
+    std::printf("%-18s", "policy  (mksp/CB)");
     const std::vector<int> ps = {4, 8, 16, 32, 64, 128, 256};
     for (int p : ps) std::printf(" %7s", ("P=" + std::to_string(p)).c_str());
-    std::printf("   best efficiency at 256\n");
-    std::string best;
-    double best_eff = -1;
+    std::printf("   redundant work at 256\n");
+    std::string best, second;
+    double best_ratio = 0, second_ratio = 0;
     for (const auto& name : policies::builtin_registry().names()) {
       std::printf("%-18s", name.c_str());
-      double eff256 = 0;
+      double ratio256 = 0, redundant256 = 0;
       for (int p : ps) {
         auto policy = policies::builtin_registry().create(name);
         const auto trace = analysis::simulate(*policy, profile, tiles, p);
-        const auto m = analysis::frame_metrics(trace);
         json r = simulated_run(trace, *policy, "simulated", "<built-in scene>", profile,
                                sched::TileSpec::by_count(16, 16), tiles.size());
-        std::printf(" %7.3f", m.makespan_over_lb);
-        if (p == 256) eff256 = m.efficiency;
+        analysis::add_common_bound(r, analysis::at_threads(bound, p));
+        std::printf(" %7.3f", r["makespan_over_common_bound"].get<double>());
+        if (p == 256) {
+          ratio256 = r["makespan_over_common_bound"].get<double>();
+          redundant256 = r["redundant_work_s"].get<double>() / bound.tiling_work_s;
+        }
         app::write_json_file(r, fs::path(dir) / "runs" / (name + "-sim-" + std::to_string(p) + ".json"));
         runs.push_back(std::move(r));
       }
-      std::printf("   %.3f\n", eff256);
-      if (eff256 > best_eff) best_eff = eff256, best = name;
+      std::printf("   %+.1f%%\n", std::abs(redundant256) < 5e-4 ? 0.0 : 100 * redundant256);  // no "-0.0%"
+      if (best.empty() || ratio256 < best_ratio) {
+        second = best, second_ratio = best_ratio;
+        best = name, best_ratio = ratio256;
+      } else if (second.empty() || ratio256 < second_ratio) {
+        second = name, second_ratio = ratio256;
+      }
     }
+    std::printf("%-18s", "bound (ms)");
+    for (int p : ps) std::printf(" %7.3f", 1e3 * analysis::at_threads(bound, p).bound_s());
+    std::printf("   binds at 256: %s\n", analysis::at_threads(bound, 256).binds());
     analysis::ReportOptions ro;
     ro.title = "parzsweep demo: every policy on the built-in scene";
     ro.image_png = app::read_file((fs::path(dir) / "serial.png").string(), "PNG image");
     const fs::path report = fs::path(dir) / "report.html";
     app::write_text_file(analysis::html_report(runs, ro), report.string());
-    std::printf("\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s keeps "
-                "the highest efficiency (%.3f)\n", all_same ? "yes" : "NO", best.c_str(), best_eff);
+    std::printf("\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s comes "
+                "closest to the common bound (%.3fx; %s %.3fx; the %s binds)\n",
+                all_same ? "yes" : "NO", best.c_str(), best_ratio, second.c_str(), second_ratio,
+                std::string(analysis::at_threads(bound, 256).binds()) == "work/P" ? "work over P" : "indivisible unit");
     std::printf("images, run.json files and profile.json in %s/; the report: %s\n", dir.c_str(), report.c_str());
     if (!all_same) {
       std::fprintf(stderr, "parzsweep: internal error: a parallel image differs from the serial one\n");

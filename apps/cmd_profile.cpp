@@ -55,7 +55,8 @@ int cmd_profile(const ProfileArgs& a) {
     std::printf("%-24s %6s %10s %10s %10s %12s %12s %12s %12s\n", "tiling", "tasks", "median", "p90", "max",
                 "work median", "work p90", "measured ms", "predicted ms");
     nlohmann::json v = nlohmann::json::array();
-    for (const auto& r : job.validate(p)) {
+    const auto results = job.validate(p);
+    for (const auto& r : results) {
       std::printf("%-24s %6zu %9.1f%% %9.1f%% %9.1f%% %11.1f%% %11.1f%% %12.2f %12.2f\n", r.name.c_str(), r.tasks,
                   100 * r.median_rel, 100 * r.p90_rel, 100 * r.max_rel, 100 * r.work_median_rel, 100 * r.work_p90_rel,
                   1e3 * r.measured_total_s, 1e3 * r.predicted_total_s);
@@ -68,6 +69,11 @@ int cmd_profile(const ProfileArgs& a) {
                    {"per_task", per_task}});
     }
     out["validation"] = v;
+    const std::string warning = analysis::validation_warning(results);
+    if (!warning.empty()) {
+      std::fprintf(stderr, "parzsweep: warning: %s\n", warning.c_str());
+      out["validation_warning"] = warning;
+    }
   }
   if (!a.out.empty()) {
     write_json_file(out, a.out);

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/rank_sim.hpp"
 #include "parz/distributed/strategy.hpp"
@@ -122,6 +123,8 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
   for (std::size_t i = 0; i < sequence.size(); ++i)
     for (const auto& t : tiles) tiles_work[i] += sequence[i].predict_s(t);
   const auto& reg = policies::builtin_registry();
+  // the common bound of the recorded (last) frame's tiling: every policy's run is set against it
+  const auto bound = analysis::common_bound(sequence.back(), tiles, 1);
   const int laps = std::max(set.laps, 1);
   const char* mode = set.emulate ? "emulated" : "simulated";
   std::vector<json> out;
@@ -156,6 +159,7 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
             }
           }
         json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size());
+        analysis::add_common_bound(r, analysis::at_threads(bound, p));
         const int frames = laps * static_cast<int>(sequence.size());
         if (frames > 1) r["frames"] = frames;  // the record is the last frame's
         r["seed"] = seed;
@@ -210,6 +214,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
               "speedup", "mksp/LB", "messages");
   double work = 0;
   for (const auto& t : tiles) work += profile.predict_s(t);
+  const auto bound = analysis::common_bound(profile, tiles, 1);
   std::size_t n = 0;
   std::vector<std::pair<fs::path, std::string>> outputs;  // written together at the end
   for (const auto& st : strategies)
@@ -221,6 +226,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
                                                     profile, tiles, r, t, lat, o);
           auto policy = policies::builtin_registry().create(spec);
           json j = simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size());
+          analysis::add_common_bound(j, analysis::at_threads(bound, r * t));
           j["ranks"] = r;
           j["threads_per_rank"] = t;
           j["distribute"] = st.spec();
@@ -290,8 +296,9 @@ int cmd_simulate(const SimulateArgs& a) {
   else if (a.runs > 1)
     std::printf("each case run %d times (seeds %llu..%llu); the table and run.json give the median run\n", a.runs,
                 static_cast<unsigned long long>(a.seed), static_cast<unsigned long long>(a.seed + a.runs - 1));
-  std::printf("%-40s %6s %12s %12s %10s %10s %9s %7s %7s %7s%s\n", "policy", "P", "makespan ms", "LB ms", "mksp/LB",
-              "efficiency", "speedup", "splits", "steals", "shares", a.runs > 1 ? "   runs min..max ms" : "");
+  std::printf("%-40s %6s %12s %12s %10s %10s %-6s %10s %9s %7s %7s %7s%s\n", "policy", "P", "makespan ms", "LB ms",
+              "mksp/LB", "mksp/CB", "binds", "efficiency", "speedup", "splits", "steals", "shares",
+              a.runs > 1 ? "   runs min..max ms" : "");
   // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
   std::string frames_out;
   const fs::path frames_path = fs::path(a.out) / "frames.jsonl";
@@ -323,9 +330,10 @@ int cmd_simulate(const SimulateArgs& a) {
       std::snprintf(buf, sizeof buf, "   %.3f..%.3f", 1e3 * lo, 1e3 * hi);
       range = buf;
     }
-    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %9.2f %7llu %7llu %7llu%s\n", label.c_str(), r["threads"].get<int>(),
-                1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
-                r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,
+    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %-6s %10.3f %9.2f %7llu %7llu %7llu%s\n", label.c_str(),
+                r["threads"].get<int>(), 1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
+                r["makespan_over_common_bound"].get<double>(),
+                r["bound_binds"].get<std::string>() == "work/P" ? "work" : "unit", r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,
                 r["splits"].get<unsigned long long>(), r["steals"].get<unsigned long long>(),
                 r["shares"].get<unsigned long long>(), range.c_str());
     std::fflush(stdout);

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/html_report.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/report.hpp"
@@ -159,6 +160,8 @@ json result_line(const SweepRun& run, const json& r) {
   for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
                         "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares", "counters"})
     line[k] = r.at(k);
+  for (const char* k : {"tiling_work_s", "common_bound_s", "bound_binds", "makespan_over_common_bound", "redundant_work_s"})
+    if (r.contains(k)) line[k] = r[k];  // the simulated and emulated modes (docs/sweeps.md)
   line["tile_count"] = r.value("tile_count", 0);
   if (r.contains("error")) line["identical"] = r["error"]["identical"];
   return line;
@@ -299,6 +302,7 @@ int cmd_sweep(const SweepArgs& a) {
         trace = analysis::emulate(*policy, *st.profile, tiles, run.threads, spec.emulate_scale);
       }
       r = simulated_run(trace, *policy, run.mode, run.scene, *st.profile, run.tile_spec, tiles.size());
+      analysis::add_common_bound(r, analysis::common_bound(*st.profile, tiles, run.threads));
     }
     r["sweep"] = run.config();
     r["sweep"]["key"] = key;

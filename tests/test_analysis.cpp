@@ -11,6 +11,7 @@
 #include <map>
 #include <thread>
 
+#include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/profile.hpp"
 #include "parz/analysis/rank_sim.hpp"
@@ -659,4 +660,56 @@ TEST_CASE("rank level: plans over ranks simulated with the policies inside each 
   const auto slow_run = analysis::simulate_ranks(fifo, plan, profile, tiles, 4, 1, slow);
   CHECK(slow_run.makespan_s > fast_run.makespan_s);
   CHECK(slow_run.rank_tiles[0] > fast_run.rank_tiles[0]);
+}
+
+TEST_CASE("profile --validate warns when a tiling misses the goal, and names it", "[unit][analysis]") {
+  auto result = [](const char* name, double median, double p90) {
+    analysis::ValidationResult r;
+    r.name = name;
+    r.median_rel = median;
+    r.p90_rel = p90;
+    return r;
+  };
+  CHECK(analysis::validation_warning({result("4x4", 0.05, 0.20), result("8x8", 0.10, 0.25)}).empty());  // at the limits
+  const std::string w =
+      analysis::validation_warning({result("4x4", 0.05, 0.20), result("8x8", 0.14, 0.10), result("16x16", 0.02, 0.36)});
+  CHECK_THAT(w, Catch::Matchers::Contains("on 2 of 3 validation tilings: 8x8 (median 14.0%, p90 10.0%), 16x16 (median 2.0%, p90 36.0%)"));
+  CHECK_THAT(w, Catch::Matchers::Contains("rerun on an idle core"));
+  CHECK(w.find("4x4") == std::string::npos);
+}
+
+TEST_CASE("the common bound: no simulated run beats it, one worker meets it, the row binds past the tiles",
+          "[invariant][analysis]") {
+  auto profile = linear_profile(128, 96, 2e-6, 3e-8);
+  profile.task_overhead_s = 1e-6;
+  const bool shared = GENERATE(false, true);
+  profile.shared_bands = shared;
+  INFO("shared_bands " << shared);
+  const auto& reg = policies::builtin_registry();
+  for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12)}) {
+    const auto tiles = sched::make_tiles(128, 96, grid);
+    const auto bound = analysis::common_bound(profile, tiles, 1);
+    double whole = 0;  // the tiles as the simulator charges whole tasks
+    for (const auto& t : tiles) whole += profile.predict_s(t) + profile.task_overhead_s;
+    CHECK(bound.tiling_work_s == Approx(whole).epsilon(1e-12));
+    for (const auto& spec : policy_specs())
+      for (int threads : {1, 3, 16, 256}) {
+        auto policy = reg.create(spec);
+        const auto trace = analysis::simulate(*policy, profile, tiles, threads);
+        const auto m = analysis::frame_metrics(trace);
+        const auto b = analysis::at_threads(bound, threads);
+        INFO(spec << ", P = " << threads << ", tiles " << grid.str());
+        CHECK(m.makespan_s >= b.bound_s() * (1 - 1e-9));  // splitting only adds work
+        CHECK(m.work_s >= b.tiling_work_s * (1 - 1e-9));
+        if (threads == 1 && spec == "fifo") CHECK(m.makespan_s == Approx(b.tiling_work_s).epsilon(1e-9));
+        nlohmann::json r = {{"makespan_s", m.makespan_s}, {"work_s", m.work_s}};
+        analysis::add_common_bound(r, b);
+        CHECK(r["makespan_over_common_bound"].get<double>() >= 1 - 1e-9);
+        CHECK(r["redundant_work_s"].get<double>() == Approx(m.work_s - b.tiling_work_s).margin(1e-15));
+      }
+  }
+  // 16 tiles over 256 workers: no schedule finishes before its costliest row
+  const auto few = sched::make_tiles(128, 96, sched::TileSpec::by_count(4, 4));
+  CHECK(std::string(analysis::common_bound(profile, few, 256).binds()) == "indivisible unit");
+  CHECK(std::string(analysis::common_bound(profile, few, 2).binds()) == "work/P");
 }

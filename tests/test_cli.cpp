@@ -187,6 +187,18 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK(count_files(dir / "demo") == 1 + n_pol * 2 * 2 + 3);  // images, report.html, profile.json, runs/
   CHECK(count_files(dir / "demo" / "runs") == n_pol * 2 * 2 + n_pol * 7);  // real runs and simulated P = 4..256
   CHECK_THAT(d.out, Contains("P=256") && Contains("report.html"));
+  // the simulated table ranks against the common bound, which no run beats
+  CHECK_THAT(d.out, Contains("(mksp/CB)") && Contains("closest to the common bound"));
+  int simulated = 0;
+  for (const auto& e : fs::directory_iterator(dir / "demo" / "runs")) {
+    if (e.path().filename().string().find("-sim-") == std::string::npos) continue;
+    const json r = json::parse(test::read_text(e.path()));
+    INFO(e.path().filename().string());
+    CHECK(r["makespan_over_common_bound"].get<double>() >= 1 - 1e-9);
+    CHECK(r["common_bound_s"].get<double>() >= r["tiling_work_s"].get<double>() / r["threads"].get<double>() * (1 - 1e-12));
+    ++simulated;
+  }
+  CHECK(simulated == static_cast<int>(n_pol) * 7);
   // a failed demo leaves no directory it created
   const Run bad = run("demo --out '" + (dir / "demo2").string() + "' --set volume.size=5", dir.path());
   CHECK(bad.code == 1);
@@ -491,7 +503,8 @@ TEST_CASE("sweep: a small real sweep writes every documented output", "[cli][swe
   std::getline(csv, header);
   CHECK(header == "key,scene,set,policy,params,threads,tiles,mode,repeat,frame_s,makespan_s,lower_bound_s,work_s,"
                   "efficiency,makespan_over_lb,imbalance_max_over_mean,relative_imbalance,splits,steals,shares,points,"
-                  "faces,fragments,segments,identical");
+                  "faces,fragments,segments,identical,tiling_work_s,common_bound_s,bound_binds,makespan_over_common_bound,"
+                  "redundant_work_s");
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   CHECK(rows == 8);

@@ -260,7 +260,10 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     << "th{background:#f3f3f3}td.l{text-align:left}h2{margin-top:28px}figure{margin:10px 0}</style></head><body>";
   h << "<h1>" << esc(o.title) << "</h1>";
   // the scene(s) and a reading guide
-  h << "<p>" << runs.size() << " runs. makespan/LB is the makespan over its lower bound max(work / P, longest task); "
+  h << "<p>" << runs.size() << " runs. makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
+       "task), which moves with the policy's splitting and cannot rank policies; makespan/bound is over the common bound "
+       "of the tiling (simulated and emulated runs): its whole tiles' work over P, or its costliest row, whichever is "
+       "larger, the same for every policy; redundant work is the work done beyond the tiling's whole tiles. "
     << "efficiency is work / (P makespan); redundant points are the points swept beyond the least any run of the same "
        "scene and image swept (the cost of splitting into more shafts). Simulated and emulated runs are priced by the cost "
        "model (docs/simulator.md gives its measured error).</p>";
@@ -275,7 +278,8 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     if (!fresh) it->second = std::min(it->second, pts);
   }
   h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
-    << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>efficiency</th><th>max/mean busy</th>"
+    << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound binds</th>"
+    << "<th>redundant work ms</th><th>efficiency</th><th>max/mean busy</th>"
     << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>wrap-up ms</th>"
     << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th></tr>";
   for (const auto& r : runs) {
@@ -311,6 +315,10 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     h << "<tr><td class=\"l\">" << esc(label(r)) << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>"
       << static_cast<int>(p) << "</td><td>" << esc(r.value("tiles", "")) << "</td><td>" << fmt(1e3 * mk) << "</td><td>"
       << fmt(1e3 * num(r, "lower_bound_s")) << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
+      << (r.contains("common_bound_s") ? fmt(1e3 * num(r, "common_bound_s")) : std::string("-")) << "</td><td>"
+      << (r.contains("common_bound_s") ? fmt(num(r, "makespan_over_common_bound")) : std::string("-")) << "</td><td class=\"l\">"
+      << esc(r.value("bound_binds", "-")) << "</td><td>"
+      << (r.contains("redundant_work_s") ? fmt(1e3 * num(r, "redundant_work_s")) : std::string("-")) << "</td><td>"
       << fmt(num(r, "efficiency")) << "</td><td>" << fmt(num(r, "imbalance_max_over_mean")) << "</td><td>"
       << fmt(num(r, "relative_imbalance")) << "</td><td>" << fmt(1e3 * idle / p) << "</td><td>" << fmt(1e3 * overhead)
       << "</td><td>" << fmt(1e3 * setup) << "</td><td>" << fmt(1e3 * wrapup) << "</td><td>" << num(r, "splits") << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares")

@@ -485,4 +485,22 @@ Profile Profile::from_json(const nlohmann::json& j) {
   return p;
 }
 
+std::string validation_warning(const std::vector<ValidationResult>& results) {
+  std::string missed;
+  std::size_t n = 0;
+  for (const auto& r : results) {
+    if (r.median_rel <= kValidationMedianLimit && r.p90_rel <= kValidationP90Limit) continue;
+    char b[160];
+    std::snprintf(b, sizeof b, "%s%s (median %.1f%%, p90 %.1f%%)", n ? ", " : "", r.name.c_str(), 100 * r.median_rel,
+                  100 * r.p90_rel);
+    missed += b;
+    ++n;
+  }
+  if (n == 0) return {};
+  return "the cost model misses its goal (median <= 10%, p90 <= 25%) on " + std::to_string(n) + " of " +
+         std::to_string(results.size()) + " validation tilings: " + missed +
+         ". Host noise or a model that does not fit this renderer: rerun on an idle core (taskset -c 0, --repeat 5); "
+         "if it stays, simulated results of this scene carry that error (docs/simulator.md)";
+}
+
 }  // namespace parz::analysis

@@ -85,8 +85,12 @@ void check_run_record(const json& run, const std::string& source) {
   for (const char* k : {"policy", "params", "mode", "tiles", "scene", "distribute"}) c.string(run, k);
   if (!run.contains("makespan_s")) c.fail("makespan_s", "missing");
   c.number(run["makespan_s"], "makespan_s", 0, kMaxSeconds);
-  for (const char* k : {"frame_s", "prepare_s", "setup_host_s", "teardown_host_s", "work_s", "lower_bound_s"})
+  for (const char* k : {"frame_s", "prepare_s", "setup_host_s", "teardown_host_s", "work_s", "lower_bound_s",
+                        "tiling_work_s", "indivisible_s", "common_bound_s"})
     c.optional_number(run, "", k, 0, kMaxSeconds);
+  c.optional_number(run, "", "redundant_work_s", -kMaxSeconds, kMaxSeconds);
+  c.optional_number(run, "", "makespan_over_common_bound", 0);
+  c.string(run, "bound_binds");
   for (const char* k : {"efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance", "splits",
                         "steals", "shares"})
     c.optional_number(run, "", k, 0);

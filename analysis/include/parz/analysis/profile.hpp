@@ -58,4 +58,12 @@ std::vector<ValidationCase> validation_cases(int width, int height);
 std::vector<ValidationResult> validate_profile(const Profile& profile, sched::TileRenderer& renderer,
                                                const std::vector<ValidationCase>& cases, int repeat = 2);
 
+/// The goal a profile's held-out error is held to (docs/simulator.md): per tiling, the median
+/// relative task error at most 10% and the 90th percentile at most 25%.
+inline constexpr double kValidationMedianLimit = 0.10, kValidationP90Limit = 0.25;
+
+/// One warning line naming every tiling past the limits, with what to do; empty when all
+/// are within them.
+std::string validation_warning(const std::vector<ValidationResult>& results);
+
 }  // namespace parz::analysis
