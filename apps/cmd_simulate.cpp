@@ -93,6 +93,15 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   r["tiles"] = tiles.str();
   r["tile_count"] = tile_count;
   r["image"] = {{"width", profile.width}, {"height", profile.height}};
+  // how far the numbers can be trusted: the model's fit on its calibration rects, its error
+  // on tilings it was not fitted on (profile --validate), and the synchronisation charged
+  json held_out = nullptr;
+  if (profile.held_out.measured)
+    held_out = {{"tilings", profile.held_out.tilings}, {"worst_median_rel_err", profile.held_out.worst_median_rel},
+                {"worst_p90_rel_err", profile.held_out.worst_p90_rel}, {"warning", profile.held_out.warning}};
+  r["model"] = {{"profile", profile.source}, {"margin_px", profile.margin},
+                {"fit_median_rel_err", profile.fit.median_rel}, {"fit_p90_rel_err", profile.fit.p90_rel},
+                {"held_out", held_out}, {"synchronisation", nullptr}};
   return r;
 }
 

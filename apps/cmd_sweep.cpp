@@ -198,12 +198,31 @@ int cmd_sweep(const SweepArgs& a) {
     }
     return *st.job;
   };
+  // A simulated scene's profile: the spec's, checked against the scene's image, or measured
+  // once and kept in DIR/profiles/ (to read what the runs were priced by, or to reuse)
+  auto scene_profile = [&](const SweepRun& run, const RenderJob& job) {
+    const std::string entry = a.spec + ": scenes[" + std::to_string(run.scene_index) + "].profile";
+    if (!run.profile_path.empty()) {
+      auto p = std::make_unique<analysis::Profile>(read_profile(run.profile_path.string()));
+      if (p->width != job.scene().width || p->height != job.scene().height)
+        throw sweep::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" + std::to_string(p->height) +
+                                " image, the scene renders " + std::to_string(job.scene().width) + "x" +
+                                std::to_string(job.scene().height));
+      return p;
+    }
+    auto p = std::make_unique<analysis::Profile>(job.profile({}));
+    fs::create_directories(fs::path(a.out) / "profiles");
+    write_json_file(p->to_json(), fs::path(a.out) / "profiles" / ("scene-" + std::to_string(run.scene_index) + ".json"));
+    return p;
+  };
   // Every configuration still to run is checked before the first run: each scene loads with
   // its overrides, each tiling fits its scene's image.
   auto check_runs = [&](const std::set<std::string>& done) {
     for (const auto& run : spec.runs) {
       if (done.count(run.key())) continue;
       const auto& sc = scene_job(run).scene();
+      if (!run.profile_path.empty() && !scenes[run.scene_index].profile)  // read and checked now, not at its run
+        scenes[run.scene_index].profile = scene_profile(run, scene_job(run));
       try {
         (void)sched::make_fitting_tiles(sc.width, sc.height, run.tile_spec);
       } catch (const std::invalid_argument& e) {
@@ -224,7 +243,7 @@ int cmd_sweep(const SweepArgs& a) {
         o.policy = "fifo";
         o.check = false;
         frame_s[run.scene_index] = scene_job(run).run(o).report["frame_s"].get<double>();
-        if (run.mode != "real") est += 8 * frame_s[run.scene_index];
+        if (run.mode != "real" && run.profile.empty()) est += 8 * frame_s[run.scene_index];  // measuring its profile
       }
       const double cores = std::max(1u, std::thread::hardware_concurrency());
       if (run.mode == "real") est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
@@ -292,7 +311,7 @@ int cmd_sweep(const SweepArgs& a) {
       }
     } else {
       auto& st = scenes[run.scene_index];
-      if (!st.profile) st.profile = std::make_unique<analysis::Profile>(job.profile({}));
+      if (!st.profile) st.profile = scene_profile(run, job);
       const auto tiles = sched::make_fitting_tiles(st.profile->width, st.profile->height, run.tile_spec);
       auto policy = reg.create(policy_spec);
       sched::Trace trace;

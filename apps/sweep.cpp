@@ -139,8 +139,10 @@ bool matches(const json& ex, const SweepRun& r) {
 }  // namespace
 
 json SweepRun::config() const {
-  return {{"scene", scene}, {"set", set},         {"policy", policy}, {"params", params},
-          {"threads", threads}, {"tiles", tiles}, {"mode", mode},     {"repeat", repeat}};
+  json c = {{"scene", scene}, {"set", set},         {"policy", policy}, {"params", params},
+            {"threads", threads}, {"tiles", tiles}, {"mode", mode},     {"repeat", repeat}};
+  if (!profile.empty()) c["profile"] = profile;  // only when given: the keys of specs without one are unchanged
+  return c;
 }
 
 std::string SweepRun::key() const {
@@ -228,6 +230,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     std::string file;
     fs::path path;
     json set;
+    std::string profile;  // a profile to simulate on instead of measuring one
+    fs::path profile_path;
   };
   std::vector<SceneEntry> scenes;
   const json& sc = array_of(spec, "scenes", true);
@@ -238,12 +242,21 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     if (sc[i].is_string()) {
       e.file = sc[i].get<std::string>();
     } else if (sc[i].is_object()) {
-      known_keys(sc[i], path, {"file", "set"});
+      known_keys(sc[i], path, {"file", "set", "profile"});
       if (!sc[i].contains("file") || !sc[i]["file"].is_string()) fail(path + ".file", "missing (a scene file)");
       e.file = sc[i]["file"].get<std::string>();
       if (sc[i].contains("set")) {
         if (!sc[i]["set"].is_object()) fail(path + ".set", "must be an object {\"key.path\": value}");
         e.set = sc[i]["set"];
+      }
+      if (sc[i].contains("profile")) {
+        if (!sc[i]["profile"].is_string()) fail(path + ".profile", "must be a PROFILE.json file name");
+        if (mode == "real") fail(path + ".profile", "a profile prices simulated and emulated runs; this sweep's mode is real");
+        e.profile = sc[i]["profile"].get<std::string>();
+        e.profile_path = fs::path(e.profile).is_absolute() ? fs::path(e.profile) : dir / e.profile;
+        std::error_code pec;
+        if (!fs::is_regular_file(e.profile_path, pec))
+          fail(path + ".profile", "profile file '" + e.profile_path.string() + "' not found or not a regular file");
       }
     } else {
       fail(path, "must be a scene file name or {\"file\", \"set\"}");
@@ -329,6 +342,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
             run.mode = mode;
             run.repeat = r;
             run.scene_index = s;
+            run.profile = scenes[s].profile;
+            run.profile_path = scenes[s].profile_path;
             bool excluded = false;
             for (const auto& e : ex) excluded = excluded || matches(e, run);
             if (excluded) continue;

@@ -35,6 +35,8 @@ struct SweepRun {
   int repeat = 0;          ///< repetition index, 0-based
   std::size_t scene_index = 0;  ///< which scene entry (for loading each scene once)
   std::string origin;      ///< the spec entries that made it: "scenes[0], policies[2], threads[1], tiles[0]"
+  std::string profile;     ///< simulated/emulated: the scene entry's "profile" as the spec names it (empty: measured)
+  std::filesystem::path profile_path;  ///< resolved against the spec's directory
   nlohmann::json config() const;  ///< the resolved configuration (what the key hashes)
   std::string key() const;        ///< 16 hex digits: FNV-1a 64 of config().dump()
 };

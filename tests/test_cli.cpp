@@ -651,3 +651,66 @@ TEST_CASE("sweep: simulated mode and excludes", "[cli][sweep]") {
     CHECK_FALSE((l["policy"] == "static" && l["threads"] == 1));
   }
 }
+
+TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in the spec, and says how far it is trusted",
+          "[cli][sweep]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path()).code == 0);
+  // a profile as `profile --validate` leaves it: its held-out error, one tiling past the goal
+  json prof = json::parse(slurp(dir / "p.json"));
+  prof["validation"] = {{{"tiling", "4x4"}, {"median_rel_err", 0.04}, {"p90_rel_err", 0.12}},
+                        {{"tiling", "8x8"}, {"median_rel_err", 0.07}, {"p90_rel_err", 0.31}}};
+  prof["validation_warning"] = "the cost model misses its goal on 1 of 2 validation tilings: 8x8";
+  test::write_text(dir / "validated.json", prof.dump());
+  const json spec = {{"scenes", {json{{"file", "scene.json"}, {"profile", "validated.json"}}, "scene.json"}},
+                     {"policies", {"fifo"}}, {"threads", {1, 8}}, {"tiles", {"4x4"}}, {"mode", "simulated"}};
+  test::write_text(dir / "spec.json", spec.dump());
+  const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  // the measured one is kept; the given one is not measured again
+  CHECK(fs::exists(dir / "out" / "profiles" / "scene-1.json"));
+  CHECK_FALSE(fs::exists(dir / "out" / "profiles" / "scene-0.json"));
+  CHECK(json::parse(slurp(dir / "out" / "profiles" / "scene-1.json"))["format"] == "parzsweep-profile");
+  int given = 0, measured = 0;
+  for (const auto& l : jsonl(dir / "out" / "results.jsonl")) {
+    const json rec = json::parse(slurp(dir / "out" / "runs" / (l["key"].get<std::string>() + ".json")));
+    INFO(rec["sweep"].dump());
+    CHECK(rec["model"].contains("fit_median_rel_err"));
+    CHECK(rec["makespan_over_common_bound"].get<double>() >= 1 - 1e-9);
+    CHECK(l.contains("common_bound_s"));
+    if (rec["sweep"].contains("profile")) {
+      ++given;
+      CHECK(rec["model"]["held_out"]["worst_median_rel_err"] == 0.07);
+      CHECK(rec["model"]["held_out"]["worst_p90_rel_err"] == 0.31);
+      CHECK_THAT(rec["model"]["held_out"]["warning"].get<std::string>(), Contains("8x8"));
+    } else {
+      ++measured;
+      CHECK(rec["model"]["held_out"].is_null());  // not validated: said so, not hidden
+    }
+  }
+  CHECK(given == 2);
+  CHECK(measured == 2);
+  const std::string html = slurp(dir / "out" / "report.html");
+  CHECK_THAT(html, Contains("Model trust:</b> 4 runs are priced by a cost model. 2 of them come from a profile whose error"));
+  CHECK_THAT(html, Contains("held out 7.0%, 31.0% (worst of 2 tilings), past the goal"));
+  CHECK_THAT(html, Contains("held out: not measured"));
+  // a profile of another image, or one in a real sweep, is refused before anything runs
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --set image.width=40 --out '" + (dir / "other.json").string() + "'",
+              dir.path()).code == 0);
+  json bad = spec;
+  bad["scenes"][0]["profile"] = "other.json";
+  test::write_text(dir / "bad.json", bad.dump());
+  Run e = run("sweep '" + (dir / "bad.json").string() + "' --out '" + (dir / "out2").string() + "'", dir.path());
+  INFO("bad spec " << bad.dump() << "\nstderr: " << e.err);
+  CHECK(e.code == 1);
+  CHECK_THAT(e.err, Contains("scenes[0].profile: the profile is of a 40x48 image, the scene renders 64x48"));
+  CHECK_FALSE(fs::exists(dir / "out2"));
+  bad = spec;
+  bad["mode"] = "real";
+  test::write_text(dir / "bad.json", bad.dump());
+  e = run("sweep '" + (dir / "bad.json").string() + "' --out '" + (dir / "out2").string() + "'", dir.path());
+  CHECK(e.code == 1);
+  CHECK_THAT(e.err, Contains("scenes[0].profile: a profile prices simulated and emulated runs"));
+}

@@ -56,6 +56,20 @@ std::string ramp(double t) {
 const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                           "#9c755f", "#bab0ac"};
 
+/// A modelled run's errors: "fit 3.1%, 9.8%; held out 4.2%, 23.5%" (or "not measured").
+std::string model_text(const json& r) {
+  if (r.value("mode", "real") == "real") return "-";
+  if (!r.contains("model") || !r["model"].is_object()) return "unknown";
+  const json& m = r["model"];
+  std::string s = "fit " + fmt(100 * num(m, "fit_median_rel_err"), 1) + "%, " + fmt(100 * num(m, "fit_p90_rel_err"), 1) + "%; ";
+  if (!m.contains("held_out") || !m["held_out"].is_object()) return s + "held out: not measured";
+  const json& h = m["held_out"];
+  s += "held out " + fmt(100 * num(h, "worst_median_rel_err"), 1) + "%, " + fmt(100 * num(h, "worst_p90_rel_err"), 1) + "% (worst of " +
+       std::to_string(static_cast<long long>(num(h, "tilings"))) + " tilings)";
+  if (!h.value("warning", "").empty()) s += ", past the goal";
+  return s;
+}
+
 }  // namespace
 
 std::string base64(const std::string& in) {
@@ -277,11 +291,27 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     auto [it, fresh] = least.try_emplace(key(r), pts);
     if (!fresh) it->second = std::min(it->second, pts);
   }
+  // the trust of the modelled rows, said before the numbers
+  std::size_t modelled = 0, unvalidated = 0, missed = 0;
+  for (const auto& r : runs) {
+    if (r.value("mode", "real") == "real") continue;
+    ++modelled;
+    const bool held = r.contains("model") && r["model"].contains("held_out") && r["model"]["held_out"].is_object();
+    if (!held) ++unvalidated;
+    else if (!r["model"]["held_out"].value("warning", "").empty()) ++missed;
+  }
+  if (modelled > 0)
+    h << "<p class=\"trust\"><b>Model trust:</b> " << modelled << " runs are priced by a cost model. " << unvalidated
+      << " of them come from a profile whose error on tilings it was not fitted on was not measured "
+         "(<code>parzsweep profile --validate</code> measures it), and " << missed
+      << " from one that missed the goal (median 10%, p90 25%); the last column gives each run's errors. The simulator "
+         "does not yet charge the executor's waits, wake-ups and hand-offs, which grow with P (docs/simulator.md).</p>";
   h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
     << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound binds</th>"
     << "<th>redundant work ms</th><th>efficiency</th><th>max/mean busy</th>"
     << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>wrap-up ms</th>"
-    << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th></tr>";
+    << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th>"
+    << "<th>model error: fit; held out (median, p90)</th></tr>";
   for (const auto& r : runs) {
     const double p = std::max(1.0, num(r, "threads", 1));
     const double mk = num(r, "makespan_s"), work = num(r, "work_s");
@@ -325,7 +355,7 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       << "</td><td>" << static_cast<long long>(pts) << "</td><td>"
       << (lo > 0 ? fmt(100 * (pts - lo) / lo, 1) + "%" : "-") << "</td><td>"
       << (r.contains("counters") ? static_cast<long long>(num(r["counters"], "fragments")) : 0) << "</td><td>"
-      << esc(range) << "</td></tr>";
+      << esc(range) << "</td><td class=\"l\">" << esc(model_text(r)) << "</td></tr>";
   }
   h << "</table>";
   std::vector<json> curve_runs;

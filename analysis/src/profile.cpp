@@ -481,6 +481,21 @@ Profile Profile::from_json(const nlohmann::json& j) {
   if (!d.is_array() || (!d.empty() && d.size() != static_cast<std::size_t>(p.width) * p.height))
     throw std::invalid_argument("profile: 'density' must be empty or hold width*height numbers");
   if (!d.empty()) p.density = numbers(j, "density", "", d.size());
+  if (j.contains("validation")) {  // written by profile --validate: the held-out error
+    const auto& v = j["validation"];
+    if (!v.is_array()) throw std::invalid_argument("profile: 'validation' must be an array");
+    p.held_out.measured = !v.empty();
+    p.held_out.tilings = v.size();
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string where = "validation[" + std::to_string(i) + "].";
+      p.held_out.worst_median_rel = std::max(p.held_out.worst_median_rel, num(v[i], "median_rel_err", where));
+      p.held_out.worst_p90_rel = std::max(p.held_out.worst_p90_rel, num(v[i], "p90_rel_err", where));
+    }
+    if (j.contains("validation_warning")) {
+      if (!j["validation_warning"].is_string()) throw std::invalid_argument("profile: 'validation_warning' must be a string");
+      p.held_out.warning = j["validation_warning"].get<std::string>();
+    }
+  }
   p.fit_model();  // the fit is a function of the measurements: recomputed, never trusted from the file
   return p;
 }

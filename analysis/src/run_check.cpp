@@ -107,6 +107,17 @@ void check_run_record(const json& run, const std::string& source) {
     if (im.contains("height")) height = c.integer(im["height"], "image.height", 1, kMaxRecordSide);
   }
   if (run.contains("counters")) c.counters(run["counters"], "counters");
+  if (run.contains("model")) {  // a simulated run's trust: the model's errors
+    const json& m = c.object(run["model"], "model");
+    c.string(m, "profile");
+    for (const char* k : {"margin_px", "fit_median_rel_err", "fit_p90_rel_err"}) c.optional_number(m, "model.", k, 0);
+    if (m.contains("held_out") && !m["held_out"].is_null()) {
+      const json& h = c.object(m["held_out"], "model.held_out");
+      for (const char* k : {"tilings", "worst_median_rel_err", "worst_p90_rel_err"})
+        c.optional_number(h, "model.held_out.", k, 0);
+      if (h.contains("warning") && !h["warning"].is_string()) c.fail("model.held_out.warning", "must be a string");
+    }
+  }
   if (run.contains("workers")) {
     const json& ws = c.array(run["workers"], "workers");
     for (std::size_t i = 0; i < ws.size(); ++i) {

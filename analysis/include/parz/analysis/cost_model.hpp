@@ -127,6 +127,14 @@ class Profile {
   /// band_repeats interpolated in log2 of the band's height (the ends held beyond them); 0 without.
   double band_rows_repeated(int rows) const;
   double measure_s = 0;         ///< wall time the measurement took
+  /// The model's error on tilings it was not fitted on, as `profile --validate` measured it
+  /// (read from the profile file's "validation"; not measured: `measured` false).
+  struct HeldOut {
+    bool measured = false;
+    std::size_t tilings = 0;
+    double worst_median_rel = 0, worst_p90_rel = 0;  ///< over the tilings
+    std::string warning;  ///< profile --validate's warning line, when a tiling missed the goal
+  } held_out;
 
   // --- fitted by fit_model() ---
   double margin = 0;   ///< pixels a block grows by when counting points
