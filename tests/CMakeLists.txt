@@ -91,6 +91,12 @@ add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
 set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser")
 
+# bench/device_validate.sh, the script a session with a 16-core device runs, on a small
+# generated scene at P = 1, 2 (a few seconds), so that it works when a device is lent.
+add_test(NAME device_validate_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_validate_smoke.sh $<TARGET_FILE:parzsweep>
+         ${CMAKE_CURRENT_BINARY_DIR}/device_validate_smoke)
+set_tests_properties(device_validate_smoke PROPERTIES TIMEOUT 300 LABELS "bench")
+
 # render --distribute under mpirun (skips with a line when MPI is absent). Under the address
 # sanitizer one case of each kind, with leak detection off: OpenMPI's own start-up allocations
 # are still held at exit and LeakSanitizer would report them against us.
