@@ -128,6 +128,12 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
               1e3 * r["frame_s"].get<double>(), 1e3 * r["prepare_s"].get<double>(), 1e3 * r["makespan_s"].get<double>(),
               r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
               static_cast<unsigned long long>(r["counters"]["points"].get<std::uint64_t>()));
+  if (r.contains("common_bound_s"))
+    std::printf("common bound %.2f ms (%s; the tiling's tiles on one thread: %.2f ms of work), makespan/bound %.3f, "
+                "redundant work %.2f ms\n",
+                1e3 * r["common_bound_s"].get<double>(), r["bound_binds"].get<std::string>().c_str(),
+                1e3 * r["tiling_work_s"].get<double>(), r["makespan_over_common_bound"].get<double>(),
+                1e3 * r["redundant_work_s"].get<double>());
   if (r.contains("frame_s_min"))
     std::printf("%d frames: min %.2f ms, median %.2f ms\n", opts.repeat, 1e3 * r["frame_s_min"].get<double>(),
                 1e3 * r["frame_s_median"].get<double>());

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "parz/adapter/kernel_tile_renderer.hpp"
+#include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/report.hpp"
 #include "parz/policies/builtin.hpp"
@@ -88,6 +89,26 @@ const sweep::Image& RenderJob::serial() const {
   return *serial_;
 }
 
+const RenderJob::TilingReference& RenderJob::tiling_reference(const std::vector<sched::Rect>& tiles,
+                                                              const std::string& key) const {
+  const auto found = references_.find(key);
+  if (found != references_.end()) return found->second;
+  const sweep::AllocationScope scope("the reference frame of the common bound");
+  sweep::Image image(scene_.width, scene_.height);
+  sweep::Frame frame(*cls_, *camera_, scene_.render);
+  adapter::KernelTileRenderer renderer(frame, image);
+  sched::Executor one(1);
+  auto fifo = policies::builtin_registry().create("fifo");
+  const sched::Trace trace = one.run(*fifo, renderer, tiles);
+  TilingReference ref;
+  for (const auto& t : trace.tasks) {
+    const double d = t.end_s - t.start_s;
+    ref.work_s += d;
+    if (t.rect.height() > 0) ref.unit_s = std::max(ref.unit_s, d / t.rect.height());
+  }
+  return references_.emplace(key, ref).first->second;
+}
+
 analysis::Profile RenderJob::profile(analysis::ProfileOptions options, sweep::Image* image) const {
   sweep::Image local(scene_.width, scene_.height);
   sweep::Image& img = image ? *image : local;
@@ -152,7 +173,13 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     r["frame_s_median"] = sorted.size() % 2 ? sorted[sorted.size() / 2]
                                             : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
   }
-  if (o.check) r["error"] = serial_error_json(result.image, serial());
+  if (o.check) {
+    r["error"] = serial_error_json(result.image, serial());
+    // the tiling's common bound, measured once per tiling beside the check (one more frame):
+    // real runs rank against it as simulated ones do; noise can put a run a little below it
+    const auto& ref = tiling_reference(tiles, o.tiles.str());
+    analysis::add_common_bound(r, {ref.work_s, ref.unit_s, o.threads}, "measured");
+  }
   return result;
 }
 

@@ -3,6 +3,7 @@
 // `render` and `demo` commands; later commands (sweeps, simulation) build on it.
 #pragma once
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -42,6 +43,14 @@ class RenderJob {
   double classify_s() const { return classify_s_; }
   /// The single-tile serial render (computed once, on first use).
   const sweep::Image& serial() const;
+  /// A tiling's measured reference for the common bound (analysis/common_bound.hpp): its whole
+  /// tiles rendered once on one thread under fifo (computed once per tiling, on first use):
+  /// the tasks' summed time, and the costliest tile's time over its rows (a lower estimate of
+  /// its costliest row as a task of its own).
+  struct TilingReference {
+    double work_s = 0, unit_s = 0;
+  };
+  const TilingReference& tiling_reference(const std::vector<sched::Rect>& tiles, const std::string& key) const;
   /// The frame's cost profile, measured on the calling thread (analysis::measure_profile with
   /// the kernel's block size); `image`, when given, receives the rendered frame.
   analysis::Profile profile(analysis::ProfileOptions options, sweep::Image* image = nullptr) const;
@@ -60,6 +69,7 @@ class RenderJob {
   std::unique_ptr<sweep::Camera> camera_;
   double load_s_ = 0, classify_s_ = 0;
   mutable std::unique_ptr<sweep::Image> serial_;
+  mutable std::map<std::string, TilingReference> references_;
 };
 
 /// The image against the serial single-tile render: run.json's "error".

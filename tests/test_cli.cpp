@@ -714,3 +714,28 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
   CHECK(e.code == 1);
   CHECK_THAT(e.err, Contains("scenes[0].profile: a profile prices simulated and emulated runs"));
 }
+
+TEST_CASE("render: a real run carries its tiling's measured common bound beside the error check", "[cli]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  const Run r = run("render '" + (dir / "scene.json").string() + "' --threads 2 --tiles 4x4 --policy job-sharing --report '" +
+                        (dir / "r.json").string() + "'",
+                    dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Contains("common bound") && Contains("makespan/bound"));
+  const json j = json::parse(slurp(dir / "r.json"));
+  CHECK(j["bound_source"] == "measured");
+  const double work = j["tiling_work_s"].get<double>(), unit = j["indivisible_s"].get<double>();
+  CHECK(work > 0);
+  CHECK(unit > 0);
+  CHECK(unit <= work);
+  CHECK(j["common_bound_s"].get<double>() == Approx(std::max(work / 2, unit)));
+  CHECK(j["makespan_over_common_bound"].get<double>() == Approx(j["makespan_s"].get<double>() / j["common_bound_s"].get<double>()));
+  CHECK(j["redundant_work_s"].get<double>() == Approx(j["work_s"].get<double>() - work));
+  // --no-check measures neither the serial image nor the bound's reference frame
+  const Run n = run("render '" + (dir / "scene.json").string() + "' --no-check --report '" + (dir / "n.json").string() + "'",
+                    dir.path());
+  REQUIRE(n.code == 0);
+  CHECK_FALSE(json::parse(slurp(dir / "n.json")).contains("common_bound_s"));
+}

@@ -27,7 +27,7 @@ CommonBound at_threads(CommonBound bound, int threads) {
   return bound;
 }
 
-void add_common_bound(nlohmann::json& run, const CommonBound& b) {
+void add_common_bound(nlohmann::json& run, const CommonBound& b, const char* source) {
   const double bound = b.bound_s();
   run["tiling_work_s"] = b.tiling_work_s;
   run["indivisible_s"] = b.indivisible_s;
@@ -35,6 +35,7 @@ void add_common_bound(nlohmann::json& run, const CommonBound& b) {
   run["bound_binds"] = b.binds();
   run["makespan_over_common_bound"] = bound > 0 ? run.at("makespan_s").get<double>() / bound : 1.0;
   run["redundant_work_s"] = run.at("work_s").get<double>() - b.tiling_work_s;
+  run["bound_source"] = source;
 }
 
 }  // namespace parz::analysis

@@ -91,6 +91,7 @@ void check_run_record(const json& run, const std::string& source) {
   c.optional_number(run, "", "redundant_work_s", -kMaxSeconds, kMaxSeconds);
   c.optional_number(run, "", "makespan_over_common_bound", 0);
   c.string(run, "bound_binds");
+  c.string(run, "bound_source");
   for (const char* k : {"efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance", "splits",
                         "steals", "shares"})
     c.optional_number(run, "", k, 0);

@@ -35,8 +35,9 @@ CommonBound common_bound(const Profile& profile, std::span<const sched::Rect> ti
 CommonBound at_threads(CommonBound bound, int threads);
 
 /// The run.json keys of the bound beside a run's own metrics: tiling_work_s, indivisible_s,
-/// common_bound_s, bound_binds, makespan_over_common_bound and redundant_work_s (work_s -
-/// tiling_work_s). `run` must hold makespan_s and work_s.
-void add_common_bound(nlohmann::json& run, const CommonBound& bound);
+/// common_bound_s, bound_binds, makespan_over_common_bound, redundant_work_s (work_s -
+/// tiling_work_s) and bound_source ("modelled": priced by a profile; "measured": a real
+/// reference frame). `run` must hold makespan_s and work_s.
+void add_common_bound(nlohmann::json& run, const CommonBound& bound, const char* source = "modelled");
 
 }  // namespace parz::analysis
