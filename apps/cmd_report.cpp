@@ -47,8 +47,11 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
     }
     runs.push_back(std::move(j));
   };
-  for (const auto& in : inputs) {
+  for (const auto& given : inputs) {
     std::error_code ec;
+    fs::path in = given;
+    // a sweep's output directory: its run.json files are in runs/
+    if (fs::is_directory(in, ec) && fs::exists(in / "results.jsonl", ec) && fs::is_directory(in / "runs", ec)) in /= "runs";
     if (fs::is_directory(in, ec)) {
       std::vector<fs::path> files;
       for (const auto& e : fs::directory_iterator(in)) {

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -99,12 +100,20 @@ const RenderJob::TilingReference& RenderJob::tiling_reference(const std::vector<
   adapter::KernelTileRenderer renderer(frame, image);
   sched::Executor one(1);
   auto fifo = policies::builtin_registry().create("fifo");
-  const sched::Trace trace = one.run(*fifo, renderer, tiles);
+  // two passes, each tile's faster kept (as the profile keeps each rect's fastest): a first
+  // pass alone read up to 20% slow (cold caches and pages), and the bound a real run was
+  // held to came out below its makespan at 2 threads
+  std::map<std::array<int, 4>, std::pair<double, int>> fastest;  // rect -> seconds, rows
+  for (int pass = 0; pass < 2; ++pass)
+    for (const auto& t : one.run(*fifo, renderer, tiles).tasks) {
+      const double d = t.end_s - t.start_s;
+      const auto [it, fresh] = fastest.try_emplace({t.rect.x0, t.rect.y0, t.rect.x1, t.rect.y1}, d, t.rect.height());
+      if (!fresh) it->second.first = std::min(it->second.first, d);
+    }
   TilingReference ref;
-  for (const auto& t : trace.tasks) {
-    const double d = t.end_s - t.start_s;
-    ref.work_s += d;
-    if (t.rect.height() > 0) ref.unit_s = std::max(ref.unit_s, d / t.rect.height());
+  for (const auto& [rect, v] : fastest) {
+    ref.work_s += v.first;
+    if (v.second > 0) ref.unit_s = std::max(ref.unit_s, v.first / v.second);
   }
   return references_.emplace(key, ref).first->second;
 }

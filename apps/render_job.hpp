@@ -44,7 +44,8 @@ class RenderJob {
   /// The single-tile serial render (computed once, on first use).
   const sweep::Image& serial() const;
   /// A tiling's measured reference for the common bound (analysis/common_bound.hpp): its whole
-  /// tiles rendered once on one thread under fifo (computed once per tiling, on first use):
+  /// tiles rendered on one thread under fifo, twice, each tile's faster pass kept (computed
+  /// once per tiling, on first use):
   /// the tasks' summed time, and the costliest tile's time over its rows (a lower estimate of
   /// its costliest row as a task of its own).
   struct TilingReference {

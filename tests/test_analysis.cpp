@@ -12,9 +12,11 @@
 #include <thread>
 
 #include "parz/analysis/common_bound.hpp"
+#include "parz/analysis/html_report.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/profile.hpp"
 #include "parz/analysis/rank_sim.hpp"
+#include "parz/analysis/report.hpp"
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
@@ -712,4 +714,58 @@ TEST_CASE("the common bound: no simulated run beats it, one worker meets it, the
   const auto few = sched::make_tiles(128, 96, sched::TileSpec::by_count(4, 4));
   CHECK(std::string(analysis::common_bound(profile, few, 256).binds()) == "indivisible unit");
   CHECK(std::string(analysis::common_bound(profile, few, 2).binds()) == "work/P");
+}
+
+TEST_CASE("report: runs are grouped by scene, size, tiling and mode, each group answers who wins at each P",
+          "[unit][analysis][report]") {
+  // two scenes of different cost under the same policies: before, their curves were keyed by
+  // the policy label alone, and one scene's numbers were drawn under the other's name
+  const auto cheap = linear_profile(128, 96, 2e-6, 3e-8), dear = linear_profile(128, 96, 2e-6, 3e-7, {4, 8, 16}, true);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 8));
+  std::vector<nlohmann::json> runs;
+  std::map<std::string, double> ratio;  // scene|policy|P -> makespan over the common bound
+  for (const auto& [scene, prof] : {std::pair{std::string("cheap.json"), &cheap}, std::pair{std::string("dear.json"), &dear}})
+    for (const char* spec : {"fifo", "static", "job-sharing"})
+      for (int p : {1, 4, 16}) {
+        auto policy = policies::builtin_registry().create(spec);
+        const auto trace = analysis::simulate(*policy, *prof, tiles, p);
+        auto r = analysis::frame_json(trace, analysis::frame_metrics(trace));
+        r["scene"] = scene;
+        r["policy"] = policy->name();
+        r["params"] = "";
+        r["threads"] = p;
+        r["tiles"] = "8x8";
+        r["mode"] = "simulated";
+        r["image"] = {{"width", 128}, {"height", 96}};
+        analysis::add_common_bound(r, analysis::common_bound(*prof, tiles, p));
+        ratio[scene + "|" + spec + "|" + std::to_string(p)] = r["makespan_over_common_bound"].get<double>();
+        runs.push_back(std::move(r));
+      }
+  const std::string html = analysis::html_report(runs);
+  auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = html.find(what); at != std::string::npos; at = html.find(what, at + 1)) ++n;
+    return n;
+  };
+  CHECK(count("<section class=\"facet\">") == 2);
+  CHECK(count("class=\"winners\"") == 2);
+  CHECK(count("<li>at ") == 2 * 3);  // a verdict per group and P
+  CHECK(count("class=\"curves speedup\"") == 2);  // one set of curves per group, never merged
+  // each group's section holds its own scene's numbers
+  const auto a = html.find("scene cheap.json, image 128x96, tiles 8x8, simulated"),
+             b = html.find("scene dear.json, image 128x96, tiles 8x8, simulated");
+  REQUIRE(a != std::string::npos);
+  REQUIRE(b != std::string::npos);
+  REQUIRE(a < b);
+  const std::string first = html.substr(a, b - a);
+  char cell[32];
+  std::snprintf(cell, sizeof cell, "%.3f", ratio["cheap.json|static|16"]);
+  CHECK_THAT(first, Catch::Matchers::Contains(cell));
+  // the verdict names the winner at P = 16 and what binds
+  double best = 1e300;
+  std::string winner;
+  for (const char* spec : {"fifo", "static", "job-sharing"})
+    if (ratio[std::string("dear.json|") + spec + "|16"] < best) best = ratio[std::string("dear.json|") + spec + "|16"], winner = spec;
+  CHECK_THAT(html.substr(b), Catch::Matchers::Contains("<li>at 16 workers " + winner + " wins by"));
+  CHECK_THAT(html.substr(b), Catch::Matchers::Contains(" binds</li>"));
 }

@@ -696,6 +696,11 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
   CHECK_THAT(html, Contains("Model trust:</b> 4 runs are priced by a cost model. 2 of them come from a profile whose error"));
   CHECK_THAT(html, Contains("held out 7.0%, 31.0% (worst of 2 tilings), past the goal"));
   CHECK_THAT(html, Contains("held out: not measured"));
+  // `report` reads a sweep's output directory (its runs are in runs/)
+  const Run rep = run("report '" + (dir / "out").string() + "' --out '" + (dir / "r.html").string() + "'", dir.path());
+  INFO(rep.out << rep.err);
+  CHECK(rep.code == 0);
+  CHECK_THAT(rep.out, Contains("4 runs"));
   // a profile of another image, or one in a real sweep, is refused before anything runs
   REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --set image.width=40 --out '" + (dir / "other.json").string() + "'",
               dir.path()).code == 0);

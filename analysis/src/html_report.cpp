@@ -56,6 +56,95 @@ std::string ramp(double t) {
 const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                           "#9c755f", "#bab0ac"};
 
+/// The group a run is compared within: its scene, image size, tiling and mode. Runs of
+/// different groups are never merged into one curve or table.
+std::string facet_of(const json& r) {
+  std::string image = "?";
+  if (r.contains("image"))
+    image = std::to_string(static_cast<long long>(num(r["image"], "width"))) + "x" +
+            std::to_string(static_cast<long long>(num(r["image"], "height")));
+  return "scene " + r.value("scene", std::string("?")) + ", image " + image + ", tiles " + r.value("tiles", std::string("?")) +
+         ", " + r.value("mode", std::string("real"));
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// One group's answer first: a table of policy x P with each cell's rank and its makespan
+/// over the common bound (the median over repeats, min..max beside it), the best of each P
+/// in bold, and a line per P saying who wins, by how much over the next, and what binds.
+/// Records without a common bound (older files) are ranked by makespan.
+std::string winners_html(const std::string& facet, const std::vector<const json*>& group) {
+  const bool bounded = std::all_of(group.begin(), group.end(), [](const json* r) { return r->contains("common_bound_s"); });
+  std::vector<std::string> labels;
+  std::map<int, std::map<std::string, std::vector<double>>> cells;  // P -> label -> values
+  std::map<int, std::map<std::string, std::string>> binds;
+  for (const json* r : group) {
+    const std::string l = label(*r);
+    if (std::find(labels.begin(), labels.end(), l) == labels.end()) labels.push_back(l);
+    const int p = static_cast<int>(num(*r, "threads", 1));
+    cells[p][l].push_back(bounded ? num(*r, "makespan_over_common_bound") : 1e3 * num(*r, "makespan_s"));
+    binds[p][l] = r->value("bound_binds", std::string());
+  }
+  // within a group a policy is named alone unless two of its parameter sets ran
+  std::map<std::string, std::set<std::string>> variants;
+  for (const json* r : group) variants[r->value("policy", std::string("?"))].insert(label(*r));
+  std::map<std::string, std::string> shown;
+  for (const json* r : group)
+    shown[label(*r)] = variants[r->value("policy", std::string("?"))].size() == 1 ? r->value("policy", std::string("?")) : label(*r);
+  std::ostringstream s;
+  s << "<section class=\"facet\"><h3>" << esc(facet) << " (" << group.size() << " runs)</h3>";
+  s << "<p>" << (bounded ? "Each cell: the rank at that P, then makespan over the tiling's common bound (1 would be "
+                           "perfect; median over repeats, their range beside it); the best of each P in bold."
+                         : "These records carry no common bound (older files): each cell is the rank and the makespan in ms.")
+    << "</p><table class=\"winners\"><tr><th>policy</th>";
+  for (const auto& [p, by_label] : cells) s << "<th>P = " << p << "</th>";
+  s << "</tr>";
+  std::map<int, std::vector<std::pair<double, std::string>>> ranked;
+  for (const auto& [p, by_label] : cells) {
+    for (const auto& [l, v] : by_label) ranked[p].push_back({median_of(v), l});
+    std::sort(ranked[p].begin(), ranked[p].end());
+  }
+  for (const auto& l : labels) {
+    s << "<tr><td class=\"l\" title=\"" << esc(l) << "\">" << esc(shown[l]) << "</td>";
+    for (const auto& [p, by_label] : cells) {
+      const auto it = by_label.find(l);
+      if (it == by_label.end()) {
+        s << "<td>-</td>";
+        continue;
+      }
+      const double m = median_of(it->second);
+      std::size_t rank = 1;
+      while (rank <= ranked[p].size() && ranked[p][rank - 1].second != l) ++rank;
+      const bool best = rank == 1;
+      s << "<td>" << (best ? "<b>" : "") << rank << ". " << fmt(m) << (best ? "</b>" : "");
+      if (it->second.size() > 1) {
+        const auto [lo, hi] = std::minmax_element(it->second.begin(), it->second.end());
+        s << " <small>(" << fmt(*lo) << ".." << fmt(*hi) << ")</small>";
+      }
+      s << "</td>";
+    }
+    s << "</tr>";
+  }
+  s << "</table><ul class=\"verdicts\">";
+  for (const auto& [p, order] : ranked) {
+    const std::string& win = order.front().second;
+    s << "<li>at " << p << (p == 1 ? " worker " : " workers ") << esc(shown[win]);
+    if (order.size() > 1)
+      s << " wins by " << fmt(order[1].first / std::max(order.front().first, 1e-300), 2) << "x over " << esc(shown[order[1].second]);
+    else
+      s << " is the only policy run";
+    const std::string& b = binds[p][win];
+    if (bounded && !b.empty()) s << "; the " << (b == "work/P" ? "work over P" : "indivisible unit") << " binds";
+    s << "</li>";
+  }
+  s << "</ul>";
+  return s.str();
+}
+
 /// A modelled run's errors: "fit 3.1%, 9.8%; held out 4.2%, 23.5%" (or "not measured").
 std::string model_text(const json& r) {
   if (r.value("mode", "real") == "real") return "-";
@@ -276,8 +365,9 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   // the scene(s) and a reading guide
   h << "<p>" << runs.size() << " runs. makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
        "task), which moves with the policy's splitting and cannot rank policies; makespan/bound is over the common bound "
-       "of the tiling (simulated and emulated runs): its whole tiles' work over P, or its costliest row, whichever is "
-       "larger, the same for every policy; redundant work is the work done beyond the tiling's whole tiles. "
+       "of the tiling: its whole tiles' work over P, or its costliest row, whichever is larger, the same for every "
+       "policy (priced by the cost model for modelled runs, measured on one thread for real ones, where noise can put "
+       "a run a little below 1); redundant work is the work done beyond the tiling's whole tiles. "
     << "efficiency is work / (P makespan); redundant points are the points swept beyond the least any run of the same "
        "scene and image swept (the cost of splitting into more shafts). Simulated and emulated runs are priced by the cost "
        "model (docs/simulator.md gives its measured error).</p>";
@@ -306,7 +396,24 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
          "(<code>parzsweep profile --validate</code> measures it), and " << missed
       << " from one that missed the goal (median 10%, p90 25%); the last column gives each run's errors. The simulator "
          "does not yet charge the executor's waits, wake-ups and hand-offs, which grow with P (docs/simulator.md).</p>";
-  h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
+  // the answer first: per group of comparable runs, who wins at each P, and the curves of that
+  // group alone (runs of different scenes, sizes, tilings or modes are never merged)
+  std::map<std::string, std::vector<const json*>> facets;
+  for (const auto& r : runs) facets[facet_of(r)].push_back(&r);
+  h << "<h2>Which policy wins where</h2><p>" << facets.size() << (facets.size() == 1 ? " group" : " groups")
+    << " of comparable runs (scene, image size, tiling, mode).</p>";
+  for (const auto& [facet, group] : facets) {
+    h << winners_html(facet, group);
+    std::set<int> ps;
+    for (const json* r : group) ps.insert(static_cast<int>(num(*r, "threads", 1)));
+    if (ps.size() > 1) {
+      std::vector<json> g;
+      for (const json* r : group) g.push_back(*r);
+      h << "<figure>" << curves_svg(g, "speedup") << "</figure><figure>" << curves_svg(g, "efficiency") << "</figure>";
+    }
+    h << "</section>";
+  }
+  h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>scene</th><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
     << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound binds</th>"
     << "<th>redundant work ms</th><th>efficiency</th><th>max/mean busy</th>"
     << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>wrap-up ms</th>"
@@ -342,7 +449,8 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
         if (v.is_number()) lo_ms = std::min(lo_ms, 1e3 * v.get<double>()), hi_ms = std::max(hi_ms, 1e3 * v.get<double>());
       if (hi_ms >= lo_ms) range = std::to_string(r["runs_makespan_s"].size()) + ": " + fmt(lo_ms) + ".." + fmt(hi_ms);
     }
-    h << "<tr><td class=\"l\">" << esc(label(r)) << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>"
+    h << "<tr><td class=\"l\">" << esc(r.value("scene", std::string("?"))) << "</td><td class=\"l\">" << esc(label(r))
+      << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>"
       << static_cast<int>(p) << "</td><td>" << esc(r.value("tiles", "")) << "</td><td>" << fmt(1e3 * mk) << "</td><td>"
       << fmt(1e3 * num(r, "lower_bound_s")) << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
       << (r.contains("common_bound_s") ? fmt(1e3 * num(r, "common_bound_s")) : std::string("-")) << "</td><td>"
@@ -358,12 +466,6 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       << esc(range) << "</td><td class=\"l\">" << esc(model_text(r)) << "</td></tr>";
   }
   h << "</table>";
-  std::vector<json> curve_runs;
-  for (const auto& r : runs)
-    if (r.value("mode", "real") != "real") curve_runs.push_back(r);
-  if (curve_runs.empty()) curve_runs = runs;
-  h << "<h2>Speedup and efficiency against P</h2><figure>" << curves_svg(curve_runs, "speedup") << "</figure><figure>"
-    << curves_svg(curve_runs, "efficiency") << "</figure>";
   if (!runs.empty()) {
     // the heat map of the run with the most tasks drawn from real measurements, else the first
     const json* hm = &runs.front();
