@@ -9,6 +9,7 @@ target_link_libraries(parz_app PUBLIC parz::sweep parz::policies parz::analysis 
                       PRIVATE parz::warnings)
 add_executable(parzsweep main.cpp)
 target_link_libraries(parzsweep PRIVATE parz_app parz::distributed parz::warnings CLI11::CLI11)
+target_compile_definitions(parzsweep PRIVATE PARZ_VERSION="${PROJECT_VERSION}")
 # render --distribute (docs/distributed.md): only the executable links MPI, so the libraries
 # and the Python module do not need it. Without MPI the option says how to get it.
 set(MPI_CXX_SKIP_MPICXX ON)  # the C API only: no deprecated C++ bindings

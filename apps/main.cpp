@@ -40,6 +40,11 @@ const char* kExitCodes =
     "Exit codes: 0 ok, 1 bad input (scene, volume, value), 2 usage (unknown command, option,\n"
     "policy or parameter), 3 output not writable, 4 internal error.";
 
+/// A subcommand's help footer: two or three examples to copy, then the exit codes.
+std::string footer(const char* examples, const char* extra = "") {
+  return std::string("Examples:\n") + examples + "\n\n" + kExitCodes + extra;
+}
+
 void print_summary(const sweep::Volume& v) {
   std::printf("volume    %s\n", v.origin.c_str());
   std::printf("dims      %lld x %lld x %lld (%lld samples)\n", static_cast<long long>(v.nx()),
@@ -159,7 +164,11 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
 int main(int argc, char** argv) {
   sweep::install_cleanup_handlers();
   CLI::App app{"parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies."};
-  app.footer(kExitCodes);
+  app.footer(footer("  parzsweep demo                                  # every policy on the built-in scene\n"
+                    "  parzsweep render ../shared/scenes/fuel.json --threads 2 --out fuel.png\n"
+                    "  parzsweep simulate ../shared/scenes/lobster.json --threads 1,16,256 --out sim/"));
+  app.set_version_flag("--version", std::string("parzsweep ") + PARZ_VERSION);
+  app.option_defaults()->always_capture_default();  // every option's default in its --help
   app.require_subcommand(1);
 
   // render
@@ -197,13 +206,18 @@ int main(int argc, char** argv) {
   render->add_flag("--measure-broadcast", measure_broadcast,
                    "with --distribute: also time a broadcast of the volume's samples from rank 0 (per_rank broadcast_s), "
                    "against every rank reading it (load_s)");
-  render->footer(kExitCodes);
+  render->footer(footer("  parzsweep render ../shared/scenes/fuel.json --threads 2 --policy fifo --tiles 4x4 --out fuel.png\n"
+                        "  parzsweep render scene.json --policy timestamp-resplit:quantum_ms=5 --report run.json\n"
+                        "  parzsweep render scene.json --set camera.azimuth=60 --set image.width=1024 --out big.exr"));
 
   auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
+  pol->footer(footer("  parzsweep policies\n  parzsweep render scene.json --policy job-sharing:band_rows=2,min_rows=2"));
   auto* strat = app.add_subcommand("strategies", "List every rank-level strategy (render --distribute) with its parameters");
+  strat->footer(footer("  parzsweep strategies\n  mpirun -np 4 parzsweep render scene.json --distribute dynamic:batch=2 --threads 2"));
 
   std::string info_path, non_finite = "reject";
   auto* info = app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
+  info->footer(footer("  parzsweep info ../shared/data/fuel_64x64x64_uint8.nhdr\n  parzsweep info head.nii.gz"));
   info->add_option("VOLUME", info_path, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
   info->add_option("--non-finite", non_finite, "NaN/Inf samples: reject (error) or transparent (count and continue)")
       ->check(CLI::IsMember({"reject", "transparent"}));
@@ -214,11 +228,13 @@ int main(int argc, char** argv) {
   conv->add_option("OUT", convert_out, "OUT.nhdr (with OUT.raw beside it) or OUT.nrrd")->required();
   conv->add_option("--non-finite", convert_non_finite, "NaN/Inf samples: reject (error) or transparent (keep them)")
       ->check(CLI::IsMember({"reject", "transparent"}));
-  conv->footer(kExitCodes);
+  conv->footer(footer("  parzsweep convert head.nii.gz head.nhdr\n"
+                      "  parzsweep convert volume.vti volume.nrrd"));
 
   std::string demo_dir = "demo-out";
   std::vector<std::string> demo_sets;
   auto* demo = app.add_subcommand("demo", "The main job on the built-in scene: every policy at 1 and 2 threads, two tilings");
+  demo->footer(footer("  parzsweep demo\n  parzsweep demo --out demo-out --set image.width=256 --set image.height=256"));
   demo->add_option("--out", demo_dir, "directory for the images (created if missing)");
   demo->add_option("--set", demo_sets, "override a key of the built-in scene (e.g. image.width=128)");
 
@@ -233,7 +249,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100));
   prof->add_flag("--validate", pa.validate,
                  "also time the tasks of 4x4..32x32 tiles, 64x64-px tiles and 1/4/16-row bands and compare");
-  prof->footer(kExitCodes);
+  prof->footer(footer("  parzsweep profile ../shared/scenes/lobster.json --out lobster.prof.json --validate\n"
+                      "  parzsweep profile scene.json --sizes 8 24 56 --repeat 3 --out p.json"));
 
   app::SimulateArgs sa;
   std::string sim_tiles, sim_tile_size;
@@ -273,7 +290,9 @@ int main(int argc, char** argv) {
                   "times the frame (or the --profile sequence) is played per case on one policy object, the last "
                   "frame recorded (previous-frame learns from the one before)")
       ->check(CLI::Range(1, 1000));
-  sim->footer(kExitCodes);
+  sim->footer(footer("  parzsweep simulate --profile lobster.prof.json --policies all --threads 1,4,16,64,256 --out sim/\n"
+                     "  parzsweep simulate scene.json --policies fifo,job-sharing --threads 64 --jitter 0.02 --runs 9 --out sim/\n"
+                     "  parzsweep simulate --profile p.json --threads 4,16 --emulate --out emu/"));
 
   app::ReportArgs ra;
   auto* rep = app.add_subcommand("report", "Turn run.json files into one HTML report (table, Gantt, heat map, curves)");
@@ -283,7 +302,9 @@ int main(int argc, char** argv) {
   rep->add_option("--trace", ra.trace, "write the first run's Chrome trace-event JSON (Perfetto, chrome://tracing)");
   rep->add_option("--image", ra.image, "a PNG of the frame, drawn under the tile-cost heat map");
   rep->add_option("--title", ra.title, "the report's title");
-  rep->footer(kExitCodes);
+  rep->footer(footer("  parzsweep report sim/ --out report.html --trace trace.json\n"
+                     "  parzsweep report sweep-out/ --out report.html\n"
+                     "  parzsweep report run.json --image frame.png --out report.html"));
 
   app::SweepArgs swa;
   auto* swp = app.add_subcommand("sweep", "Run a sweep spec (scenes x policies x threads x tilings x repeats); resumable");
@@ -291,7 +312,10 @@ int main(int argc, char** argv) {
   swp->add_option("--out", swa.out, "directory for results.jsonl, results.csv, runs/, report.html");
   swp->add_flag("--resume", swa.resume, "skip the runs already recorded in DIR/results.jsonl");
   swp->add_flag("--dry-run", swa.dry_run, "print the run count and an estimated time; run nothing");
-  swp->footer(std::string(kExitCodes) + "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run.");
+  swp->footer(footer("  parzsweep sweep spec.json --dry-run\n"
+                     "  parzsweep sweep spec.json --out sweep-out\n"
+                     "  parzsweep sweep spec.json --out sweep-out --resume",
+                     "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run."));
 
   const std::vector<std::string> commands = {"render", "policies", "strategies", "info", "convert", "demo", "profile", "simulate", "report", "sweep"};
   if (argc > 1 && argv[1][0] != '-') {
@@ -309,6 +333,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    std::printf("%s\n", e.what());
+    return 0;
   } catch (const CLI::ParseError& e) {
     error_line("error", e.what());
     return kExitUsage;

@@ -204,11 +204,24 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK(bad.code == 1);
   CHECK_FALSE(fs::exists(dir / "demo2"));
 
-  for (const char* help : {"--help", "render --help", "demo --help", "info --help"}) {
+  for (const char* help : {"--help", "render --help", "demo --help", "info --help", "convert --help", "policies --help",
+                           "strategies --help", "profile --help", "simulate --help", "report --help", "sweep --help"}) {
     const Run h = run(help, dir.path());
+    INFO(help);
     CHECK(h.code == 0);
-    CHECK_THAT(h.out, Contains("Usage"));
+    CHECK_THAT(h.out, Contains("Usage") && Contains("Examples:\n  parzsweep ") && Contains("Exit codes"));
   }
+  CHECK_THAT(run("render --help", dir.path()).out, Contains("--threads INT:INT in [1 - 1024]="));  // defaults shown
+  const Run v = run("--version", dir.path());
+  CHECK(v.code == 0);
+  CHECK(v.out.rfind("parzsweep ", 0) == 0);
+  CHECK(v.err.empty());
+  // integer parameter ranges as integers ("1..1048576", not "1..1.04858e+06")
+  const Run pl = run("policies", dir.path());
+  CHECK_THAT(pl.out, Contains("grain=1 (integer, 1..1048576)"));
+  std::istringstream pls(pl.out);
+  for (std::string line; std::getline(pls, line);)
+    if (line.find("(integer, ") != std::string::npos) CHECK(line.find("e+") == std::string::npos);
   CHECK_THAT(run("render --help", dir.path()).out, Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
 }
 

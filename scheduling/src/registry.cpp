@@ -59,7 +59,9 @@ std::string cut(std::string_view s) {
 }  // namespace
 
 std::string ParamSpec::describe() const {
-  return name + "=" + fmt(default_value) + " (" + type_name(type) + ", " + fmt(min) + ".." + fmt(max) + "): " + help;
+  // an integer's range as integers ("1..1048576", not "1..1.04858e+06")
+  auto bound = [&](double v) { return type == ParamType::integer ? std::to_string(std::llround(v)) : fmt(v); };
+  return name + "=" + bound(default_value) + " (" + type_name(type) + ", " + bound(min) + ".." + bound(max) + "): " + help;
 }
 
 double ParamValues::real(const std::string& key) const {
