@@ -305,7 +305,12 @@ int cmd_simulate(const SimulateArgs& a) {
   else if (a.runs > 1)
     std::printf("each case run %d times (seeds %llu..%llu); the table and run.json give the median run\n", a.runs,
                 static_cast<unsigned long long>(a.seed), static_cast<unsigned long long>(a.seed + a.runs - 1));
-  std::printf("%-40s %6s %12s %12s %10s %10s %-6s %10s %9s %7s %7s %7s%s\n", "policy", "P", "makespan ms", "LB ms",
+  int width = 6;  // the policy column as wide as its longest label (a long one misaligned the table)
+  for (const auto& spec : specs) {
+    const auto p = policies::builtin_registry().create(spec);
+    width = std::max(width, static_cast<int>(p->name().size() + (p->params().empty() ? 0 : 1 + p->params().size())));
+  }
+  std::printf("%-*s %6s %12s %12s %10s %10s %-6s %10s %9s %7s %7s %7s%s\n", width, "policy", "P", "makespan ms", "LB ms",
               "mksp/LB", "mksp/CB", "binds", "efficiency", "speedup", "splits", "steals", "shares",
               a.runs > 1 ? "   runs min..max ms" : "");
   // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
@@ -339,7 +344,7 @@ int cmd_simulate(const SimulateArgs& a) {
       std::snprintf(buf, sizeof buf, "   %.3f..%.3f", 1e3 * lo, 1e3 * hi);
       range = buf;
     }
-    std::printf("%-40s %6d %12.3f %12.3f %10.3f %10.3f %-6s %10.3f %9.2f %7llu %7llu %7llu%s\n", label.c_str(),
+    std::printf("%-*s %6d %12.3f %12.3f %10.3f %10.3f %-6s %10.3f %9.2f %7llu %7llu %7llu%s\n", width, label.c_str(),
                 r["threads"].get<int>(), 1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
                 r["makespan_over_common_bound"].get<double>(),
                 r["bound_binds"].get<std::string>() == "work/P" ? "work" : "unit", r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,

@@ -18,6 +18,7 @@ if(NOT pybind11_FOUND)
 endif()
 pybind11_add_module(_parzsweep module.cpp)
 target_link_libraries(_parzsweep PRIVATE parz_app parz::warnings)
+target_compile_definitions(_parzsweep PRIVATE PARZ_VERSION="${PROJECT_VERSION}")
 # the package next to the built extension, so PYTHONPATH=build/.../python imports it
 set_target_properties(_parzsweep PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/parzsweep)
 configure_file(parzsweep/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/parzsweep/__init__.py COPYONLY)

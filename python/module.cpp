@@ -191,7 +191,49 @@ class SigintScope {
   struct sigaction old_ {};
 };
 
-py::object simulate(const py::object& scene_or_profile, const py::object& policies, const std::vector<int>& threads,
+/// `threads` as the CLI takes it: one count or a list of counts (TypeError naming the argument).
+std::vector<int> thread_counts(const py::object& threads) {
+  if (py::isinstance<py::bool_>(threads)) throw py::type_error("threads: give a worker count or a list of them, not a bool");
+  if (py::isinstance<py::int_>(threads)) return {threads.cast<int>()};
+  std::vector<int> out;
+  if (py::isinstance<py::str>(threads) || !py::hasattr(threads, "__iter__"))
+    throw py::type_error("threads: give a worker count or a list of them, not " +
+                         py::str(py::type::of(threads).attr("__name__")).cast<std::string>());
+  for (const auto& t : threads) {
+    if (!py::isinstance<py::int_>(t) || py::isinstance<py::bool_>(t))
+      throw py::type_error("threads: every item must be an int, not " +
+                           py::str(py::type::of(t).attr("__name__")).cast<std::string>());
+    out.push_back(t.cast<int>());
+  }
+  return out;
+}
+
+/// A policy given as a spec string or, as in a sweep spec, {"policy": NAME, "params": {k: v}}.
+std::string policy_spec_of(const py::handle& p) {
+  if (py::isinstance<py::str>(p)) return p.cast<std::string>();
+  if (!py::isinstance<py::dict>(p))
+    throw py::type_error("policies: every item must be a spec string or {\"policy\": name, \"params\": {...}}, not " +
+                         py::str(py::type::of(p).attr("__name__")).cast<std::string>());
+  const json j = from_py(py::reinterpret_borrow<py::object>(p));
+  for (const auto& [k, v] : j.items()) {
+    (void)v;
+    if (k != "policy" && k != "params") throw sweep::InputError("policies: unknown key '" + k + "' (valid: policy, params)");
+  }
+  if (!j.contains("policy") || !j["policy"].is_string()) throw sweep::InputError("policies: a dict needs \"policy\": a name");
+  std::string spec = j["policy"].get<std::string>(), params;
+  if (j.contains("params")) {
+    if (!j["params"].is_object()) throw sweep::InputError("policies: \"params\" must be a dict {name: value}");
+    for (const auto& [k, v] : j["params"].items()) {
+      if (!v.is_number() && !v.is_boolean()) throw sweep::InputError("policies: params." + k + " must be a number");
+      char b[40];
+      std::snprintf(b, sizeof b, "%.17g", v.is_boolean() ? (v.get<bool>() ? 1.0 : 0.0) : v.get<double>());
+      params += (params.empty() ? "" : ",") + k + "=" + b;
+    }
+  }
+  return params.empty() ? spec : spec + ":" + params;
+}
+
+py::object simulate(const py::object& scene_or_profile, const py::object& policies, const py::object& threads_arg,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
                     int frames, double jitter, int runs) {
   if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
@@ -223,11 +265,12 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     py::gil_scoped_release release;  // no Python API from here to the end of the block
     sequence.push_back(job->profile({}));
   }
+  const std::vector<int> threads = thread_counts(threads_arg);
   std::vector<std::string> specs;
   if (py::isinstance<py::str>(policies)) specs = app::parse_policy_list(policies.cast<std::string>());
   else
     for (const auto& p : policies) {
-      const std::string s = py::str(p).cast<std::string>();
+      const std::string s = policy_spec_of(p);
       policies::builtin_registry().create(s);
       specs.push_back(s);
     }
@@ -315,6 +358,7 @@ py::array_t<float> read_image(const std::string& path) {
 
 PYBIND11_MODULE(_parzsweep, m) {
   m.doc() = "parzsweep: RZSweep volume rendering under pluggable tile-scheduling policies, their simulation and sweeps";
+  m.attr("__version__") = PARZ_VERSION;
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -323,6 +367,8 @@ PYBIND11_MODULE(_parzsweep, m) {
     } catch (const sweep::OutputError& e) {
       PyErr_SetString(PyExc_OSError, e.what());
     } catch (const sched::ThreadLimitError& e) {  // the system would not start the threads asked for
+      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const fs::filesystem_error& e) {  // an output directory that cannot be made or written
       PyErr_SetString(PyExc_OSError, e.what());
     }
   });
@@ -333,7 +379,7 @@ PYBIND11_MODULE(_parzsweep, m) {
   m.def("profile", &profile, py::arg("scene"), py::arg("set") = py::dict(), py::arg("sizes") = std::vector<int>{},
         py::arg("repeat") = 2, "Measure a scene's cost profile on one thread; returns the profile dict.");
   m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
-        py::arg("threads") = std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}, py::arg("tiles") = "16x16",
+        py::arg("threads") = py::cast(std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}), py::arg("tiles") = "16x16",
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
         py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1,
         "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "

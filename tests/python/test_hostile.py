@@ -96,3 +96,28 @@ def test_argument_mistakes_name_the_argument(tmp_path, profile_file):
     prof["format"] = 7  # a wrong type is bad input, not an internal error
     with pytest.raises(ValueError, match="not a parzsweep profile"):
         parzsweep.simulate(prof, policies="fifo", threads=[2])
+
+
+def test_arguments_as_the_cli_takes_them(tmp_path, profile_file):
+    assert parzsweep.__version__.count(".") == 2
+    cli_version = subprocess.run([CLI, "--version"], capture_output=True, text=True).stdout.split()[-1]
+    assert parzsweep.__version__ == cli_version
+    # one count where a list is expected, as the CLI's --threads 256
+    runs = parzsweep.simulate(str(profile_file), policies="fifo", threads=4)
+    assert [r["threads"] for r in runs] == [4]
+    with pytest.raises(TypeError, match="threads: give a worker count or a list of them, not str"):
+        parzsweep.simulate(str(profile_file), policies="fifo", threads="4")
+    with pytest.raises(TypeError, match="threads: every item must be an int, not float"):
+        parzsweep.simulate(str(profile_file), policies="fifo", threads=[2.5])
+    # a sweep-style policy dict, as in a spec's "policies"
+    runs = parzsweep.simulate(str(profile_file), policies=[{"policy": "job-sharing", "params": {"band_rows": 2}}], threads=[2])
+    assert runs[0]["policy"] == "job-sharing" and "band_rows=2" in runs[0]["params"]
+    with pytest.raises(ValueError, match="policies: unknown key 'grid'"):
+        parzsweep.simulate(str(profile_file), policies=[{"policy": "fifo", "grid": {}}], threads=[2])
+    # an output directory that cannot be made is an OSError, as the README says
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    spec = {"scenes": [str(tmp_path / "scene.json")], "policies": ["fifo"], "threads": [1], "mode": "simulated"}
+    (tmp_path / "scene.json").write_text(json.dumps(SCENE))
+    with pytest.raises(OSError):
+        parzsweep.sweep(spec, str(blocker / "out"))
