@@ -79,10 +79,22 @@ int cmd_report(const ReportArgs& a) {
   const auto runs = read_runs(a.inputs);
   analysis::ReportOptions o;
   if (!a.title.empty()) o.title = a.title;
+  o.max_gantt = static_cast<std::size_t>(a.max_gantt);
+  for (const auto& g : a.gantt) o.gantt.push_back(analysis::parse_run_selector(g));  // a bad one: exit 2, before reading
   if (!a.image.empty()) {
     o.image_png = read_file(a.image, "PNG image");
     if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
       throw sweep::InputError(a.image + ": not a PNG file");
+  }
+  // the run --trace exports: the first the --gantt selection names, else the first; found
+  // before anything is written
+  const json* traced = &runs.front();
+  if (!o.gantt.empty()) {
+    traced = nullptr;
+    for (const auto& r : runs)
+      for (const auto& sel : o.gantt)
+        if (!traced && analysis::run_matches(sel, r)) traced = &r;
+    if (!traced && !a.trace.empty()) throw sweep::InputError("report --trace: no run matches the --gantt selection");
   }
   std::printf("%zu runs\n", runs.size());
   if (!a.out.empty()) {
@@ -90,8 +102,10 @@ int cmd_report(const ReportArgs& a) {
     std::printf("wrote %s\n", a.out.c_str());
   }
   if (!a.trace.empty()) {
-    write_json_file(analysis::chrome_trace(runs.front()), a.trace);
-    std::printf("wrote %s (Chrome trace of the first run; open in Perfetto or chrome://tracing)\n", a.trace.c_str());
+    write_json_file(analysis::chrome_trace(*traced), a.trace);
+    std::printf("wrote %s (Chrome trace of %s at P = %d, %s; open in Perfetto or chrome://tracing)\n", a.trace.c_str(),
+                traced->value("policy", std::string("?")).c_str(), static_cast<int>(traced->value("threads", 1)),
+                traced->value("mode", std::string("real")).c_str());
   }
   return 0;
 }

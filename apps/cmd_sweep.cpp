@@ -236,6 +236,7 @@ int cmd_sweep(const SweepArgs& a) {
     // (a real run cannot go faster than the cores); a profile (about 8 frames: 3 calibration
     // grids, 2 passes, smaller shafts) per scene for the simulated modes; 10 ms a simulated run
     std::map<std::size_t, double> frame_s;
+    std::set<std::pair<std::size_t, std::string>> references;  // real runs: the common bound's two passes per tiling
     double est = 0;
     for (const auto& run : spec.runs) {
       if (!frame_s.count(run.scene_index)) {
@@ -247,6 +248,7 @@ int cmd_sweep(const SweepArgs& a) {
       }
       const double cores = std::max(1u, std::thread::hardware_concurrency());
       if (run.mode == "real") est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
+      if (run.mode == "real" && references.insert({run.scene_index, run.tiles}).second) est += 2 * frame_s[run.scene_index];
       else if (run.mode == "emulated") est += 2 * frame_s[run.scene_index] * spec.emulate_scale / run.threads;
       else est += 0.01;
     }

@@ -94,6 +94,8 @@ std::vector<nlohmann::json> simulate_runs(std::span<const analysis::Profile> seq
 struct ReportArgs {
   std::vector<std::string> inputs;  ///< run.json files or directories of them
   std::string out, trace, image, title;
+  std::vector<std::string> gantt;  ///< --gantt selectors: the runs to draw (and to --trace)
+  int max_gantt = 24;
 };
 int cmd_report(const ReportArgs& a);
 /// run.json records from files and directories (sorted by name within a directory).

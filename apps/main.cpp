@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "parz/analysis/html_report.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/threads.hpp"
 #include "parz/sweep/error.hpp"
@@ -302,6 +303,10 @@ int main(int argc, char** argv) {
   rep->add_option("--trace", ra.trace, "write the first run's Chrome trace-event JSON (Perfetto, chrome://tracing)");
   rep->add_option("--image", ra.image, "a PNG of the frame, drawn under the tile-cost heat map");
   rep->add_option("--title", ra.title, "the report's title");
+  rep->add_option("--gantt", ra.gantt,
+                  "draw the runs matching key=value pairs, e.g. 'policy=job-sharing,P=64' (keys: policy, P, mode, scene, "
+                  "tiles); repeatable, a run matching any is drawn; --trace exports the first match");
+  rep->add_option("--max-gantt", ra.max_gantt, "draw at most this many Gantt charts")->check(CLI::Range(0, 100000));
   rep->footer(footer("  parzsweep report sim/ --out report.html --trace trace.json\n"
                      "  parzsweep report sweep-out/ --out report.html\n"
                      "  parzsweep report run.json --image frame.png --out report.html"));
@@ -411,6 +416,12 @@ int main(int argc, char** argv) {
     if (*rep) {
       if (ra.out.empty() && ra.trace.empty()) {
         std::fprintf(stderr, "parzsweep: error: report: give --out report.html and/or --trace trace.json\n");
+        return kExitUsage;
+      }
+      try {
+        for (const auto& g : ra.gantt) analysis::parse_run_selector(g);
+      } catch (const std::invalid_argument& e) {
+        error_line("error", std::string("--gantt: ") + e.what());
         return kExitUsage;
       }
       return app::cmd_report(ra);

@@ -757,3 +757,40 @@ TEST_CASE("render: a real run carries its tiling's measured common bound beside 
   REQUIRE(n.code == 0);
   CHECK_FALSE(json::parse(slurp(dir / "n.json")).contains("common_bound_s"));
 }
+
+TEST_CASE("report: --gantt chooses the runs drawn and traced, --max-gantt how many", "[cli][report]") {
+  test::ScratchDir dir("cli");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path()).code == 0);
+  REQUIRE(run("simulate --profile '" + (dir / "p.json").string() + "' --policies fifo,job-sharing,static --threads 1,4,16 --out '" +
+                  (dir / "sim").string() + "'",
+              dir.path())
+              .code == 0);
+  auto charts = [](const std::string& html) {
+    std::size_t n = 0;
+    for (auto at = html.find("class=\"gantt\""); at != std::string::npos; at = html.find("class=\"gantt\"", at + 1)) ++n;
+    return n;
+  };
+  const std::string base = "report '" + (dir / "sim").string() + "' --out '" + (dir / "r.html").string() + "'";
+  Run r = run(base + " --gantt 'policy=job-sharing,P=16' --gantt policy=static --trace '" + (dir / "t.json").string() + "'",
+              dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK(charts(slurp(dir / "r.html")) == 1 + 3);  // job-sharing at 16, static at every P
+  CHECK_THAT(slurp(dir / "r.html"), Contains("4 of 9 runs match the chosen selection"));
+  const json trace = json::parse(slurp(dir / "t.json"));
+  CHECK(trace["otherData"]["policy"].get<std::string>().rfind("job-sharing", 0) == 0);  // the first match is traced
+  CHECK_THAT(r.out, Contains("Chrome trace of job-sharing at P = 16"));
+  r = run(base + " --max-gantt 2", dir.path());
+  REQUIRE(r.code == 0);
+  CHECK(charts(slurp(dir / "r.html")) == 2);
+  CHECK_THAT(slurp(dir / "r.html"), Contains("7 more runs in the table only"));
+  r = run(base + " --gantt 'polcy=fifo'", dir.path());
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Contains("unknown key 'polcy' (valid: policy, P, mode, scene, tiles)"));
+  fs::remove(dir / "r.html");
+  r = run(base + " --gantt P=3 --trace '" + (dir / "t2.json").string() + "'", dir.path());
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Contains("no run matches the --gantt selection"));
+  CHECK_FALSE(fs::exists(dir / "r.html"));  // nothing written
+}

@@ -354,6 +354,37 @@ json chrome_trace(const json& run) {
           {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};
 }
 
+RunSelector parse_run_selector(const std::string& text) {
+  RunSelector out;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const auto comma = text.find(',', pos);
+    const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+      throw std::invalid_argument("run selector '" + text + "': '" + item + "' is not key=value (e.g. policy=fifo,P=64)");
+    std::string key = item.substr(0, eq);
+    if (key == "threads") key = "P";
+    if (key != "policy" && key != "P" && key != "mode" && key != "scene" && key != "tiles")
+      throw std::invalid_argument("run selector '" + text + "': unknown key '" + key + "' (valid: policy, P, mode, scene, tiles)");
+    out.emplace_back(key, item.substr(eq + 1));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return out;
+}
+
+bool run_matches(const RunSelector& selector, const json& run) {
+  for (const auto& [k, v] : selector) {
+    if (k == "policy" && run.value("policy", std::string()) != v && label(run) != v) return false;
+    if (k == "P" && std::to_string(static_cast<long long>(num(run, "threads", 1))) != v) return false;
+    if (k == "mode" && run.value("mode", std::string("real")) != v) return false;
+    if (k == "scene" && run.value("scene", std::string()) != v) return false;
+    if (k == "tiles" && run.value("tiles", std::string()) != v) return false;
+  }
+  return true;
+}
+
 std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) check_run_record(runs[i], "run " + std::to_string(i));
   std::ostringstream h;
@@ -475,14 +506,22 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       << num(*hm, "threads", 1) << "</p><figure>" << heatmap_svg(*hm, o.image_png) << "</figure>";
   }
   h << "<h2>Gantt charts</h2>";
+  std::vector<const json*> chosen;  // the runs the selectors name, else the first ones
+  for (const auto& r : runs)
+    if (o.gantt.empty() || std::any_of(o.gantt.begin(), o.gantt.end(), [&](const RunSelector& s) { return run_matches(s, r); }))
+      chosen.push_back(&r);
+  if (!o.gantt.empty())
+    h << "<p>" << chosen.size() << " of " << runs.size() << " runs match the chosen selection.</p>";
   std::size_t shown = 0;
-  for (const auto& r : runs) {
+  for (const json* rp : chosen) {
+    const json& r = *rp;
     if (shown++ >= o.max_gantt) break;
     h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1) << ", tiles "
       << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s")) << " ms, makespan/LB "
       << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_svg(r) << "</figure>";
   }
-  if (runs.size() > o.max_gantt) h << "<p>(" << runs.size() - o.max_gantt << " more runs in the table only)</p>";
+  if (chosen.size() > o.max_gantt)
+    h << "<p>(" << chosen.size() - o.max_gantt << " more runs in the table only; --max-gantt draws more)</p>";
   h << "</body></html>\n";
   return h.str();
 }

@@ -12,10 +12,19 @@
 
 namespace parz::analysis {
 
+/// Which runs to draw: "policy=job-sharing,P=64" as key=value pairs that must all hold. Keys:
+/// policy (the name, or the name with its parameters), P (or threads), mode, scene, tiles.
+using RunSelector = std::vector<std::pair<std::string, std::string>>;
+/// Parse a selector; std::invalid_argument naming an unknown key or a pair without '='.
+RunSelector parse_run_selector(const std::string& text);
+/// Whether `run` matches every pair of `selector`.
+bool run_matches(const RunSelector& selector, const nlohmann::json& run);
+
 struct ReportOptions {
   std::string title = "parzsweep load-balance report";
   std::string image_png;  ///< bytes of a PNG of the frame, drawn under the heat map (optional)
   std::size_t max_gantt = 24;  ///< Gantt charts for at most this many runs (the rest: table only)
+  std::vector<RunSelector> gantt;  ///< draw the runs matching any of these (empty: the first runs)
 };
 
 /// One self-contained HTML page (XHTML, so that XML parsers read it too).
