@@ -107,7 +107,10 @@ else()
   add_test(NAME mpi_render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render.sh $<TARGET_FILE:parzsweep>
            ${CMAKE_CURRENT_BINARY_DIR}/mpi_render)
 endif()
-set_tests_properties(mpi_render PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 LABELS "mpi")
+# RUN_SERIAL: alone on this 2-core machine. Beside ctest's other job, OpenMPI's abort of the
+# failing-rank case outlived its 60 s twice (2026-12-20, 2026-12-25), where alone it ends in
+# 0.4-0.5 s (14 runs here on 2026-12-25, 2 of them with mpirun itself crashing, rc 139).
+set_tests_properties(mpi_render PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 LABELS "mpi" RUN_SERIAL TRUE)
 
 # The Python module's binding tests (pytest), when the module is built.
 if(TARGET _parzsweep)
