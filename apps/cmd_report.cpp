@@ -90,10 +90,8 @@ int cmd_report(const ReportArgs& a) {
   // before anything is written
   const json* traced = &runs.front();
   if (!o.gantt.empty()) {
-    traced = nullptr;
-    for (const auto& r : runs)
-      for (const auto& sel : o.gantt)
-        if (!traced && analysis::run_matches(sel, r)) traced = &r;
+    const auto it = std::find_if(runs.begin(), runs.end(), [&](const json& r) { return analysis::run_selected(o.gantt, r); });
+    traced = it == runs.end() ? nullptr : &*it;
     if (!traced && !a.trace.empty()) throw sweep::InputError("report --trace: no run matches the --gantt selection");
   }
   std::printf("%zu runs\n", runs.size());

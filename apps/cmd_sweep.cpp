@@ -157,11 +157,10 @@ std::string csv_field(const json& v) {
 json result_line(const SweepRun& run, const json& r) {
   json line = run.config();
   line["key"] = run.key();
-  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
-                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares", "counters"})
-    line[k] = r.at(k);
+  for (const char* k : kResultMetrics) line[k] = r.at(k);
+  line["counters"] = r.at("counters");
   for (const char* k : {"tiling_work_s", "common_bound_s", "bound_binds", "makespan_over_common_bound", "redundant_work_s"})
-    if (r.contains(k)) line[k] = r[k];  // the simulated and emulated modes (docs/sweeps.md)
+    if (r.contains(k)) line[k] = r[k];  // the common bound (a real run without its error check has none)
   line["tile_count"] = r.value("tile_count", 0);
   if (r.contains("error")) line["identical"] = r["error"]["identical"];
   return line;
@@ -247,9 +246,10 @@ int cmd_sweep(const SweepArgs& a) {
         if (run.mode != "real" && run.profile.empty()) est += 8 * frame_s[run.scene_index];  // measuring its profile
       }
       const double cores = std::max(1u, std::thread::hardware_concurrency());
-      if (run.mode == "real") est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
-      if (run.mode == "real" && references.insert({run.scene_index, run.tiles}).second) est += 2 * frame_s[run.scene_index];
-      else if (run.mode == "emulated") est += 2 * frame_s[run.scene_index] * spec.emulate_scale / run.threads;
+      if (run.mode == "real") {
+        est += frame_s[run.scene_index] / std::min<double>(run.threads, cores) * 1.6;  // + serial check
+        if (references.insert({run.scene_index, run.tiles}).second) est += 2 * frame_s[run.scene_index];
+      } else if (run.mode == "emulated") est += 2 * frame_s[run.scene_index] * spec.emulate_scale / run.threads;
       else est += 0.01;
     }
     std::printf("%s: %zu runs (%zu scenes), mode %s; estimated %.1f s (from one timed frame per scene)\n", a.spec.c_str(),

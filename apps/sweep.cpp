@@ -55,13 +55,8 @@ std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, co
   const auto& reg = policies::builtin_registry();
   auto resolve = [&](const std::string& spec, const std::string& where) -> std::pair<std::string, std::string> {
     try {
-      const std::size_t colon = spec.find(':');
-      const std::string name = spec.substr(0, colon);
-      const auto& info = reg.find(name);
-      if (colon != std::string::npos && colon + 1 == spec.size())
-        throw sched::PolicyError("policy '" + name + "': nothing after ':' (give key=value,... or no ':')");
-      const auto values = reg.parse_params(info, colon == std::string::npos ? "" : spec.substr(colon + 1));
-      return {name, values.str()};
+      const auto [info, values] = reg.parse_spec(spec);
+      return {info->name, values.str()};
     } catch (const sched::PolicyError& e) {
       fail(where, e.what());
     }
@@ -117,8 +112,7 @@ std::vector<std::pair<std::string, std::string>> expand_policy(const json& p, co
   }
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& c : combos) {
-    std::string params;
-    for (const auto& f : fixed) params += (params.empty() ? "" : ",") + f;
+    std::string params = fixed_text;
     if (!c.empty()) params += (params.empty() ? "" : ",") + c;
     out.push_back(resolve(params.empty() ? base : base + ":" + params, path));
   }
@@ -163,8 +157,7 @@ void check_result_line(const json& j, const std::string& where) {
   if (!j.contains("counters") || !j["counters"].is_object()) bad("'counters' missing or not an object");
   for (const auto& [k, v] : j["counters"].items())
     if (!v.is_number()) bad("counters." + sweep::short_text(k) + " must be a number");
-  for (const char* k : {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency", "makespan_over_lb",
-                        "imbalance_max_over_mean", "relative_imbalance", "splits", "steals", "shares"})
+  for (const char* k : kResultMetrics)
     if (!j.contains(k) || !j[k].is_number()) bad(std::string("'") + k + "' missing or not a number");
 }
 

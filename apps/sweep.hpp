@@ -53,6 +53,11 @@ struct SweepSpec {
 /// sweep::InputError (bad spec) before anything runs.
 SweepSpec parse_sweep_spec(const nlohmann::json& spec, const std::filesystem::path& spec_dir);
 
+/// The metrics every results.jsonl line carries (besides its configuration and counters).
+inline constexpr const char* kResultMetrics[] = {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency",
+                                                 "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance",
+                                                 "splits", "steals", "shares"};
+
 /// One results.jsonl record the sweep can use (an object with a 16-hex-digit key, counters
 /// and the metrics results.csv reads); InputError "`where`: ..." otherwise.
 void check_result_line(const nlohmann::json& line, const std::string& where);

@@ -178,8 +178,10 @@ std::string base64(const std::string& in) {
   return out;
 }
 
-std::string gantt_svg(const json& run) {
-  check_run_record(run, "run");
+namespace {
+// The drawings of a record already checked (check_run_record): the public functions check
+// first, html_report checks every run once and draws with these.
+std::string gantt_checked(const json& run) {
   const int workers = static_cast<int>(num(run, "threads", 1));
   const double span = std::max(num(run, "makespan_s"), 1e-12);
   const int lane = workers > 64 ? 3 : workers > 16 ? 8 : 18, left = 70, width = 760;
@@ -231,8 +233,7 @@ std::string gantt_svg(const json& run) {
   return s.str();
 }
 
-std::string heatmap_svg(const json& run, const std::string& png) {
-  check_run_record(run, "run");
+std::string heatmap_checked(const json& run, const std::string& png) {
   const int w = run.contains("image") ? run["image"].value("width", 1) : 1;
   const int h = run.contains("image") ? run["image"].value("height", 1) : 1;
   const double scale = 420.0 / std::max(w, h);
@@ -268,12 +269,13 @@ std::string heatmap_svg(const json& run, const std::string& png) {
   return s.str();
 }
 
-std::string curves_svg(const std::vector<json>& runs, const std::string& metric) {
+std::string curves_checked(const std::vector<const json*>& runs, const std::string& metric) {
   // per policy label: P -> value (speedup = work / makespan, efficiency as reported)
   std::map<std::string, std::map<int, double>> series;
   int pmax = 1;
   double vmax = 1.0;  // efficiency tops at 1; speedup grows from 1
-  for (const auto& r : runs) {
+  for (const json* rp : runs) {
+    const json& r = *rp;
     const int p = static_cast<int>(num(r, "threads", 1));
     const double mk = num(r, "makespan_s");
     const double v = metric == "efficiency" ? num(r, "efficiency") : (mk > 0 ? num(r, "work_s") / mk : 0);
@@ -311,6 +313,27 @@ std::string curves_svg(const std::vector<json>& runs, const std::string& metric)
   }
   s << "</svg>";
   return s.str();
+}
+
+}  // namespace
+
+std::string gantt_svg(const json& run) {
+  check_run_record(run, "run");
+  return gantt_checked(run);
+}
+
+std::string heatmap_svg(const json& run, const std::string& png) {
+  check_run_record(run, "run");
+  return heatmap_checked(run, png);
+}
+
+std::string curves_svg(const std::vector<json>& runs, const std::string& metric) {
+  std::vector<const json*> all;
+  for (const auto& r : runs) {
+    check_run_record(r, "run");
+    all.push_back(&r);
+  }
+  return curves_checked(all, metric);
 }
 
 json chrome_trace(const json& run) {
@@ -385,6 +408,10 @@ bool run_matches(const RunSelector& selector, const json& run) {
   return true;
 }
 
+bool run_selected(const std::vector<RunSelector>& selection, const json& run) {
+  return std::any_of(selection.begin(), selection.end(), [&](const RunSelector& s) { return run_matches(s, run); });
+}
+
 std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) check_run_record(runs[i], "run " + std::to_string(i));
   std::ostringstream h;
@@ -437,11 +464,9 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     h << winners_html(facet, group);
     std::set<int> ps;
     for (const json* r : group) ps.insert(static_cast<int>(num(*r, "threads", 1)));
-    if (ps.size() > 1) {
-      std::vector<json> g;
-      for (const json* r : group) g.push_back(*r);
-      h << "<figure>" << curves_svg(g, "speedup") << "</figure><figure>" << curves_svg(g, "efficiency") << "</figure>";
-    }
+    if (ps.size() > 1)
+      h << "<figure>" << curves_checked(group, "speedup") << "</figure><figure>" << curves_checked(group, "efficiency")
+        << "</figure>";
     h << "</section>";
   }
   h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>scene</th><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
@@ -503,13 +528,12 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     for (const auto& r : runs)
       if (r.value("mode", "real") == "real") { hm = &r; break; }
     h << "<h2>Tile costs over the image</h2><p>" << esc(label(*hm)) << ", " << esc(hm->value("mode", "real")) << ", P = "
-      << num(*hm, "threads", 1) << "</p><figure>" << heatmap_svg(*hm, o.image_png) << "</figure>";
+      << num(*hm, "threads", 1) << "</p><figure>" << heatmap_checked(*hm, o.image_png) << "</figure>";
   }
   h << "<h2>Gantt charts</h2>";
   std::vector<const json*> chosen;  // the runs the selectors name, else the first ones
   for (const auto& r : runs)
-    if (o.gantt.empty() || std::any_of(o.gantt.begin(), o.gantt.end(), [&](const RunSelector& s) { return run_matches(s, r); }))
-      chosen.push_back(&r);
+    if (o.gantt.empty() || run_selected(o.gantt, r)) chosen.push_back(&r);
   if (!o.gantt.empty())
     h << "<p>" << chosen.size() << " of " << runs.size() << " runs match the chosen selection.</p>";
   std::size_t shown = 0;
@@ -518,7 +542,7 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     if (shown++ >= o.max_gantt) break;
     h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1) << ", tiles "
       << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s")) << " ms, makespan/LB "
-      << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_svg(r) << "</figure>";
+      << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_checked(r) << "</figure>";
   }
   if (chosen.size() > o.max_gantt)
     h << "<p>(" << chosen.size() - o.max_gantt << " more runs in the table only; --max-gantt draws more)</p>";

@@ -366,11 +366,10 @@ int integer(const nlohmann::json& j, const char* key, const std::string& where, 
 }
 double seconds(const nlohmann::json& j, const char* key, const std::string& where, double hi = 1e6) {
   const double d = num(j, key, where);
-  if (!(d >= 0 && d <= hi))
-  {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", d);
-    throw std::invalid_argument("profile: '" + where + key + "' must be in 0.." + (hi == 1 ? "1" : "1e6") + " s, not " + b);
+  if (!(d >= 0 && d <= hi)) {
+    char b[64];
+    std::snprintf(b, sizeof b, "' must be in 0..%g s, not %g", hi, d);
+    throw std::invalid_argument("profile: '" + where + key + b);
   }
   return d;
 }
@@ -459,13 +458,6 @@ Profile Profile::from_json(const nlohmann::json& j) {
     // any tile is built (a 3 KB profile declaring 65536^2 pixels in 1-pixel tiles asked 4.3e9)
     const std::size_t n = static_cast<std::size_t>((p.width + cal.size - 1) / cal.size) *
                           static_cast<std::size_t>((p.height + cal.size - 1) / cal.size);
-    for (const char* k : {"time_s", "points", "faces", "fragments", "segments", "early_terminated"}) {
-      const auto& v = need(grids[g], k, where);
-      if (!v.is_array() || v.size() != n)
-        throw std::invalid_argument("profile: '" + where + k + "' must be an array of " + std::to_string(n) +
-                                    " numbers (one per " + std::to_string(cal.size) + "-pixel tile of the " +
-                                    std::to_string(p.width) + "x" + std::to_string(p.height) + " image)");
-    }
     cal.time_s = numbers(grids[g], "time_s", where, n, 1e6);
     const auto pts = numbers(grids[g], "points", where, n), faces = numbers(grids[g], "faces", where, n),
                frag = numbers(grids[g], "fragments", where, n), seg = numbers(grids[g], "segments", where, n),

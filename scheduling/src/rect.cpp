@@ -1,5 +1,7 @@
 #include "parz/scheduling/rect.hpp"
 
+#include "quote.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <stdexcept>
@@ -25,26 +27,6 @@ TileSpec TileSpec::by_size(int width, int height) {
   return {Kind::size, width, height};
 }
 
-namespace {
-/// `s` for a message: control and non-ASCII bytes as \xNN (a NUL would end the message's
-/// C string early), at most 80 characters.
-std::string printable(std::string_view s) {
-  std::string out;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (out.size() >= 80) return out + "... (" + std::to_string(s.size()) + " bytes)";
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      static const char* hex = "0123456789abcdef";
-      out += "\\x";
-      out += hex[c >> 4];
-      out += hex[c & 15];
-    }
-  }
-  return out;
-}
-}  // namespace
 
 TileSpec TileSpec::parse(std::string_view text, Kind kind) {
   const auto x = text.find('x');
@@ -54,7 +36,7 @@ TileSpec TileSpec::parse(std::string_view text, Kind kind) {
   };
   int a = 0, b = 0;
   if (x == std::string_view::npos || !num(text.substr(0, x), a) || !num(text.substr(x + 1), b))
-    throw std::invalid_argument("'" + printable(text) + "' is not of the form AxB (e.g. 4x4)");
+    throw std::invalid_argument("'" + detail::quote_text(text, 80) + "' is not of the form AxB (e.g. 4x4)");
   return kind == Kind::count ? by_count(a, b) : by_size(a, b);
 }
 

@@ -1,5 +1,7 @@
 #include "parz/scheduling/registry.hpp"
 
+#include "quote.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -52,9 +54,7 @@ bool is_decimal(std::string_view v) {
   return i == v.size();
 }
 
-std::string cut(std::string_view s) {
-  return s.size() <= 60 ? std::string(s) : std::string(s.substr(0, 60)) + "... (" + std::to_string(s.size()) + " bytes)";
-}
+std::string cut(std::string_view s) { return detail::quote_text(s); }
 
 }  // namespace
 
@@ -154,14 +154,18 @@ ParamValues Registry::parse_params(const PolicyInfo& info, std::string_view text
   return parse_param_values("policy", info.name, info.params, text);
 }
 
-std::unique_ptr<Policy> Registry::create(std::string_view spec) const {
+std::pair<const PolicyInfo*, ParamValues> Registry::parse_spec(std::string_view spec) const {
   const auto colon = spec.find(':');
-  const std::string_view name = spec.substr(0, colon);
-  const PolicyInfo& info = find(name);
+  const PolicyInfo& info = find(spec.substr(0, colon));
   const std::string_view params = colon == std::string_view::npos ? std::string_view{} : spec.substr(colon + 1);
   if (colon != std::string_view::npos && params.empty())
     throw PolicyError("policy '" + info.name + "': nothing after ':' (give key=value,... or no ':')");
-  return info.make(parse_params(info, params));
+  return {&info, parse_params(info, params)};
+}
+
+std::unique_ptr<Policy> Registry::create(std::string_view spec) const {
+  const auto [info, values] = parse_spec(spec);
+  return info->make(values);
 }
 
 std::string Registry::help() const {

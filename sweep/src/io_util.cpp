@@ -75,6 +75,8 @@ std::uint64_t file_size_or_fail(const std::string& what, const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(what, "file not found: '" + path.string() + "'");
   if (fs::is_directory(path, ec)) fail(what, "is a directory, not a volume file: '" + path.string() + "'");
+  if (!fs::is_regular_file(path, ec))  // a device or FIFO: /dev/zero never ends, a FIFO blocks
+    fail(what, "not a regular file (a device, FIFO or socket): '" + path.string() + "'");
   const auto size = fs::file_size(path, ec);
   if (ec) fail(what, "cannot read size of '" + path.string() + "': " + ec.message());
   return size;

@@ -42,6 +42,24 @@ extern "C" void on_termination_signal(int sig) {
 
 std::string reason(int err) { return std::strerror(err); }
 
+/// SIGINT, SIGTERM and SIGHUP held back for the scope (a signal meanwhile is delivered at
+/// its end), so that a set of files lands whole.
+class HeldSignals {
+ public:
+  HeldSignals() {
+    sigset_t block;
+    sigemptyset(&block);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
+    pthread_sigmask(SIG_BLOCK, &block, &old_);
+  }
+  ~HeldSignals() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+  HeldSignals(const HeldSignals&) = delete;
+  HeldSignals& operator=(const HeldSignals&) = delete;
+
+ private:
+  sigset_t old_;
+};
+
 }  // namespace
 
 void remove_staged_temporaries() noexcept {
@@ -132,35 +150,21 @@ void StagedFile::commit() {
 void commit_all(std::initializer_list<StagedFile*> files) {
   for (StagedFile* f : files)
     if (f) f->close();  // every write is checked before the first rename
-  sigset_t block, old;
-  sigemptyset(&block);
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
-  pthread_sigmask(SIG_BLOCK, &block, &old);
-  try {
-    for (StagedFile* f : files)
-      if (f) f->commit();
-  } catch (...) {
-    pthread_sigmask(SIG_SETMASK, &old, nullptr);
-    throw;
-  }
-  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  const HeldSignals held;
+  for (StagedFile* f : files)
+    if (f) f->commit();
 }
 
 void write_files_together(const std::vector<std::pair<fs::path, std::string>>& files) {
-  sigset_t block, old;
-  sigemptyset(&block);
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
-  pthread_sigmask(SIG_BLOCK, &block, &old);
+  const HeldSignals held;
   std::size_t done = 0;
   try {
     for (; done < files.size(); ++done) write_file_atomically(files[done].first, files[done].second);
   } catch (...) {
     std::error_code ec;
     for (std::size_t i = 0; i < done; ++i) fs::remove(files[i].first, ec);
-    pthread_sigmask(SIG_SETMASK, &old, nullptr);
     throw;
   }
-  pthread_sigmask(SIG_SETMASK, &old, nullptr);
 }
 
 void write_file_atomically(const fs::path& path, std::string_view bytes) {

@@ -398,14 +398,7 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
 }
 
 Volume read_volume(const fs::path& path, const LoadOptions& options) {
-  {  // what the path is, before any format's advice: a directory or /dev/null is not a raw file
-    std::error_code ec;
-    const auto st = fs::status(path, ec);
-    if (st.type() == fs::file_type::not_found) fail(path.string(), "file not found");
-    if (st.type() == fs::file_type::directory) fail(path.string(), "is a directory, not a volume file");
-    if (!ec && st.type() != fs::file_type::regular)
-      fail(path.string(), "not a regular file (a device, FIFO or socket); a volume must be a regular file");
-  }
+  file_size_or_fail(path.string(), path);  // what the path is, before any format's advice on its name
   const auto ext = path.extension().string();
   if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path, options);
   if (ext == ".mhd" || ext == ".mha") return read_metaimage(path, options);

@@ -19,6 +19,8 @@ using RunSelector = std::vector<std::pair<std::string, std::string>>;
 RunSelector parse_run_selector(const std::string& text);
 /// Whether `run` matches every pair of `selector`.
 bool run_matches(const RunSelector& selector, const nlohmann::json& run);
+/// Whether `run` matches any selector of `selection`.
+bool run_selected(const std::vector<RunSelector>& selection, const nlohmann::json& run);
 
 struct ReportOptions {
   std::string title = "parzsweep load-balance report";

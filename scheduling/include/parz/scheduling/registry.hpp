@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "parz/scheduling/policy.hpp"
@@ -74,6 +75,9 @@ class Registry {
   const PolicyInfo& find(std::string_view name) const;
   /// Resolve "key=value,key=value" against `info`'s parameters (defaults for the rest).
   ParamValues parse_params(const PolicyInfo& info, std::string_view text) const;
+  /// Resolve "name" or "name:key=value,..." (strict: "name:" is refused): the entry and every
+  /// parameter's value, defaults included. Throws PolicyError.
+  std::pair<const PolicyInfo*, ParamValues> parse_spec(std::string_view spec) const;
   /// Create from "name" or "name:key=value,...".
   std::unique_ptr<Policy> create(std::string_view spec) const;
   /// Every policy with its description, parameters and defaults (the `policies` command).
