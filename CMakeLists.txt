@@ -140,6 +140,10 @@ if(PARZ_BUILD_PYTHON)
 endif()
 if(PARZ_BUILD_TESTS OR PARZ_BUILD_BENCH)
   add_subdirectory(tests/support)  # synthetic renderers shared by tests and benchmarks
+  # the renderers outside the kernel (examples/), built in-tree too: the cost model and the
+  # simulator held to them (docs/simulator.md "Renderers the model was not fitted on")
+  add_executable(foreign_model examples/foreign_model.cpp)
+  target_link_libraries(foreign_model PRIVATE parz::analysis parz::policies parz::warnings nlohmann_json::nlohmann_json)
 endif()
 
 if(PARZ_BUILD_TESTS)

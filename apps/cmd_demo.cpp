@@ -66,6 +66,13 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
                 "16x16 tiles\n\n");
     analysis::Profile profile = job.profile({});
     app::write_json_file(profile.to_json(), fs::path(dir) / "profile.json");
+    // the demo goes on (it is a tour), but says so when its model misses the held-out goal
+    // (`simulate` would refuse the profile without --accept-model-error)
+    if (const std::string w = profile.model_warning(); !w.empty())
+      std::printf("WARNING: %s The simulated numbers below carry that error.\n", w.c_str());
+    else if (const auto* c = profile.chosen())
+      std::printf("cost model: %s, chosen on held-out probes (score %.2f, within the goal)\n", analysis::model_name(profile.kind),
+                  c->score);
     const auto tiles = sched::make_tiles(profile.width, profile.height, sched::TileSpec::by_count(16, 16));
     // every policy against one bound per P (the common bound: the tiling's whole tiles' work
     // over P, or its costliest row), so that the numbers rank the policies

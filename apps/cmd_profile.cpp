@@ -20,7 +20,7 @@ int cmd_profile(const ProfileArgs& a) {
   o.repeat = a.repeat;
   o.progress = [](int done, int total) {
     std::fprintf(stderr, "profile: grid pass %d of %d done%s\n", done, total,
-                 done == total ? "; timing bands against whole tiles" : "");
+                 done == total ? "; timing bands against whole tiles, then the held-out probes" : "");
   };
   const analysis::Profile p = job.profile(o);
   std::printf("%s: %dx%d, calibrated on", a.scene.c_str(), p.width, p.height);
@@ -49,6 +49,22 @@ int cmd_profile(const ProfileArgs& a) {
     for (const auto& r : p.band_repeats) std::printf(" %.2f (%d-row bands)", r.rows_repeated, r.rows);
   }
   std::printf("\n");
+  if (!p.candidates.empty()) {
+    std::printf("model chosen on %zu held-out probes (tiles of %d px, whole and in 1- and 4-row bands): %s\n", p.probes.size(),
+                p.probes.front().task.width(), analysis::model_name(p.kind));
+    std::printf("%-10s %8s %7s", "candidate", "margin", "score");
+    for (const auto& g : p.candidates.front().groups) std::printf(" %24s", (g.name + " med/p90").c_str());
+    std::printf("\n");
+    for (const auto& c : p.candidates) {
+      std::printf("%-10s %8.2f %7.2f", analysis::model_name(c.kind), c.margin, c.score);
+      for (const auto& g : c.groups) std::printf(" %15.1f%% /%5.1f%%", 100 * g.median_rel, 100 * g.p90_rel);
+      std::printf("%s\n", c.kind == p.kind ? "  <- chosen" : "");
+    }
+    const std::string warning = p.model_warning();
+    if (!warning.empty())
+      std::fprintf(stderr, "parzsweep: warning: %s Simulated results on this profile carry that error; rerun on an idle core "
+                   "(taskset -c 0, --repeat 5), and simulate takes it only with --accept-model-error\n", warning.c_str());
+  }
   nlohmann::json out = p.to_json();
   if (a.validate) {
     std::printf("\nvalidation: predicted against measured single-thread task times (tilings not fitted on)\n");

@@ -3,6 +3,7 @@
 // profile's costs). One run.json per case in --out, a summary table on stdout.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <filesystem>
 #include <fstream>
@@ -81,6 +82,21 @@ analysis::Profile read_profile(const std::string& path) {
   }
 }
 
+void check_model_trust(const analysis::Profile& profile, const std::string& name, bool accept) {
+  const std::string warning = profile.model_warning();
+  if (warning.empty()) return;
+  const char* env = std::getenv("PARZSWEEP_ACCEPT_MODEL_ERROR");
+  if (accept || (env && std::string(env) == "1")) {
+    std::fprintf(stderr, "parzsweep: warning: %s: %s Simulating on it anyway (model error accepted); its results carry that error.\n",
+                 name.c_str(), warning.c_str());
+    return;
+  }
+  throw sweep::InputError(name + ": " + warning +
+                          " Measure the profile again on an idle core (taskset -c 0, --repeat 5), or accept the "
+                          "error: simulate --accept-model-error, a sweep spec's \"accept_model_error\": true, Python "
+                          "simulate(..., accept_model_error=True)");
+}
+
 json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
                    const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
                    std::size_t tile_count) {
@@ -99,7 +115,14 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   if (profile.held_out.measured)
     held_out = {{"tilings", profile.held_out.tilings}, {"worst_median_rel_err", profile.held_out.worst_median_rel},
                 {"worst_p90_rel_err", profile.held_out.worst_p90_rel}, {"warning", profile.held_out.warning}};
-  r["model"] = {{"profile", profile.source}, {"margin_px", profile.margin},
+  json probes = nullptr;  // the chosen model's error on the profile's held-out probes
+  if (const auto* c = profile.chosen()) {
+    probes = json::array();
+    for (const auto& g : c->groups)
+      probes.push_back({{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
+  }
+  r["model"] = {{"profile", profile.source}, {"kind", analysis::model_name(profile.kind)}, {"margin_px", profile.margin},
+                {"probes", probes}, {"probe_score", profile.chosen() ? json(profile.chosen()->score) : json(nullptr)},
                 {"fit_median_rel_err", profile.fit.median_rel}, {"fit_p90_rel_err", profile.fit.p90_rel},
                 {"held_out", held_out}, {"synchronisation", nullptr}};
   return r;
@@ -280,7 +303,10 @@ int cmd_simulate(const SimulateArgs& a) {
   std::vector<analysis::Profile> sequence;
   std::string source;
   if (!a.profiles.empty()) {
-    for (const auto& path : a.profiles) sequence.push_back(read_profile(path));
+    for (const auto& path : a.profiles) {
+      sequence.push_back(read_profile(path));
+      check_model_trust(sequence.back(), path, a.accept_model_error);
+    }
     source = check_sequence(sequence, a.profiles, sequence[0].source.empty() ? a.profiles[0] : sequence[0].source);
   } else {
     json j = sweep::read_scene_json(a.scene);
@@ -289,6 +315,7 @@ int cmd_simulate(const SimulateArgs& a) {
     std::fprintf(stderr, "simulate: profiling %s on one thread first (parzsweep profile --out saves it for reuse)\n",
                  a.scene.c_str());
     sequence.push_back(job.profile({}));
+    check_model_trust(sequence.back(), "the profile of " + a.scene, a.accept_model_error);
     source = a.scene;
   }
   const analysis::Profile& profile = sequence[0];

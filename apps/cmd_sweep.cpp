@@ -203,6 +203,7 @@ int cmd_sweep(const SweepArgs& a) {
     const std::string entry = a.spec + ": scenes[" + std::to_string(run.scene_index) + "].profile";
     if (!run.profile_path.empty()) {
       auto p = std::make_unique<analysis::Profile>(read_profile(run.profile_path.string()));
+      check_model_trust(*p, entry, spec.accept_model_error);
       if (p->width != job.scene().width || p->height != job.scene().height)
         throw sweep::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" + std::to_string(p->height) +
                                 " image, the scene renders " + std::to_string(job.scene().width) + "x" +
@@ -211,7 +212,10 @@ int cmd_sweep(const SweepArgs& a) {
     }
     auto p = std::make_unique<analysis::Profile>(job.profile({}));
     fs::create_directories(fs::path(a.out) / "profiles");
-    write_json_file(p->to_json(), fs::path(a.out) / "profiles" / ("scene-" + std::to_string(run.scene_index) + ".json"));
+    const fs::path saved = fs::path(a.out) / "profiles" / ("scene-" + std::to_string(run.scene_index) + ".json");
+    write_json_file(p->to_json(), saved);  // kept either way: the measurement, to look at or reuse
+    check_model_trust(*p, saved.string() + " (measured for scenes[" + std::to_string(run.scene_index) + "])",
+                      spec.accept_model_error);
     return p;
   };
   // Every configuration still to run is checked before the first run: each scene loads with

@@ -47,6 +47,7 @@ struct SimulateArgs {
   std::string ranks;                    ///< --ranks R1,R2,...: simulate R ranks x --threads each (rank level)
   std::vector<std::string> distribute;  ///< with --ranks: rank strategies (default: every one)
   double latency_us = 20, gbytes_per_s = 1;  ///< with --ranks: the message model
+  bool accept_model_error = false;  ///< simulate on a profile whose model misses its held-out goal
 };
 int cmd_simulate(const SimulateArgs& a);
 
@@ -57,6 +58,10 @@ nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& pol
                              std::size_t tile_count);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
+/// A profile's model must meet its held-out goal (Profile::model_warning) to be simulated on:
+/// throws sweep::InputError naming `name` and what missed, unless `accept` (--accept-model-error)
+/// or PARZSWEEP_ACCEPT_MODEL_ERROR=1 in the environment, which print the warning instead.
+void check_model_trust(const analysis::Profile& profile, const std::string& name, bool accept);
 /// A sequence of profiles must share one image size: throws sweep::InputError naming the
 /// first that does not (names[i] is how the caller calls profile i). Returns the label of the
 /// sequence's runs: `first_source`, plus " (+N more frames)" for more than one.

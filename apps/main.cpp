@@ -291,6 +291,10 @@ int main(int argc, char** argv) {
                   "times the frame (or the --profile sequence) is played per case on one policy object, the last "
                   "frame recorded (previous-frame learns from the one before)")
       ->check(CLI::Range(1, 1000));
+  sim->add_flag("--accept-model-error", sa.accept_model_error,
+                "simulate even when the profile's model misses its held-out goal (median <= 10%, p90 <= 25% on its "
+                "probes and on profile --validate's tilings); the results then carry that error (also: "
+                "PARZSWEEP_ACCEPT_MODEL_ERROR=1)");
   sim->footer(footer("  parzsweep simulate --profile lobster.prof.json --policies all --threads 1,4,16,64,256 --out sim/\n"
                      "  parzsweep simulate scene.json --policies fifo,job-sharing --threads 64 --jitter 0.02 --runs 9 --out sim/\n"
                      "  parzsweep simulate --profile p.json --threads 4,16 --emulate --out emu/"));

@@ -192,7 +192,8 @@ const std::vector<std::string>& sweep_csv_columns() {
 
 SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   if (!spec.is_object()) fail("spec", "must be a JSON object");
-  known_keys(spec, "", {"scenes", "policies", "threads", "tiles", "repeat", "mode", "exclude", "images", "emulate_scale"});
+  known_keys(spec, "", {"scenes", "policies", "threads", "tiles", "repeat", "mode", "exclude", "images", "emulate_scale",
+                        "accept_model_error"});
   SweepSpec out;
   // mode
   std::string mode = "real";
@@ -211,6 +212,10 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
         spec["emulate_scale"].get<double>() > 1e6)
       fail("emulate_scale", "must be a number in 1..1e6");
     out.emulate_scale = spec["emulate_scale"].get<double>();
+  }
+  if (spec.contains("accept_model_error")) {
+    if (!spec["accept_model_error"].is_boolean()) fail("accept_model_error", "must be true or false");
+    out.accept_model_error = spec["accept_model_error"].get<bool>();
   }
   int repeat = 1;
   if (spec.contains("repeat")) {

@@ -45,6 +45,7 @@ struct SweepSpec {
   std::vector<SweepRun> runs;
   bool images = false;      ///< write each real run's image
   double emulate_scale = 20;
+  bool accept_model_error = false;  ///< simulate on profiles whose model misses its held-out goal
   std::size_t scenes = 0;
 };
 

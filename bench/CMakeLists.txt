@@ -20,3 +20,4 @@ if(MPI_CXX_FOUND)
   add_executable(bench_mpi_pingpong mpi_pingpong.cpp)
   target_link_libraries(bench_mpi_pingpong PRIVATE MPI::MPI_CXX parz::warnings)
 endif()
+

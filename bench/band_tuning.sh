@@ -6,6 +6,8 @@
 # 16x16 tiles at P = 4, 16, 64, 256, and prints, per scene, tiling and P, each setting's
 # simulated makespan against the best of all settings. About 3 minutes here.
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 out=${1:-build/band-tuning}
 if [ ! -d ../shared/scenes ]; then

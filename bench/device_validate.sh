@@ -22,6 +22,8 @@
 # A scene file that is absent is skipped with a SKIPPED line. Any scene file works:
 # SCENES_DIR=dir SCENES="a b" reads dir/a.json and dir/b.json.
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 out=${1:-out/device-validate}
 scenes_dir=${SCENES_DIR:-../shared/scenes}

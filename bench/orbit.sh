@@ -13,6 +13,8 @@
 # resumes). About 8 minutes on the project's 2-core machine: 4 profiling, 4 simulating.
 #   SCENES="lobster" VIEWS=12 TILINGS=32x32 bench/orbit.sh     (a quick look)
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 out=${1:-build/thesis/orbit}
 scenes=${SCENES:-lobster mri_head}

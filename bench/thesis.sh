@@ -10,6 +10,8 @@
 # builds included (1358 s on 2026-12-16; 1056 s on 2026-12-19 with the builds already there);
 # run it with nothing else running, the real runs are timings.
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 out=${1:-build/thesis}
 if [ ! -d ../shared/scenes ] || [ ! -d ../shared/data ]; then

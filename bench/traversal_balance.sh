@@ -5,6 +5,8 @@
 # registered policy on 8x8 tiles at P = 4, 16, 64, 256 on each profile, and prints each
 # policy's simulated makespan over its lower bound under both. About 5 minutes here.
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 out=${1:-build/traversal-balance}
 if [ ! -d ../shared/scenes ]; then

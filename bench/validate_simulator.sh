@@ -4,6 +4,8 @@
 # Prints a Markdown table row per case and JSON lines to $OUT/validation.jsonl.
 # Usage: bench/validate_simulator.sh [PARZSWEEP] [OUT]   (scenes from ../shared/scenes)
 set -euo pipefail
+# a bench measures the cost model's error: it simulates on every profile and reports it
+export PARZSWEEP_ACCEPT_MODEL_ERROR=1
 cd "$(dirname "$0")/.."
 cli=${1:-build/default/apps/parzsweep}
 out=${2:-out/validate-sim}

@@ -3,7 +3,6 @@
 // tiles. It runs every policy for real on 2 threads, measures the renderer's cost profile,
 // simulates every policy at 1..256 workers, prints the per-policy table and writes
 // mandelbrot-report.html (table, Gantt charts, tile-cost heat map, speedup curves).
-#include <complex>
 #include <cstdio>
 #include <fstream>
 #include <vector>
@@ -15,28 +14,10 @@
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
+#include "mandelbrot_renderer.hpp"
 
-class Mandelbrot final : public parz::sched::TileRenderer {
- public:
-  Mandelbrot(int w, int h) : w_(w), h_(h), iters_(static_cast<std::size_t>(w) * h) {}
-  parz::sched::Counters render(const parz::sched::Rect& r) override {
-    parz::sched::Counters c;
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) {
-        const std::complex<double> z0(-2.0 + 2.6 * x / w_, -1.2 + 2.4 * y / h_);
-        std::complex<double> z = 0;
-        int i = 0;
-        while (i < 2000 && std::norm(z) < 4) z = z * z + z0, ++i;
-        iters_[static_cast<std::size_t>(y) * w_ + x] = i;
-        c.points += static_cast<std::uint64_t>(i);
-      }
-    return c;
-  }
+using parz_example::Mandelbrot;
 
- private:
-  int w_, h_;
-  std::vector<int> iters_;
-};
 
 nlohmann::json run_json(const parz::sched::Trace& trace, const parz::sched::Policy& policy, const char* mode, int w,
                         int h) {

@@ -235,7 +235,7 @@ std::string policy_spec_of(const py::handle& p) {
 
 py::object simulate(const py::object& scene_or_profile, const py::object& policies, const py::object& threads_arg,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
-                    int frames, double jitter, int runs) {
+                    int frames, double jitter, int runs, bool accept_model_error) {
   if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
   if (!(jitter >= 0 && jitter < 1)) throw std::invalid_argument("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
   if (frames < 1 || frames > 1000) throw std::invalid_argument("frames: " + std::to_string(frames) + " is not in 1..1000");
@@ -265,6 +265,7 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     py::gil_scoped_release release;  // no Python API from here to the end of the block
     sequence.push_back(job->profile({}));
   }
+  for (const auto& p : sequence) app::check_model_trust(p, source, accept_model_error);
   const std::vector<int> threads = thread_counts(threads_arg);
   std::vector<std::string> specs;
   if (py::isinstance<py::str>(policies)) specs = app::parse_policy_list(policies.cast<std::string>());
@@ -381,12 +382,13 @@ PYBIND11_MODULE(_parzsweep, m) {
   m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
         py::arg("threads") = py::cast(std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}), py::arg("tiles") = "16x16",
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
-        py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1,
+        py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1, py::arg("accept_model_error") = false,
         "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "
         "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
         "dict then holds the last lap's per-frame summaries under 'sequence'); jitter (simulated only) is the "
         "relative noise on each band's price, runs > 1 runs each case at seeds seed.. and returns the median run "
-        "with every run's makespan under 'runs_makespan_s'; returns run dicts.");
+        "with every run's makespan under 'runs_makespan_s'; a profile whose model misses its held-out goal raises "
+        "ValueError unless accept_model_error=True; returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");
   m.def("read_image", &read_image, py::arg("path"), "Read an image (EXR, PNG, ...) as float32 HxWx4.");

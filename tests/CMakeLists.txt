@@ -32,6 +32,11 @@ if("thread" IN_LIST PARZ_SANITIZE)
 elseif("address" IN_LIST PARZ_SANITIZE OR "undefined" IN_LIST PARZ_SANITIZE)
   set(PARZ_TEST_ENV "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
+# The tests profile generated scenes of microsecond rects on a shared host, where the cost
+# model's held-out error is the host's noise: `simulate` would refuse those profiles. They test
+# the code, not the host, so they accept the model's error; the refusal itself is tested with
+# the variable removed (test_cli.cpp "a profile whose model misses its goal").
+list(APPEND PARZ_TEST_ENV "PARZSWEEP_ACCEPT_MODEL_ERROR=1")
 
 # parz_add_tests(NAME src... LIBS libs...): one executable, its cases discovered and labelled.
 function(parz_add_tests name)
@@ -89,13 +94,14 @@ add_dependencies(hostile_tests parzsweep)
 # The HTML report in a real browser (headless Chromium) and its SVG/trace parsed as XML/JSON.
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
-set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser")
+set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser"
+                     ENVIRONMENT "${PARZ_TEST_ENV}")
 
 # bench/device_validate.sh, the script a session with a 16-core device runs, on a small
 # generated scene at P = 1, 2 (a few seconds), so that it works when a device is lent.
 add_test(NAME device_validate_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_validate_smoke.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/device_validate_smoke)
-set_tests_properties(device_validate_smoke PROPERTIES TIMEOUT 300 LABELS "bench")
+set_tests_properties(device_validate_smoke PROPERTIES TIMEOUT 300 LABELS "bench" ENVIRONMENT "${PARZ_TEST_ENV}")
 
 # render --distribute under mpirun (skips with a line when MPI is absent). Under the address
 # sanitizer one case of each kind, with leak detection off: OpenMPI's own start-up allocations

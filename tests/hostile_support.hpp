@@ -39,11 +39,14 @@ inline std::vector<std::string> leftovers(const std::filesystem::path& dir, cons
   return out;
 }
 
-/// One error line on stderr, of a readable length.
+/// One error line on stderr, of a readable length (after the warning lines before it: the
+/// tests' environment accepts a cost model's error, which simulate says in a line of its own).
 inline void check_one_line(const Run& r) {
   INFO(r.err);
-  CHECK(r.err.size() < 2000);
-  CHECK(r.err.find('\n') == r.err.size() - 1);
+  std::string err = r.err;
+  while (err.rfind("parzsweep: warning: ", 0) == 0 && err.find('\n') != std::string::npos) err.erase(0, err.find('\n') + 1);
+  CHECK(err.size() < 2000);
+  CHECK(err.find('\n') == err.size() - 1);
 }
 
 }  // namespace parz::test::hostile

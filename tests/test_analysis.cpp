@@ -326,6 +326,166 @@ class SetupRenderer final : public sched::TileRenderer {
 };
 }  // namespace
 
+namespace {
+/// A renderer given as functions, for profiles built by hand: cost(rect) its true seconds,
+/// counted(rect) the points it says it swept, density its per-pixel estimates. Calibration
+/// grids and held-out probes (tiles of `probe` px whole, and bands of 1 and 4 rows of every
+/// tile, each band a rect of its own: bands that do not share set-up) come from these. Without
+/// estimates, the finest cells' rows are timed too (as measure_profile does).
+template <class Cost, class Counted>
+analysis::Profile hand_profile(int w, int h, std::vector<double> density, Cost cost, Counted counted, int probe = 11) {
+  analysis::Profile p;
+  p.width = w;
+  p.height = h;
+  p.density = std::move(density);
+  for (int s : {4, 8, 16}) {
+    analysis::Calibration cal;
+    cal.size = s;
+    for (const auto& r : p.grid(s)) {
+      sched::Counters k;
+      k.points = static_cast<std::uint64_t>(std::llround(counted(r)));
+      cal.counters.push_back(k);
+      cal.time_s.push_back(cost(r));
+    }
+    p.calibration.push_back(std::move(cal));
+  }
+  if (p.density.empty())
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; x += 4) p.row_time_s.push_back(cost(Rect{x, y, std::min(w, x + 4), y + 1}));
+  for (const auto& t : sched::make_tiles(w, h, sched::TileSpec::by_size(probe, probe))) {
+    p.probes.push_back({t, 0, cost(t)});
+    for (int rows : {1, 4}) {
+      double banded = 0;
+      for (int y = t.y0; y < t.y1; y += rows) banded += cost(t.rows(y, std::min(y + rows, t.y1)));
+      p.probes.push_back({t, rows, banded});
+    }
+  }
+  p.fit_model();
+  return p;
+}
+
+/// Sum of a per-pixel field over a rect grown by `grow` pixels, clipped to the image.
+double field_sum(const std::vector<double>& f, int w, int h, const Rect& r, int grow = 0) {
+  double s = 0;
+  for (int y = std::max(0, r.y0 - grow); y < std::min(h, r.y1 + grow); ++y)
+    for (int x = std::max(0, r.x0 - grow); x < std::min(w, r.x1 + grow); ++x) s += f[static_cast<std::size_t>(y) * w + x];
+  return s;
+}
+}  // namespace
+
+TEST_CASE("the model is chosen on held-out probes: a renderer with additive costs gets the additive model",
+          "[unit][analysis]") {
+  // Per-pixel costs constant inside each 4-px cell (so that the finest grid's cells, shared by
+  // area, are exact) plus 2 us per call; estimates that are a monotone but not proportional
+  // function of the cost and vary inside a cell (the hybrid then shares a cell's time
+  // wrongly); counted points from another footprint than the estimates (the density model's
+  // units and margin are both off). Only the additive model prices the probes exactly.
+  const int w = 96, h = 80;
+  const double call = 2e-6;
+  std::vector<double> cost(static_cast<std::size_t>(w) * h), est(cost.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int cx = x / 4, cy = y / 4;
+      const double c = 1e-8 * (1 + (cx * 7 + cy * 3) % 11 + (cx > 12 && cy < 8 ? 40 : 0));
+      cost[static_cast<std::size_t>(y) * w + x] = c;
+      est[static_cast<std::size_t>(y) * w + x] = std::sqrt(c * 1e9) * (1.5 + std::sin(1.7 * x + 0.9 * y));
+    }
+  auto true_cost = [&](const Rect& r) { return call + field_sum(cost, w, h, r); };
+  const auto p = hand_profile(w, h, est, true_cost, [&](const Rect& r) { return field_sum(est, w, h, r, 3); });
+  REQUIRE(p.candidates.size() == 3);  // additive, hybrid, density
+  CHECK(p.kind == analysis::ModelKind::additive);
+  REQUIRE(p.chosen() != nullptr);
+  CHECK(p.chosen()->score < 1e-6);
+  for (const auto& c : p.candidates)
+    if (c.kind != analysis::ModelKind::additive) CHECK(c.score > 0.01);  // the others could have won: they are off
+  CHECK(p.cell_call_s == Approx(call).epsilon(1e-6));
+  CHECK(p.model_warning().empty());
+  // rects it never saw, thin bands at every row of the image included
+  for (const Rect r : {Rect{3, 5, 50, 41}, Rect{0, 17, 96, 18}, Rect{90, 70, 96, 80}, Rect{37, 2, 38, 3}}) {
+    INFO("rect " << sched::to_string(r));
+    CHECK(p.predict_s(r) == Approx(true_cost(r)).epsilon(1e-9));
+  }
+  for (int y = 0; y < h; ++y) CHECK(p.predict_s(Rect{11, y, 44, y + 1}) == Approx(true_cost(Rect{11, y, 44, y + 1})).epsilon(1e-9));
+  // the choice and the probes survive JSON (the fit is recomputed from the measurements)
+  const auto q = analysis::Profile::from_json(p.to_json());
+  CHECK(q.kind == p.kind);
+  CHECK(q.probes.size() == p.probes.size());
+  CHECK(q.predict_s(Rect{3, 5, 50, 41}) == p.predict_s(Rect{3, 5, 50, 41}));
+  auto j = p.to_json();
+  j["probes"]["rects"][3] = {0, 0, 200, 4};
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("probes.rects[3]"));
+  j = p.to_json();
+  j["probes"]["time_s"][1] = -1;
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("probes.time_s[1]"));
+  // a profile without probes (as before them) is not chosen: the renderer's shape decides
+  j = p.to_json();
+  j.erase("probes");
+  const auto old = analysis::Profile::from_json(j);
+  CHECK(old.kind == analysis::ModelKind::density);
+  CHECK(old.candidates.empty());
+}
+
+TEST_CASE("without estimates, a cell's time is shared down its rows by their measured times", "[unit][analysis]") {
+  // Costs that change row by row inside each 4-px cell (as the Mandelbrot's do at the edge of
+  // the set) and column by column only between cells: shared by the rows' times, every thin
+  // band is exact; shared by area (rows not measured), a band is off by up to the cell's
+  // spread.
+  const int w = 96, h = 80;
+  std::vector<double> cost(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) cost[static_cast<std::size_t>(y) * w + x] = 1e-8 * (1 + (y % 4) * (y % 4) * (1 + (x / 4) % 3));
+  auto true_cost = [&](const Rect& r) { return 1e-6 + field_sum(cost, w, h, r); };
+  const auto p = hand_profile(w, h, {}, true_cost, [](const Rect&) { return 0.0; });
+  REQUIRE(p.candidates.size() == 1);
+  CHECK(p.kind == analysis::ModelKind::additive);
+  CHECK(p.chosen()->score < 1e-6);
+  auto area = analysis::Profile::from_json([&] {
+    auto j = p.to_json();
+    j.erase("row_time_s");
+    return j;
+  }());
+  double worst = 0, worst_area = 0;
+  for (int y = 0; y < h; ++y) {
+    const Rect band{8, y, 88, y + 1};
+    worst = std::max(worst, std::abs(p.predict_s(band) / true_cost(band) - 1));
+    worst_area = std::max(worst_area, std::abs(area.predict_s(band) / true_cost(band) - 1));
+  }
+  CHECK(worst < 1e-9);
+  CHECK(worst_area > 0.5);
+}
+
+TEST_CASE("a point margin fitted to counts cannot price thin bands over a bound", "[unit][analysis]") {
+  // The renderer's time is c + k * (its estimates inside the rect), but the points it counts
+  // reach 3 px beyond the rect (another footprint than its estimates'). Fitted to the counts
+  // alone, the margin grows to about 3 px and prices a 1-row band as a 7-row rect; with the
+  // probes, no band may be priced over 1.25 times its cost (the p90 goal's bound).
+  const int w = 96, h = 80;
+  const double c = 3e-6, k = 2e-8;
+  std::vector<double> d(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      d[static_cast<std::size_t>(y) * w + x] = (x > 30 && x < 70 && y > 20 && y < 60) ? 30.0 + (x * y) % 7 : double((x + y) % 3);
+  auto cost = [&](const Rect& r) { return c + k * field_sum(d, w, h, r); };
+  auto counted = [&](const Rect& r) { return field_sum(d, w, h, r, 3); };
+  const auto p = hand_profile(w, h, d, cost, counted);
+  auto j = p.to_json();
+  j.erase("probes");
+  const auto unbounded = analysis::Profile::from_json(j);  // the margin from the counts alone
+  INFO("counted margin " << unbounded.margin << ", chosen model " << analysis::model_name(p.kind) << " margin " << p.margin);
+  REQUIRE(unbounded.margin > 2);
+  double worst_unbounded = 0, worst = 0;
+  for (const auto& t : sched::make_tiles(w, h, sched::TileSpec::by_count(6, 5)))
+    for (int y = t.y0; y < t.y1; ++y) {
+      const Rect band = t.rows(y, y + 1);
+      worst_unbounded = std::max(worst_unbounded, unbounded.predict_s(band) / cost(band));
+      worst = std::max(worst, p.predict_s(band) / cost(band));
+    }
+  INFO("worst band priced at " << worst << "x its cost; from the counts alone " << worst_unbounded << "x");
+  CHECK(worst_unbounded > 1.25);  // the failure this guards against is there to be had
+  CHECK(worst <= 1.25);
+  CHECK(p.chosen()->score <= 1);
+}
+
 TEST_CASE("a profile measures whether a renderer's bands share their task's set-up", "[unit][analysis]") {
   for (const bool share : {false, true}) {
     SetupRenderer r(share);

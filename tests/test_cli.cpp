@@ -386,6 +386,57 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(trace["traceEvents"].is_array());
 }
 
+TEST_CASE("a profile whose model misses its goal is refused by simulate and sweep unless accepted", "[cli]") {
+  test::ScratchDir dir("cli_trust");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --repeat 1 --out '" + (dir / "p.json").string() + "'",
+              dir.path())
+              .code == 0);
+  json prof = json::parse(std::ifstream(dir / "p.json"));
+  REQUIRE(prof["probes"]["time_s"].size() > 0);
+  CHECK(prof["model"]["candidates"].size() >= 1);
+  // every held-out probe 3 times what was measured: no candidate comes within 66%
+  for (auto& t : prof["probes"]["time_s"]) t = 3 * t.get<double>();
+  test::write_text(dir / "bad.json", prof.dump());
+  // the tests' environment accepts the model's error (tests/CMakeLists.txt); not here
+  struct Unset {
+    std::string old;
+    bool had;
+    Unset() : had(std::getenv("PARZSWEEP_ACCEPT_MODEL_ERROR") != nullptr) {
+      if (had) old = std::getenv("PARZSWEEP_ACCEPT_MODEL_ERROR");
+      unsetenv("PARZSWEEP_ACCEPT_MODEL_ERROR");
+    }
+    ~Unset() {
+      if (had) setenv("PARZSWEEP_ACCEPT_MODEL_ERROR", old.c_str(), 1);
+    }
+  } unset;
+  const std::string sim = "simulate --profile '" + (dir / "bad.json").string() + "' --policies fifo --threads 2 --tiles 4x4 --out '";
+  const Run refused = run(sim + (dir / "s").string() + "'", dir.path());
+  INFO(refused.out << refused.err);
+  CHECK(refused.code == 1);
+  CHECK_THAT(refused.err, Contains("bad.json") && Contains("held-out probes") && Contains("--accept-model-error"));
+  CHECK_FALSE(fs::exists(dir / "s"));  // refused before anything is written
+  const Run accepted = run(sim + (dir / "s").string() + "' --accept-model-error", dir.path());
+  INFO(accepted.out << accepted.err);
+  REQUIRE(accepted.code == 0);
+  CHECK_THAT(accepted.err, Contains("warning") && Contains("model error accepted"));
+  const json rec = json::parse(std::ifstream(dir / "s" / "fifo-2t.json"));
+  CHECK(rec["model"]["kind"].is_string());
+  CHECK(rec["model"]["probe_score"].get<double>() > 1);
+  CHECK(rec["model"]["probes"].size() == 3);  // whole tiles, 1-row and 4-row bands
+  // a simulated sweep on that profile: refused by the spec's check, unless it accepts
+  json spec = {{"scenes", {{{"file", "scene.json"}, {"profile", "bad.json"}}}}, {"policies", {"fifo"}},
+               {"threads", {2}}, {"tiles", {"4x4"}}, {"mode", "simulated"}};
+  test::write_text(dir / "spec.json", spec.dump());
+  const Run sw = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "sw").string() + "'", dir.path());
+  INFO(sw.out << sw.err);
+  CHECK(sw.code == 1);
+  CHECK_THAT(sw.err, Contains("scenes[0].profile") && Contains("accept_model_error"));
+  spec["accept_model_error"] = true;
+  test::write_text(dir / "spec.json", spec.dump());
+  CHECK(run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "sw2").string() + "'", dir.path()).code == 0);
+}
+
 TEST_CASE("every error is one clear line, a documented exit code and no file left behind", "[cli][errors]") {
   test::ScratchDir dir("cli");
   const std::string scene = (dir / "scene.json").string();

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
 #include <stdexcept>
 
 namespace parz::analysis {
@@ -107,6 +110,15 @@ std::vector<double> nnls(const std::vector<std::vector<double>>& X, const std::v
 }
 
 }  // namespace
+
+const char* model_name(ModelKind kind) {
+  switch (kind) {
+    case ModelKind::density: return "density";
+    case ModelKind::additive: return "additive";
+    case ModelKind::hybrid: return "hybrid";
+  }
+  return "?";
+}
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -230,7 +242,173 @@ void Profile::build_tables() {
   sat_et_ = make_sat(et, cols_, rows_);
   sat_time_ = make_sat(fine.time_s, cols_, rows_);
   sat_excess_ = make_sat(excess, cols_, rows_);
+  sat_cells_ = make_sat(std::vector<double>(fine.time_s.size(), 1.0), cols_, rows_);
   sat_density_ = density.empty() ? std::vector<double>{} : make_sat(density, width, height);
+}
+
+void Profile::fit_cell_call() {
+  // A rect of the coarser grids swept in nb blocks covering K fine cells (fractional at the
+  // ragged edges) costs T = S - a (K - nb), S the cells' measured times under it: a call is in
+  // every cell's time and in every block's once. Each rect implies a = (S - T) / (K - nb); a
+  // is their median, kept in [0, the cheapest cell's time] so that no cell's share goes below
+  // nothing. The median, not least squares: the implied values have heavy tails both ways (the
+  // Mandelbrot: p10 20 ns, median 450 ns, p90 30 us, the costly rects' noise), and a fit on
+  // relative error moved 27-180 ns between two profiles of one renderer.
+  cell_call_s = 0;
+  double cheapest = std::numeric_limits<double>::infinity();
+  for (double t : calibration.front().time_s)
+    if (t > 0) cheapest = std::min(cheapest, t);
+  if (calibration.size() < 2 || !std::isfinite(cheapest)) return;
+  std::vector<double> implied;
+  for (std::size_t g = 1; g < calibration.size(); ++g) {
+    const auto rects = grid(calibration[g].size);
+    for (std::size_t i = 0; i < rects.size(); ++i) {
+      const double T = calibration[g].time_s[i];
+      if (!(T > 0)) continue;
+      double S = 0, K = 0;
+      int nb = 0;
+      for (const auto& b : blocks(rects[i])) S += sum_cells(sat_time_, b), K += sum_cells(sat_cells_, b), ++nb;
+      if (K - nb >= 0.5) implied.push_back((S - T) / (K - nb));
+    }
+  }
+  if (!implied.empty()) cell_call_s = std::clamp(quantile(implied, 0.5), 0.0, cheapest);
+}
+
+void Profile::build_share_tables() {
+  sat_hybrid_.clear();
+  sat_rows_.clear();
+  const Calibration& fine = calibration.front();
+  if (!row_time_s.empty()) {  // each cell's time less a call, down its rows by their times, across by area
+    std::vector<double> w(static_cast<std::size_t>(width) * height, 0.0);
+    for (int cy = 0; cy < rows_; ++cy)
+      for (int cx = 0; cx < cols_; ++cx) {
+        const int x0 = cx * cell_, y0 = cy * cell_, x1 = std::min(width, x0 + cell_), y1 = std::min(height, y0 + cell_);
+        const double t = std::max(0.0, fine.time_s[static_cast<std::size_t>(cy) * cols_ + cx] - cell_call_s);
+        auto row = [&](int y) { return std::max(0.0, row_time_s[static_cast<std::size_t>(y) * cols_ + cx] - cell_call_s); };
+        double sum = 0;
+        for (int y = y0; y < y1; ++y) sum += row(y);
+        for (int y = y0; y < y1; ++y) {
+          const double share = sum > 0 ? row(y) / sum : 1.0 / (y1 - y0);
+          for (int x = x0; x < x1; ++x) w[static_cast<std::size_t>(y) * width + x] = t * share / (x1 - x0);
+        }
+      }
+    sat_rows_ = make_sat(w, width, height);
+  }
+  if (density.empty()) return;
+  std::vector<double> w(static_cast<std::size_t>(width) * height, 0.0);
+  for (int cy = 0; cy < rows_; ++cy)
+    for (int cx = 0; cx < cols_; ++cx) {
+      const int x0 = cx * cell_, y0 = cy * cell_, x1 = std::min(width, x0 + cell_), y1 = std::min(height, y0 + cell_);
+      double mass = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) mass += density[static_cast<std::size_t>(y) * width + x];
+      const double t = std::max(0.0, fine.time_s[static_cast<std::size_t>(cy) * cols_ + cx] - cell_call_s);
+      const double area = double(x1 - x0) * (y1 - y0);
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * width + x;
+          w[i] = mass > 0 ? t * density[i] / mass : t / area;
+        }
+    }
+  sat_hybrid_ = make_sat(w, width, height);
+}
+
+double Profile::cell_block_s(const Rect& b) const {
+  const double shares = kind == ModelKind::hybrid && !sat_hybrid_.empty()
+                            ? sat_integral(sat_hybrid_, width, height, b.x0, b.y0, b.x1, b.y1)
+                        : !sat_rows_.empty() ? sat_integral(sat_rows_, width, height, b.x0, b.y0, b.x1, b.y1)
+                                             : sum_cells(sat_time_, b) - cell_call_s * sum_cells(sat_cells_, b);
+  return cell_call_s + std::max(0.0, shares);
+}
+
+CandidateError Profile::probe_error(ModelKind k) const {
+  CandidateError c;
+  c.kind = k;
+  c.margin = margin;
+  std::map<int, std::vector<double>> rel;  // band rows (0: whole) -> relative errors
+  for (const auto& pr : probes) {
+    if (!(pr.time_s > 0) || pr.task.empty()) continue;
+    double pred = 0;
+    if (pr.band_rows > 0)
+      for (int y = pr.task.y0; y < pr.task.y1; y += pr.band_rows)
+        pred += predict_band_s(pr.task, y, std::min(y + pr.band_rows, pr.task.y1));
+    else
+      pred = predict_s(pr.task);
+    rel[pr.band_rows].push_back(std::abs(pred - pr.time_s) / pr.time_s);
+  }
+  for (const auto& [rows, e] : rel) {
+    CandidateError::Group g;
+    g.name = rows == 0 ? "whole tiles" : "bands of " + std::to_string(rows) + (rows == 1 ? " row" : " rows");
+    g.tasks = e.size();
+    g.median_rel = quantile(e, 0.5);
+    g.p90_rel = quantile(e, 0.9);
+    c.score = std::max({c.score, g.median_rel / kValidationMedianLimit, g.p90_rel / kValidationP90Limit});
+    c.groups.push_back(std::move(g));
+  }
+  return c;
+}
+
+void Profile::choose_model() {
+  candidates.clear();
+  bool counts_points = false;
+  for (const auto& cal : calibration)
+    for (const auto& k : cal.counters) counts_points = counts_points || k.points > 0;
+  const bool density_ok = !density.empty() && counts_points;
+  if (probes.empty()) {  // nothing held out: the form the renderer's shape suggests
+    kind = density_ok ? ModelKind::density : ModelKind::additive;
+    return;
+  }
+  // the candidates in order of what they assume; a later one must beat the earlier by 2% of
+  // the score to be chosen (near a tie, the one that assumes less)
+  kind = ModelKind::additive;
+  candidates.push_back(probe_error(kind));
+  if (!density.empty()) {
+    kind = ModelKind::hybrid;
+    candidates.push_back(probe_error(kind));
+  }
+  if (density_ok) {
+    // the margin at or below the counted one whose probes are priced best
+    const double counted = margin;
+    kind = ModelKind::density;
+    CandidateError best;
+    double best_m = 0;
+    for (int step = 0;; ++step) {
+      const double m = std::min(counted, 0.25 * step);
+      margin = m;
+      auto c = probe_error(kind);
+      if (step == 0 || c.score < best.score) best = std::move(c), best_m = m;
+      if (m >= counted) break;
+    }
+    margin = best_m;
+    candidates.push_back(std::move(best));
+  }
+  std::size_t pick = 0;
+  for (std::size_t i = 1; i < candidates.size(); ++i)
+    if (candidates[i].score < 0.98 * candidates[pick].score) pick = i;
+  kind = candidates[pick].kind;
+  if (kind != ModelKind::density && density_ok) margin = candidates.back().margin;  // for predict_counters
+}
+
+const CandidateError* Profile::chosen() const {
+  for (const auto& c : candidates)
+    if (c.kind == kind) return &c;
+  return nullptr;
+}
+
+std::string Profile::model_warning() const {
+  std::string out;
+  if (const auto* c = chosen(); c && c->score > 1) {
+    out = std::string("the cost model (") + model_name(kind) +
+          ", the best of the candidates) misses its goal (median <= 10%, p90 <= 25%) on the profile's held-out probes:";
+    for (const auto& g : c->groups) {
+      char b[128];
+      std::snprintf(b, sizeof b, " %s median %.1f%%, p90 %.1f%%;", g.name.c_str(), 100 * g.median_rel, 100 * g.p90_rel);
+      out += b;
+    }
+    out.back() = '.';
+  }
+  if (!held_out.warning.empty()) out += (out.empty() ? "profile --validate: " : " profile --validate: ") + held_out.warning;
+  return out;
 }
 
 void Profile::fit_model() {
@@ -247,8 +425,13 @@ void Profile::fit_model() {
   }
   if (!density.empty() && density.size() != static_cast<std::size_t>(width) * height)
     throw std::invalid_argument("profile: density must hold width*height values");
+  if (!row_time_s.empty() &&
+      row_time_s.size() != static_cast<std::size_t>((width + calibration.front().size - 1) / calibration.front().size) * height)
+    throw std::invalid_argument("profile: row_time_s must hold (the finest grid's columns) x height values");
   build_tables();
-  // margin: the growth that best predicts every calibration rect's measured points
+  // margin: the growth that best predicts every calibration rect's measured points (bounded
+  // by the probes in choose_model)
+  margin = 0;
   if (!density.empty()) {
     double best = 0, best_err = -1;
     for (double m = 0; m <= 8.0; m += 0.05) {
@@ -309,6 +492,9 @@ void Profile::fit_model() {
     models.push_back(m);
   }
   fit_empty_model();
+  fit_cell_call();
+  build_share_tables();
+  choose_model();
   // the whole model (predicted counters, interpolation, empty blocks) on every calibration rect
   std::vector<double> y, pred;
   for (const auto& cal : calibration) {
@@ -422,9 +608,11 @@ sched::Counters Profile::predict_band_counters(const Rect& task, int y0, int y1)
 }
 
 double Profile::predict_s(const Rect& rect) const {
-  if (density.empty()) return rect.empty() ? 0.0 : sum_cells(sat_time_, rect);  // additive renderer
   double t = 0;
-  for (const auto& b : blocks(rect)) t += block_s(b);
+  if (kind == ModelKind::density)
+    for (const auto& b : blocks(rect)) t += block_s(b);
+  else
+    for (const auto& b : blocks(rect)) t += cell_block_s(b);
   return t;
 }
 

@@ -99,6 +99,46 @@ class InOrder final : public sched::Policy {
   }
 };
 
+/// The probes' tile side: the geometric mean of the two largest calibration sizes (24 and 56:
+/// 37 px), at most a third of the image's shorter side (a small image still gets 9 probe
+/// tiles or more), moved off every calibration size and off the cells' grid.
+int probe_side(const std::vector<int>& sizes, int width, int height) {
+  const double a = sizes.size() > 1 ? sizes[sizes.size() - 2] : sizes.back(), b = sizes.back();
+  int s = static_cast<int>(std::lround(sizes.size() > 1 ? std::sqrt(a * b) : 1.5 * b));
+  s = std::max(2, std::min(s, std::min(width, height) / 3));
+  while (std::find(sizes.begin(), sizes.end(), s) != sizes.end() || s % sizes.front() == 0) ++s;
+  return s;
+}
+
+/// Held-out probes (Profile::probes): every tile of a grid of another size, whole, and 16 of
+/// them (the 8 costliest and 8 spread over the rest by cost) in bands of 1 and 4 rows through
+/// render_bands. Each keeps its fastest of o.repeat passes, in the calibration's order.
+void measure_probes(sched::TileRenderer& renderer, Profile& p, const ProfileOptions& o) {
+  const int side = o.probe_size > 0 ? o.probe_size : probe_side(o.sizes, p.width, p.height);
+  const auto rects = sched::make_tiles(p.width, p.height, sched::TileSpec::by_size(side, side));
+  std::vector<double> whole(rects.size(), -1.0);
+  for (int pass = 0; pass < o.repeat; ++pass)
+    for (const std::size_t i : pass_order(pass, rects)) keep_fastest(whole[i], time_render(renderer, rects[i], nullptr));
+  std::vector<std::size_t> order(rects.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return whole[a] > whole[b]; });
+  std::vector<std::size_t> picked;
+  for (std::size_t k = 0; k < std::min<std::size_t>(8, order.size()); ++k) picked.push_back(order[k]);
+  if (order.size() > 8)
+    for (std::size_t k = 0; k < 8; ++k) {
+      const std::size_t i = order[8 + k * (order.size() - 8) / 8];
+      if (std::find(picked.begin(), picked.end(), i) == picked.end()) picked.push_back(i);
+    }
+  p.probes.clear();
+  for (std::size_t i = 0; i < rects.size(); ++i) p.probes.push_back({rects[i], 0, whole[i]});
+  for (const int rows : {1, 4})
+    for (const std::size_t i : picked) {
+      double best = -1;
+      for (int pass = 0; pass < o.repeat; ++pass) keep_fastest(best, time_bands(renderer, rects[i], rows));
+      p.probes.push_back({rects[i], rows, best});
+    }
+}
+
 }  // namespace
 
 double measure_task_overhead(int tasks) {
@@ -153,6 +193,20 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   bool any = false;
   for (double d : p.density) any = any || d != 0;
   if (!any) p.density.clear();
+  // No estimates to share a cell's time inside it: the finest cells' rows, each alone. A
+  // banded policy's thin bands cut cells across their rows, and a renderer's cost can vary
+  // 100-fold down one cell (the Mandelbrot's edge of the set: 8-px cells shared by area priced
+  // 1-row bands 34% off at the median, docs/simulator.md).
+  if (p.density.empty()) {
+    const int cell = o.sizes.front(), cols = (width + cell - 1) / cell;
+    std::vector<Rect> rows;
+    rows.reserve(static_cast<std::size_t>(cols) * height);
+    for (int y = 0; y < height; ++y)
+      for (int cx = 0; cx < cols; ++cx) rows.push_back({cx * cell, y, std::min(width, cx * cell + cell), y + 1});
+    p.row_time_s.assign(rows.size(), -1.0);
+    for (int pass = 0; pass < o.repeat; ++pass)
+      for (const std::size_t i : pass_order(pass, rows)) keep_fastest(p.row_time_s[i], time_render(renderer, rows[i], nullptr));
+  }
   // Do the renderer's bands share their task's set-up? Its costliest tiles of the largest grid
   // in 4-row bands through render_bands, against the same tiles whole and as band rects of
   // their own: whichever the banded time is closer to decides (Profile::shared_bands). The
@@ -223,6 +277,7 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
     bc.bands = p.band_repeats[kDecide].bands;
     p.shared_bands = std::abs(bc.banded_s - bc.whole_s) < std::abs(bc.banded_s - bc.separate_s);
   }
+  if (o.probe_size >= 0) measure_probes(renderer, p, o);
   p.fit_model();
   p.measure_s = seconds_since(t0);
   return p;
@@ -315,7 +370,15 @@ nlohmann::json Profile::to_json() const {
   j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"bands", band_check.bands},
                      {"whole_s", band_check.whole_s},
                      {"banded_s", band_check.banded_s}, {"separate_s", band_check.separate_s}};
-  json fitted = {{"margin_px", margin}, {"fit", fit_json(fit)}, {"sizes", json::array()}};
+  json fitted = {{"kind", model_name(kind)}, {"cell_call_s", cell_call_s}, {"margin_px", margin}, {"fit", fit_json(fit)},
+                 {"candidates", json::array()}, {"sizes", json::array()}};
+  for (const auto& c : candidates) {
+    json groups = json::array();
+    for (const auto& g : c.groups)
+      groups.push_back({{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
+    fitted["candidates"].push_back({{"kind", model_name(c.kind)}, {"margin_px", c.margin}, {"score", c.score},
+                                    {"chosen", c.kind == kind}, {"probes", groups}});
+  }
   for (const auto& m : models)
     fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
                                {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment}, {"per_excess", m.per_excess},
@@ -336,6 +399,14 @@ nlohmann::json Profile::to_json() const {
     grids.push_back(std::move(g));
   }
   j["calibration"] = std::move(grids);
+  json probe_rects = json::array(), probe_rows = json::array(), probe_times = json::array();
+  for (const auto& pr : probes) {
+    probe_rects.push_back({pr.task.x0, pr.task.y0, pr.task.x1, pr.task.y1});
+    probe_rows.push_back(pr.band_rows);
+    probe_times.push_back(pr.time_s);
+  }
+  j["probes"] = {{"rects", probe_rects}, {"band_rows", probe_rows}, {"time_s", probe_times}};
+  if (!row_time_s.empty()) j["row_time_s"] = row_time_s;
   json d = json::array();
   for (double v : density) {
     if (v == std::floor(v) && std::abs(v) < 9e15) d.push_back(static_cast<std::int64_t>(v));
@@ -473,6 +544,36 @@ Profile Profile::from_json(const nlohmann::json& j) {
   if (!d.is_array() || (!d.empty() && d.size() != static_cast<std::size_t>(p.width) * p.height))
     throw std::invalid_argument("profile: 'density' must be empty or hold width*height numbers");
   if (!d.empty()) p.density = numbers(j, "density", "", d.size());
+  if (j.contains("row_time_s")) {
+    const std::size_t n = static_cast<std::size_t>((p.width + p.calibration.front().size - 1) / p.calibration.front().size) *
+                          static_cast<std::size_t>(p.height);
+    p.row_time_s = numbers(j, "row_time_s", "", n, 1e6);
+  }
+  if (j.contains("probes")) {  // absent in profiles from before them: the model is not chosen
+    const auto& pj = j["probes"];
+    const auto& rects = need(pj, "rects", "probes.");
+    if (!rects.is_array() || rects.size() > (1u << 20))
+      throw std::invalid_argument("profile: 'probes.rects' must be an array of at most 2^20 rects");
+    const std::size_t n = rects.size();
+    const auto rows = numbers(pj, "band_rows", "probes.", n, double(p.height));
+    const auto times = numbers(pj, "time_s", "probes.", n, 1e6);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& r = rects[i];
+      auto coord = [&](std::size_t k, int hi) {
+        if (!r.is_array() || r.size() != 4 || !r[k].is_number_integer() || r[k].get<std::int64_t>() < 0 ||
+            r[k].get<std::int64_t>() > hi)
+          throw std::invalid_argument("profile: 'probes.rects[" + std::to_string(i) +
+                                      "]' must be [x0, y0, x1, y1], integers inside the image");
+        return static_cast<int>(r[k].get<std::int64_t>());
+      };
+      const Rect rect{coord(0, p.width), coord(1, p.height), coord(2, p.width), coord(3, p.height)};
+      if (rect.x1 <= rect.x0 || rect.y1 <= rect.y0)
+        throw std::invalid_argument("profile: 'probes.rects[" + std::to_string(i) + "]' is empty");
+      if (rows[i] != std::floor(rows[i]))
+        throw std::invalid_argument("profile: 'probes.band_rows[" + std::to_string(i) + "]' must be an integer");
+      p.probes.push_back({rect, static_cast<int>(rows[i]), times[i]});
+    }
+  }
   if (j.contains("validation")) {  // written by profile --validate: the held-out error
     const auto& v = j["validation"];
     if (!v.is_array()) throw std::invalid_argument("profile: 'validation' must be an array");

@@ -125,6 +125,16 @@ def test_profile_and_simulate_equal_the_cli(tmp_path):
         parzsweep.simulate(prof, threads=[2], jitter=1.5)
 
 
+def test_simulate_refuses_a_model_past_its_goal_unless_accepted(monkeypatch):
+    prof = parzsweep.profile(SCENE, repeat=1)
+    prof["probes"]["time_s"] = [3 * t for t in prof["probes"]["time_s"]]  # no model comes within 66%
+    monkeypatch.delenv("PARZSWEEP_ACCEPT_MODEL_ERROR", raising=False)  # the tests' environment accepts
+    with pytest.raises(ValueError, match="held-out probes.*accept_model_error=True"):
+        parzsweep.simulate(prof, policies="fifo", threads=[2])
+    (run,) = parzsweep.simulate(prof, policies="fifo", threads=[2], accept_model_error=True)
+    assert run["model"]["probe_score"] > 1
+
+
 def test_simulate_a_sequence_of_profiles_equals_the_cli(tmp_path):
     views = [dict(SCENE, camera={"azimuth": a, "elevation": 20}) for a in (0, 90)]
     profs = [parzsweep.profile(v, repeat=1) for v in views]

@@ -43,9 +43,22 @@
 // (band_rows_repeated, measured at band heights of 1, 4 and 16 rows). Which of the two a
 // renderer does is measured (measure_profile), not declared.
 //
-// A renderer that gives no cost estimates (no density) is priced as additive: a rect costs
-// the finest grid's measured times under it, area-weighted (right for per-pixel work such as
-// a ray caster or a fractal; the per-call cost is then folded into the cells').
+// That is the density model, the kernel's shape. Two others need nothing of a renderer but
+// its measured times (docs/simulator.md "Choosing the model"):
+//   additive: a block costs cell_call_s plus, for each finest-grid cell under it, that cell's
+//     measured time less cell_call_s, times the share of the cell the block covers (per-pixel
+//     work: a ray caster, a fractal, a renderer that sleeps). The share is by area, or, for a
+//     renderer without estimates, whose cells' rows were timed one by one (row_time_s), by
+//     the rows' times down the cell and by area across it;
+//   hybrid: the same, but a cell's time is shared out inside it by the renderer's own
+//     estimates (its estimate_costs on single pixels), by area where they are all 0.
+// cell_call_s, what each call costs whatever it holds, is fitted on the coarser grids (a rect
+// of k cells costs the cells' sum less (k - 1) calls). No model reads the estimates' units: the
+// density model fits its seconds per point on measured times, the hybrid uses only their
+// shares inside a cell. Which model a profile uses is chosen on probes it was not fitted on
+// (Profile::probes: tiles of another size, whole and in thin bands): each candidate's error
+// there, the lowest kept. Without probes (profiles from before them), the density model when
+// the renderer gives estimates and counts points, the additive one otherwise.
 #pragma once
 #include <nlohmann/json.hpp>
 
@@ -64,6 +77,37 @@ struct FitError {
   double median_rel = 0, p90_rel = 0, max_rel = 0;
   double r2 = 0;  ///< coefficient of determination
   std::size_t samples = 0;
+};
+
+/// The goal a model's error on work it was not fitted on is held to (docs/simulator.md): per
+/// tiling, the median relative task error at most 10% and the 90th percentile at most 25%.
+inline constexpr double kValidationMedianLimit = 0.10, kValidationP90Limit = 0.25;
+
+/// The cost model's forms (see the top of this file).
+enum class ModelKind { density, additive, hybrid };
+const char* model_name(ModelKind kind);
+
+/// A held-out measurement: `task` rendered whole (band_rows 0) or through render_bands in
+/// bands of band_rows rows, as a banded policy renders it; best of the profile's passes.
+struct Probe {
+  sched::Rect task;
+  int band_rows = 0;
+  double time_s = 0;
+};
+
+/// One candidate model's error on the probes, per group (whole tiles; bands of each height).
+struct CandidateError {
+  ModelKind kind = ModelKind::density;
+  double margin = 0;  ///< the density model's point margin this error was measured at
+  struct Group {
+    std::string name;
+    std::size_t tasks = 0;
+    double median_rel = 0, p90_rel = 0;
+  };
+  std::vector<Group> groups;
+  /// max over the groups of max(median / kValidationMedianLimit, p90 / kValidationP90Limit):
+  /// at most 1 meets the goal; the candidate with the lowest is chosen.
+  double score = 0;
 };
 
 /// A linear model for blocks of one size (coefficients in seconds per unit).
@@ -97,6 +141,10 @@ class Profile {
   /// Calibration grids, finest first; the finest also gives the per-pixel counters.
   std::vector<Calibration> calibration;
   std::vector<double> density;  ///< points per pixel (width*height), or empty
+  /// A renderer without estimates: each finest cell's pixel rows rendered alone (cell width x
+  /// 1 row), fastest of the passes, row-major by pixel row then cell column (cols x height);
+  /// they share a cell's time among its rows (the additive model). Empty otherwise.
+  std::vector<double> row_time_s;
   double task_overhead_s = 0;   ///< framework time per task outside the renderer (executor, policy)
   /// The renderer's bands of one task share its set-up (see the top of this file), and the
   /// measurement that decided it: tiles in 4-row bands through render_bands against the
@@ -135,9 +183,24 @@ class Profile {
     double worst_median_rel = 0, worst_p90_rel = 0;  ///< over the tilings
     std::string warning;  ///< profile --validate's warning line, when a tiling missed the goal
   } held_out;
+  /// Held-out probes (measure_profile): never fitted on, they choose the model; empty in
+  /// profiles from before them.
+  std::vector<Probe> probes;
 
   // --- fitted by fit_model() ---
-  double margin = 0;   ///< pixels a block grows by when counting points
+  ModelKind kind = ModelKind::density;  ///< the model predictions use
+  /// Each candidate's error on the probes, the chosen one among them (empty without probes).
+  std::vector<CandidateError> candidates;
+  /// The chosen candidate's probe error, or nullptr without probes.
+  const CandidateError* chosen() const;
+  /// Empty when the model's error on held-out work (the probes, and profile --validate's
+  /// tilings when it ran) is within the goal; else one line saying where it is not.
+  std::string model_warning() const;
+  double cell_call_s = 0;  ///< the additive and hybrid models' cost of a call (see above)
+  /// Pixels a block grows by when counting points (density model): fitted on the counted
+  /// points, then bounded by the probes: the margin at or below it whose probe error is least,
+  /// so that a margin fitted to counts cannot price thin bands as taller rects.
+  double margin = 0;
   std::vector<SizeModel> models;  ///< one per calibration grid
   /// Blocks without a point: seconds per block and per pixel (see above).
   double empty_call = 0, empty_per_pixel = 0, empty_per_row = 0;
@@ -170,6 +233,9 @@ class Profile {
  private:
   // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells
   std::vector<double> sat_density_, sat_frag_, sat_seg_, sat_et_, sat_time_, sat_excess_;
+  std::vector<double> sat_cells_;   ///< 1 per fine cell: a rect's cells, fractional at its edges
+  std::vector<double> sat_hybrid_;  ///< per pixel: its cell's time less a call, shared by the estimates
+  std::vector<double> sat_rows_;    ///< per pixel: the same shared by row_time_s down the cell (additive)
   int cell_ = 1, cols_ = 0, rows_ = 0;
   double faces_per_point_ = 0;
   double sum_density(double x0, double y0, double x1, double y1) const;
@@ -179,8 +245,13 @@ class Profile {
   /// An empty block's price without its excess: empty_call + per pixel + per row.
   double empty_base_s(const sched::Rect& b) const;
   double block_s(const sched::Rect& b) const;
+  double cell_block_s(const sched::Rect& b) const;  ///< a block under the additive or hybrid model
   void build_tables();
+  void build_share_tables();
   void fit_empty_model();
+  void fit_cell_call();
+  void choose_model();
+  CandidateError probe_error(ModelKind kind) const;
 };
 
 }  // namespace parz::analysis

@@ -17,6 +17,9 @@ struct ProfileOptions {
   std::vector<int> sizes = {8, 24, 56};
   int block = 0;   ///< the renderer's own block size (rects larger are swept in blocks), 0: none
   int repeat = 2;  ///< render each grid this many times, keep each rect's fastest
+  /// The held-out probes' tile side (Profile::probes); 0: between the two largest sizes, off
+  /// every calibration size; < 0: no probes (the model is then not chosen, see cost_model.hpp).
+  int probe_size = 0;
   /// Called after each grid pass (done, total): for a progress line.
   std::function<void(int, int)> progress;
 };
@@ -57,10 +60,6 @@ std::vector<ValidationCase> validation_cases(int width, int height);
 /// Render each case's rects (best of `repeat`) and compare with the profile's predictions.
 std::vector<ValidationResult> validate_profile(const Profile& profile, sched::TileRenderer& renderer,
                                                const std::vector<ValidationCase>& cases, int repeat = 2);
-
-/// The goal a profile's held-out error is held to (docs/simulator.md): per tiling, the median
-/// relative task error at most 10% and the 90th percentile at most 25%.
-inline constexpr double kValidationMedianLimit = 0.10, kValidationP90Limit = 0.25;
 
 /// One warning line naming every tiling past the limits, with what to do; empty when all
 /// are within them.
