@@ -49,6 +49,13 @@ int cmd_profile(const ProfileArgs& a) {
     for (const auto& r : p.band_repeats) std::printf(" %.2f (%d-row bands)", r.rows_repeated, r.rows);
   }
   std::printf("\n");
+  if (p.sync.measured()) {
+    std::printf("synchronisation (the executor, charged by the simulator):");
+    for (const auto& c : p.sync.at)
+      std::printf(" P=%d last worker starts +%.0f us (median +%.0f), wake %.0f us +%.1f us/waiter;", c.threads,
+                  1e6 * c.start_s.back(), 1e6 * c.start_s[c.start_s.size() / 2], 1e6 * c.wake_s, 1e6 * c.wake_step_s);
+    std::printf("\n");
+  }
   if (!p.candidates.empty()) {
     std::printf("model chosen on %zu held-out probes (tiles of %d px, whole and in 1- and 4-row bands): %s\n", p.probes.size(),
                 p.probes.front().task.width(), analysis::model_name(p.kind));

@@ -124,7 +124,8 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   r["model"] = {{"profile", profile.source}, {"kind", analysis::model_name(profile.kind)}, {"margin_px", profile.margin},
                 {"probes", probes}, {"probe_score", profile.chosen() ? json(profile.chosen()->score) : json(nullptr)},
                 {"fit_median_rel_err", profile.fit.median_rel}, {"fit_p90_rel_err", profile.fit.p90_rel},
-                {"held_out", held_out}, {"synchronisation", nullptr}};
+                {"held_out", held_out},
+                {"synchronisation", profile.sync.measured() ? profile.sync.to_json() : json(nullptr)}};
   return r;
 }
 

@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
     auto profile = analysis::measure_profile(*r, w, h, po);
     profile.source = name;
     profile.task_overhead_s = analysis::measure_task_overhead();
+    profile.sync = analysis::measure_sync();
     json cands = json::array();
     for (const auto& c : profile.candidates) cands.push_back({{"kind", analysis::model_name(c.kind)}, {"score", c.score}});
     std::printf("%s\n", json{{"bench", "foreign_profile"}, {"renderer", name}, {"model", analysis::model_name(profile.kind)},
@@ -151,11 +152,16 @@ int main(int argc, char** argv) {
           }
           auto policy = registry.create(spec);
           const double sim = analysis::frame_metrics(analysis::simulate(*policy, profile, tiles, p)).makespan_s;
+          analysis::SimOptions plain;  // the same without the synchronisation charged
+          plain.synchronisation = false;
+          auto again = registry.create(spec);
+          const double sim_plain = analysis::frame_metrics(analysis::simulate(*again, profile, tiles, p, plain)).makespan_s;
           const double rm = median(real_s), err = sim / rm - 1;
           errs.push_back(std::abs(err));
           std::printf("%s\n", json{{"bench", "foreign_sim_vs_real"}, {"renderer", name}, {"policy", spec}, {"threads", p},
                                    {"tiles", "16x16"}, {"real_makespan_s", rm}, {"simulated_makespan_s", sim},
-                                   {"rel_err", err}}
+                                   {"rel_err", err}, {"simulated_unsynchronised_s", sim_plain},
+                                   {"rel_err_unsynchronised", sim_plain / rm - 1}}
                                   .dump()
                                   .c_str());
         }

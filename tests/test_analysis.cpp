@@ -454,6 +454,121 @@ TEST_CASE("without estimates, a cell's time is shared down its rows by their mea
   CHECK(worst_area > 0.5);
 }
 
+namespace {
+/// Worker 0 renders one tile, then raises a flag and notifies; every other worker waits for
+/// the flag, then renders a tile of its own: each waiter's task starts when it resumed.
+class RaiseThenRender final : public sched::Policy {
+ public:
+  std::string name() const override { return "raise-then-render"; }
+  void run(sched::FrameContext& ctx) override {
+    raised_ = false;
+    ctx.run_workers([&](int w) {
+      const auto tiles = ctx.tiles();
+      if (w == 0) {
+        ctx.run_task(0, tiles[0]);
+        {
+          std::lock_guard lock(mutex_);
+          raised_ = true;
+        }
+        ctx.notify_all();
+      } else {
+        std::unique_lock lock(mutex_);
+        ctx.wait(lock, [&] { return raised_; });
+        lock.unlock();
+        ctx.run_task(w, tiles[static_cast<std::size_t>(w) % tiles.size()]);
+      }
+    });
+  }
+
+ private:
+  std::mutex mutex_;
+  bool raised_ = false;
+};
+}  // namespace
+
+TEST_CASE("simulator: the executor's start and wake-up costs are charged where it pays them, never at P = 1",
+          "[unit][analysis]") {
+  auto p = linear_profile(128, 96, 2e-6, 3e-8);
+  const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 8));
+  analysis::SyncModel sync;
+  std::vector<double> curve;
+  // a convex start curve, the last worker 6.4 us late: all are waiting before worker 0's first
+  // tile (about 20 us) ends
+  for (int i = 0; i < analysis::SyncCosts::kStartPoints; ++i) curve.push_back(1e-7 * i * i);
+  sync.at = {{4, curve, 3e-5, 1e-5}, {16, curve, 6e-5, 2e-5}};
+  analysis::Profile q = p;
+  q.sync = sync;
+  // P = 1: nothing to start or wake, every policy's frame unchanged to the bit
+  for (const auto& spec : policy_specs()) {
+    auto a = policies::builtin_registry().create(spec), b = policies::builtin_registry().create(spec);
+    INFO("policy " << spec);
+    CHECK(analysis::simulate(*a, p, tiles, 1).work_end_s == analysis::simulate(*b, q, tiles, 1).work_end_s);
+  }
+  // P = 4: worker k's first task begins at the start curve read at k / 3
+  {
+    auto fifo = policies::builtin_registry().create("fifo");
+    const auto t = analysis::simulate(*fifo, q, tiles, 4);
+    std::vector<double> first(4, 1e9);
+    for (const auto& task : t.tasks) first[task.worker] = std::min(first[task.worker], task.start_s);
+    for (int k = 0; k < 4; ++k) {
+      INFO("worker " << k);
+      CHECK(first[k] == Approx(sync.start_offset_s(4, k)).margin(1e-12));
+    }
+    CHECK(sync.start_offset_s(4, 3) == Approx(curve.back()));
+    CHECK(sync.start_offset_s(4, 0) == 0);
+  }
+  // the waiters a notify_all wakes resume wake_s + k * wake_step_s after it, in turn
+  {
+    auto resumed_after_raise = [&](const analysis::SimOptions& o) {
+      RaiseThenRender policy;
+      const auto t = analysis::simulate(policy, q, tiles, 4, o);
+      double raised = 0;
+      std::vector<double> resumed;
+      for (const auto& task : t.tasks) {
+        if (task.worker == 0) raised = task.end_s;
+        else resumed.push_back(task.start_s);
+      }
+      for (double& r : resumed) r -= raised;
+      std::sort(resumed.begin(), resumed.end());
+      return resumed;
+    };
+    const auto resumed = resumed_after_raise({});
+    REQUIRE(resumed.size() == 3);
+    for (int k = 0; k < 3; ++k) CHECK(resumed[k] == Approx(3e-5 + k * 1e-5).margin(1e-12));
+    analysis::SimOptions off;
+    off.synchronisation = false;
+    for (const double r : resumed_after_raise(off)) CHECK(r == Approx(0).margin(1e-12));  // uncharged: at once
+  }
+  // between measured counts, in log2 P; held beyond them
+  CHECK(sync.costs(8).wake_s == Approx(4.5e-5));
+  CHECK(sync.costs(64).wake_s == Approx(6e-5));
+  CHECK(sync.costs(1).wake_s == 0);
+  // through JSON, and refused by key when malformed
+  const auto r = analysis::Profile::from_json(q.to_json());
+  REQUIRE(r.sync.at.size() == 2);
+  CHECK(r.sync.start_offset_s(16, 7) == q.sync.start_offset_s(16, 7));
+  auto j = q.to_json();
+  j["synchronisation"]["at"][1]["start_s"][3] = 0.0;  // below the one before
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("synchronisation.at[1].start_s[3]"));
+  j = q.to_json();
+  j["synchronisation"]["at"][0]["wake_s"] = -1;
+  CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("synchronisation.at[0].wake_s"));
+}
+
+TEST_CASE("the synchronisation measured on this machine: a start curve and wake-ups per worker count", "[unit][analysis]") {
+  const auto m = analysis::measure_sync({2, 8}, 3);
+  REQUIRE(m.at.size() == 2);
+  for (const auto& c : m.at) {
+    INFO("P = " << c.threads);
+    REQUIRE(c.start_s.size() == static_cast<std::size_t>(analysis::SyncCosts::kStartPoints));
+    CHECK(c.start_s.front() == 0);
+    CHECK(std::is_sorted(c.start_s.begin(), c.start_s.end()));
+    CHECK(c.wake_s >= 0);
+    CHECK(c.wake_s < 1);  // a wait is a condition variable's, not its 10 ms safety timeout many times over
+  }
+  CHECK_THROWS_AS(analysis::measure_sync({8, 4}), std::invalid_argument);
+}
+
 TEST_CASE("a point margin fitted to counts cannot price thin bands over a bound", "[unit][analysis]") {
   // The renderer's time is c + k * (its estimates inside the rect), but the points it counts
   // reach 3 px beyond the rect (another footprint than its estimates'). Fitted to the counts

@@ -361,6 +361,7 @@ nlohmann::json Profile::to_json() const {
   j["image"] = {{"width", width}, {"height", height}};
   j["block"] = block;
   j["task_overhead_s"] = task_overhead_s;
+  if (sync.measured()) j["synchronisation"] = sync.to_json();
   j["measure_s"] = measure_s;
   j["shared_bands"] = shared_bands;
   j["band_call_s"] = band_call_s;
@@ -482,6 +483,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
   // made tasks end before they began; 1e308 made every metric overflow to null).
   p.task_overhead_s = seconds(j, "task_overhead_s", "", 1);
   p.measure_s = j.contains("measure_s") ? seconds(j, "measure_s", "") : 0.0;
+  if (j.contains("synchronisation")) p.sync = SyncModel::from_json(j["synchronisation"]);
   if (j.contains("shared_bands")) {  // absent in profiles older than shared shafts: bands priced alone
     if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
     p.shared_bands = j["shared_bands"].get<bool>();

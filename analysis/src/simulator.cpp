@@ -145,7 +145,9 @@ class SimContext final : public sched::FrameContext {
     loops_left_ = threads();
     pool().reserve(workers_.size());  // every thread up before any job: a refusal leaves none waiting
     for (auto& w : workers_) {
-      ready_.push({0.0, seq_++, w.get()});
+      // the executor's workers begin one after another (Profile::sync)
+      w->t = opt_.synchronisation ? profile_.sync.start_offset_s(threads(), w->id) : 0.0;
+      ready_.push({w->t, seq_++, w.get()});
       pool().run(static_cast<std::size_t>(w->id), [this, &loop, w = w.get()] { body(*w, loop); });
     }
     SimWorker* first = pick_next();
@@ -195,10 +197,11 @@ class SimContext final : public sched::FrameContext {
   void notify_all() override {
     const double t = now();
     std::size_t kept = 0;
+    int woken = 0;  // the k-th woken resumes the executor's wake-up delay later (Profile::sync)
     for (SimWorker* w : blocked_) {
       if (!w->wake_if || w->wake_if()) {
         w->blocked = false;
-        w->t = std::max(w->t, t);
+        w->t = std::max(w->t, t + (opt_.synchronisation ? profile_.sync.wake_delay_s(threads(), woken++) : 0.0));
         ready_.push({w->t, seq_++, w});
       } else {
         blocked_[kept++] = w;

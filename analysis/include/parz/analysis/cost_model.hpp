@@ -67,6 +67,7 @@
 #include <string>
 #include <vector>
 
+#include "parz/analysis/sync_model.hpp"
 #include "parz/scheduling/rect.hpp"
 #include "parz/scheduling/renderer.hpp"
 
@@ -146,6 +147,9 @@ class Profile {
   /// they share a cell's time among its rows (the additive model). Empty otherwise.
   std::vector<double> row_time_s;
   double task_overhead_s = 0;   ///< framework time per task outside the renderer (executor, policy)
+  /// The executor's start and wake-up costs on the machine measured on (sync_model.hpp); the
+  /// simulator charges them. Not measured (older profiles): nothing charged.
+  SyncModel sync;
   /// The renderer's bands of one task share its set-up (see the top of this file), and the
   /// measurement that decided it: tiles in 4-row bands through render_bands against the
   /// same tiles whole and as separate band rects (seconds; 0 when not measured).

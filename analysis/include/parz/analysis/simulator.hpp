@@ -37,6 +37,10 @@ struct SimOptions {
   /// stamp) can turn a change of a fraction of a per cent into another schedule; runs at
   /// several seeds with jitter show the spread one deterministic run hides (docs/simulator.md).
   double jitter = 0;
+  /// Charge the profile's synchronisation costs (Profile::sync, when measured): worker k of a
+  /// frame begins start_offset_s(P, k) late, and the k-th waiter a notify_all wakes resumes
+  /// wake_delay_s(P, k) after it. false: workers start together and resume at once.
+  bool synchronisation = true;
 };
 
 /// Simulate one frame of `policy` on `threads` virtual workers (1..1024) over `tiles`, priced
