@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Simulator validation (docs/simulator.md): for each scene, its profile; then, per policy and
 # tiling, the simulated makespan against real runs (P = 1, 2) and emulated runs (P = 4..64).
-# Prints a Markdown table row per case and JSON lines to $OUT/validation.jsonl.
+# Prints a Markdown table row per case and JSON lines to $OUT/validation.jsonl; then the
+# renderers outside the kernel against real runs (FOREIGN=0 skips them; docs/simulator.md).
 # Usage: bench/validate_simulator.sh [PARZSWEEP] [OUT]   (scenes from ../shared/scenes)
 set -euo pipefail
 # a bench measures the cost model's error: it simulates on every profile and reports it
@@ -96,3 +97,15 @@ PY
   done
 done
 python3 bench/validation_table.py "$out/validation.jsonl"  # the tables of docs/simulator.md
+# The renderers outside the kernel (docs/simulator.md "Renderers the model was not fitted on"):
+# the Mandelbrot and the sleeping renderer, real runs against the simulator at P = 1..64.
+# FOREIGN=0 skips them; FOREIGN_MODEL names the built example (default: next to the CLI).
+if [ "${FOREIGN:-1}" != 0 ]; then
+  foreign=${FOREIGN_MODEL:-$(dirname "$(dirname "$cli")")/foreign_model}
+  if [ -x "$foreign" ]; then
+    "$foreign" --threads 1,2,4,8,16,32,64 --repeat 3 --frame-ms 300 > "$out/foreign.jsonl"
+    python3 bench/foreign_table.py "$out/foreign.jsonl"
+  else
+    echo "SKIPPED: the foreign renderers: $foreign is not built (a build with PARZ_BUILD_TESTS or PARZ_BUILD_BENCH)"
+  fi
+fi

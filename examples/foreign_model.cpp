@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,6 +62,39 @@ int usable_cores() {
 #endif
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
+
+/// Pins the calling thread to one core it may use (the last) while alive, as `taskset -c`
+/// pins `parzsweep profile`: single-thread timings that migrate between cores read noisier
+/// (the Mandelbrot validated at 17.5% median unpinned, 2.5% pinned). Restored before any
+/// executor starts threads, which would inherit it.
+class PinnedToOneCore {
+ public:
+  PinnedToOneCore() {
+#if defined(__linux__)
+    if (sched_getaffinity(0, sizeof old_, &old_) != 0) return;
+    int last = -1;
+    for (int c = 0; c < CPU_SETSIZE; ++c)
+      if (CPU_ISSET(c, &old_)) last = c;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(last, &one);
+    pinned_ = last >= 0 && sched_setaffinity(0, sizeof one, &one) == 0;
+#endif
+  }
+  ~PinnedToOneCore() {
+#if defined(__linux__)
+    if (pinned_) sched_setaffinity(0, sizeof old_, &old_);
+#endif
+  }
+  PinnedToOneCore(const PinnedToOneCore&) = delete;
+  PinnedToOneCore& operator=(const PinnedToOneCore&) = delete;
+
+ private:
+#if defined(__linux__)
+  cpu_set_t old_{};
+#endif
+  bool pinned_ = false;
+};
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -119,9 +153,12 @@ int main(int argc, char** argv) {
     else usage(("unknown renderer '" + name + "'").c_str());
     analysis::ProfileOptions po;
     po.repeat = 2;
+    std::optional<PinnedToOneCore> pin(std::in_place);
     auto profile = analysis::measure_profile(*r, w, h, po);
     profile.source = name;
     profile.task_overhead_s = analysis::measure_task_overhead();
+    const auto validation = analysis::validate_profile(profile, *r, analysis::validation_cases(w, h), 2);
+    pin.reset();
     profile.sync = analysis::measure_sync();
     json cands = json::array();
     for (const auto& c : profile.candidates) cands.push_back({{"kind", analysis::model_name(c.kind)}, {"score", c.score}});
@@ -131,7 +168,7 @@ int main(int argc, char** argv) {
                             .dump()
                             .c_str());
     double worst_med = 0, worst_p90 = 0;
-    for (const auto& v : analysis::validate_profile(profile, *r, analysis::validation_cases(w, h), 2)) {
+    for (const auto& v : validation) {
       worst_med = std::max(worst_med, v.median_rel);
       worst_p90 = std::max(worst_p90, v.p90_rel);
       std::printf("%s\n", json{{"bench", "foreign_validate"}, {"renderer", name}, {"tiling", v.name}, {"tasks", v.tasks},

@@ -97,6 +97,14 @@ add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.
 set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser"
                      ENVIRONMENT "${PARZ_TEST_ENV}")
 
+# examples/foreign_model.cpp, the renderers outside the kernel held to the model and the
+# simulator, on small sleeping frames (a few seconds): its output is a bench's, not asserted
+# beyond its shape, but the example must run.
+add_test(NAME foreign_model_smoke COMMAND foreign_model --renderers sleep-none,sleep-proportional --threads 1,4 --repeat 1
+         --frame-ms 20)
+set_tests_properties(foreign_model_smoke PROPERTIES TIMEOUT 300 LABELS "bench"
+                     PASS_REGULAR_EXPRESSION "foreign_summary[^\n]*sleep-none.*foreign_summary[^\n]*sleep-proportional")
+
 # bench/device_validate.sh, the script a session with a 16-core device runs, on a small
 # generated scene at P = 1, 2 (a few seconds), so that it works when a device is lent.
 add_test(NAME device_validate_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_validate_smoke.sh $<TARGET_FILE:parzsweep>

@@ -197,11 +197,15 @@ class SimContext final : public sched::FrameContext {
   void notify_all() override {
     const double t = now();
     std::size_t kept = 0;
-    int woken = 0;  // the k-th woken resumes the executor's wake-up delay later (Profile::sync)
+    // The executor's notify_all wakes every waiter, and each takes the policy's mutex in turn
+    // to re-check: the k-th blocked worker resumes wake_delay_s(P, k) after the call
+    // (Profile::sync), whether or not those before it had a reason to wake.
+    int k = 0;
     for (SimWorker* w : blocked_) {
+      const double delay = opt_.synchronisation ? profile_.sync.wake_delay_s(threads(), k++) : 0.0;
       if (!w->wake_if || w->wake_if()) {
         w->blocked = false;
-        w->t = std::max(w->t, t + (opt_.synchronisation ? profile_.sync.wake_delay_s(threads(), woken++) : 0.0));
+        w->t = std::max(w->t, t + delay);
         ready_.push({w->t, seq_++, w});
       } else {
         blocked_[kept++] = w;

@@ -2,6 +2,7 @@
 #include "parz/analysis/sync_model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -20,8 +21,27 @@ class NullRenderer final : public sched::TileRenderer {
   sched::Counters render(const sched::Rect&) override { return {}; }
 };
 
-/// Every worker notes when its loop begins; then workers 1.. wait on a flag that worker 0
-/// raises after 2 ms (by then all are blocked), and note when they resume.
+/// Workers 1.. wait on a flag that worker 0 raises 2 ms after all are waiting, and note when
+/// they resume. Worker 0 polls the count of
+/// waiters rather than being notified by each: P notifications that each woke every waiter
+/// so far (P^2 / 2 wake-ups, 2000 at P = 64 on 2 cores) delayed the later workers' start and
+/// read the start curve's end at 3-11 ms at P = 64.
+/// Every worker notes when its loop begins, then sleeps 5 ms as a renderer would: the start
+/// curve of a frame whose workers go straight to work. (Started workers that blocked in a
+/// wait instead read the curve's end 1.5-2x later at P = 64.)
+class StartProbe final : public sched::Policy {
+ public:
+  std::vector<double> begin_s;
+  std::string name() const override { return "start-probe"; }
+  void run(sched::FrameContext& ctx) override {
+    begin_s.assign(ctx.threads(), 0.0);
+    ctx.run_workers([&](int w) {
+      begin_s[w] = ctx.now();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    });
+  }
+};
+
 class SyncProbe final : public sched::Policy {
  public:
   std::vector<double> begin_s, resumed_s;
@@ -35,11 +55,8 @@ class SyncProbe final : public sched::Policy {
     ctx.run_workers([&](int w) {
       begin_s[w] = ctx.now();
       if (w == 0) {
-        // every other worker in its wait first (each says so), then 2 ms more
-        {
-          std::unique_lock lock(mutex_);
-          ctx.wait(lock, [&] { return waiting_ == n - 1; });
-        }
+        // every other worker in its wait first (each counts itself), then 2 ms more
+        while (waiting_.load() < n - 1) std::this_thread::sleep_for(std::chrono::microseconds(200));
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
         {
           std::lock_guard lock(mutex_);
@@ -50,7 +67,6 @@ class SyncProbe final : public sched::Policy {
       } else {
         std::unique_lock lock(mutex_);
         ++waiting_;
-        ctx.notify_all();
         ctx.wait(lock, [&] { return raised_; });
         resumed_s[w] = ctx.now();
       }
@@ -60,7 +76,7 @@ class SyncProbe final : public sched::Policy {
 
  private:
   std::mutex mutex_;
-  int waiting_ = 0;
+  std::atomic<int> waiting_{0};
   bool raised_ = false;
 };
 
@@ -121,12 +137,14 @@ SyncModel measure_sync(const std::vector<int>& threads, int repeat) {
       throw std::invalid_argument("measure_sync: worker counts must be increasing, in 2..1024");
     sched::Executor ex(p);
     SyncProbe probe;
+    StartProbe start;
     (void)ex.run(probe, renderer, none);  // the pool's threads started once, as after a first frame
     std::vector<std::vector<double>> starts(SyncCosts::kStartPoints);
     std::vector<double> wakes, steps;
     for (int r = 0; r < std::max(repeat, 1); ++r) {
+      (void)ex.run(start, renderer, none);
+      const auto curve = curve_of(start.begin_s);
       const auto trace = ex.run(probe, renderer, none);
-      const auto curve = curve_of(probe.begin_s);
       for (int i = 0; i < SyncCosts::kStartPoints; ++i) starts[i].push_back(curve[i]);
       std::vector<double> d;
       for (int w = 1; w < p; ++w) d.push_back(probe.resumed_s[w] - probe.notified_s);

@@ -38,8 +38,10 @@ struct SimOptions {
   /// several seeds with jitter show the spread one deterministic run hides (docs/simulator.md).
   double jitter = 0;
   /// Charge the profile's synchronisation costs (Profile::sync, when measured): worker k of a
-  /// frame begins start_offset_s(P, k) late, and the k-th waiter a notify_all wakes resumes
-  /// wake_delay_s(P, k) after it. false: workers start together and resume at once.
+  /// frame begins start_offset_s(P, k) late, and the k-th blocked waiter (in blocking order,
+  /// counting those whose condition still fails: the executor wakes them all, and they take
+  /// the policy's mutex in turn) resumes wake_delay_s(P, k) after a notify_all. false:
+  /// workers start together and resume at once.
   bool synchronisation = true;
 };
 
