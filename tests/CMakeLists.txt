@@ -34,9 +34,11 @@ elseif("address" IN_LIST PARZ_SANITIZE OR "undefined" IN_LIST PARZ_SANITIZE)
 endif()
 # The tests profile generated scenes of microsecond rects on a shared host, where the cost
 # model's held-out error is the host's noise: `simulate` would refuse those profiles. They test
-# the code, not the host, so they accept the model's error; the refusal itself is tested with
-# the variable removed (test_cli.cpp "a profile whose model misses its goal").
-list(APPEND PARZ_TEST_ENV "PARZSWEEP_ACCEPT_MODEL_ERROR=1")
+# the code, not the host, so they accept the model's error (PARZSWEEP_ACCEPT_MODEL_ERROR=1);
+# the refusal itself is tested with the variable removed (test_cli.cpp "a profile whose model
+# misses its goal"). The Catch executables set it in test_main.cpp: catch_discover_tests hands
+# its PROPERTIES on as words, so a second ENVIRONMENT entry would become a property name.
+set(PARZ_SCRIPT_TEST_ENV ${PARZ_TEST_ENV} "PARZSWEEP_ACCEPT_MODEL_ERROR=1")
 
 # parz_add_tests(NAME src... LIBS libs...): one executable, its cases discovered and labelled.
 function(parz_add_tests name)
@@ -95,7 +97,7 @@ add_dependencies(hostile_tests parzsweep)
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
 set_tests_properties(report_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 LABELS "report;browser"
-                     ENVIRONMENT "${PARZ_TEST_ENV}")
+                     ENVIRONMENT "${PARZ_SCRIPT_TEST_ENV}")
 
 # examples/foreign_model.cpp, the renderers outside the kernel held to the model and the
 # simulator, on small sleeping frames (a few seconds): its output is a bench's, not asserted
@@ -109,7 +111,7 @@ set_tests_properties(foreign_model_smoke PROPERTIES TIMEOUT 300 LABELS "bench"
 # generated scene at P = 1, 2 (a few seconds), so that it works when a device is lent.
 add_test(NAME device_validate_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_validate_smoke.sh $<TARGET_FILE:parzsweep>
          ${CMAKE_CURRENT_BINARY_DIR}/device_validate_smoke)
-set_tests_properties(device_validate_smoke PROPERTIES TIMEOUT 300 LABELS "bench" ENVIRONMENT "${PARZ_TEST_ENV}")
+set_tests_properties(device_validate_smoke PROPERTIES TIMEOUT 300 LABELS "bench" ENVIRONMENT "${PARZ_SCRIPT_TEST_ENV}")
 
 # render --distribute under mpirun (skips with a line when MPI is absent). Under the address
 # sanitizer one case of each kind, with leak detection off: OpenMPI's own start-up allocations
@@ -130,7 +132,7 @@ set_tests_properties(mpi_render PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TI
 if(TARGET _parzsweep)
   add_test(NAME python_tests COMMAND ${PARZ_PYTHON_EXE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_tests PROPERTIES TIMEOUT 600 LABELS "python"
-    ENVIRONMENT "PYTHONPATH=${PARZ_PYTHON_DIR};PARZSWEEP_CLI=$<TARGET_FILE:parzsweep>;PARZ_SOURCE_DIR=${PROJECT_SOURCE_DIR};${PARZ_TEST_ENV}")
+    ENVIRONMENT "PYTHONPATH=${PARZ_PYTHON_DIR};PARZSWEEP_CLI=$<TARGET_FILE:parzsweep>;PARZ_SOURCE_DIR=${PROJECT_SOURCE_DIR};${PARZ_SCRIPT_TEST_ENV}")
 else()
   add_test(NAME python_tests COMMAND ${CMAKE_COMMAND} -E echo
            "SKIPPED: the Python module is not built here (a sanitizer build, or pybind11 not found: scripts/bootstrap installs pybind11-dev)")
