@@ -38,8 +38,10 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
     std::printf("image %dx%d. 1. real runs: each policy at 1 and 2 threads, two tilings, checked against the serial "
                 "render\n\n", job.scene().width, job.scene().height);
     sweep::write_image(job.serial(), fs::path(dir) / "serial.png");
-    std::printf("%-18s %7s %6s %10s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "makespan/LB", "efficiency",
-                "bit-identical to serial");
+    // makespan over the tiling's common bound (measured: its tiles once each on one thread),
+    // which ranks the policies; makespan/LB divides by each run's own bound
+    std::printf("%-18s %7s %6s %10s %9s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "mksp/CB", "makespan/LB",
+                "efficiency", "bit-identical to serial");
     bool all_same = true;
     std::vector<json> runs;
     for (const auto& name : policies::builtin_registry().names())
@@ -53,9 +55,9 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
           json r = res.report;
           const bool same = r["error"]["identical"].get<bool>();
           all_same = all_same && same;
-          std::printf("%-18s %7d %6s %10.2f %13.3f %10.3f  %s\n", name.c_str(), threads, tiles,
-                      1e3 * r["frame_s"].get<double>(), r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
-                      same ? "yes" : "NO");
+          std::printf("%-18s %7d %6s %10.2f %9.3f %13.3f %10.3f  %s\n", name.c_str(), threads, tiles,
+                      1e3 * r["frame_s"].get<double>(), r.value("makespan_over_common_bound", 0.0),
+                      r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(), same ? "yes" : "NO");
           const std::string stem = name + "-" + std::to_string(threads) + "t-" + tiles;
           sweep::write_image(res.image, fs::path(dir) / (stem + ".png"));
           app::write_json_file(r, fs::path(dir) / "runs" / (stem + ".json"));

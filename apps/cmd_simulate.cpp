@@ -99,7 +99,7 @@ void check_model_trust(const analysis::Profile& profile, const std::string& name
 
 json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
                    const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
-                   std::size_t tile_count) {
+                   std::size_t tile_count, analysis::SyncCharge sync) {
   json r = analysis::frame_json(trace, analysis::frame_metrics(trace));
   r["mode"] = mode;
   r["scene"] = source;
@@ -125,7 +125,15 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
                 {"probes", probes}, {"probe_score", profile.chosen() ? json(profile.chosen()->score) : json(nullptr)},
                 {"fit_median_rel_err", profile.fit.median_rel}, {"fit_p90_rel_err", profile.fit.p90_rel},
                 {"held_out", held_out},
-                {"synchronisation", profile.sync.measured() ? profile.sync.to_json() : json(nullptr)}};
+                {"synchronisation", nullptr}};
+  if (mode == "emulated") {  // the real executor pays its own
+    r["model"]["synchronisation"] = {{"charge", "the real executor's"}};
+  } else if (profile.sync.measured() && sync != analysis::SyncCharge::off) {
+    json s = profile.sync.to_json();
+    s["charge"] = analysis::sync_charge_name(sync);
+    s["charged_threads"] = profile.sync.charged_threads(trace.threads, sync);
+    r["model"]["synchronisation"] = std::move(s);
+  }
   return r;
 }
 
@@ -177,6 +185,7 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
               analysis::SimOptions o;
               o.seed = seed;
               o.jitter = set.jitter;
+              o.synchronisation = set.sync;
               trace = analysis::simulate(*policy, sequence[i], tiles, p, o);
             }
             if (each_frame && lap + 1 == laps) {
@@ -191,7 +200,7 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
                           {"setup_host_s", trace.setup_host_s}, {"teardown_host_s", trace.teardown_host_s}});
             }
           }
-        json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size());
+        json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size(), set.sync);
         analysis::add_common_bound(r, analysis::at_threads(bound, p));
         const int frames = laps * static_cast<int>(sequence.size());
         if (frames > 1) r["frames"] = frames;  // the record is the last frame's
@@ -240,6 +249,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
   analysis::SimOptions o;
   o.seed = a.seed;
   o.jitter = a.jitter;
+  o.synchronisation = a.synchronisation;
   std::printf("%s: %dx%d, tiles %s (%zu), ranks x threads simulated on the cost profile; messages %g us + %g GB/s\n",
               source.c_str(), profile.width, profile.height, a.tiles.str().c_str(), tiles.size(), a.latency_us,
               a.gbytes_per_s);
@@ -258,7 +268,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           const auto res = analysis::simulate_ranks([&] { return policies::builtin_registry().create(spec); }, plan,
                                                     profile, tiles, r, t, lat, o);
           auto policy = policies::builtin_registry().create(spec);
-          json j = simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size());
+          json j = simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size(), a.synchronisation);
           analysis::add_common_bound(j, analysis::at_threads(bound, r * t));
           j["ranks"] = r;
           j["threads_per_rank"] = t;
@@ -354,7 +364,8 @@ int cmd_simulate(const SimulateArgs& a) {
     frames_out += sweep::dump_for_file(f, -1) + "\n";
   };
   const RunSettings settings{
-      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .cancel = nullptr, .runs = a.runs};
+      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .cancel = nullptr,
+      .sync = a.synchronisation, .runs = a.runs};
   simulate_runs(sequence, source, specs, threads, a.tiles, settings, [&](const json& r) {
     const std::string params = r["params"].get<std::string>();
     const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);

@@ -48,6 +48,7 @@ struct SimulateArgs {
   std::vector<std::string> distribute;  ///< with --ranks: rank strategies (default: every one)
   double latency_us = 20, gbytes_per_s = 1;  ///< with --ranks: the message model
   bool accept_model_error = false;  ///< simulate on a profile whose model misses its held-out goal
+  analysis::SyncCharge synchronisation = analysis::SyncCharge::machine;  ///< --synchronisation
 };
 int cmd_simulate(const SimulateArgs& a);
 
@@ -55,7 +56,7 @@ int cmd_simulate(const SimulateArgs& a);
 /// run has (mode, scene, policy, params, threads, tiles, tile_count, image).
 nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
                              const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
-                             std::size_t tile_count);
+                             std::size_t tile_count, analysis::SyncCharge sync = analysis::SyncCharge::machine);
 /// A PROFILE.json (throws sweep::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
 /// A profile's model must meet its held-out goal (Profile::model_warning) to be simulated on:
@@ -77,6 +78,7 @@ struct RunSettings {
   double jitter = 0;   ///< simulated only: analysis::SimOptions::jitter
   const std::atomic<bool>* cancel = nullptr;  ///< optional: set, the study stops with analysis::Cancelled
                                               ///< (between frames; within 50 ms in an emulated one)
+  analysis::SyncCharge sync = analysis::SyncCharge::machine;  ///< simulated: SimOptions::synchronisation
   int runs = 1;        ///< > 1: the case is run this many times (seeds seed, seed+1, ...; one policy object
                        ///< each) and the run with the median makespan is recorded (the lower middle for
                        ///< an even count), with every run's makespan under "runs_makespan_s"

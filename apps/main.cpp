@@ -254,7 +254,7 @@ int main(int argc, char** argv) {
                       "  parzsweep profile scene.json --sizes 8 24 56 --repeat 3 --out p.json"));
 
   app::SimulateArgs sa;
-  std::string sim_tiles, sim_tile_size;
+  std::string sim_tiles, sim_tile_size, sim_sync = "machine";
   auto* sim = app.add_subcommand("simulate",
                                  "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
   sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile");
@@ -291,6 +291,12 @@ int main(int argc, char** argv) {
                   "times the frame (or the --profile sequence) is played per case on one policy object, the last "
                   "frame recorded (previous-frame learns from the one before)")
       ->check(CLI::Range(1, 1000));
+  sim->add_option("--synchronisation", sim_sync,
+                  "machine: the executor's start and wake-up costs as measured at min(P, the profiling machine's cores), "
+                  "for a machine with a core per worker; oversubscribed: as measured at P, for P threads on that "
+                  "machine's cores (as real runs of a sleeping renderer and --emulate are); off (default machine; "
+                  "docs/simulator.md \"Synchronisation priced\")")
+      ->check(CLI::IsMember({"machine", "oversubscribed", "off"}));
   sim->add_flag("--accept-model-error", sa.accept_model_error,
                 "simulate even when the profile's model misses its held-out goal (median <= 10%, p90 <= 25% on its "
                 "probes and on profile --validate's tilings); the results then carry that error (also: "
@@ -455,6 +461,7 @@ int main(int argc, char** argv) {
         error_line("error", e.what());
         return kExitUsage;
       }
+      sa.synchronisation = analysis::parse_sync_charge(sim_sync);
       return app::cmd_simulate(sa);
     }
   } catch (const sweep::InputError& e) {

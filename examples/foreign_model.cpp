@@ -187,10 +187,14 @@ int main(int argc, char** argv) {
             auto policy = registry.create(spec);
             real_s.push_back(analysis::frame_metrics(ex.run(*policy, *r, tiles)).makespan_s);
           }
+          // the real runs are P sleeping threads on this machine's cores: the synchronisation
+          // charged as measured at P (oversubscribed), and, beside it, not at all
           auto policy = registry.create(spec);
-          const double sim = analysis::frame_metrics(analysis::simulate(*policy, profile, tiles, p)).makespan_s;
-          analysis::SimOptions plain;  // the same without the synchronisation charged
-          plain.synchronisation = false;
+          analysis::SimOptions charged;
+          charged.synchronisation = analysis::SyncCharge::oversubscribed;
+          const double sim = analysis::frame_metrics(analysis::simulate(*policy, profile, tiles, p, charged)).makespan_s;
+          analysis::SimOptions plain;
+          plain.synchronisation = analysis::SyncCharge::off;
           auto again = registry.create(spec);
           const double sim_plain = analysis::frame_metrics(analysis::simulate(*again, profile, tiles, p, plain)).makespan_s;
           const double rm = median(real_s), err = sim / rm - 1;

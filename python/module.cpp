@@ -235,7 +235,8 @@ std::string policy_spec_of(const py::handle& p) {
 
 py::object simulate(const py::object& scene_or_profile, const py::object& policies, const py::object& threads_arg,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
-                    int frames, double jitter, int runs, bool accept_model_error) {
+                    int frames, double jitter, int runs, bool accept_model_error, const std::string& synchronisation) {
+  const analysis::SyncCharge sync = analysis::parse_sync_charge(synchronisation);
   if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
   if (!(jitter >= 0 && jitter < 1)) throw std::invalid_argument("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
   if (frames < 1 || frames > 1000) throw std::invalid_argument("frames: " + std::to_string(frames) + " is not in 1..1000");
@@ -287,6 +288,7 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
                                     .laps = frames,
                                     .jitter = jitter,
                                     .cancel = sigint.cancel(),
+                                    .sync = sync,
                                     .runs = runs};
     records = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), settings, {},
                               sequence.size() > 1 ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
@@ -383,11 +385,13 @@ PYBIND11_MODULE(_parzsweep, m) {
         py::arg("threads") = py::cast(std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}), py::arg("tiles") = "16x16",
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
         py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1, py::arg("accept_model_error") = false,
+        py::arg("synchronisation") = "machine",
         "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "
         "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
         "dict then holds the last lap's per-frame summaries under 'sequence'); jitter (simulated only) is the "
         "relative noise on each band's price, runs > 1 runs each case at seeds seed.. and returns the median run "
-        "with every run's makespan under 'runs_makespan_s'; a profile whose model misses its held-out goal raises "
+        "with every run's makespan under 'runs_makespan_s'; synchronisation ('machine', 'oversubscribed' or 'off', "
+        "as the CLI's --synchronisation) is how the executor's start and wake-up costs are charged; a profile whose model misses its held-out goal raises "
         "ValueError unless accept_model_error=True; returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");

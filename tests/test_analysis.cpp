@@ -536,8 +536,31 @@ TEST_CASE("simulator: the executor's start and wake-up costs are charged where i
     REQUIRE(resumed.size() == 3);
     for (int k = 0; k < 3; ++k) CHECK(resumed[k] == Approx(3e-5 + k * 1e-5).margin(1e-12));
     analysis::SimOptions off;
-    off.synchronisation = false;
+    off.synchronisation = analysis::SyncCharge::off;
     for (const double r : resumed_after_raise(off)) CHECK(r == Approx(0).margin(1e-12));  // uncharged: at once
+  }
+  // measured on a machine of 4 cores: a simulation of 16 workers charges, by default, the
+  // costs measured at 4 (a machine with a core per worker), and oversubscribed, those at 16
+  {
+    analysis::Profile four = q;
+    four.sync.cores = 4;
+    auto first_resume = [&](analysis::SyncCharge c) {
+      analysis::SimOptions o;
+      o.synchronisation = c;
+      RaiseThenRender policy;
+      const auto t = analysis::simulate(policy, four, tiles, 16, o);
+      double raised = 0, first = 1e9;
+      for (const auto& task : t.tasks) {
+        if (task.worker == 0) raised = task.end_s;
+        else first = std::min(first, task.start_s);
+      }
+      return first - raised;
+    };
+    CHECK(first_resume(analysis::SyncCharge::machine) == Approx(3e-5).margin(1e-12));
+    CHECK(first_resume(analysis::SyncCharge::oversubscribed) == Approx(6e-5).margin(1e-12));
+    CHECK(four.sync.charged_threads(16, analysis::SyncCharge::machine) == 4);
+    CHECK(four.sync.charged_threads(2, analysis::SyncCharge::machine) == 2);
+    CHECK(analysis::Profile::from_json(four.to_json()).sync.cores == 4);
   }
   // between measured counts, in log2 P; held beyond them
   CHECK(sync.costs(8).wake_s == Approx(4.5e-5));
@@ -1043,4 +1066,46 @@ TEST_CASE("report: runs are grouped by scene, size, tiling and mode, each group 
     if (ratio[std::string("dear.json|") + spec + "|16"] < best) best = ratio[std::string("dear.json|") + spec + "|16"], winner = spec;
   CHECK_THAT(html.substr(b), Catch::Matchers::Contains("<li>at 16 workers " + winner + " wins by"));
   CHECK_THAT(html.substr(b), Catch::Matchers::Contains(" binds</li>"));
+}
+
+TEST_CASE("report: across tilings, each policy's best run is held to the study's bound", "[unit][analysis][report]") {
+  // one scene at three tilings: the study's bound at P is the least of the tilings' common
+  // bounds, so that a policy's best tiling can be read against what no run of the study beats
+  const auto prof = linear_profile(128, 96, 2e-6, 3e-8);
+  std::vector<nlohmann::json> runs;
+  std::map<int, double> study;  // P -> least common bound
+  std::map<std::pair<std::string, int>, double> best;  // (policy, P) -> least makespan
+  for (const auto& spec : {sched::TileSpec::by_count(2, 2), sched::TileSpec::by_count(8, 8), sched::TileSpec::by_count(32, 24)}) {
+    const auto tiles = sched::make_tiles(128, 96, spec);
+    for (int p : {4, 64}) {
+      const auto b = analysis::common_bound(prof, tiles, p);
+      study[p] = study.count(p) ? std::min(study[p], b.bound_s()) : b.bound_s();
+      for (const char* name : {"fifo", "static"}) {
+        auto policy = policies::builtin_registry().create(name);
+        const auto trace = analysis::simulate(*policy, prof, tiles, p);
+        auto r = analysis::frame_json(trace, analysis::frame_metrics(trace));
+        r["scene"] = "s.json", r["policy"] = name, r["params"] = "", r["threads"] = p, r["tiles"] = spec.str();
+        r["mode"] = "simulated", r["image"] = {{"width", 128}, {"height", 96}};
+        analysis::add_common_bound(r, b);
+        const double m = r["makespan_s"].get<double>();
+        auto [it, fresh] = best.try_emplace({name, p}, m);
+        if (!fresh) it->second = std::min(it->second, m);
+        runs.push_back(std::move(r));
+      }
+    }
+  }
+  const std::string html = analysis::html_report(runs);
+  const auto at = html.find("scene s.json, image 128x96, simulated: across 3 tilings");
+  REQUIRE(at != std::string::npos);
+  const std::string section = html.substr(at, html.find("</section>", at) - at);
+  for (const auto& [key, m] : best) {
+    INFO(key.first << " at P = " << key.second);
+    CHECK(m >= study[key.second] * (1 - 1e-12));  // no run below the study's bound
+    char cell[32];
+    std::snprintf(cell, sizeof cell, "%.3f", m / study[key.second]);
+    CHECK_THAT(section, Catch::Matchers::Contains(cell));
+  }
+  // one tiling alone is no study
+  std::vector<nlohmann::json> one(runs.begin(), runs.begin() + 4);
+  CHECK_THAT(analysis::html_report(one), !Catch::Matchers::Contains("across"));
 }

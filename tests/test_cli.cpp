@@ -753,13 +753,21 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
       ++measured;
       CHECK(rec["model"]["held_out"].is_null());  // not validated: said so, not hidden
     }
+    // every measured profile holds its probes' error and the synchronisation it charges
+    CHECK(rec["model"]["probes"].size() == 3);
+    CHECK(rec["model"]["probe_score"].is_number());
+    CHECK(rec["model"]["synchronisation"]["at"].size() == 6);
   }
   CHECK(given == 2);
   CHECK(measured == 2);
   const std::string html = slurp(dir / "out" / "report.html");
-  CHECK_THAT(html, Contains("Model trust:</b> 4 runs are priced by a cost model. 2 of them come from a profile whose error"));
+  // every profile measured its probes: none is unvalidated; whether the measured ones missed
+  // the goal is the host's noise, so only the given ones' verdict is asserted
+  CHECK_THAT(html, Contains("Model trust:</b> 4 runs are priced by a cost model. 0 of them come from a profile whose error"));
+  CHECK_THAT(html, Contains("and 0 simulated ones charge none of the executor's start and wake-up costs"));
   CHECK_THAT(html, Contains("held out 7.0%, 31.0% (worst of 2 tilings), past the goal"));
-  CHECK_THAT(html, Contains("held out: not measured"));
+  CHECK_THAT(html, Contains("validated: not measured"));
+  CHECK_THAT(html, Contains("probes whole tiles ") && Contains("synchronisation charged"));
   // `report` reads a sweep's output directory (its runs are in runs/)
   const Run rep = run("report '" + (dir / "out").string() + "' --out '" + (dir / "r.html").string() + "'", dir.path());
   INFO(rep.out << rep.err);

@@ -145,13 +145,94 @@ std::string winners_html(const std::string& facet, const std::vector<const json*
   return s.str();
 }
 
+/// Across tilings: for each scene, image and mode run at two tilings or more, the study's
+/// bound at each P is the least common bound over its tilings, min over T of max(work_T / P,
+/// indivisible_T): no run of any of them beats it (docs/thesis.md uses the least work over P,
+/// which this is wherever the work binds). Each cell: the policy's best median makespan over
+/// that bound, and the tiling it came from. Empty when no group has two tilings.
+std::string study_html(const std::vector<json>& runs) {
+  struct Study {
+    std::map<std::string, std::pair<double, double>> tilings;  // tiling -> (work, indivisible)
+    std::map<int, std::map<std::string, std::map<std::string, std::vector<double>>>> makespans;  // P -> label -> tiling -> s
+  };
+  std::map<std::string, Study> studies;
+  for (const auto& r : runs) {
+    if (!r.contains("tiling_work_s") || !r.contains("indivisible_s")) continue;
+    std::string image = "?";
+    if (r.contains("image"))
+      image = std::to_string(static_cast<long long>(num(r["image"], "width"))) + "x" +
+              std::to_string(static_cast<long long>(num(r["image"], "height")));
+    Study& st = studies["scene " + r.value("scene", std::string("?")) + ", image " + image + ", " + r.value("mode", std::string("real"))];
+    const std::string t = r.value("tiles", std::string("?"));
+    st.tilings.try_emplace(t, num(r, "tiling_work_s"), num(r, "indivisible_s"));
+    st.makespans[static_cast<int>(num(r, "threads", 1))][label(r)][t].push_back(num(r, "makespan_s"));
+  }
+  std::ostringstream s;
+  for (const auto& [name, st] : studies) {
+    if (st.tilings.size() < 2) continue;
+    s << "<section class=\"facet\"><h3>" << esc(name) << ": across " << st.tilings.size() << " tilings</h3><p>Each cell: the "
+      << "policy's best makespan over the study's bound (the least common bound of its tilings at that P: no run of any "
+         "of them beats it), then the tiling it came from; the best of each P in bold.</p><table class=\"winners\"><tr>"
+         "<th>policy</th>";
+    std::set<std::string> labels;
+    for (const auto& [p, by_label] : st.makespans) {
+      s << "<th>P = " << p << "</th>";
+      for (const auto& [l, v] : by_label) labels.insert(l);
+    }
+    s << "</tr>";
+    std::map<int, double> best_of_p;
+    std::map<int, std::map<std::string, std::pair<double, std::string>>> cell;  // P -> label -> (ratio, tiling)
+    for (const auto& [p, by_label] : st.makespans) {
+      double bound = -1;
+      for (const auto& [t, wi] : st.tilings) {
+        const double b = std::max(wi.first / p, wi.second);
+        bound = bound < 0 ? b : std::min(bound, b);
+      }
+      for (const auto& [l, by_tiling] : by_label)
+        for (const auto& [t, v] : by_tiling) {
+          const double ratio = median_of(v) / std::max(bound, 1e-300);
+          auto it = cell[p].find(l);
+          if (it == cell[p].end() || ratio < it->second.first) cell[p][l] = {ratio, t};
+          best_of_p[p] = best_of_p.count(p) ? std::min(best_of_p[p], ratio) : ratio;
+        }
+    }
+    for (const auto& l : labels) {
+      s << "<tr><td class=\"l\">" << esc(l) << "</td>";
+      for (const auto& [p, by_label] : st.makespans) {
+        const auto it = cell[p].find(l);
+        if (it == cell[p].end()) {
+          s << "<td>-</td>";
+          continue;
+        }
+        const bool best = it->second.first == best_of_p[p];
+        s << "<td>" << (best ? "<b>" : "") << fmt(it->second.first) << (best ? "</b>" : "") << " <small>" << esc(it->second.second)
+          << "</small></td>";
+      }
+      s << "</tr>";
+    }
+    s << "</table></section>";
+  }
+  return s.str();
+}
+
 /// A modelled run's errors: "fit 3.1%, 9.8%; held out 4.2%, 23.5%" (or "not measured").
 std::string model_text(const json& r) {
   if (r.value("mode", "real") == "real") return "-";
   if (!r.contains("model") || !r["model"].is_object()) return "unknown";
   const json& m = r["model"];
-  std::string s = "fit " + fmt(100 * num(m, "fit_median_rel_err"), 1) + "%, " + fmt(100 * num(m, "fit_p90_rel_err"), 1) + "%; ";
-  if (!m.contains("held_out") || !m["held_out"].is_object()) return s + "held out: not measured";
+  std::string s;
+  if (m.contains("kind") && m["kind"].is_string()) s += m["kind"].get<std::string>() + " model; ";
+  s += "fit " + fmt(100 * num(m, "fit_median_rel_err"), 1) + "%, " + fmt(100 * num(m, "fit_p90_rel_err"), 1) + "%; ";
+  if (m.contains("probes") && m["probes"].is_array()) {  // the held-out probes of the profile itself
+    s += "probes";
+    for (const auto& g : m["probes"])
+      s += " " + g.value("group", std::string("?")) + " " + fmt(100 * num(g, "median_rel_err"), 1) + "%, " +
+           fmt(100 * num(g, "p90_rel_err"), 1) + "%;";
+    if (m.contains("probe_score") && m["probe_score"].is_number() && m["probe_score"].get<double>() > 1) s += " past the goal;";
+    s += " ";
+  }
+  s += m.contains("synchronisation") && m["synchronisation"].is_object() ? "synchronisation charged; " : "synchronisation not charged; ";
+  if (!m.contains("held_out") || !m["held_out"].is_object()) return s + "validated: not measured";
   const json& h = m["held_out"];
   s += "held out " + fmt(100 * num(h, "worst_median_rel_err"), 1) + "%, " + fmt(100 * num(h, "worst_p90_rel_err"), 1) + "% (worst of " +
        std::to_string(static_cast<long long>(num(h, "tilings"))) + " tilings)";
@@ -440,20 +521,26 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     if (!fresh) it->second = std::min(it->second, pts);
   }
   // the trust of the modelled rows, said before the numbers
-  std::size_t modelled = 0, unvalidated = 0, missed = 0;
+  std::size_t modelled = 0, unvalidated = 0, missed = 0, unsynchronised = 0;
   for (const auto& r : runs) {
     if (r.value("mode", "real") == "real") continue;
     ++modelled;
-    const bool held = r.contains("model") && r["model"].contains("held_out") && r["model"]["held_out"].is_object();
-    if (!held) ++unvalidated;
-    else if (!r["model"]["held_out"].value("warning", "").empty()) ++missed;
+    const json none = json::object();
+    const json& m = r.contains("model") && r["model"].is_object() ? r["model"] : none;
+    const bool held = m.contains("held_out") && m["held_out"].is_object();
+    const bool probed = m.contains("probe_score") && m["probe_score"].is_number();
+    if (!held && !probed) ++unvalidated;
+    else if ((held && !m["held_out"].value("warning", "").empty()) || (probed && m["probe_score"].get<double>() > 1)) ++missed;
+    if (r.value("mode", "real") == "simulated" && !(m.contains("synchronisation") && m["synchronisation"].is_object()))
+      ++unsynchronised;
   }
   if (modelled > 0)
     h << "<p class=\"trust\"><b>Model trust:</b> " << modelled << " runs are priced by a cost model. " << unvalidated
-      << " of them come from a profile whose error on tilings it was not fitted on was not measured "
-         "(<code>parzsweep profile --validate</code> measures it), and " << missed
-      << " from one that missed the goal (median 10%, p90 25%); the last column gives each run's errors. The simulator "
-         "does not yet charge the executor's waits, wake-ups and hand-offs, which grow with P (docs/simulator.md).</p>";
+      << " of them come from a profile whose error on work it was not fitted on was not measured (a profile's "
+         "held-out probes, or <code>parzsweep profile --validate</code>, measure it), " << missed
+      << " from one that missed the goal (median 10%, p90 25%), and " << unsynchronised
+      << " simulated ones charge none of the executor's start and wake-up costs (a profile from before they were "
+         "measured); the last column gives each run's errors (docs/simulator.md).</p>";
   // the answer first: per group of comparable runs, who wins at each P, and the curves of that
   // group alone (runs of different scenes, sizes, tilings or modes are never merged)
   std::map<std::string, std::vector<const json*>> facets;
@@ -469,6 +556,8 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
         << "</figure>";
     h << "</section>";
   }
+  if (const std::string study = study_html(runs); !study.empty())
+    h << "<h2>Across tilings: the study's bound</h2>" << study;
   h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>scene</th><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
     << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound binds</th>"
     << "<th>redundant work ms</th><th>efficiency</th><th>max/mean busy</th>"

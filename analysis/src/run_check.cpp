@@ -118,6 +118,18 @@ void check_run_record(const json& run, const std::string& source) {
         c.optional_number(h, "model.held_out.", k, 0);
       if (h.contains("warning") && !h["warning"].is_string()) c.fail("model.held_out.warning", "must be a string");
     }
+    if (m.contains("kind") && !m["kind"].is_string()) c.fail("model.kind", "must be a string");
+    if (m.contains("probe_score") && !m["probe_score"].is_null()) c.optional_number(m, "model.", "probe_score", 0);
+    if (m.contains("probes") && !m["probes"].is_null()) {
+      const json& ps = c.array(m["probes"], "model.probes");
+      for (std::size_t i = 0; i < ps.size(); ++i) {
+        const std::string k = "model.probes[" + std::to_string(i) + "]";
+        c.object(ps[i], k);
+        if (!ps[i].contains("group") || !ps[i]["group"].is_string()) c.fail(k + ".group", "must be a string");
+        for (const char* f : {"median_rel_err", "p90_rel_err"}) c.optional_number(ps[i], k + ".", f, 0);
+      }
+    }
+    if (m.contains("synchronisation") && !m["synchronisation"].is_null()) c.object(m["synchronisation"], "model.synchronisation");
   }
   if (run.contains("workers")) {
     const json& ws = c.array(run["workers"], "workers");

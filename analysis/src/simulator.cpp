@@ -109,6 +109,7 @@ struct SimWorker {
   std::deque<std::function<void(int)>> spawned;  // own newest at the back, stolen from the front
   std::function<bool()> wake_if;  // while blocked: the condition that makes waking it worth a switch
   bool blocked = false, in_loop = true, done = false;
+  bool in_wait = false;  // blocked in FrameContext::wait (a policy's), not idle in the spawn pool
 };
 
 thread_local SimWorker* t_current = nullptr;
@@ -122,6 +123,7 @@ class SimContext final : public sched::FrameContext {
     if (!(o.jitter >= 0 && o.jitter < 1))
       throw std::invalid_argument("simulate: jitter must be in [0, 1), got " + std::to_string(o.jitter));
     overhead_ = o.task_overhead_s >= 0 ? o.task_overhead_s : profile.task_overhead_s;
+    sync_ = profile.sync.costs(profile.sync.charged_threads(threads, o.synchronisation));
     for (int w = 0; w < threads; ++w) {
       workers_.push_back(std::make_unique<SimWorker>());
       workers_.back()->id = w;
@@ -146,7 +148,7 @@ class SimContext final : public sched::FrameContext {
     pool().reserve(workers_.size());  // every thread up before any job: a refusal leaves none waiting
     for (auto& w : workers_) {
       // the executor's workers begin one after another (Profile::sync)
-      w->t = opt_.synchronisation ? profile_.sync.start_offset_s(threads(), w->id) : 0.0;
+      w->t = SyncModel::start_offset_s(sync_, threads(), w->id);
       ready_.push({w->t, seq_++, w.get()});
       pool().run(static_cast<std::size_t>(w->id), [this, &loop, w = w.get()] { body(*w, loop); });
     }
@@ -185,7 +187,9 @@ class SimContext final : public sched::FrameContext {
     SimWorker& me = self(-1);
     while (!(cancelled_ || ready())) {
       lock.unlock();
+      me.in_wait = true;
       block(me, [&] { return cancelled_ || ready(); });
+      me.in_wait = false;
       lock.lock();
     }
   }
@@ -200,9 +204,10 @@ class SimContext final : public sched::FrameContext {
     // The executor's notify_all wakes every waiter, and each takes the policy's mutex in turn
     // to re-check: the k-th blocked worker resumes wake_delay_s(P, k) after the call
     // (Profile::sync), whether or not those before it had a reason to wake.
+    // (A worker idle in the spawn pool is woken by the pool's own stealing, priced by steal_s.)
     int k = 0;
     for (SimWorker* w : blocked_) {
-      const double delay = opt_.synchronisation ? profile_.sync.wake_delay_s(threads(), k++) : 0.0;
+      const double delay = w->in_wait ? sync_.wake_s + (k++) * sync_.wake_step_s : 0.0;
       if (!w->wake_if || w->wake_if()) {
         w->blocked = false;
         w->t = std::max(w->t, t + delay);
@@ -377,6 +382,7 @@ class SimContext final : public sched::FrameContext {
   SimOptions opt_;
   sched::FrameLog log_;
   double overhead_ = 0;
+  SyncCosts sync_;  // the synchronisation charged (Profile::sync at the charged worker count)
   std::vector<std::unique_ptr<SimWorker>> workers_;
   // touched only by the worker holding the turn (the semaphores order every hand-over)
   std::priority_queue<Ready, std::vector<Ready>, std::greater<>> ready_;

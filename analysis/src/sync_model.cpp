@@ -10,6 +10,10 @@
 #include <stdexcept>
 #include <thread>
 
+#if defined(__linux__)
+#include <sched.h>
+#endif
+
 #include "parz/analysis/cost_model.hpp"
 #include "parz/scheduling/executor.hpp"
 
@@ -118,9 +122,18 @@ SyncCosts SyncModel::costs(int threads) const {
   return c;
 }
 
-double SyncModel::start_offset_s(int threads, int k) const {
-  if (k <= 0 || threads <= 1 || at.empty()) return 0.0;
-  const auto c = costs(threads);
+const char* sync_charge_name(SyncCharge c) {
+  return c == SyncCharge::machine ? "machine" : c == SyncCharge::oversubscribed ? "oversubscribed" : "off";
+}
+
+SyncCharge parse_sync_charge(const std::string& text) {
+  for (const auto c : {SyncCharge::machine, SyncCharge::oversubscribed, SyncCharge::off})
+    if (text == sync_charge_name(c)) return c;
+  throw std::invalid_argument("synchronisation: unknown charge '" + text + "' (valid: machine, oversubscribed, off)");
+}
+
+double SyncModel::start_offset_s(const SyncCosts& c, int threads, int k) {
+  if (k <= 0 || threads <= 1) return 0.0;
   if (c.start_s.size() < 2) return 0.0;
   const double x = std::min(1.0, double(k) / (threads - 1)) * double(c.start_s.size() - 1);
   const std::size_t lo = std::min(static_cast<std::size_t>(x), c.start_s.size() - 2);
@@ -130,6 +143,11 @@ double SyncModel::start_offset_s(int threads, int k) const {
 
 SyncModel measure_sync(const std::vector<int>& threads, int repeat) {
   SyncModel m;
+#if defined(__linux__)
+  cpu_set_t set;
+  m.cores = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 0;
+#endif
+  if (m.cores <= 0) m.cores = static_cast<int>(std::thread::hardware_concurrency());
   NullRenderer renderer;
   const std::vector<sched::Rect> none = {sched::Rect{0, 0, 1, 1}};  // never rendered
   for (const int p : threads) {
@@ -164,7 +182,7 @@ nlohmann::json SyncModel::to_json() const {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& c : at)
     a.push_back({{"threads", c.threads}, {"start_s", c.start_s}, {"wake_s", c.wake_s}, {"wake_step_s", c.wake_step_s}});
-  return {{"at", a}};
+  return {{"at", a}, {"cores", cores}};
 }
 
 SyncModel SyncModel::from_json(const nlohmann::json& j) {
@@ -172,6 +190,11 @@ SyncModel SyncModel::from_json(const nlohmann::json& j) {
   if (!j.is_object() || !j.contains("at") || !j["at"].is_array())
     throw std::invalid_argument("profile: 'synchronisation.at' must be an array");
   const auto& a = j["at"];
+  if (j.contains("cores")) {
+    if (!j["cores"].is_number_integer() || j["cores"].get<long long>() < 0 || j["cores"].get<long long>() > 1 << 20)
+      throw std::invalid_argument("profile: 'synchronisation.cores' must be an integer in 0..2^20");
+    m.cores = j["cores"].get<int>();
+  }
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string where = "synchronisation.at[" + std::to_string(i) + "].";
     auto num = [&](const char* key, double lo, double hi) {

@@ -37,12 +37,12 @@ struct SimOptions {
   /// stamp) can turn a change of a fraction of a per cent into another schedule; runs at
   /// several seeds with jitter show the spread one deterministic run hides (docs/simulator.md).
   double jitter = 0;
-  /// Charge the profile's synchronisation costs (Profile::sync, when measured): worker k of a
-  /// frame begins start_offset_s(P, k) late, and the k-th blocked waiter (in blocking order,
-  /// counting those whose condition still fails: the executor wakes them all, and they take
-  /// the policy's mutex in turn) resumes wake_delay_s(P, k) after a notify_all. false:
-  /// workers start together and resume at once.
-  bool synchronisation = true;
+  /// How the profile's synchronisation costs are charged (Profile::sync, when measured;
+  /// sync_model.hpp): worker k of a frame begins start_offset_s late, and the k-th worker
+  /// blocked in FrameContext::wait (in blocking order, counting those whose condition still
+  /// fails: the executor wakes them all, and they take the policy's mutex in turn) resumes
+  /// wake_delay_s after a notify_all. off: workers start together and resume at once.
+  SyncCharge synchronisation = SyncCharge::machine;
 };
 
 /// Simulate one frame of `policy` on `threads` virtual workers (1..1024) over `tiles`, priced

@@ -8,9 +8,19 @@
 //   wake-up: a worker blocked in FrameContext::wait resumes after notify_all, the k-th of
 //     those woken at wake_s + k * wake_step_s after the call.
 // A third, the steal, is SimOptions::steal_s. Renderer-independent; immutable once measured.
+//
+// The costs are the measuring machine's. Past its cores, the P workers measured were threads
+// sharing fewer cores (oversubscribed: they wake one another in turn), which is what a run of
+// P sleeping threads on that machine pays, not what a machine of P cores would: so a
+// simulation charges them either as of min(P, cores) (SyncCharge::machine, the default: a
+// machine with a core per worker, starting and waking as this one does with all its cores
+// busy) or as measured at P (SyncCharge::oversubscribed: P threads on this machine's cores,
+// as real runs of a sleeping renderer and emulations are).
 #pragma once
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <string>
 #include <vector>
 
 namespace parz::analysis {
@@ -25,17 +35,32 @@ struct SyncCosts {
   double wake_step_s = 0;   ///< each further woken waiter this much later
 };
 
+/// How a simulation charges a SyncModel (see the top of this file).
+enum class SyncCharge { machine, oversubscribed, off };
+const char* sync_charge_name(SyncCharge c);
+/// "machine", "oversubscribed" or "off"; throws std::invalid_argument naming the valid ones.
+SyncCharge parse_sync_charge(const std::string& text);
+
 class SyncModel {
  public:
   /// Measured at these worker counts, increasing (empty: not measured, nothing charged).
   std::vector<SyncCosts> at;
+  int cores = 0;  ///< the cores the measuring process could use (0: not recorded, taken as measured)
+  /// The worker count whose costs a simulation of `threads` workers charges under `charge`.
+  int charged_threads(int threads, SyncCharge charge) const {
+    if (charge == SyncCharge::off) return 1;
+    if (charge == SyncCharge::machine && cores > 0) return std::min(threads, std::max(cores, 2));
+    return threads;
+  }
   bool measured() const { return !at.empty(); }
   /// The costs at P workers: interpolated in log2 P between measured counts, held at the
   /// ends (P = 1 pays nothing: no other worker to start or wake).
   SyncCosts costs(int threads) const;
   /// Seconds after the frame's first worker that the k-th worker begins (k = 0 .. P-1): the
   /// start curve at P read at k / (P-1), linearly between its points.
-  double start_offset_s(int threads, int k) const;
+  double start_offset_s(int threads, int k) const { return start_offset_s(costs(threads), threads, k); }
+  /// The same on the curve of `c` (another worker count's), read at k / (threads-1).
+  static double start_offset_s(const SyncCosts& c, int threads, int k);
   /// Seconds after notify_all that the k-th waiter it wakes resumes.
   double wake_delay_s(int threads, int k) const {
     const auto c = costs(threads);
