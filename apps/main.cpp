@@ -212,7 +212,12 @@ int main(int argc, char** argv) {
                         "  parzsweep render scene.json --set camera.azimuth=60 --set image.width=1024 --out big.exr"));
 
   auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
-  pol->footer(footer("  parzsweep policies\n  parzsweep render scene.json --policy job-sharing:band_rows=2,min_rows=2"));
+  bool policies_markdown = false;
+  pol->add_flag("--markdown", policies_markdown,
+                "print the table of docs/policies.md instead: traits (bands, splits, deterministic, keeps state, "
+                "spawns), granularity, parameters, locking, origin");
+  pol->footer(footer("  parzsweep policies\n  parzsweep policies --markdown\n"
+                     "  parzsweep render scene.json --policy job-sharing:band_rows=2,min_rows=2"));
   auto* strat = app.add_subcommand("strategies", "List every rank-level strategy (render --distribute) with its parameters");
   strat->footer(footer("  parzsweep strategies\n  mpirun -np 4 parzsweep render scene.json --distribute dynamic:batch=2 --threads 2"));
 
@@ -395,7 +400,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*pol) {
-      std::printf("%s", policies::builtin_registry().help().c_str());
+      const auto& reg = policies::builtin_registry();
+      std::printf("%s", (policies_markdown ? reg.markdown() : reg.help()).c_str());
       return 0;
     }
     if (*info) {

@@ -83,7 +83,7 @@ parz_add_tests(analysis_tests
 parz_add_tests(cli_tests
   SOURCES test_cli.cpp
   LIBS parz_test_kernel parz::sweep parz::policies nlohmann_json::nlohmann_json)
-target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>")
+target_compile_definitions(cli_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>" PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests parzsweep)
 
 parz_add_tests(hostile_tests

@@ -65,13 +65,11 @@ analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<i
   return p;
 }
 
-std::vector<std::string> policy_specs() {
-  std::vector<std::string> specs = policies::builtin_registry().names();
-  specs.push_back("timestamp-resplit:quantum_ms=0.01,min_rows=1,band_rows=1,ways=2");
-  specs.push_back("job-sharing:band_rows=1,min_rows=1");
-  specs.push_back("work-stealing:grain=3");
-  return specs;
-}
+/// Every policy with its defaults and with each of its stress parameter sets (PolicyTraits).
+std::vector<std::string> policy_specs() { return policies::builtin_registry().contract_specs(); }
+
+/// The policy a spec names renders its tasks in bands (PolicyTraits::bands).
+bool banded(const std::string& spec) { return policies::builtin_registry().parse_spec(spec).first->traits.bands; }
 
 double sum_costs(const analysis::Profile& p, const sched::Trace& t) {
   double s = 0;
@@ -264,7 +262,7 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
 #endif
   for (const auto& spec : policy_specs()) {
     // shared bands change only the banded policies' prices: the others hand out whole tasks
-    if (shared && spec.find("sharing") == std::string::npos && spec.find("resplit") == std::string::npos) continue;
+    if (shared && !banded(spec)) continue;
     for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
       for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? kWidest : 5}) {
         const auto tiles = sched::make_tiles(128, 96, grid);
@@ -276,8 +274,7 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
         // the work is the model's price of what was rendered (virtual time has no noise);
         // banded tasks pay one block call per band on top, unless bands share their task's
         // set-up: then a task's bands add up to the task
-        if (shared || (m.splits == 0 && m.shares == 0 && spec.find("sharing") == std::string::npos &&
-                       spec.find("resplit") == std::string::npos))
+        if (shared || (m.splits == 0 && m.shares == 0 && !banded(spec)))
           CHECK(m.work_s == Approx(sum_costs(profile, trace)).epsilon(1e-9));
         else
           CHECK(m.work_s >= sum_costs(profile, trace) * (1 - 1e-9));

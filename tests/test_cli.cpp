@@ -156,13 +156,30 @@ TEST_CASE("render --reference reports the colour error against an image, and ref
   CHECK_THAT(missing.err, Contains("none.exr: cannot read image"));
 }
 
+TEST_CASE("docs/policies.md holds the table `policies --markdown` prints from the registry", "[cli]") {
+  test::ScratchDir dir("cli");
+  const Run p = run("policies --markdown", dir.path());
+  REQUIRE(p.code == 0);
+  // a row per policy, its traits typed: the table is generated, never written by hand
+  for (const auto& info : policies::builtin_registry().all()) {
+    INFO(info.name);
+    const std::string row = "| `" + info.name + "`";
+    REQUIRE(p.out.find(row) != std::string::npos);
+    const std::string line = p.out.substr(p.out.find(row), p.out.find('\n', p.out.find(row)) - p.out.find(row));
+    CHECK_THAT(line, Contains(std::string(" | ") + (info.traits.bands ? "yes" : "no") + " | "));
+  }
+  const std::string doc = test::read_text(std::string(PARZ_SOURCE_DIR) + "/docs/policies.md");
+  INFO("regenerate the table: build/default/apps/parzsweep policies --markdown, into docs/policies.md");
+  CHECK(doc.find(p.out) != std::string::npos);
+}
+
 TEST_CASE("policies, info and demo", "[cli]") {
   test::ScratchDir dir("cli");
   const Run p = run("policies", dir.path());
   REQUIRE(p.code == 0);
-  for (const char* name : {"static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
-                           "quantum_ms=2", "min_rows=4", "(default)"})
-    CHECK_THAT(p.out, Contains(name));
+  const auto names = policies::builtin_registry().names();
+  for (const auto& name : names) CHECK_THAT(p.out, Contains(name));
+  for (const char* text : {"quantum_ms=2", "min_rows=4", "(default)"}) CHECK_THAT(p.out, Contains(text));
 
   std::vector<unsigned char> bytes(3 * 4 * 5, 7);
   bytes[11] = 200;
@@ -176,8 +193,7 @@ TEST_CASE("policies, info and demo", "[cli]") {
                     dir.path());
   INFO(d.out << d.err);
   REQUIRE(d.code == 0);
-  for (const char* name : {"static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit"})
-    CHECK_THAT(d.out, Contains(name));
+  for (const auto& name : names) CHECK_THAT(d.out, Contains(name));
   CHECK_THAT(d.out, Contains("makespan/LB") && Contains("bit-identical"));
   CHECK_FALSE(Catch::contains(d.out, " NO"));
   CHECK(fs::exists(dir / "demo" / "serial.png"));

@@ -346,9 +346,7 @@ TEST_CASE("every policy at every thread count gives the serial image", "[invaria
   const Image serial = k->render_whole();
   CHECK(coverage(serial) > 0.01);
   const auto tiles = sched::make_tiles(97, 83, sched::TileSpec::by_count(5, 7));
-  std::vector<std::string> specs = policies::builtin_registry().names();
-  specs.push_back("timestamp-resplit:quantum_ms=0.01,min_rows=1,band_rows=1");
-  specs.push_back("job-sharing:band_rows=1,min_rows=1");
+  const std::vector<std::string> specs = policies::builtin_registry().contract_specs();
   for (int n : {1, 2, 3, 4, 8, 16}) {
     sched::Executor ex(n);
     for (const auto& spec : specs) {

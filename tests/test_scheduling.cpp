@@ -20,16 +20,10 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-/// Every registered policy with its defaults, plus settings that make the splitting
-/// policies split even on tiny frames (so their split paths are exercised too).
-std::vector<std::string> policy_specs() {
-  std::vector<std::string> specs = policies::builtin_registry().names();
-  specs.push_back("timestamp-resplit:quantum_ms=0.001,min_rows=1,band_rows=1");
-  specs.push_back("timestamp-resplit:quantum_ms=0.001,min_rows=1,band_rows=1,ways=2");
-  specs.push_back("job-sharing:band_rows=1,min_rows=1");
-  specs.push_back("work-stealing:grain=3");
-  return specs;
-}
+/// Every registered policy with its defaults, plus its stress settings (PolicyTraits::stress),
+/// which make the splitting policies split even on tiny frames, so that their split paths are
+/// exercised too.
+std::vector<std::string> policy_specs() { return policies::builtin_registry().contract_specs(); }
 
 struct Grid {
   std::string name;

@@ -39,7 +39,8 @@ sched::PolicyInfo detail::fifo_info() {
           "no: which worker gets a tile depends on timing (the order tiles start in is fixed)",
           "one std::mutex held only to pop the queue, never while rendering",
           "the thesis (PARZSweep), parallel ZSweep",
-          [](const sched::ParamValues&) { return std::make_unique<FifoPolicy>(); }};
+          [](const sched::ParamValues&) { return std::make_unique<FifoPolicy>(); },
+          {}};
 }
 
 }  // namespace parz::policies

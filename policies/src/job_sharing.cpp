@@ -139,7 +139,8 @@ sched::PolicyInfo detail::job_sharing_info() {
           [](const sched::ParamValues& p) {
             return std::make_unique<JobSharingPolicy>(static_cast<int>(p.integer("band_rows")),
                                                       static_cast<int>(p.integer("min_rows")));
-          }};
+          },
+          {.bands = true, .splits = true, .stress = {"band_rows=1,min_rows=1"}}};
 }
 
 }  // namespace parz::policies

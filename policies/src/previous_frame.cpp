@@ -355,7 +355,8 @@ sched::PolicyInfo detail::previous_frame_info() {
           [](const sched::ParamValues& p) {
             return std::make_unique<PreviousFramePolicy>(p.real("max_share"), static_cast<int>(p.integer("min_rows")),
                                                          p.real("overhead_rows"), p.real("tile_trust"));
-          }};
+          },
+          {.keeps_state = true, .stress = {}}};
 }
 
 }  // namespace parz::policies

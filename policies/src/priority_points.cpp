@@ -43,7 +43,8 @@ sched::PolicyInfo detail::priority_points_info() {
           "no: the order is fixed (cost, then tile index), the worker that takes each tile is not",
           "lock-free: one atomic index into the sorted order",
           "LPT scheduling (Graham 1969); the thesis's future work",
-          [](const sched::ParamValues&) { return std::make_unique<PriorityPointsPolicy>(); }};
+          [](const sched::ParamValues&) { return std::make_unique<PriorityPointsPolicy>(); },
+          {}};
 }
 
 }  // namespace parz::policies

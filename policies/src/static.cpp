@@ -29,7 +29,8 @@ sched::PolicyInfo detail::static_info() {
           "yes: tile i goes to worker floor(i * P / n)",
           "no shared state; each worker reads only its own block",
           "baseline",
-          [](const sched::ParamValues&) { return std::make_unique<StaticPolicy>(); }};
+          [](const sched::ParamValues&) { return std::make_unique<StaticPolicy>(); },
+          {.deterministic = true, .stress = {}}};
 }
 
 }  // namespace parz::policies

@@ -112,7 +112,9 @@ sched::PolicyInfo detail::timestamp_resplit_info() {
             return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),
                                                             static_cast<int>(p.integer("band_rows")),
                                                             static_cast<int>(p.integer("ways")));
-          }};
+          },
+          {.bands = true, .splits = true,
+           .stress = {"quantum_ms=0.001,min_rows=1,band_rows=1", "quantum_ms=0.001,min_rows=1,band_rows=1,ways=2"}}};
 }
 
 }  // namespace parz::policies

@@ -59,7 +59,8 @@ sched::PolicyInfo detail::work_stealing_info() {
           "Nieh & Levoy (1992) style task stealing, via oneTBB",
           [](const sched::ParamValues& p) {
             return std::make_unique<WorkStealingPolicy>(static_cast<std::size_t>(p.integer("grain")));
-          }};
+          },
+          {.spawns = true, .stress = {"grain=3"}}};
 }
 
 }  // namespace parz::policies

@@ -84,6 +84,8 @@ void Registry::add(PolicyInfo info) {
     if (!(p.default_value >= p.min && p.default_value <= p.max))
       throw PolicyError("policy '" + info.name + "': default of '" + p.name + "' outside its range");
   if (!info.make) throw PolicyError("policy '" + info.name + "' has no factory");
+  for (const auto& s : info.traits.stress)  // a stress set must itself be a valid spec
+    (void)parse_param_values("policy", info.name, info.params, s);
   entries_.push_back(std::move(info));
 }
 
@@ -178,6 +180,34 @@ std::string Registry::help() const {
   }
   o << "Give parameters as NAME:key=value,key=value (e.g. timestamp-resplit:quantum_ms=5,min_rows=4).\n";
   return o.str();
+}
+
+std::string Registry::markdown() const {
+  auto cell = [](std::string t) {  // a table cell: its pipes escaped
+    for (std::size_t i = 0; (i = t.find('|', i)) != std::string::npos; i += 2) t.replace(i, 1, "\\|");
+    return t;
+  };
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  std::ostringstream o;
+  o << "| policy | what it does | parameters | bands | splits | deterministic | keeps state | spawns | granularity | "
+       "assignment | locking contract | origin |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& e : entries_) {
+    std::string params;
+    for (const auto& p : e.params) params += (params.empty() ? "" : "; ") + ("`" + p.describe() + "`");
+    const auto& t = e.traits;
+    o << "| `" << e.name << "`" << (e.name == default_policy ? " (default)" : "") << " | " << cell(e.description) << " | "
+      << (params.empty() ? "none" : cell(params)) << " | " << yes(t.bands) << " | " << yes(t.splits) << " | "
+      << yes(t.deterministic) << " | " << yes(t.keeps_state) << " | " << yes(t.spawns) << " | " << cell(e.granularity)
+      << " | " << cell(e.determinism) << " | " << cell(e.locking) << " | " << cell(e.origin) << " |\n";
+  }
+  return o.str();
+}
+
+std::vector<std::string> Registry::contract_specs() const {
+  std::vector<std::string> out = names();
+  for (const auto& e : entries_)
+    for (const auto& s : e.traits.stress) out.push_back(e.name + ":" + s);
+  return out;
 }
 
 }  // namespace parz::sched

@@ -91,8 +91,9 @@ def test_the_gil_is_released_while_rendering():
 
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
-    assert names == ["static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit",
-                     "previous-frame"]
+    # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere
+    rows = [line.split("`")[1] for line in cli("policies", "--markdown").stdout.splitlines() if line.startswith("| `")]
+    assert names == rows and len(names) >= 7
     ts = next(p for p in parzsweep.policies() if p["name"] == "timestamp-resplit")
     assert {q["name"] for q in ts["parameters"]} == {"quantum_ms", "min_rows", "band_rows", "ways"}
 

@@ -5,7 +5,7 @@
 
 namespace parz::policies {
 
-/// Add static, fifo, priority-points, work-stealing, job-sharing and timestamp-resplit.
+/// Add every built-in policy (one file each in policies/src; `parzsweep policies` lists them).
 void register_builtin(sched::Registry& registry);
 
 /// A registry holding the built-in policies (built once, then read-only; thread-safe).

@@ -49,6 +49,19 @@ class ParamValues {
   std::map<std::string, double> values_;
 };
 
+/// What a policy does, typed, so that tools and tests select policies by it (docs/policies.md's
+/// table is generated from these: `parzsweep policies --markdown`).
+struct PolicyTraits {
+  bool bands = false;          ///< renders tasks in row bands (run_task with a BandRule)
+  bool splits = false;         ///< cuts tasks' rows at run time (split or share events)
+  bool deterministic = false;  ///< the tile-to-worker assignment follows from the input alone
+  bool keeps_state = false;    ///< carries what it learnt from one frame to the next
+  bool spawns = false;         ///< hands work to the framework's spawn pool (FrameContext::spawn)
+  /// Parameter sets ("key=value,...") under which it cuts or hands out work as often as it
+  /// can: the contract tests run each beside the defaults (Registry::contract_specs).
+  std::vector<std::string> stress;
+};
+
 struct PolicyInfo {
   std::string name;
   std::string description;  ///< one line
@@ -58,6 +71,7 @@ struct PolicyInfo {
   std::string locking;      ///< thread-safety and locking contract
   std::string origin;
   std::function<std::unique_ptr<Policy>(const ParamValues&)> make;
+  PolicyTraits traits;
 };
 
 /// Resolve "key=value,key=value" (the grammar of every spec: policies, rank strategies)
@@ -82,6 +96,12 @@ class Registry {
   std::unique_ptr<Policy> create(std::string_view spec) const;
   /// Every policy with its description, parameters and defaults (the `policies` command).
   std::string help() const;
+  /// The policies as a Markdown table: traits, granularity, parameters (`policies --markdown`,
+  /// docs/policies.md).
+  std::string markdown() const;
+  /// Every policy by name, then each with each of its stress parameter sets: the specs the
+  /// contract tests run.
+  std::vector<std::string> contract_specs() const;
 
   std::string default_policy;
 
