@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "defaults.hpp"
 #include "parz/analysis/cost_model.hpp"
 #include "parz/scheduling/policy.hpp"
 #include "parz/scheduling/rect.hpp"
@@ -34,7 +35,7 @@ struct ProfileArgs {
 int cmd_profile(const ProfileArgs& a);
 
 struct SimulateArgs {
-  std::string scene, out, policies = "all", threads = "1,2,4,8,16,32,64,128,256,512,1024";
+  std::string scene, out, policies = defaults::kSimulatePolicies, threads = defaults::kSimulateThreads;
   std::vector<std::string> profiles;  ///< --profile, repeatable: a sequence of frames (e.g. a camera orbit)
   std::vector<std::string> sets;
   sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);

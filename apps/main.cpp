@@ -71,7 +71,7 @@ void print_summary(const sweep::Volume& v) {
 
 sched::TileSpec tile_spec(const std::string& tiles, const std::string& tile_size) {
   if (!tile_size.empty()) return sched::TileSpec::parse(tile_size, sched::TileSpec::Kind::size);
-  return sched::TileSpec::parse(tiles.empty() ? "8x8" : tiles, sched::TileSpec::Kind::count);
+  return sched::TileSpec::from_text(tiles.empty() ? app::defaults::kTiles : tiles);
 }
 
 // One line for stderr: control bytes (a NUL in a path, a newline in a value) escaped, and a
@@ -177,14 +177,18 @@ int main(int argc, char** argv) {
   std::string scene, out, report, policy, tiles, tile_size;
   std::vector<std::string> sets;
   app::RenderOptions ropts;
-  ropts.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  ropts.threads = app::defaults::render_threads();
   bool no_check = false, png_alpha = false;
   std::string reference;
   render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
   render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
                                               policies::builtin_registry().default_policy + ")");
-  render->add_option("--threads", ropts.threads, "worker threads (may exceed the cores)")->check(CLI::Range(1, 1024));
-  auto* tiles_opt = render->add_option("--tiles", tiles, "tile grid by count, CxR (default 8x8)");
+  render->add_option("--threads", ropts.threads,
+                     "worker threads (may exceed the cores; default " + std::to_string(ropts.threads) + ", the cores)")
+      ->check(CLI::Range(1, 1024));
+  auto* tiles_opt = render->add_option("--tiles", tiles,
+                                       std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") +
+                                           app::defaults::kTiles + ")");
   render->add_option("--tile-size", tile_size, "tile grid by pixel size, WxH (ragged last row/column)")->excludes(tiles_opt);
   render->add_option("--set", sets, "override a scene key, e.g. --set camera.azimuth=37 (value read as JSON)");
   render->add_option("--out", out, "write the image (.png 8-bit RGB over image.background, .exr premultiplied float RGBA)");
@@ -268,8 +272,11 @@ int main(int argc, char** argv) {
                   "simulated in order on one policy object per case, each frame summarised in OUT/frames.jsonl");
   sim->add_option("--set", sa.sets, "override a scene key (with SCENE)");
   sim->add_option("--policies", sa.policies, "all, or NAME[:k=v,...],NAME,... (default all)");
-  sim->add_option("--threads", sa.threads, "worker counts, e.g. 1,2,4,...,1024 (default 1..1024 by doubling)");
-  auto* sim_tiles_opt = sim->add_option("--tiles", sim_tiles, "tile grid by count, CxR (default 8x8)");
+  sim->add_option("--threads", sa.threads,
+                  std::string("worker counts, e.g. 1,2,4,...,1024 (default ") + app::defaults::kSimulateThreads + ")");
+  auto* sim_tiles_opt = sim->add_option("--tiles", sim_tiles,
+                                        std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") +
+                                            app::defaults::kTiles + ")");
   sim->add_option("--tile-size", sim_tile_size, "tile grid by pixel size, WxH")->excludes(sim_tiles_opt);
   sim->add_option("--out", sa.out, "directory for one run.json per case (created if missing)")->required();
   sim->add_flag("--emulate", sa.emulate, "real executor and threads (P <= 256), a renderer sleeping for the modelled costs");

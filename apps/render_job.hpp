@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "defaults.hpp"
 #include "parz/analysis/profile.hpp"
 #include "parz/scheduling/rect.hpp"
 #include "parz/sweep/image.hpp"
@@ -20,7 +21,7 @@ namespace parz::app {
 struct RenderOptions {
   std::string policy;  ///< NAME[:k=v,...]; empty: the registry's default
   int threads = 1;
-  sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);
+  sched::TileSpec tiles = sched::TileSpec::from_text(defaults::kTiles);
   int repeat = 1;
   bool check = true;  ///< compare with the serial single-tile render (image error)
 };

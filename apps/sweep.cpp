@@ -1,5 +1,6 @@
 // Sweep specs: parsing with JSON-path errors, expansion into runs, run keys.
 #include "sweep.hpp"
+#include "defaults.hpp"
 
 #include <cstdio>
 #include <map>
@@ -294,16 +295,13 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   }
   // tilings
   std::vector<std::pair<std::string, sched::TileSpec>> tilings;
-  const json& tl = spec.contains("tiles") ? array_of(spec, "tiles", true) : json::array({"8x8"});
+  const json& tl = spec.contains("tiles") ? array_of(spec, "tiles", true) : json::array({defaults::kTiles});
   for (std::size_t i = 0; i < tl.size(); ++i) {
     const std::string path = "tiles[" + std::to_string(i) + "]";
-    if (!tl[i].is_string()) fail(path, "must be \"CxR\" (tile count) or \"tile:WxH\" (pixel size)");
+    if (!tl[i].is_string()) fail(path, "must be \"CxR\" (tile count), or \"WxHpx\" or \"tile:WxH\" (pixel size)");
     const std::string t = tl[i].get<std::string>();
     try {
-      if (t.rfind("tile:", 0) == 0)
-        tilings.push_back({t, sched::TileSpec::parse(t.substr(5), sched::TileSpec::Kind::size)});
-      else
-        tilings.push_back({t, sched::TileSpec::parse(t, sched::TileSpec::Kind::count)});
+      tilings.push_back({t, sched::TileSpec::from_text(t)});
     } catch (const std::invalid_argument& e) {
       fail(path, e.what());
     }

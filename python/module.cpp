@@ -57,10 +57,7 @@ std::unique_ptr<app::RenderJob> load_scene(const py::object& scene, const py::di
   return std::make_unique<app::RenderJob>(j, base, source);
 }
 
-sched::TileSpec tiles_of(const std::string& tiles) {
-  if (tiles.rfind("tile:", 0) == 0) return sched::TileSpec::parse(tiles.substr(5), sched::TileSpec::Kind::size);
-  return sched::TileSpec::parse(tiles, sched::TileSpec::Kind::count);
-}
+sched::TileSpec tiles_of(const std::string& tiles) { return sched::TileSpec::from_text(tiles); }
 
 py::tuple render(const py::object& scene, const std::string& policy, int threads, const std::string& tiles,
                  const py::dict& set, bool check) {
@@ -375,14 +372,26 @@ PYBIND11_MODULE(_parzsweep, m) {
       PyErr_SetString(PyExc_OSError, e.what());
     }
   });
-  m.def("render", &render, py::arg("scene"), py::arg("policy") = "fifo", py::arg("threads") = 2,
-        py::arg("tiles") = "8x8", py::arg("set") = py::dict(), py::arg("check") = true,
-        "Render a scene (path or dict) under a policy; returns (image float32 HxWx4 premultiplied RGBA, run dict).");
+  // the CLI's defaults (apps/defaults.hpp), also readable as parzsweep.defaults
+  const auto& reg = policies::builtin_registry();
+  py::dict defaults;
+  defaults["policy"] = reg.default_policy;
+  defaults["render_threads"] = app::defaults::render_threads();
+  defaults["tiles"] = app::defaults::kTiles;
+  defaults["simulate_threads"] = app::parse_thread_list(app::defaults::kSimulateThreads);
+  defaults["simulate_policies"] = app::defaults::kSimulatePolicies;
+  m.attr("defaults") = defaults;
+  m.def("render", &render, py::arg("scene"), py::arg("policy") = reg.default_policy,
+        py::arg("threads") = app::defaults::render_threads(), py::arg("tiles") = app::defaults::kTiles,
+        py::arg("set") = py::dict(), py::arg("check") = true,
+        "Render a scene (path or dict) under a policy; returns (image float32 HxWx4 premultiplied RGBA, run dict). "
+        "The defaults are the CLI's (parzsweep.defaults).");
   m.def("policies", &policies_list, "Every registered policy: name, description, parameters, notes.");
   m.def("profile", &profile, py::arg("scene"), py::arg("set") = py::dict(), py::arg("sizes") = std::vector<int>{},
         py::arg("repeat") = 2, "Measure a scene's cost profile on one thread; returns the profile dict.");
-  m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str("all"),
-        py::arg("threads") = py::cast(std::vector<int>{1, 2, 4, 8, 16, 32, 64, 128, 256}), py::arg("tiles") = "16x16",
+  m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str(app::defaults::kSimulatePolicies),
+        py::arg("threads") = py::cast(app::parse_thread_list(app::defaults::kSimulateThreads)),
+        py::arg("tiles") = app::defaults::kTiles,
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
         py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1, py::arg("accept_model_error") = false,
         py::arg("synchronisation") = "machine",

@@ -152,6 +152,7 @@ TEST_CASE("render --reference reports the colour error against an image, and ref
   CHECK_THAT(size.err, Contains("a.exr: image is") && Contains("the render is 20x"));
   CHECK_FALSE(fs::exists(dir / "bad.json"));
   const Run missing = run("render '" + scene + "' --reference '" + (dir / "none.exr").string() + "'", dir.path());
+  INFO(missing.err);
   CHECK(missing.code == 1);
   CHECK_THAT(missing.err, Contains("none.exr: cannot read image"));
 }

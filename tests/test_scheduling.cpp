@@ -88,6 +88,16 @@ TEST_CASE("tile grids by count and by pixel size", "[unit][scheduling]") {
   CHECK_THROWS_WITH(TileSpec::parse("7by13", TileSpec::Kind::count), Contains("'7by13' is not of the form AxB"));
   CHECK_THROWS_WITH(TileSpec::parse("0x4", TileSpec::Kind::count), Contains("must be >= 1"));
   CHECK_THROWS_AS(TileSpec::parse("4x", TileSpec::Kind::size), std::invalid_argument);
+  // one text form everywhere: what str() writes, from_text reads back
+  for (const auto& s : {TileSpec::by_count(4, 3), TileSpec::by_size(64, 48), TileSpec::by_size(1, 1)}) {
+    const auto t = TileSpec::from_text(s.str());
+    CHECK(t.kind == s.kind);
+    CHECK(t.a == s.a);
+    CHECK(t.b == s.b);
+  }
+  CHECK(TileSpec::from_text("tile:32x16").kind == TileSpec::Kind::size);  // sweep specs' older form
+  CHECK_THROWS_WITH(TileSpec::from_text("64x64pix"), Contains("a tiling is CxR") && Contains("WxHpx"));
+  CHECK_THROWS_WITH(TileSpec::from_text("0x0px"), Contains(">= 1"));
 }
 
 TEST_CASE("registry: names, parameters, defaults and loud rejection", "[unit][scheduling][errors]") {

@@ -40,6 +40,17 @@ TileSpec TileSpec::parse(std::string_view text, Kind kind) {
   return kind == Kind::count ? by_count(a, b) : by_size(a, b);
 }
 
+TileSpec TileSpec::from_text(std::string_view text) {
+  try {
+    if (text.rfind("tile:", 0) == 0) return parse(text.substr(5), Kind::size);
+    if (text.size() > 2 && text.substr(text.size() - 2) == "px") return parse(text.substr(0, text.size() - 2), Kind::size);
+    return parse(text, Kind::count);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(e.what()) +
+                                "; a tiling is CxR (a grid, e.g. 8x8), WxHpx or tile:WxH (tiles of W x H pixels, e.g. 64x64px)");
+  }
+}
+
 std::string TileSpec::str() const {
   return std::to_string(a) + "x" + std::to_string(b) + (kind == Kind::size ? "px" : "");
 }

@@ -163,6 +163,14 @@ void write_image(const Image& image, const fs::path& path, const ImageWriteOptio
 }
 
 Image read_image(const fs::path& path) {
+  // A path that is no regular file is refused here, not by OpenImageIO: for a file that is not
+  // there it tries its format plugins one by one (dlopen, dlclose), and under LeakSanitizer a
+  // closed plugin's thread-local block left a stale entry that crashed the leak check at exit
+  // (exit 134 for `render --reference none.exr`, 2026-12-25).
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (!fs::exists(st)) throw InputError(path.string() + ": cannot read image: no such file");
+  if (!fs::is_regular_file(st)) throw InputError(path.string() + ": cannot read image: not a regular file");
   detail::DecodedImage buf;
   std::string err;
   if (!plugin().read(path.string().c_str(), buf, err)) throw InputError(path.string() + ": " + err);

@@ -89,6 +89,23 @@ def test_the_gil_is_released_while_rendering():
     assert len(during) >= 10, f"{len(during)} ticks in {end - start:.3f} s"
 
 
+def test_the_defaults_are_the_clis():
+    d = parzsweep.defaults
+    # the Python signatures carry them (pybind11 writes each default into the docstring)
+    assert f"policy: str = '{d['policy']}'" in parzsweep.render.__doc__
+    assert f"threads: int = {d['render_threads']}" in parzsweep.render.__doc__
+    assert f"tiles: str = '{d['tiles']}'" in parzsweep.render.__doc__
+    assert f"tiles: str = '{d['tiles']}'" in parzsweep.simulate.__doc__
+    assert d["simulate_threads"] == [2 ** k for k in range(11)]
+    # and so does the CLI's help
+    render_help = cli("render", "--help").stdout
+    simulate_help = cli("simulate", "--help").stdout
+    assert f"default {d['policy']})" in render_help
+    assert f"(default {d['tiles']})" in render_help and f"(default {d['tiles']})" in simulate_help
+    assert "(default " + ",".join(map(str, d["simulate_threads"])) + ")" in simulate_help
+    assert f"default {d['render_threads']}, the cores" in render_help
+
+
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
     # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere

@@ -39,7 +39,12 @@ struct TileSpec {
   static TileSpec by_size(int width, int height);
   /// Parse "AxB" (both >= 1); throws std::invalid_argument naming the text.
   static TileSpec parse(std::string_view text, Kind kind);
-  std::string str() const;  ///< "4x4" or "64x64px"
+  /// The one text form of a tiling, what str() writes: "CxR" (a grid of C x R tiles), "WxHpx"
+  /// (tiles of W x H pixels), or "tile:WxH" (the same, as sweep specs have written it). Used by
+  /// the CLI's --tiles, sweep specs and Python alike; throws std::invalid_argument naming the
+  /// text and the forms.
+  static TileSpec from_text(std::string_view text);
+  std::string str() const;  ///< "4x4" or "64x64px"; from_text reads it back
 };
 
 /// Tiles of a width x height image in row-major order, empty tiles dropped
