@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "parz/analysis/common_bound.hpp"
 #include "parz/analysis/metrics.hpp"
+#include "parz/analysis/profile.hpp"
 #include "parz/analysis/rank_sim.hpp"
 #include "parz/distributed/strategy.hpp"
 #include "parz/analysis/report.hpp"
@@ -20,6 +21,7 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/sweep/error.hpp"
+#include "parz/sweep/image.hpp"
 #include "parz/sweep/json_input.hpp"
 #include "parz/sweep/output.hpp"
 #include "parz/sweep/scene.hpp"
@@ -313,7 +315,19 @@ int cmd_simulate(const SimulateArgs& a) {
   if (a.out.empty()) throw sweep::OutputError("simulate: give --out DIR for the run.json files");
   std::vector<analysis::Profile> sequence;
   std::string source;
-  if (!a.profiles.empty()) {
+  if (!a.cost_image.empty()) {
+    const sweep::Image img = sweep::read_image(a.cost_image);
+    std::vector<double> seconds(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
+    for (std::size_t i = 0; i < seconds.size(); ++i) seconds[i] = img.rgba[4 * i];  // the first channel
+    try {
+      sequence.push_back(analysis::profile_from_costs(
+          img.width, img.height, seconds, a.task_cost_us >= 0 ? 1e-6 * a.task_cost_us : analysis::measure_task_overhead(),
+          a.cost_image));
+    } catch (const std::invalid_argument& e) {
+      throw sweep::InputError(a.cost_image + ": " + e.what());
+    }
+    source = a.cost_image;
+  } else if (!a.profiles.empty()) {
     for (const auto& path : a.profiles) {
       sequence.push_back(read_profile(path));
       check_model_trust(sequence.back(), path, a.accept_model_error);

@@ -37,6 +37,8 @@ int cmd_profile(const ProfileArgs& a);
 struct SimulateArgs {
   std::string scene, out, policies = defaults::kSimulatePolicies, threads = defaults::kSimulateThreads;
   std::vector<std::string> profiles;  ///< --profile, repeatable: a sequence of frames (e.g. a camera orbit)
+  std::string cost_image;             ///< --cost-image: a per-pixel seconds image instead of a scene
+  double task_cost_us = -1;           ///< with cost_image: per-task cost; < 0: the measured framework overhead
   std::vector<std::string> sets;
   sched::TileSpec tiles = sched::TileSpec::by_count(8, 8);
   bool emulate = false;

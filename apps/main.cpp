@@ -266,7 +266,14 @@ int main(int argc, char** argv) {
   std::string sim_tiles, sim_tile_size, sim_sync = "machine";
   auto* sim = app.add_subcommand("simulate",
                                  "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
-  sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile");
+  sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile or --cost-image");
+  sim->add_option("--cost-image", sa.cost_image,
+                  "a per-pixel cost image instead of a scene (EXR or any image OpenImageIO reads; its first channel is "
+                  "seconds per pixel): any renderer's timing image, priced additively (docs/simulator.md)");
+  sim->add_option("--task-cost-us", sa.task_cost_us,
+                  "with --cost-image: microseconds each task costs besides its pixels (default: the framework's "
+                  "measured per-task overhead)")
+      ->check(CLI::Range(0.0, 1e6));
   sim->add_option("--profile", sa.profiles,
                   "a PROFILE.json from `parzsweep profile`; repeat it for a sequence of frames (a camera orbit), "
                   "simulated in order on one policy object per case, each frame summarised in OUT/frames.jsonl");
@@ -314,6 +321,7 @@ int main(int argc, char** argv) {
                 "probes and on profile --validate's tilings); the results then carry that error (also: "
                 "PARZSWEEP_ACCEPT_MODEL_ERROR=1)");
   sim->footer(footer("  parzsweep simulate --profile lobster.prof.json --policies all --threads 1,4,16,64,256 --out sim/\n"
+                     "  parzsweep simulate --cost-image pixel-seconds.exr --task-cost-us 20 --threads 4,64 --out sim/\n"
                      "  parzsweep simulate scene.json --policies fifo,job-sharing --threads 64 --jitter 0.02 --runs 9 --out sim/\n"
                      "  parzsweep simulate --profile p.json --threads 4,16 --emulate --out emu/"));
 
@@ -451,8 +459,10 @@ int main(int argc, char** argv) {
     }
     if (*sim) {
       try {
-        if (sa.scene.empty() == sa.profiles.empty())
-          throw std::invalid_argument("simulate: give either SCENE or --profile PROFILE.json");
+        if (int(!sa.scene.empty()) + int(!sa.profiles.empty()) + int(!sa.cost_image.empty()) != 1)
+          throw std::invalid_argument("simulate: give one of SCENE, --profile PROFILE.json or --cost-image IMAGE");
+        if (sa.task_cost_us >= 0 && sa.cost_image.empty())
+          throw std::invalid_argument("simulate --task-cost-us goes with --cost-image");
         sa.tiles = tile_spec(sim_tiles, sim_tile_size);
         app::parse_policy_list(sa.policies);
         app::parse_thread_list(sa.threads);

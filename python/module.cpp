@@ -16,6 +16,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "parz/analysis/profile.hpp"
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/threads.hpp"
@@ -232,7 +233,8 @@ std::string policy_spec_of(const py::handle& p) {
 
 py::object simulate(const py::object& scene_or_profile, const py::object& policies, const py::object& threads_arg,
                     const std::string& tiles, std::uint64_t seed, bool emulate, double scale, const py::dict& set,
-                    int frames, double jitter, int runs, bool accept_model_error, const std::string& synchronisation) {
+                    int frames, double jitter, int runs, bool accept_model_error, const std::string& synchronisation,
+                    double task_cost_us) {
   const analysis::SyncCharge sync = analysis::parse_sync_charge(synchronisation);
   if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
   if (!(jitter >= 0 && jitter < 1)) throw std::invalid_argument("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
@@ -240,7 +242,23 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
   std::vector<analysis::Profile> sequence;
   std::string source;
   json maybe;
-  if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
+  if (py::isinstance<py::array>(scene_or_profile)) {
+    // a per-pixel cost image (seconds, height x width): any renderer's timing image
+    const auto costs = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(scene_or_profile);
+    if (!costs || costs.ndim() != 2)
+      throw sweep::InputError("scene_or_profile: a cost image is a 2-D array of seconds per pixel (height x width)");
+    if (costs.shape(0) > 1 << 16 || costs.shape(1) > 1 << 16)
+      throw sweep::InputError("scene_or_profile: a cost image of at most 65536 pixels a side");
+    const int h = static_cast<int>(costs.shape(0)), w = static_cast<int>(costs.shape(1));
+    try {
+      sequence.push_back(analysis::profile_from_costs(
+          w, h, std::span<const double>(costs.data(), static_cast<std::size_t>(costs.size())),
+          task_cost_us >= 0 ? 1e-6 * task_cost_us : analysis::measure_task_overhead(), "<cost image>"));
+    } catch (const std::invalid_argument& e) {
+      throw sweep::InputError(std::string("scene_or_profile: ") + e.what());
+    }
+    source = "<cost image>";
+  } else if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
     // a sequence of frames (a camera orbit): one profile each, the same image size
     std::vector<std::string> names;
     for (const auto& item : scene_or_profile) {
@@ -394,8 +412,9 @@ PYBIND11_MODULE(_parzsweep, m) {
         py::arg("tiles") = app::defaults::kTiles,
         py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
         py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1, py::arg("accept_model_error") = false,
-        py::arg("synchronisation") = "machine",
-        "Simulate policies at many worker counts on a profile (dict or file), a scene, or a list of profiles (a "
+        py::arg("synchronisation") = "machine", py::arg("task_cost_us") = -1.0,
+        "Simulate policies at many worker counts on a profile (dict or file), a scene, a per-pixel cost image (a 2-D "
+        "array of seconds, each task costing task_cost_us more; default: the framework's measured overhead), or a list of profiles (a "
         "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
         "dict then holds the last lap's per-frame summaries under 'sequence'); jitter (simulated only) is the "
         "relative noise on each band's price, runs > 1 runs each case at seeds seed.. and returns the median run "

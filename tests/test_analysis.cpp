@@ -589,6 +589,33 @@ TEST_CASE("the synchronisation measured on this machine: a start curve and wake-
   CHECK_THROWS_AS(analysis::measure_sync({8, 4}), std::invalid_argument);
 }
 
+TEST_CASE("a per-pixel cost image prices every rect by its pixels and reproduces a hand-computed schedule",
+          "[unit][analysis]") {
+  // a 4x4 image in 2x2 tiles costing 4, 1, 1 and 1 ms, each task 0.5 ms more
+  std::vector<double> s(16);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) s[static_cast<std::size_t>(y) * 4 + x] = (x < 2 && y < 2 ? 4e-3 : 1e-3) / 4;
+  const auto p = analysis::profile_from_costs(4, 4, s, 5e-4);
+  CHECK(p.kind == analysis::ModelKind::additive);
+  CHECK(p.predict_s(Rect{0, 0, 2, 2}) == Approx(4e-3));
+  CHECK(p.predict_s(Rect{1, 1, 3, 2}) == Approx(1.25e-3));  // a rect across tiles: its pixels
+  const auto tiles = sched::make_tiles(4, 4, sched::TileSpec::by_count(2, 2));
+  // fifo on 2 workers: w0 takes the 4.5 ms tile; w1 the other three, 1.5 ms each: 4.5 ms
+  auto fifo = policies::builtin_registry().create("fifo");
+  CHECK(analysis::frame_metrics(analysis::simulate(*fifo, p, tiles, 2)).makespan_s == Approx(4.5e-3));
+  // static on 2 workers: w0 the first two tiles (4.5 + 1.5), w1 the last two (3): 6 ms
+  auto stat = policies::builtin_registry().create("static");
+  CHECK(analysis::frame_metrics(analysis::simulate(*stat, p, tiles, 2)).makespan_s == Approx(6e-3));
+  // refused, naming the pixel or the size
+  s[6] = std::nan("");
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, s, 0), Catch::Contains("pixel (2, 1)"));
+  s[6] = -1;
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, s, 0), Catch::Contains("pixel (2, 1)"));
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 3, s, 0), Catch::Contains("16 values for 4x3"));
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, std::vector<double>(16, 0.0), 0), Catch::Contains("every pixel costs 0"));
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4096, 4096, {}, 0), Catch::Contains("2048 x 2048"));
+}
+
 TEST_CASE("a point margin fitted to counts cannot price thin bands over a bound", "[unit][analysis]") {
   // The renderer's time is c + k * (its estimates inside the rect), but the points it counts
   // reach 3 px beyond the rect (another footprint than its estimates'). Fitted to the counts

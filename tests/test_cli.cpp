@@ -265,6 +265,35 @@ TEST_CASE("images go through a plugin loaded on the first image: other commands 
   CHECK(fs::file_size(dir / "x.png") > 0);
 }
 
+TEST_CASE("simulate --cost-image: a per-pixel seconds image, every policy, the same outputs", "[cli]") {
+  test::ScratchDir dir("cli_cost");
+  sweep::Image img(4, 4);  // 2x2 tiles costing 4, 1, 1 and 1 ms (the first channel, seconds per pixel)
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) img.rgba[(static_cast<std::size_t>(y) * 4 + x) * 4] = (x < 2 && y < 2 ? 4e-3f : 1e-3f) / 4;
+  sweep::write_image(img, dir / "costs.exr");
+  const Run r = run("simulate --cost-image '" + (dir / "costs.exr").string() +
+                        "' --task-cost-us 500 --policies fifo,static --threads 2 --tiles 2x2 --out '" + (dir / "s").string() + "'",
+                    dir.path());
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  const json fifo = json::parse(std::ifstream(dir / "s" / "fifo-2t.json"));
+  CHECK(fifo["makespan_s"].get<double>() == Approx(4.5e-3).epsilon(1e-6));  // float pixels: 1e-6
+  CHECK(json::parse(std::ifstream(dir / "s" / "static-2t.json"))["makespan_s"].get<double>() == Approx(6e-3).epsilon(1e-6));
+  CHECK(fifo["model"]["kind"] == "additive");
+  CHECK(fifo["scene"].get<std::string>().find("costs.exr") != std::string::npos);
+  // bad input: a scene and a cost image; the per-task cost without one; a missing image
+  CHECK(run("simulate '" + (dir / "costs.exr").string() + "' --cost-image '" + (dir / "costs.exr").string() + "' --out '" +
+                (dir / "x").string() + "'",
+            dir.path())
+            .code == 2);
+  CHECK(run("simulate --profile p.json --task-cost-us 3 --out '" + (dir / "x").string() + "'", dir.path()).code == 2);
+  const Run missing = run("simulate --cost-image '" + (dir / "none.exr").string() + "' --out '" + (dir / "x").string() + "'",
+                          dir.path());
+  CHECK(missing.code == 1);
+  CHECK_THAT(missing.err, Contains("none.exr: cannot read image"));
+  CHECK_FALSE(fs::exists(dir / "x"));
+}
+
 TEST_CASE("profile, simulate and report: files, keys and agreement with the library", "[cli]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
@@ -483,7 +512,7 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
       {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'", 2,
        "unknown parameter 'quantm_ms'"},
       {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "--threads: '0' is not a count in 1..1024"},
-      {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give either SCENE or --profile"},
+      {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give one of SCENE, --profile PROFILE.json or --cost-image IMAGE"},
       {"simulate --profile '" + (dir / "malformed.json").string() + "' --out '" + (dir / "out" / "s").string() + "'", 1,
        "malformed JSON"},
       {"simulate --profile '" + scene + "' --out '" + (dir / "out" / "s").string() + "'", 1, "not a parzsweep profile"},

@@ -283,6 +283,41 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   return p;
 }
 
+Profile profile_from_costs(int width, int height, std::span<const double> seconds, double per_task_s,
+                           const std::string& source) {
+  if (width < 1 || height < 1)
+    throw std::invalid_argument("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
+  const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (n > kMaxCostImagePixels)
+    throw std::invalid_argument("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is more than " +
+                                std::to_string(kMaxCostImagePixels) + " pixels (2048 x 2048)");
+  if (seconds.size() != n)
+    throw std::invalid_argument("cost image: " + std::to_string(seconds.size()) + " values for " + std::to_string(width) +
+                                "x" + std::to_string(height) + " pixels");
+  if (!(per_task_s >= 0 && per_task_s <= 1)) throw std::invalid_argument("cost image: the per-task cost must be in 0..1 s");
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(std::isfinite(seconds[i]) && seconds[i] >= 0 && seconds[i] <= 1e3))
+      throw std::invalid_argument("cost image: pixel (" + std::to_string(i % static_cast<std::size_t>(width)) + ", " +
+                                  std::to_string(i / static_cast<std::size_t>(width)) +
+                                  ") is not a cost in 0..1000 s (NaN, infinite or negative?)");
+    total += seconds[i];
+  }
+  if (!(total > 0)) throw std::invalid_argument("cost image: every pixel costs 0 s");
+  Profile p;
+  p.source = source;
+  p.width = width;
+  p.height = height;
+  Calibration cells;  // cells of one pixel: the image itself
+  cells.size = 1;
+  cells.time_s.assign(seconds.begin(), seconds.end());
+  cells.counters.resize(n);
+  p.calibration.push_back(std::move(cells));
+  p.task_overhead_s = per_task_s;
+  p.fit_model();  // no estimates, no probes: the additive model, exact on whole pixels
+  return p;
+}
+
 std::vector<ValidationCase> validation_cases(int width, int height) {
   using sched::TileSpec;
   std::vector<ValidationCase> out;

@@ -106,6 +106,20 @@ def test_the_defaults_are_the_clis():
     assert f"default {d['render_threads']}, the cores" in render_help
 
 
+def test_simulate_a_per_pixel_cost_image(tmp_path):
+    costs = np.full((4, 4), 1e-3 / 4)
+    costs[:2, :2] = 4e-3 / 4  # 2x2 tiles costing 4, 1, 1 and 1 ms, each task 0.5 ms more
+    (fifo,) = parzsweep.simulate(costs, policies="fifo", threads=[2], tiles="2x2", task_cost_us=500)
+    assert fifo["makespan_s"] == pytest.approx(4.5e-3)
+    (static,) = parzsweep.simulate(costs, policies="static", threads=[2], tiles="2x2", task_cost_us=500)
+    assert static["makespan_s"] == pytest.approx(6e-3)
+    with pytest.raises(ValueError, match="2-D array"):
+        parzsweep.simulate(np.zeros(4), policies="fifo", threads=[2])
+    costs[1, 2] = np.nan
+    with pytest.raises(ValueError, match=r"pixel \(2, 1\)"):
+        parzsweep.simulate(costs, policies="fifo", threads=[2])
+
+
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
     # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere

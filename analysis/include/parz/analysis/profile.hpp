@@ -3,6 +3,7 @@
 // through estimate_costs. Runs on the calling thread only (single-thread costs).
 #pragma once
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,16 @@ struct ProfileOptions {
 /// counters; ask the renderer for a point density (estimate_costs on single pixels); measure
 /// whether its bands share their task's set-up (Profile::shared_bands); fit.
 Profile measure_profile(sched::TileRenderer& renderer, int width, int height, const ProfileOptions& options);
+
+/// A profile from a per-pixel cost image, for a renderer known only by what each pixel cost
+/// (any renderer's timing image, a path tracer's, a sleeping renderer's field): row-major
+/// width x height seconds, finite and >= 0, at most kMaxCostImagePixels. The additive model on
+/// cells of one pixel: a rect costs the sum of its pixels, and each task `per_task_s` more
+/// (the framework's and the renderer's per-call cost; Profile::task_overhead_s). Throws
+/// std::invalid_argument naming the first bad pixel, or the size.
+Profile profile_from_costs(int width, int height, std::span<const double> seconds, double per_task_s,
+                           const std::string& source = "cost image");
+inline constexpr std::size_t kMaxCostImagePixels = std::size_t{1} << 22;  ///< 2048 x 2048
 
 /// Seconds the framework spends per task outside the renderer (run_task's bookkeeping and a
 /// policy's hand-out), measured with a renderer that does nothing, on one thread.
