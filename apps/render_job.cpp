@@ -128,7 +128,7 @@ analysis::Profile RenderJob::profile(analysis::ProfileOptions options, sweep::Im
   analysis::Profile p = analysis::measure_profile(renderer, scene_.width, scene_.height, options);
   p.source = scene_.source;
   p.task_overhead_s = analysis::measure_task_overhead();
-  p.sync = analysis::measure_sync();
+  p.sync = analysis::machine_sync();
   return p;
 }
 

@@ -96,11 +96,7 @@ class PinnedToOneCore {
   bool pinned_ = false;
 };
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+double median(const std::vector<double>& v) { return analysis::quantile(v, 0.5); }
 
 }  // namespace
 
@@ -159,7 +155,7 @@ int main(int argc, char** argv) {
     profile.task_overhead_s = analysis::measure_task_overhead();
     const auto validation = analysis::validate_profile(profile, *r, analysis::validation_cases(w, h), 2);
     pin.reset();
-    profile.sync = analysis::measure_sync();
+    profile.sync = analysis::machine_sync();  // measured once, after the pin is gone
     json cands = json::array();
     for (const auto& c : profile.candidates) cands.push_back({{"kind", analysis::model_name(c.kind)}, {"score", c.score}});
     std::printf("%s\n", json{{"bench", "foreign_profile"}, {"renderer", name}, {"model", analysis::model_name(profile.kind)},

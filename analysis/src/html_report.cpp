@@ -56,15 +56,19 @@ std::string ramp(double t) {
 const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                           "#9c755f", "#bab0ac"};
 
-/// The group a run is compared within: its scene, image size, tiling and mode. Runs of
-/// different groups are never merged into one curve or table.
-std::string facet_of(const json& r) {
+/// "scene S, image WxH": what a study is of.
+std::string scene_and_image(const json& r) {
   std::string image = "?";
   if (r.contains("image"))
     image = std::to_string(static_cast<long long>(num(r["image"], "width"))) + "x" +
             std::to_string(static_cast<long long>(num(r["image"], "height")));
-  return "scene " + r.value("scene", std::string("?")) + ", image " + image + ", tiles " + r.value("tiles", std::string("?")) +
-         ", " + r.value("mode", std::string("real"));
+  return "scene " + r.value("scene", std::string("?")) + ", image " + image;
+}
+
+/// The group a run is compared within: its scene, image size, tiling and mode. Runs of
+/// different groups are never merged into one curve or table.
+std::string facet_of(const json& r) {
+  return scene_and_image(r) + ", tiles " + r.value("tiles", std::string("?")) + ", " + r.value("mode", std::string("real"));
 }
 
 double median_of(std::vector<double> v) {
@@ -158,11 +162,7 @@ std::string study_html(const std::vector<json>& runs) {
   std::map<std::string, Study> studies;
   for (const auto& r : runs) {
     if (!r.contains("tiling_work_s") || !r.contains("indivisible_s")) continue;
-    std::string image = "?";
-    if (r.contains("image"))
-      image = std::to_string(static_cast<long long>(num(r["image"], "width"))) + "x" +
-              std::to_string(static_cast<long long>(num(r["image"], "height")));
-    Study& st = studies["scene " + r.value("scene", std::string("?")) + ", image " + image + ", " + r.value("mode", std::string("real"))];
+    Study& st = studies[scene_and_image(r) + ", " + r.value("mode", std::string("real"))];
     const std::string t = r.value("tiles", std::string("?"));
     st.tilings.try_emplace(t, num(r, "tiling_work_s"), num(r, "indivisible_s"));
     st.makespans[static_cast<int>(num(r, "threads", 1))][label(r)][t].push_back(num(r, "makespan_s"));

@@ -148,7 +148,7 @@ class SimContext final : public sched::FrameContext {
     pool().reserve(workers_.size());  // every thread up before any job: a refusal leaves none waiting
     for (auto& w : workers_) {
       // the executor's workers begin one after another (Profile::sync)
-      w->t = SyncModel::start_offset_s(sync_, threads(), w->id);
+      w->t = sync_.start_offset_s(threads(), w->id);
       ready_.push({w->t, seq_++, w.get()});
       pool().run(static_cast<std::size_t>(w->id), [this, &loop, w = w.get()] { body(*w, loop); });
     }
@@ -207,7 +207,7 @@ class SimContext final : public sched::FrameContext {
     // (A worker idle in the spawn pool is woken by the pool's own stealing, priced by steal_s.)
     int k = 0;
     for (SimWorker* w : blocked_) {
-      const double delay = w->in_wait ? sync_.wake_s + (k++) * sync_.wake_step_s : 0.0;
+      const double delay = w->in_wait ? sync_.wake_delay_s(k++) : 0.0;
       if (!w->wake_if || w->wake_if()) {
         w->blocked = false;
         w->t = std::max(w->t, t + delay);

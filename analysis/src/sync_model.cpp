@@ -132,13 +132,17 @@ SyncCharge parse_sync_charge(const std::string& text) {
   throw std::invalid_argument("synchronisation: unknown charge '" + text + "' (valid: machine, oversubscribed, off)");
 }
 
-double SyncModel::start_offset_s(const SyncCosts& c, int threads, int k) {
-  if (k <= 0 || threads <= 1) return 0.0;
-  if (c.start_s.size() < 2) return 0.0;
-  const double x = std::min(1.0, double(k) / (threads - 1)) * double(c.start_s.size() - 1);
-  const std::size_t lo = std::min(static_cast<std::size_t>(x), c.start_s.size() - 2);
+double SyncCosts::start_offset_s(int p, int k) const {
+  if (k <= 0 || p <= 1 || start_s.size() < 2) return 0.0;
+  const double x = std::min(1.0, double(k) / (p - 1)) * double(start_s.size() - 1);
+  const std::size_t lo = std::min(static_cast<std::size_t>(x), start_s.size() - 2);
   const double f = x - double(lo);
-  return (1 - f) * c.start_s[lo] + f * c.start_s[lo + 1];
+  return (1 - f) * start_s[lo] + f * start_s[lo + 1];
+}
+
+const SyncModel& machine_sync() {
+  static const SyncModel m = measure_sync();
+  return m;
 }
 
 SyncModel measure_sync(const std::vector<int>& threads, int repeat) {

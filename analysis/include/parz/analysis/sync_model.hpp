@@ -33,6 +33,11 @@ struct SyncCosts {
   std::vector<double> start_s;
   double wake_s = 0;        ///< the first woken waiter resumes this long after notify_all
   double wake_step_s = 0;   ///< each further woken waiter this much later
+  /// Seconds after the frame's first worker that the k-th of `threads` workers begins: this
+  /// curve read at k / (threads-1), linearly between its points.
+  double start_offset_s(int threads, int k) const;
+  /// Seconds after notify_all that the k-th waiter it wakes resumes.
+  double wake_delay_s(int k) const { return wake_s + k * wake_step_s; }
 };
 
 /// How a simulation charges a SyncModel (see the top of this file).
@@ -56,16 +61,9 @@ class SyncModel {
   /// The costs at P workers: interpolated in log2 P between measured counts, held at the
   /// ends (P = 1 pays nothing: no other worker to start or wake).
   SyncCosts costs(int threads) const;
-  /// Seconds after the frame's first worker that the k-th worker begins (k = 0 .. P-1): the
-  /// start curve at P read at k / (P-1), linearly between its points.
-  double start_offset_s(int threads, int k) const { return start_offset_s(costs(threads), threads, k); }
-  /// The same on the curve of `c` (another worker count's), read at k / (threads-1).
-  static double start_offset_s(const SyncCosts& c, int threads, int k);
-  /// Seconds after notify_all that the k-th waiter it wakes resumes.
-  double wake_delay_s(int threads, int k) const {
-    const auto c = costs(threads);
-    return c.wake_s + k * c.wake_step_s;
-  }
+  /// costs(threads).start_offset_s(threads, k) and costs(threads).wake_delay_s(k).
+  double start_offset_s(int threads, int k) const { return costs(threads).start_offset_s(threads, k); }
+  double wake_delay_s(int threads, int k) const { return costs(threads).wake_delay_s(k); }
   nlohmann::json to_json() const;
   /// Throws std::invalid_argument naming the key.
   static SyncModel from_json(const nlohmann::json& j);
@@ -74,5 +72,8 @@ class SyncModel {
 /// Measure on this machine with the real executor: `repeat` frames at each worker count
 /// (2..1024, increasing), each cost the median over the frames. Takes about 10 ms a frame.
 SyncModel measure_sync(const std::vector<int>& threads = {2, 4, 8, 16, 32, 64}, int repeat = 7);
+/// measure_sync() with its defaults, measured once per process and kept (the machine does not
+/// change within it): what every profile a process measures stores. Thread-safe.
+const SyncModel& machine_sync();
 
 }  // namespace parz::analysis
