@@ -128,6 +128,7 @@ set(PARZ_EXPORT_SCHEDULING parzsweep-scheduling-targets)
 set(PARZ_EXPORT_SWEEP parzsweep-sweep-targets)
 set(PARZ_EXPORT_ANALYSIS parzsweep-analysis-targets)
 
+add_subdirectory(base)
 add_subdirectory(scheduling)
 add_subdirectory(policies)
 add_subdirectory(distributed)

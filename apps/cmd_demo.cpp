@@ -13,7 +13,7 @@
 #include "parz/analysis/report.hpp"
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/image.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
@@ -27,7 +27,7 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
   for (const auto& s : sets) sweep::apply_override(j, s);
   if (!j.contains("volume") || !j["volume"].contains("size") || !j["volume"]["size"].is_array() ||
       j["volume"]["size"].size() != 3)
-    throw sweep::InputError("demo: volume.size must be an array of 3 sizes, e.g. [96, 96, 96]");
+    throw parz::InputError("demo: volume.size must be an array of 3 sizes, e.g. [96, 96, 96]");
   const app::RenderJob job(j, ".", "<built-in scene>");  // before the directory: a bad scene leaves nothing
   const bool fresh = !fs::exists(dir);
   fs::create_directories(dir);

@@ -11,9 +11,9 @@
 #include "commands.hpp"
 #include "parz/analysis/html_report.hpp"
 #include "parz/analysis/run_check.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/output.hpp"
 #include "render_job.hpp"
 
 namespace parz::app {
@@ -21,30 +21,27 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::string read_file(const std::string& path, const std::string& kind) {
-  return sweep::read_regular_file(path, kind, std::uint64_t{1} << 30);
+  return parz::read_regular_file(path, kind, std::uint64_t{1} << 30);
 }
 
-void write_text_file(const std::string& text, const std::string& path) { sweep::write_file_atomically(path, text); }
+void write_text_file(const std::string& text, const std::string& path) { parz::write_file_atomically(path, text); }
 
 std::vector<json> read_runs(const std::vector<std::string>& inputs) {
   std::vector<json> runs;
   auto add = [&](const fs::path& f, bool from_dir) {
     json j;
     try {
-      j = sweep::read_json_file(f);
-    } catch (const sweep::InputError&) {
+      j = parz::read_json_file(f);
+    } catch (const parz::InputError&) {
       if (from_dir) return;  // other JSON files may share the directory
       throw;
     }
     if (!j.is_object() || !j.contains("makespan_s") || !j.contains("tasks")) {
       if (from_dir) return;
-      throw sweep::InputError(f.string() + ": not a run.json (no 'makespan_s' and 'tasks')");
+      throw parz::InputError(f.string() + ": not a run.json (no 'makespan_s' and 'tasks')");
     }
-    try {  // a record is refused whole, naming its file and key, before anything is drawn
-      analysis::check_run_record(j, sweep::short_text(f.string(), 400));
-    } catch (const std::invalid_argument& e) {
-      throw sweep::InputError(e.what());
-    }
+    // a record is refused whole (InputError), naming its file and key, before anything is drawn
+    analysis::check_run_record(j, parz::short_text(f.string(), 400));
     runs.push_back(std::move(j));
   };
   for (const auto& given : inputs) {
@@ -58,7 +55,7 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
         if (e.path().extension() != ".json") continue;
         std::error_code fec;
         if (!e.is_regular_file(fec)) {  // a FIFO or device named *.json would block or never end
-          std::fprintf(stderr, "report: skipping %s: not a regular file\n", sweep::short_text(e.path().string(), 400).c_str());
+          std::fprintf(stderr, "report: skipping %s: not a regular file\n", parz::short_text(e.path().string(), 400).c_str());
           continue;
         }
         files.push_back(e.path());
@@ -69,7 +66,7 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
       add(in, false);
     }
   }
-  if (runs.empty()) throw sweep::InputError("report: no run.json records found in the inputs");
+  if (runs.empty()) throw parz::InputError("report: no run.json records found in the inputs");
   return runs;
 }
 
@@ -84,7 +81,7 @@ int cmd_report(const ReportArgs& a) {
   if (!a.image.empty()) {
     o.image_png = read_file(a.image, "PNG image");
     if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
-      throw sweep::InputError(a.image + ": not a PNG file");
+      throw parz::InputError(a.image + ": not a PNG file");
   }
   // the run --trace exports: the first the --gantt selection names, else the first; found
   // before anything is written
@@ -92,7 +89,7 @@ int cmd_report(const ReportArgs& a) {
   if (!o.gantt.empty()) {
     const auto it = std::find_if(runs.begin(), runs.end(), [&](const json& r) { return analysis::run_selected(o.gantt, r); });
     traced = it == runs.end() ? nullptr : &*it;
-    if (!traced && !a.trace.empty()) throw sweep::InputError("report --trace: no run matches the --gantt selection");
+    if (!traced && !a.trace.empty()) throw parz::InputError("report --trace: no run matches the --gantt selection");
   }
   std::printf("%zu runs\n", runs.size());
   if (!a.out.empty()) {

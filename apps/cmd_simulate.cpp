@@ -20,10 +20,10 @@
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/image.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/output.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 
@@ -67,7 +67,7 @@ std::vector<int> parse_thread_list(const std::string& text, const std::string& o
       used = 0;
     }
     if (item.empty() || used != item.size() || v < 1 || v > sched::Executor::kMaxThreads)
-      throw std::invalid_argument(option + ": '" + item + "' is not a count in 1..1024");
+      throw UsageError(option + ": '" + item + "' is not a count in 1..1024");
     out.push_back(v);
     if (comma == std::string::npos) break;
     pos = comma + 1;
@@ -76,12 +76,7 @@ std::vector<int> parse_thread_list(const std::string& text, const std::string& o
 }
 
 analysis::Profile read_profile(const std::string& path) {
-  const json j = sweep::read_json_file(path);
-  try {
-    return analysis::Profile::from_json(j);
-  } catch (const std::invalid_argument& e) {
-    throw sweep::InputError(path + ": " + e.what());
-  }
+  return analysis::Profile::from_json(parz::read_json_file(path), path);
 }
 
 void check_model_trust(const analysis::Profile& profile, const std::string& name, bool accept) {
@@ -93,7 +88,7 @@ void check_model_trust(const analysis::Profile& profile, const std::string& name
                  name.c_str(), warning.c_str());
     return;
   }
-  throw sweep::InputError(name + ": " + warning +
+  throw parz::InputError(name + ": " + warning +
                           " Measure the profile again on an idle core (taskset -c 0, --repeat 5), or accept the "
                           "error: simulate --accept-model-error, a sweep spec's \"accept_model_error\": true, Python "
                           "simulate(..., accept_model_error=True)");
@@ -143,7 +138,7 @@ std::string check_sequence(std::span<const analysis::Profile> sequence, const st
                            const std::string& first_source) {
   for (std::size_t i = 1; i < sequence.size(); ++i)
     if (sequence[i].width != sequence[0].width || sequence[i].height != sequence[0].height)
-      throw sweep::InputError(names[i] + ": image is " + std::to_string(sequence[i].width) + "x" +
+      throw parz::InputError(names[i] + ": image is " + std::to_string(sequence[i].width) + "x" +
                               std::to_string(sequence[i].height) + ", the sequence's first profile " +
                               std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
   return sequence.size() > 1 ? first_source + " (+" + std::to_string(sequence.size() - 1) + " more frames)" : first_source;
@@ -154,12 +149,12 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
                                 const sched::TileSpec& tile_spec, const RunSettings& set,
                                 const std::function<void(const json&)>& each,
                                 const std::function<void(const json&)>& each_frame) {
-  if (sequence.empty()) throw std::invalid_argument("simulate: no profile");
-  if (set.runs < 1) throw std::invalid_argument("simulate: runs must be at least 1");
+  if (sequence.empty()) throw UsageError("simulate: no profile");
+  if (set.runs < 1) throw UsageError("simulate: runs must be at least 1");
   if (set.runs > 1 && sequence.size() > 1)
-    throw std::invalid_argument("simulate: several runs per case take one profile, not a sequence of frames");
+    throw UsageError("simulate: several runs per case take one profile, not a sequence of frames");
   if (set.emulate && set.jitter != 0)
-    throw std::invalid_argument("simulate: jitter is the simulator's noise; an emulation has the host's own");
+    throw UsageError("simulate: jitter is the simulator's noise; an emulation has the host's own");
   const auto tiles = sched::make_fitting_tiles(sequence[0].width, sequence[0].height, tile_spec);
   // what the tiles cost as one task each, per frame: no schedule of these tiles does less work
   std::vector<double> tiles_work(sequence.size(), 0.0);
@@ -290,14 +285,14 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           for (char& c : file)
             if (c == ':' || c == ',' || c == '=') c = '_';
           outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r) + "r" + std::to_string(t) + "t.json"),
-                               sweep::dump_for_file(j) + "\n");
+                               parz::dump_for_file(j) + "\n");
           std::printf("%-22s %-24s %5d %4d %12.3f %12.3f %9.2f %9.3f %10llu\n", st.spec().c_str(), spec.c_str(), r, t,
                       1e3 * res.makespan_s, 1e3 * res.frame_s, res.makespan_s > 0 ? work / res.makespan_s : 0.0,
                       j["makespan_over_lb"].get<double>(), static_cast<unsigned long long>(res.messages));
           std::fflush(stdout);
           ++n;
         }
-  sweep::write_files_together(outputs);  // all of them or none, whatever signal comes
+  parz::write_files_together(outputs);  // all of them or none, whatever signal comes
   std::printf("wrote %zu run.json files in %s\n", n, fs::path(a.out).string().c_str());
   return 0;
 }
@@ -310,22 +305,18 @@ int cmd_simulate(const SimulateArgs& a) {
   if (a.emulate)
     for (int p : threads)
       if (p > analysis::kMaxEmulatedThreads)  // before the profile is measured, not after
-        throw std::invalid_argument("--emulate runs real threads: at most " + std::to_string(analysis::kMaxEmulatedThreads) +
-                                    ", got " + std::to_string(p));
-  if (a.out.empty()) throw sweep::OutputError("simulate: give --out DIR for the run.json files");
+        throw InputError("--emulate runs real threads: at most " + std::to_string(analysis::kMaxEmulatedThreads) +
+                         ", got " + std::to_string(p));
+  if (a.out.empty()) throw parz::OutputError("simulate: give --out DIR for the run.json files");
   std::vector<analysis::Profile> sequence;
   std::string source;
   if (!a.cost_image.empty()) {
     const sweep::Image img = sweep::read_image(a.cost_image);
     std::vector<double> seconds(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
     for (std::size_t i = 0; i < seconds.size(); ++i) seconds[i] = img.rgba[4 * i];  // the first channel
-    try {
-      sequence.push_back(analysis::profile_from_costs(
-          img.width, img.height, seconds, a.task_cost_us >= 0 ? 1e-6 * a.task_cost_us : analysis::measure_task_overhead(),
-          a.cost_image));
-    } catch (const std::invalid_argument& e) {
-      throw sweep::InputError(a.cost_image + ": " + e.what());
-    }
+    sequence.push_back(analysis::profile_from_costs(
+        img.width, img.height, seconds, a.task_cost_us >= 0 ? 1e-6 * a.task_cost_us : analysis::measure_task_overhead(),
+        a.cost_image));
     source = a.cost_image;
   } else if (!a.profiles.empty()) {
     for (const auto& path : a.profiles) {
@@ -375,7 +366,7 @@ int cmd_simulate(const SimulateArgs& a) {
   }
   auto each_frame = [&](json f) {
     f["profile"] = a.profiles[f["frame"].get<std::size_t>()];
-    frames_out += sweep::dump_for_file(f, -1) + "\n";
+    frames_out += parz::dump_for_file(f, -1) + "\n";
   };
   const RunSettings settings{
       .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .cancel = nullptr,
@@ -387,7 +378,7 @@ int cmd_simulate(const SimulateArgs& a) {
     for (char& c : file)
       if (c == ':' || c == ',' || c == '=') c = '_';
     outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"),
-                         sweep::dump_for_file(r) + "\n");
+                         parz::dump_for_file(r) + "\n");
     const double mk = r["makespan_s"].get<double>();
     std::string range;
     if (r.contains("runs_makespan_s")) {
@@ -406,7 +397,7 @@ int cmd_simulate(const SimulateArgs& a) {
     std::fflush(stdout);
   }, sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
   if (sequence.size() > 1) outputs.emplace_back(frames_path, std::move(frames_out));
-  sweep::write_files_together(outputs);  // an interrupted simulate leaves none of its files
+  parz::write_files_together(outputs);  // an interrupted simulate leaves none of its files
   std::printf("wrote %zu run.json files in %s\n", specs.size() * threads.size(), fs::path(a.out).string().c_str());
   return 0;
 }

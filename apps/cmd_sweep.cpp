@@ -27,8 +27,8 @@
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 #include "sweep.hpp"
@@ -88,8 +88,8 @@ std::vector<json> load_results(const fs::path& path, bool cut_torn) {
   const auto st = fs::symlink_status(path, ec);
   if (ec || st.type() == fs::file_type::not_found) return out;
   if (st.type() == fs::file_type::symlink)
-    throw sweep::InputError(path.string() + ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
-  const std::string text = sweep::read_regular_file(path, "results.jsonl", sweep::kMaxJsonBytes);
+    throw parz::InputError(path.string() + ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
+  const std::string text = parz::read_regular_file(path, "results.jsonl", parz::kMaxJsonBytes);
   std::size_t pos = 0;
   out = parse_results(text, path.string(), pos);
   if (pos < text.size()) {
@@ -99,7 +99,7 @@ std::vector<json> load_results(const fs::path& path, bool cut_torn) {
       const int fd = ::open(path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
       if (fd < 0 || ::ftruncate(fd, static_cast<off_t>(pos)) != 0) {
         if (fd >= 0) ::close(fd);
-        throw sweep::OutputError(path.string() + ": cannot cut the torn line");
+        throw parz::OutputError(path.string() + ": cannot cut the torn line");
       }
       ::close(fd);
     }
@@ -114,13 +114,13 @@ class DirLock {
   explicit DirLock(const fs::path& dir) {
     const fs::path p = dir / ".sweep.lock";
     fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw sweep::OutputError(p.string() + ": cannot open the lock file: " + std::strerror(errno));
+    if (fd_ < 0) throw parz::OutputError(p.string() + ": cannot open the lock file: " + std::strerror(errno));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       char buf[32] = {};
       const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
       ::close(fd_);
       const std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "?";
-      throw sweep::OutputError(dir.string() + ": another sweep (pid " + sweep::short_text(pid.substr(0, pid.find('\n'))) +
+      throw parz::OutputError(dir.string() + ": another sweep (pid " + parz::short_text(pid.substr(0, pid.find('\n'))) +
                                ") is writing this directory; wait for it to end, or give another --out");
     }
     const std::string pid = std::to_string(::getpid()) + "\n";
@@ -174,12 +174,12 @@ struct SceneState {
 }  // namespace
 
 int cmd_sweep(const SweepArgs& a) {
-  const json spec_json = sweep::read_json_file(a.spec);
+  const json spec_json = parz::read_json_file(a.spec);
   SweepSpec spec;
   try {
     spec = parse_sweep_spec(spec_json, fs::absolute(a.spec).parent_path());
-  } catch (const sweep::InputError& e) {
-    throw sweep::InputError(a.spec + ": " + e.what());
+  } catch (const parz::InputError& e) {
+    throw parz::InputError(a.spec + ": " + e.what());
   }
   const std::size_t total = spec.runs.size();
   std::vector<SceneState> scenes(spec.scenes);
@@ -191,8 +191,8 @@ int cmd_sweep(const SweepArgs& a) {
         json j = sweep::read_scene_json(run.scene_path);
         for (const auto& [k, v] : run.set.items()) sweep::apply_override(j, k + "=" + v.dump(), entry + ".set");
         st.job = std::make_unique<RenderJob>(j, run.scene_path.parent_path(), run.scene);
-      } catch (const sweep::InputError& e) {
-        throw sweep::InputError(a.spec + ": " + entry + ": " + e.what());
+      } catch (const parz::InputError& e) {
+        throw parz::InputError(a.spec + ": " + entry + ": " + e.what());
       }
     }
     return *st.job;
@@ -205,7 +205,7 @@ int cmd_sweep(const SweepArgs& a) {
       auto p = std::make_unique<analysis::Profile>(read_profile(run.profile_path.string()));
       check_model_trust(*p, entry, spec.accept_model_error);
       if (p->width != job.scene().width || p->height != job.scene().height)
-        throw sweep::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" + std::to_string(p->height) +
+        throw parz::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" + std::to_string(p->height) +
                                 " image, the scene renders " + std::to_string(job.scene().width) + "x" +
                                 std::to_string(job.scene().height));
       return p;
@@ -228,8 +228,8 @@ int cmd_sweep(const SweepArgs& a) {
         scenes[run.scene_index].profile = scene_profile(run, scene_job(run));
       try {
         (void)sched::make_fitting_tiles(sc.width, sc.height, run.tile_spec);
-      } catch (const std::invalid_argument& e) {
-        throw sweep::InputError(a.spec + ": " + run.origin + ": " + e.what() + " (scene " + run.scene + ")");
+      } catch (const sched::TileGridError& e) {
+        throw parz::InputError(a.spec + ": " + run.origin + ": " + e.what() + " (scene " + run.scene + ")");
       }
     }
   };
@@ -260,12 +260,12 @@ int cmd_sweep(const SweepArgs& a) {
                 total, spec.scenes, spec.runs.empty() ? "-" : spec.runs.front().mode.c_str(), est);
     return 0;
   }
-  if (a.out.empty()) throw sweep::OutputError("sweep: give --out DIR");
+  if (a.out.empty()) throw parz::OutputError("sweep: give --out DIR");
   const fs::path dir(a.out), results = dir / "results.jsonl";
   std::error_code ec;
   const bool have_results = fs::symlink_status(results, ec).type() != fs::file_type::not_found;
   if (have_results && !a.resume)
-    throw sweep::OutputError(results.string() + " exists: give --resume to continue that sweep, or another --out");
+    throw parz::OutputError(results.string() + " exists: give --resume to continue that sweep, or another --out");
   std::set<std::string> done;
   for (const auto& line : load_results(results, false)) done.insert(line["key"].get<std::string>());
   check_runs(done);  // before the directory is made: a bad spec leaves nothing
@@ -288,7 +288,7 @@ int cmd_sweep(const SweepArgs& a) {
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   const int fd = ::open(results.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0) throw sweep::OutputError(results.string() + ": cannot open for appending");
+  if (fd < 0) throw parz::OutputError(results.string() + ": cannot open for appending");
   Progress progress(total, skipped);
   const auto& reg = policies::builtin_registry();
   std::size_t ran = 0;
@@ -333,7 +333,7 @@ int cmd_sweep(const SweepArgs& a) {
     r["sweep"]["key"] = key;
     const fs::path run_file = dir / "runs" / (key + ".json");
     write_json_file(r, run_file);
-    const std::string line = sweep::dump_for_file(result_line(run, r), -1) + "\n";
+    const std::string line = parz::dump_for_file(result_line(run, r), -1) + "\n";
     const ssize_t wrote = ::write(fd, line.data(), line.size());
     if (wrote != static_cast<ssize_t>(line.size())) {
       const int err = wrote < 0 ? errno : ENOSPC;
@@ -343,7 +343,7 @@ int cmd_sweep(const SweepArgs& a) {
       ::close(fd);
       fs::remove(run_file, ec);  // nothing of a run that is not recorded
       if (!image_file.empty()) fs::remove(image_file, ec);
-      throw sweep::OutputError(results.string() + ": append failed: " + std::strerror(err) +
+      throw parz::OutputError(results.string() + ": append failed: " + std::strerror(err) +
                                "; the run was not recorded (resume once there is room)");
     }
     done.insert(key);
@@ -379,7 +379,7 @@ int cmd_sweep(const SweepArgs& a) {
     csv << "\n";
     const fs::path run_file = dir / "runs" / (run.key() + ".json");
     std::error_code ec;
-    if (fs::exists(run_file, ec)) runs.push_back(sweep::read_json_file(run_file));
+    if (fs::exists(run_file, ec)) runs.push_back(parz::read_json_file(run_file));
   }
   write_text_file(csv.str(), (dir / "results.csv").string());
   if (!runs.empty()) {

@@ -11,17 +11,18 @@
 #include <vector>
 
 #include "defaults.hpp"
+#include "parz/base/error.hpp"
 #include "parz/analysis/cost_model.hpp"
 #include "parz/scheduling/policy.hpp"
 #include "parz/scheduling/rect.hpp"
 
 namespace parz::app {
 
-// The CLI's exit codes (main.cpp's help lists them).
-inline constexpr int kExitInput = 1;     // bad scene, volume or parameter value
-inline constexpr int kExitUsage = 2;     // unknown command, option, policy or parameter
-inline constexpr int kExitOutput = 3;    // output not writable
-inline constexpr int kExitInternal = 4;  // a bug: please report
+// The CLI's exit codes (main.cpp's help lists them), one per kind of error (parz/base/error.hpp).
+inline constexpr int kExitInput = static_cast<int>(ErrorKind::input);        // bad scene, volume or parameter value
+inline constexpr int kExitUsage = static_cast<int>(ErrorKind::usage);        // unknown command, option, policy or parameter
+inline constexpr int kExitOutput = static_cast<int>(ErrorKind::output);      // output not writable
+inline constexpr int kExitInternal = static_cast<int>(ErrorKind::internal);  // a bug: please report
 
 int cmd_demo(const std::string& dir, const std::vector<std::string>& sets);
 
@@ -60,13 +61,13 @@ int cmd_simulate(const SimulateArgs& a);
 nlohmann::json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
                              const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
                              std::size_t tile_count, analysis::SyncCharge sync = analysis::SyncCharge::machine);
-/// A PROFILE.json (throws sweep::InputError naming the file and the key).
+/// A PROFILE.json (throws parz::InputError naming the file and the key).
 analysis::Profile read_profile(const std::string& path);
 /// A profile's model must meet its held-out goal (Profile::model_warning) to be simulated on:
-/// throws sweep::InputError naming `name` and what missed, unless `accept` (--accept-model-error)
+/// throws parz::InputError naming `name` and what missed, unless `accept` (--accept-model-error)
 /// or PARZSWEEP_ACCEPT_MODEL_ERROR=1 in the environment, which print the warning instead.
 void check_model_trust(const analysis::Profile& profile, const std::string& name, bool accept);
-/// A sequence of profiles must share one image size: throws sweep::InputError naming the
+/// A sequence of profiles must share one image size: throws parz::InputError naming the
 /// first that does not (names[i] is how the caller calls profile i). Returns the label of the
 /// sequence's runs: `first_source`, plus " (+N more frames)" for more than one.
 std::string check_sequence(std::span<const analysis::Profile> sequence, const std::vector<std::string>& names,
@@ -110,7 +111,7 @@ struct ReportArgs {
 int cmd_report(const ReportArgs& a);
 /// run.json records from files and directories (sorted by name within a directory).
 std::vector<nlohmann::json> read_runs(const std::vector<std::string>& inputs);
-/// Read a whole regular file of at most 1 GiB (throws sweep::InputError naming it; `kind`
+/// Read a whole regular file of at most 1 GiB (throws parz::InputError naming it; `kind`
 /// says what it should be: "PNG image").
 std::string read_file(const std::string& path, const std::string& kind);
 /// Write `text` to `path` through a temporary name (nothing half-written).

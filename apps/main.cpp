@@ -13,11 +13,11 @@
 #include "parz/analysis/html_report.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/threads.hpp"
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/generators.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/memory.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/memory.hpp"
+#include "parz/base/output.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "commands.hpp"
 #include "render_job.hpp"
@@ -120,7 +120,7 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   if (!reference.empty()) {  // read and checked before the frame, so that a bad one costs nothing
     ref.emplace(sweep::read_image(reference));
     if (ref->width != job.scene().width || ref->height != job.scene().height)
-      throw sweep::InputError(reference + ": image is " + std::to_string(ref->width) + "x" + std::to_string(ref->height) +
+      throw parz::InputError(reference + ": image is " + std::to_string(ref->width) + "x" + std::to_string(ref->height) +
                               ", the render is " + std::to_string(job.scene().width) + "x" +
                               std::to_string(job.scene().height));
   }
@@ -163,7 +163,7 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
 }  // namespace
 
 int main(int argc, char** argv) {
-  sweep::install_cleanup_handlers();
+  parz::install_cleanup_handlers();
   CLI::App app{"parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies."};
   app.footer(footer("  parzsweep demo                                  # every policy on the built-in scene\n"
                     "  parzsweep render ../shared/scenes/fuel.json --threads 2 --out fuel.png\n"
@@ -380,22 +380,12 @@ int main(int argc, char** argv) {
     if (*render) {
       ropts.policy = policy;
       ropts.check = !no_check;
-      try {
-        ropts.tiles = tile_spec(tiles, tile_size);
-        policies::builtin_registry().create(policy.empty() ? policies::builtin_registry().default_policy : policy);
-      } catch (const std::invalid_argument& e) {
-        error_line("error", e.what());
-        return kExitUsage;
-      }
+      ropts.tiles = tile_spec(tiles, tile_size);  // a bad tiling or policy is a UsageError (exit 2)
+      policies::builtin_registry().create(policy.empty() ? policies::builtin_registry().default_policy : policy);
       if (!distribute.empty()) {
-        try {
-          dist::builtin_strategies().resolve(distribute);
-          if (ropts.repeat != 1) throw std::invalid_argument("render --distribute renders one frame (no --repeat)");
-          if (!reference.empty()) throw std::invalid_argument("render --distribute: --reference is not supported yet");
-        } catch (const std::invalid_argument& e) {
-          error_line("error", e.what());
-          return kExitUsage;
-        }
+        dist::builtin_strategies().resolve(distribute);
+        if (ropts.repeat != 1) throw UsageError("render --distribute renders one frame (no --repeat)");
+        if (!reference.empty()) throw UsageError("render --distribute: --reference is not supported yet");
 #ifdef PARZ_WITH_MPI
         return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank, measure_broadcast}, argc, argv);
 #else
@@ -451,68 +441,43 @@ int main(int argc, char** argv) {
       }
       try {
         for (const auto& g : ra.gantt) analysis::parse_run_selector(g);
-      } catch (const std::invalid_argument& e) {
-        error_line("error", std::string("--gantt: ") + e.what());
-        return kExitUsage;
+      } catch (const UsageError& e) {
+        throw UsageError(std::string("--gantt: ") + e.what());
       }
       return app::cmd_report(ra);
     }
-    if (*sim) {
-      try {
-        if (int(!sa.scene.empty()) + int(!sa.profiles.empty()) + int(!sa.cost_image.empty()) != 1)
-          throw std::invalid_argument("simulate: give one of SCENE, --profile PROFILE.json or --cost-image IMAGE");
-        if (sa.task_cost_us >= 0 && sa.cost_image.empty())
-          throw std::invalid_argument("simulate --task-cost-us goes with --cost-image");
-        sa.tiles = tile_spec(sim_tiles, sim_tile_size);
-        app::parse_policy_list(sa.policies);
-        app::parse_thread_list(sa.threads);
-        if (!sa.ranks.empty()) {
-          app::parse_thread_list(sa.ranks, "--ranks");
-          for (const auto& d : sa.distribute) dist::builtin_strategies().resolve(d);
-          if (sa.emulate || sa.profiles.size() > 1 || sa.runs > 1)
-            throw std::invalid_argument("simulate --ranks: one frame in virtual time (no --emulate, one --profile, one run)");
-        } else if (!sa.distribute.empty()) {
-          throw std::invalid_argument("simulate --distribute needs --ranks");
-        }
-        if (!(sa.jitter >= 0 && sa.jitter <= 0.5))  // CLI::Range lets NaN through
-          throw std::invalid_argument("--jitter: Value " + std::to_string(sa.jitter) + " not in range 0 to 0.5");
-        if (sa.emulate && sa.jitter != 0)
-          throw std::invalid_argument("simulate --jitter is the simulator's noise; --emulate has the host's own");
-        if (sa.runs > 1 && sa.profiles.size() > 1)
-          throw std::invalid_argument("simulate --runs takes one frame, not a --profile sequence");
-      } catch (const std::invalid_argument& e) {
-        error_line("error", e.what());
-        return kExitUsage;
+    if (*sim) {  // every refusal here is a UsageError (exit 2)
+      if (int(!sa.scene.empty()) + int(!sa.profiles.empty()) + int(!sa.cost_image.empty()) != 1)
+        throw UsageError("simulate: give one of SCENE, --profile PROFILE.json or --cost-image IMAGE");
+      if (sa.task_cost_us >= 0 && sa.cost_image.empty()) throw UsageError("simulate --task-cost-us goes with --cost-image");
+      sa.tiles = tile_spec(sim_tiles, sim_tile_size);
+      app::parse_policy_list(sa.policies);
+      app::parse_thread_list(sa.threads);
+      if (!sa.ranks.empty()) {
+        app::parse_thread_list(sa.ranks, "--ranks");
+        for (const auto& d : sa.distribute) dist::builtin_strategies().resolve(d);
+        if (sa.emulate || sa.profiles.size() > 1 || sa.runs > 1)
+          throw UsageError("simulate --ranks: one frame in virtual time (no --emulate, one --profile, one run)");
+      } else if (!sa.distribute.empty()) {
+        throw UsageError("simulate --distribute needs --ranks");
       }
+      if (!(sa.jitter >= 0 && sa.jitter <= 0.5))  // CLI::Range lets NaN through
+        throw UsageError("--jitter: Value " + std::to_string(sa.jitter) + " not in range 0 to 0.5");
+      if (sa.emulate && sa.jitter != 0)
+        throw UsageError("simulate --jitter is the simulator's noise; --emulate has the host's own");
+      if (sa.runs > 1 && sa.profiles.size() > 1) throw UsageError("simulate --runs takes one frame, not a --profile sequence");
       sa.synchronisation = analysis::parse_sync_charge(sim_sync);
       return app::cmd_simulate(sa);
     }
-  } catch (const sweep::InputError& e) {
-    error_line("error", e.what());
-    return kExitInput;
-  } catch (const sched::TileGridError& e) {
-    error_line("error", e.what());
-    return kExitUsage;
-  } catch (const sched::ThreadLimitError& e) {  // the threads asked for, against the system's limits
-    error_line("error", e.what());
-    return kExitInput;
-  } catch (const std::invalid_argument& e) {  // a malformed profile, or a bad value the libraries refused
-    error_line("error", e.what());
-    return kExitInput;
-  } catch (const sweep::OutputError& e) {
-    error_line("error", e.what());
-    return kExitOutput;
-  } catch (const fs::filesystem_error& e) {
-    error_line("error", e.what());
-    return kExitOutput;
   } catch (const std::bad_alloc&) {
-    const char* what = sweep::current_allocation();
+    const char* what = parz::current_allocation();
     error_line("error", std::string("out of memory") + (what ? std::string(" while ") + what : std::string()) +
                             " (the estimate before it passed: the system is short of memory, or ulimit -v is tight)");
     return kExitInput;
-  } catch (const std::exception& e) {
-    error_line("internal error", e.what());
-    return kExitInternal;
+  } catch (const std::exception& e) {  // the one mapping of errors to exit codes: parz::classify_error
+    const ErrorClass c = classify_error(e);
+    error_line(c.label, e.what());
+    return c.exit_code();
   }
   return 0;
 }

@@ -32,9 +32,9 @@
 #include "parz/distributed/strategy.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/output.hpp"
 
 namespace parz::app {
 namespace fs = std::filesystem;
@@ -158,7 +158,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     json j = sweep::read_scene_json(a.scene);
     for (const auto& s : a.sets) sweep::apply_override(j, s);
     job = std::make_unique<RenderJob>(j, fs::absolute(a.scene).parent_path(), a.scene);
-  } catch (const sweep::OutputError& e) {
+  } catch (const parz::OutputError& e) {
     err = e.what();
     err_code = kExitOutput;
   } catch (const std::exception& e) {

@@ -15,10 +15,10 @@
 #include "parz/analysis/report.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/memory.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/memory.hpp"
+#include "parz/base/output.hpp"
 
 namespace parz::app {
 namespace fs = std::filesystem;
@@ -39,42 +39,42 @@ RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::str
     const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
     if (!scene_.volume.generator.empty()) {
       const auto& sz = scene_.volume.size;
-      sweep::require_memory(static_cast<std::uint64_t>(sz[0] * sz[1] * sz[2]) * sizeof(float),
+      parz::require_memory(static_cast<std::uint64_t>(sz[0] * sz[1] * sz[2]) * sizeof(float),
                             "volume.size " + std::to_string(sz[0]) + "x" + std::to_string(sz[1]) + "x" + std::to_string(sz[2]),
                             "the generated samples");
     }
-    sweep::require_memory(pixels * 4 * sizeof(float),
+    parz::require_memory(pixels * 4 * sizeof(float),
                           "image.width x image.height = " + std::to_string(scene_.width) + "x" + std::to_string(scene_.height),
                           "one frame (4 floats per pixel)");
     const auto t0 = std::chrono::steady_clock::now();
     {
-      const sweep::AllocationScope scope("loading the volume");
+      const parz::AllocationScope scope("loading the volume");
       volume_ = sweep::load_volume(scene_);
     }
     load_s_ = since(t0);
     for (int a = 0; a < 3; ++a)
       if (volume_.dims[a] > sweep::Frame::kMaxAxisSamples)
-        throw sweep::InputError(volume_.origin + ": " + std::to_string(volume_.dims[a]) + " samples along axis " +
+        throw parz::InputError(volume_.origin + ": " + std::to_string(volume_.dims[a]) + " samples along axis " +
                                 std::to_string(a) + "; the kernel handles at most " +
                                 std::to_string(sweep::Frame::kMaxAxisSamples) + " per axis");
     tf_ = std::make_unique<sweep::TransferFunction>(sweep::make_transfer_function(scene_, volume_));
     const auto t1 = std::chrono::steady_clock::now();
     {
-      const sweep::AllocationScope scope("classifying the volume's cells");
+      const parz::AllocationScope scope("classifying the volume's cells");
       cls_ = std::make_unique<sweep::Classification>(volume_, *tf_);
     }
     classify_s_ = since(t1);
     const auto b = sweep::bounds(volume_);
     camera_ = std::make_unique<sweep::Camera>(scene_.camera, b[0], b[1], scene_.width, scene_.height);
-  } catch (const sweep::InputError& e) {
-    throw sweep::InputError(source + ": " + e.what());
+  } catch (const parz::InputError& e) {
+    throw parz::InputError(source + ": " + e.what());
   }
 }
 
 void RenderJob::require_images(int count, bool exact_serial) const {
   const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
   const int buffers = count + (exact_serial && !serial_ ? 1 : 0);
-  sweep::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(buffers),
+  parz::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(buffers),
                         scene_.source + ": image.width x image.height = " + std::to_string(scene_.width) + "x" +
                             std::to_string(scene_.height),
                         std::to_string(buffers) + " frame buffers (4 floats per pixel; --no-check saves the serial one)");
@@ -82,7 +82,7 @@ void RenderJob::require_images(int count, bool exact_serial) const {
 
 const sweep::Image& RenderJob::serial() const {
   if (!serial_) {
-    const sweep::AllocationScope scope("the serial image of the error check");
+    const parz::AllocationScope scope("the serial image of the error check");
     serial_ = std::make_unique<sweep::Image>(scene_.width, scene_.height);
     sweep::Frame frame(*cls_, *camera_, scene_.render);
     frame.render({0, 0, scene_.width, scene_.height}, *serial_);
@@ -94,7 +94,7 @@ const RenderJob::TilingReference& RenderJob::tiling_reference(const std::vector<
                                                               const std::string& key) const {
   const auto found = references_.find(key);
   if (found != references_.end()) return found->second;
-  const sweep::AllocationScope scope("the reference frame of the common bound");
+  const parz::AllocationScope scope("the reference frame of the common bound");
   sweep::Image image(scene_.width, scene_.height);
   sweep::Frame frame(*cls_, *camera_, scene_.render);
   adapter::KernelTileRenderer renderer(frame, image);
@@ -144,7 +144,7 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
   auto policy = reg.create(o.policy.empty() ? reg.default_policy : o.policy);
   const auto tiles = sched::make_fitting_tiles(scene_.width, scene_.height, o.tiles);
   require_images(2, o.check);  // the frame, the previous frame's until it is moved, the serial one
-  const sweep::AllocationScope scope("rendering the frame");
+  const parz::AllocationScope scope("rendering the frame");
   sched::Executor executor(o.threads);
   RenderResult result;
   json frames = json::array();
@@ -202,7 +202,7 @@ json serial_error_json(const sweep::Image& image, const sweep::Image& serial) {
 
 void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
                           const json& report, const std::string& report_path) {
-  std::optional<sweep::StagedFile> image_file, report_file;
+  std::optional<parz::StagedFile> image_file, report_file;
   if (!out.empty()) {
     sweep::ImageWriteOptions wo;
     wo.background = scene.background;
@@ -211,9 +211,9 @@ void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, 
   }
   if (!report_path.empty()) {
     report_file.emplace(fs::path(report_path));
-    report_file->write(sweep::dump_for_file(report) + "\n");
+    report_file->write(parz::dump_for_file(report) + "\n");
   }
-  sweep::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
+  parz::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
 }
 
 void check_output_path(const fs::path& path, const std::vector<std::string>& extensions) {
@@ -221,15 +221,15 @@ void check_output_path(const fs::path& path, const std::vector<std::string>& ext
   if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) {
     std::string list;
     for (const auto& e : extensions) list += (list.empty() ? "" : ", ") + e;
-    throw sweep::OutputError(path.string() + ": unsupported extension '" + ext + "' (valid: " + list + ")");
+    throw parz::OutputError(path.string() + ": unsupported extension '" + ext + "' (valid: " + list + ")");
   }
   const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw sweep::OutputError(path.string() + ": directory '" + dir.string() + "' does not exist");
-  if (::access(dir.c_str(), W_OK) != 0) throw sweep::OutputError(path.string() + ": directory '" + dir.string() + "' is not writable");
-  if (fs::is_directory(path, ec)) throw sweep::OutputError(path.string() + ": is a directory");
+  if (!fs::is_directory(dir, ec)) throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' is not writable");
+  if (fs::is_directory(path, ec)) throw parz::OutputError(path.string() + ": is a directory");
 }
 
-void write_json_file(const json& j, const fs::path& path) { sweep::write_file_atomically(path, sweep::dump_for_file(j) + "\n"); }
+void write_json_file(const json& j, const fs::path& path) { parz::write_file_atomically(path, parz::dump_for_file(j) + "\n"); }
 
 }  // namespace parz::app

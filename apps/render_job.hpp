@@ -33,7 +33,7 @@ struct RenderResult {
 
 class RenderJob {
  public:
-  /// Parses and loads; throws sweep::InputError for a bad scene or volume.
+  /// Parses and loads; throws parz::InputError for a bad scene or volume.
   RenderJob(const nlohmann::json& scene, const std::filesystem::path& base_dir, const std::string& source);
   RenderResult run(const RenderOptions& options) const;
   const sweep::Scene& scene() const { return scene_; }

@@ -8,8 +8,8 @@
 #include "parz/analysis/simulator.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 
 namespace parz::app {
 namespace fs = std::filesystem;
@@ -18,7 +18,7 @@ using nlohmann::json;
 namespace {
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw sweep::InputError(path + ": " + what);
+  throw parz::InputError(path + ": " + what);
 }
 
 void known_keys(const json& j, const std::string& path, const std::vector<std::string>& keys) {
@@ -149,15 +149,15 @@ std::string SweepRun::key() const {
 }
 
 void check_result_line(const json& j, const std::string& where) {
-  auto bad = [&](const std::string& what) { throw sweep::InputError(where + ": " + what); };
+  auto bad = [&](const std::string& what) { throw parz::InputError(where + ": " + what); };
   if (!j.is_object()) bad("not a JSON object");
   if (!j.contains("key") || !j["key"].is_string()) bad("'key' missing or not a string");
   const std::string key = j["key"].get<std::string>();
   if (key.size() != 16 || key.find_first_not_of("0123456789abcdef") != std::string::npos)
-    bad("'key' must be 16 hex digits, not '" + sweep::short_text(key) + "'");
+    bad("'key' must be 16 hex digits, not '" + parz::short_text(key) + "'");
   if (!j.contains("counters") || !j["counters"].is_object()) bad("'counters' missing or not an object");
   for (const auto& [k, v] : j["counters"].items())
-    if (!v.is_number()) bad("counters." + sweep::short_text(k) + " must be a number");
+    if (!v.is_number()) bad("counters." + parz::short_text(k) + " must be a number");
   for (const char* k : kResultMetrics)
     if (!j.contains(k) || !j[k].is_number()) bad(std::string("'") + k + "' missing or not a number");
 }
@@ -172,8 +172,8 @@ std::vector<json> parse_results(std::string_view text, const std::string& name, 
     const std::string where = name + ":" + std::to_string(line_no);
     const std::string_view line = text.substr(pos, nl - pos);
     if (line.find_first_not_of(" \t\r") == std::string_view::npos)
-      throw sweep::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
-    json j = sweep::parse_json(line, where);
+      throw parz::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
+    json j = parz::parse_json(line, where);
     check_result_line(j, where);
     out.push_back(std::move(j));
     pos = nl + 1;
@@ -302,7 +302,7 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     const std::string t = tl[i].get<std::string>();
     try {
       tilings.push_back({t, sched::TileSpec::from_text(t)});
-    } catch (const std::invalid_argument& e) {
+    } catch (const UsageError& e) {
       fail(path, e.what());
     }
   }

@@ -51,7 +51,7 @@ struct SweepSpec {
 
 /// Parse and expand a spec; every error names its JSON path, e.g.
 /// "policies[2]: unknown parameter 'quantm_ms' of timestamp-resplit; valid: ...". Throws
-/// sweep::InputError (bad spec) before anything runs.
+/// parz::InputError (bad spec) before anything runs.
 SweepSpec parse_sweep_spec(const nlohmann::json& spec, const std::filesystem::path& spec_dir);
 
 /// The metrics every results.jsonl line carries (besides its configuration and counters).

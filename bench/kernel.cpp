@@ -23,7 +23,7 @@
 #include <random>
 #include <thread>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/integrate.hpp"
 #include "parz/sweep/kernel.hpp"
 #include "parz/sweep/scene.hpp"

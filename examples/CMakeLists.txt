@@ -1,6 +1,6 @@
 # A separate project that uses the installed parzsweep package with its own tile renderer:
-# it needs only parz::scheduling, parz::policies and parz::analysis (oneTBB, nlohmann_json),
-# never the kernel.
+# it needs only parz::base, parz::scheduling, parz::policies and parz::analysis (oneTBB,
+# nlohmann_json), never the kernel.
 #   cmake --install build/default --prefix /tmp/parz
 #   cmake -S examples -B /tmp/parz-example -DCMAKE_PREFIX_PATH=/tmp/parz && cmake --build /tmp/parz-example
 cmake_minimum_required(VERSION 3.25)

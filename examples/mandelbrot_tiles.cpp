@@ -4,7 +4,6 @@
 // simulates every policy at 1..256 workers, prints the per-policy table and writes
 // mandelbrot-report.html (table, Gantt charts, tile-cost heat map, speedup curves).
 #include <cstdio>
-#include <fstream>
 #include <vector>
 
 #include "parz/analysis/html_report.hpp"
@@ -12,6 +11,7 @@
 #include "parz/analysis/profile.hpp"
 #include "parz/analysis/report.hpp"
 #include "parz/analysis/simulator.hpp"
+#include "parz/base/output.hpp"
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "mandelbrot_renderer.hpp"
@@ -69,6 +69,7 @@ int main() {
   }
   parz::analysis::ReportOptions ro;
   ro.title = "Mandelbrot tiles under parzsweep's policies";
-  std::ofstream("mandelbrot-report.html") << parz::analysis::html_report(runs, ro);
+  // whole or absent: a full disk is an OutputError naming the file, never a truncated report
+  parz::write_file_atomically("mandelbrot-report.html", parz::analysis::html_report(runs, ro));
   std::printf("\nwrote mandelbrot-report.html (%zu runs)\n", runs.size());
 }

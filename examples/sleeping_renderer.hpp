@@ -22,6 +22,7 @@
 #include <sys/prctl.h>
 #endif
 
+#include "parz/base/error.hpp"
 #include "parz/scheduling/renderer.hpp"
 
 namespace parz_example {
@@ -39,7 +40,7 @@ class SleepingRenderer final : public parz::sched::TileRenderer {
       : w_(width), h_(height), call_s_(call_s), estimates_(estimates),
         sat_(static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1), 0.0) {
     if (width < 1 || height < 1 || !(frame_s > 0) || !(call_s >= 0))
-      throw std::invalid_argument("SleepingRenderer: a non-empty frame with a positive cost");
+      throw parz::UsageError("SleepingRenderer: a non-empty frame with a positive cost");
     struct Blob { double cx, cy, sigma, weight; };
     // in units of the frame's side, so that any size keeps the picture
     const Blob blobs[] = {{0.31, 0.27, 0.045, 9.0}, {0.69, 0.41, 0.09, 4.0}, {0.43, 0.77, 0.025, 14.0}, {0.83, 0.83, 0.06, 3.0}};

@@ -21,9 +21,9 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/threads.hpp"
 #include "parz/scheduling/executor.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/output.hpp"
 #include "parz/sweep/scene.hpp"
 #include "render_job.hpp"
 
@@ -35,9 +35,9 @@ using namespace parz;
 namespace {
 
 // JSON <-> Python through the json module: exact for the numbers and strings run.json holds.
-py::object to_py(const json& j) { return py::module_::import("json").attr("loads")(sweep::dump_for_file(j, -1)); }
+py::object to_py(const json& j) { return py::module_::import("json").attr("loads")(parz::dump_for_file(j, -1)); }
 json from_py(const py::handle& o) {
-  return sweep::parse_json(py::module_::import("json").attr("dumps")(o).cast<std::string>(), "argument");
+  return parz::parse_json(py::module_::import("json").attr("dumps")(o).cast<std::string>(), "argument");
 }
 
 /// A scene given as a path or a dict, with overrides: the loaded job.
@@ -52,7 +52,7 @@ std::unique_ptr<app::RenderJob> load_scene(const py::object& scene, const py::di
   } else if (py::isinstance<py::dict>(scene)) {
     j = from_py(scene);
   } else {
-    throw sweep::InputError("scene: give a scene file path or a dict");
+    throw parz::InputError("scene: give a scene file path or a dict");
   }
   for (const auto& [k, v] : set) sweep::apply_override(j, py::str(k).cast<std::string>() + "=" + from_py(v).dump());
   return std::make_unique<app::RenderJob>(j, base, source);
@@ -109,7 +109,7 @@ py::list policies_list() {
 }
 
 py::object profile(const py::object& scene, const py::dict& set, std::vector<int> sizes, int repeat) {
-  if (repeat < 1 || repeat > 100) throw std::invalid_argument("repeat: " + std::to_string(repeat) + " is not in 1..100");
+  if (repeat < 1 || repeat > 100) throw parz::UsageError("repeat: " + std::to_string(repeat) + " is not in 1..100");
   auto job = load_scene(scene, set);
   analysis::ProfileOptions o;
   if (!sizes.empty()) o.sizes = sizes;
@@ -131,17 +131,12 @@ std::optional<std::pair<analysis::Profile, std::string>> profile_arg(const py::o
     is_profile = maybe.contains("format");  // Profile::from_json says what is wrong with it
   } else if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__")) {
     const std::string path = py::str(obj).cast<std::string>();
-    maybe = sweep::read_json_file(path);
+    maybe = parz::read_json_file(path);
     is_profile = maybe.is_object() && maybe.contains("format");
     source = path;
   }
   if (!is_profile) return std::nullopt;
-  analysis::Profile prof;
-  try {
-    prof = analysis::Profile::from_json(maybe);
-  } catch (const std::invalid_argument& e) {
-    throw sweep::InputError((source.empty() ? std::string("profile") : source) + ": " + e.what());
-  }
+  analysis::Profile prof = analysis::Profile::from_json(maybe, source.empty() ? std::string("profile") : source);
   if (!prof.source.empty()) source = prof.source;
   return std::make_pair(std::move(prof), source.empty() ? std::string("<dict>") : source);
 }
@@ -215,14 +210,14 @@ std::string policy_spec_of(const py::handle& p) {
   const json j = from_py(py::reinterpret_borrow<py::object>(p));
   for (const auto& [k, v] : j.items()) {
     (void)v;
-    if (k != "policy" && k != "params") throw sweep::InputError("policies: unknown key '" + k + "' (valid: policy, params)");
+    if (k != "policy" && k != "params") throw parz::InputError("policies: unknown key '" + k + "' (valid: policy, params)");
   }
-  if (!j.contains("policy") || !j["policy"].is_string()) throw sweep::InputError("policies: a dict needs \"policy\": a name");
+  if (!j.contains("policy") || !j["policy"].is_string()) throw parz::InputError("policies: a dict needs \"policy\": a name");
   std::string spec = j["policy"].get<std::string>(), params;
   if (j.contains("params")) {
-    if (!j["params"].is_object()) throw sweep::InputError("policies: \"params\" must be a dict {name: value}");
+    if (!j["params"].is_object()) throw parz::InputError("policies: \"params\" must be a dict {name: value}");
     for (const auto& [k, v] : j["params"].items()) {
-      if (!v.is_number() && !v.is_boolean()) throw sweep::InputError("policies: params." + k + " must be a number");
+      if (!v.is_number() && !v.is_boolean()) throw parz::InputError("policies: params." + k + " must be a number");
       char b[40];
       std::snprintf(b, sizeof b, "%.17g", v.is_boolean() ? (v.get<bool>() ? 1.0 : 0.0) : v.get<double>());
       params += (params.empty() ? "" : ",") + k + "=" + b;
@@ -236,9 +231,9 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
                     int frames, double jitter, int runs, bool accept_model_error, const std::string& synchronisation,
                     double task_cost_us) {
   const analysis::SyncCharge sync = analysis::parse_sync_charge(synchronisation);
-  if (runs < 1 || runs > 1000) throw std::invalid_argument("runs: " + std::to_string(runs) + " is not in 1..1000");
-  if (!(jitter >= 0 && jitter < 1)) throw std::invalid_argument("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
-  if (frames < 1 || frames > 1000) throw std::invalid_argument("frames: " + std::to_string(frames) + " is not in 1..1000");
+  if (runs < 1 || runs > 1000) throw parz::UsageError("runs: " + std::to_string(runs) + " is not in 1..1000");
+  if (!(jitter >= 0 && jitter < 1)) throw parz::UsageError("jitter: " + std::to_string(jitter) + " is not in [0, 1)");
+  if (frames < 1 || frames > 1000) throw parz::UsageError("frames: " + std::to_string(frames) + " is not in 1..1000");
   std::vector<analysis::Profile> sequence;
   std::string source;
   json maybe;
@@ -246,17 +241,13 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     // a per-pixel cost image (seconds, height x width): any renderer's timing image
     const auto costs = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(scene_or_profile);
     if (!costs || costs.ndim() != 2)
-      throw sweep::InputError("scene_or_profile: a cost image is a 2-D array of seconds per pixel (height x width)");
+      throw parz::InputError("scene_or_profile: a cost image is a 2-D array of seconds per pixel (height x width)");
     if (costs.shape(0) > 1 << 16 || costs.shape(1) > 1 << 16)
-      throw sweep::InputError("scene_or_profile: a cost image of at most 65536 pixels a side");
+      throw parz::InputError("scene_or_profile: a cost image of at most 65536 pixels a side");
     const int h = static_cast<int>(costs.shape(0)), w = static_cast<int>(costs.shape(1));
-    try {
-      sequence.push_back(analysis::profile_from_costs(
-          w, h, std::span<const double>(costs.data(), static_cast<std::size_t>(costs.size())),
-          task_cost_us >= 0 ? 1e-6 * task_cost_us : analysis::measure_task_overhead(), "<cost image>"));
-    } catch (const std::invalid_argument& e) {
-      throw sweep::InputError(std::string("scene_or_profile: ") + e.what());
-    }
+    sequence.push_back(analysis::profile_from_costs(
+        w, h, std::span<const double>(costs.data(), static_cast<std::size_t>(costs.size())),
+        task_cost_us >= 0 ? 1e-6 * task_cost_us : analysis::measure_task_overhead(), "scene_or_profile (a cost image)"));
     source = "<cost image>";
   } else if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
     // a sequence of frames (a camera orbit): one profile each, the same image size
@@ -264,11 +255,11 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     for (const auto& item : scene_or_profile) {
       names.push_back("scene_or_profile[" + std::to_string(names.size()) + "]");
       auto p = profile_arg(py::reinterpret_borrow<py::object>(item), maybe);
-      if (!p) throw sweep::InputError(names.back() + ": a sequence holds profiles (dicts or files)");
+      if (!p) throw parz::InputError(names.back() + ": a sequence holds profiles (dicts or files)");
       if (sequence.empty()) source = p->second;
       sequence.push_back(std::move(p->first));
     }
-    if (sequence.empty()) throw sweep::InputError("scene_or_profile: an empty sequence");
+    if (sequence.empty()) throw parz::InputError("scene_or_profile: an empty sequence");
     source = app::check_sequence(sequence, names, source);
   } else if (auto p = profile_arg(scene_or_profile, maybe)) {
     sequence.push_back(std::move(p->first));
@@ -292,7 +283,7 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
       specs.push_back(s);
     }
   for (int p : threads)
-    if (p < 1 || p > sched::Executor::kMaxThreads) throw std::invalid_argument("threads: " + std::to_string(p) + " is not in 1..1024");
+    if (p < 1 || p > sched::Executor::kMaxThreads) throw parz::UsageError("threads: " + std::to_string(p) + " is not in 1..1024");
   std::vector<json> records, summaries;
   SigintScope sigint;
   try {
@@ -342,7 +333,7 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
         if (s.is_object() && s.contains("file")) fix(s["file"]);
         else fix(s);
       }
-    sweep::write_file_atomically(a.spec, sweep::dump_for_file(j) + "\n");
+    parz::write_file_atomically(a.spec, parz::dump_for_file(j) + "\n");
   } else if (py::isinstance<py::str>(spec) || py::hasattr(spec, "__fspath__")) {
     a.spec = py::str(spec).cast<std::string>();
   } else {
@@ -361,7 +352,7 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
   }
   py::list out;
   std::ifstream in(fs::path(out_dir) / "results.jsonl");
-  for (std::string line; std::getline(in, line);) out.append(to_py(sweep::parse_json(line, "results.jsonl")));
+  for (std::string line; std::getline(in, line);) out.append(to_py(parz::parse_json(line, "results.jsonl")));
   return out;
 }
 
@@ -380,14 +371,26 @@ PYBIND11_MODULE(_parzsweep, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const sweep::InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
-    } catch (const sweep::OutputError& e) {
-      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const py::error_already_set&) {  // Python's own, and pybind11's: theirs to translate
+      throw;
+    } catch (const py::builtin_exception&) {
+      throw;
+    } catch (const std::bad_alloc&) {  // MemoryError
+      throw;
     } catch (const sched::ThreadLimitError& e) {  // the system would not start the threads asked for
       PyErr_SetString(PyExc_OSError, e.what());
-    } catch (const fs::filesystem_error& e) {  // an output directory that cannot be made or written
-      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const std::exception& e) {
+      // parz::classify_error, the CLI's table: bad input or usage is a ValueError, an output
+      // that could not be written (or a directory that could not be made) an OSError, and a
+      // bug a RuntimeError that says so
+      switch (parz::classify_error(e).kind) {
+        case parz::ErrorKind::input:
+        case parz::ErrorKind::usage: PyErr_SetString(PyExc_ValueError, e.what()); break;
+        case parz::ErrorKind::output: PyErr_SetString(PyExc_OSError, e.what()); break;
+        case parz::ErrorKind::internal:
+          PyErr_SetString(PyExc_RuntimeError, (std::string("internal error: ") + e.what()).c_str());
+          break;
+      }
     }
   });
   // the CLI's defaults (apps/defaults.hpp), also readable as parzsweep.defaults

@@ -1,6 +1,6 @@
 # parz::sweep — the RZSweep kernel: volumes and their readers, generators, images, scenes,
 # camera, transfer function, segment integral, sweep, oracle and reference. Depends on
-# nothing else of ours. Built with -ffp-contract=off and without fast-math: images must be
+# parz::base only. Built with -ffp-contract=off and without fast-math: images must be
 # bit-identical whatever tile or thread renders a pixel (design §3.7).
 set(_sweep_arch ${PARZ_KERNEL_ARCH})  # from the top level's PARZ_KERNEL_ISA
 # Volume formats: pugixml for VTK's XML, Debian's libnifti2 (and its znz gzip layer) for
@@ -11,11 +11,11 @@ find_library(PARZ_NIFTI2_LIB nifti2 REQUIRED)
 find_library(PARZ_ZNZ_LIB znz REQUIRED)
 find_path(PARZ_NIFTI_INCLUDE nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 parz_add_module(sweep
-  SOURCES src/json_input.cpp src/io_util.cpp src/memory.cpp src/output.cpp src/volume.cpp src/volume_io.cpp src/metaimage.cpp src/vti.cpp src/nifti.cpp src/nrrd_writer.cpp src/generators.cpp src/image.cpp
+  SOURCES src/io_util.cpp src/volume.cpp src/volume_io.cpp src/metaimage.cpp src/vti.cpp src/nifti.cpp src/nrrd_writer.cpp src/generators.cpp src/image.cpp
           src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp
           src/kernel/classification.cpp src/kernel/frame.cpp src/kernel/shaft.cpp src/kernel/sweep.cpp
           src/kernel/bands.cpp src/kernel/rays.cpp src/kernel/oracle.cpp src/kernel/reference.cpp
-  PUBLIC nlohmann_json::nlohmann_json
+  PUBLIC parz::base
   PRIVATE PkgConfig::CERF ZLIB::ZLIB PkgConfig::PUGIXML ${PARZ_NIFTI2_LIB} ${PARZ_ZNZ_LIB} ${CMAKE_DL_LIBS}
   COMPILE_OPTIONS -ffp-contract=off -fno-fast-math ${_sweep_arch}
   EXPORT ${PARZ_EXPORT_SWEEP})

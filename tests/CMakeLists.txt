@@ -68,7 +68,7 @@ parz_add_tests(sweep_tests
 target_compile_definitions(sweep_tests PRIVATE PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 parz_add_tests(scheduling_tests
-  SOURCES test_scheduling.cpp test_distributed.cpp
+  SOURCES test_base.cpp test_scheduling.cpp test_distributed.cpp
   LIBS parz::scheduling parz::policies parz::distributed)
 
 parz_add_tests(kernel_tests
@@ -92,6 +92,10 @@ parz_add_tests(hostile_tests
 target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:parzsweep>" PARZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 add_dependencies(hostile_tests parzsweep)
+
+# docs/architecture.md's module graph: every module's includes within the modules it may use.
+add_test(NAME module_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/module_graph.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(module_graph PROPERTIES TIMEOUT 60 LABELS "unit;design")
 
 # The HTML report in a real browser (headless Chromium) and its SVG/trace parsed as XML/JSON.
 add_test(NAME report_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:parzsweep>

@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "support/support.hpp"
 
@@ -80,7 +80,7 @@ TEST_CASE("convert writes NRRD that reads back to the same samples, type and spa
     sweep::write_nrrd(v, dir / "one.nrrd");
     check_grid(sweep::read_volume(dir / "one.nrrd"), e);
   }
-  CHECK_THROWS_AS(sweep::write_nrrd(sweep::read_volume(kShipped / "mha_uint8.mha"), dir / "x.vtk"), sweep::OutputError);
+  CHECK_THROWS_AS(sweep::write_nrrd(sweep::read_volume(kShipped / "mha_uint8.mha"), dir / "x.vtk"), parz::OutputError);
 }
 
 TEST_CASE("bad MetaImage, VTI and NIfTI files give an error naming the file and the fault", "[unit][formats]") {

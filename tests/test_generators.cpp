@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/generators.hpp"
 
 using namespace parz::sweep;
@@ -49,8 +49,8 @@ TEST_CASE("constant cube, checkerboard, shell and blobs", "[unit][generators]") 
 }
 
 TEST_CASE("generators reject bad parameters", "[unit][generators][errors]") {
-  CHECK_THROWS_AS(constant_cube({0, 4, 4}, 1.0), InputError);
-  CHECK_THROWS_AS(checkerboard({4, 4, 4}, 0), InputError);
-  CHECK_THROWS_AS(spherical_shell({4, 4, 4}, 0.5, 0.0), InputError);
-  CHECK_THROWS_AS(constant_cube({4, 4, 4}, std::nan("")), InputError);
+  CHECK_THROWS_AS(constant_cube({0, 4, 4}, 1.0), parz::InputError);
+  CHECK_THROWS_AS(checkerboard({4, 4, 4}, 0), parz::InputError);
+  CHECK_THROWS_AS(spherical_shell({4, 4, 4}, 0.5, 0.0), parz::InputError);
+  CHECK_THROWS_AS(constant_cube({4, 4, 4}, std::nan("")), parz::InputError);
 }

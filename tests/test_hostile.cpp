@@ -15,9 +15,9 @@
 #include <thread>
 
 #include "parz/scheduling/registry.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/output.hpp"
 #include "parz/sweep/scene.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "parz/policies/builtin.hpp"
@@ -50,7 +50,7 @@ TEST_CASE("unbounded text does not exhaust the stack: long NRRD numbers, long pa
 
   // a 60,000-character volume path (the raw-name pattern match crashed)
   const std::string long_name = std::string(60000, 'a') + "_2x2x2_uint8.raw";
-  CHECK_THROWS_AS(sweep::read_volume(dir / long_name), sweep::InputError);
+  CHECK_THROWS_AS(sweep::read_volume(dir / long_name), parz::InputError);
   r = cli("info " + q(dir / long_name), dir.path());
   CHECK(r.code == 1);
   check_one_line(r);
@@ -74,16 +74,16 @@ TEST_CASE("unbounded text does not exhaust the stack: long NRRD numbers, long pa
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("nested deeper than 64"));
   CHECK_THAT(r.err, Contains("--set camera.azimuth"));
-  CHECK_THROWS_WITH(sweep::parse_json(nested(sweep::kMaxJsonDepth + 1), "x"), Contains("nested deeper"));
-  CHECK(sweep::parse_json(nested(sweep::kMaxJsonDepth), "x").is_array());
+  CHECK_THROWS_WITH(parz::parse_json(nested(parz::kMaxJsonDepth + 1), "x"), Contains("nested deeper"));
+  CHECK(parz::parse_json(nested(parz::kMaxJsonDepth), "x").is_array());
 }
 
 TEST_CASE("duplicate JSON keys are refused with their path; numbers must fit a double", "[hostile]") {
-  CHECK_THROWS_WITH(sweep::parse_json(R"({"camera": {"azimuth": 1, "azimuth": 2}})", "s.json"),
+  CHECK_THROWS_WITH(parz::parse_json(R"({"camera": {"azimuth": 1, "azimuth": 2}})", "s.json"),
                     Contains("s.json: camera.azimuth: key given twice"));
-  CHECK_THROWS_WITH(sweep::parse_json(R"({"a": [{"b": 1}, {"b": 1, "b": 2}]})", "s.json"), Contains("a[1].b: key given twice"));
-  CHECK(sweep::parse_json(R"({"a": {"b": 1}, "c": {"b": 1}})", "s.json")["c"]["b"] == 1);  // same key, other objects
-  CHECK_THROWS_WITH(sweep::parse_json(R"({"image": {"width": 1e999}})", "s.json"), Contains("number overflow"));
+  CHECK_THROWS_WITH(parz::parse_json(R"({"a": [{"b": 1}, {"b": 1, "b": 2}]})", "s.json"), Contains("a[1].b: key given twice"));
+  CHECK(parz::parse_json(R"({"a": {"b": 1}, "c": {"b": 1}})", "s.json")["c"]["b"] == 1);  // same key, other objects
+  CHECK_THROWS_WITH(parz::parse_json(R"({"image": {"width": 1e999}})", "s.json"), Contains("number overflow"));
 
   test::ScratchDir dir("hostile");
   test::write_text(dir / "huge.json", R"({"volume": {"generator": "blobs"}, "image": {"width": 1e999}})");
@@ -196,7 +196,7 @@ TEST_CASE("a gzip stream shorter than its header declares is read as it arrives,
     try {
       sweep::read_volume(dir / "short.nhdr");
       msg = "no error";
-    } catch (const sweep::InputError& e) {
+    } catch (const parz::InputError& e) {
       msg = e.what();
     }
     ::getrusage(RUSAGE_SELF, &after);
@@ -296,8 +296,8 @@ TEST_CASE("SIGINT and SIGTERM remove the temporaries of outputs being written", 
     const pid_t pid = ::fork();
     REQUIRE(pid >= 0);
     if (pid == 0) {
-      sweep::install_cleanup_handlers();
-      sweep::StagedFile a(dir / "a.png"), b(dir / "b.json");
+      parz::install_cleanup_handlers();
+      parz::StagedFile a(dir / "a.png"), b(dir / "b.json");
       a.write("half an image");
       b.write("{\"half\":");
       ::raise(sig);

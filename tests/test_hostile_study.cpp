@@ -16,8 +16,8 @@
 
 #include "parz/analysis/html_report.hpp"
 #include "parz/analysis/run_check.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "hostile_support.hpp"
 #include "support/support.hpp"
@@ -95,7 +95,7 @@ TEST_CASE("a run.json is validated by type and range before the report draws it"
     check_one_line(r);
     CHECK_FALSE(fs::exists(dir / "r.html"));
     // the library refuses the record too (a user of analysis::html_report without the CLI)
-    CHECK_THROWS_AS(analysis::html_report({good, j}), std::invalid_argument);
+    CHECK_THROWS_AS(analysis::html_report({good, j}), parz::InputError);
   }
   // strings from a record reach the page escaped
   json j = good;
@@ -164,7 +164,7 @@ TEST_CASE("report: FIFOs and devices are refused at once, and skipped in a direc
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("is a directory, not a PNG image"));
   // JSON inputs have a size cap: checked from the file's size, before reading
-  CHECK_THROWS_WITH(sweep::read_regular_file(dir / "p.json", "profile", 10), Contains("more than the 0 MiB a profile may have"));
+  CHECK_THROWS_WITH(parz::read_regular_file(dir / "p.json", "profile", 10), Contains("more than the 0 MiB a profile may have"));
 }
 
 TEST_CASE("sweep resume refuses a damaged results.jsonl and cuts only a torn last line", "[hostile][sweep]") {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/image.hpp"
 #include "support/support.hpp"
 
@@ -86,8 +86,8 @@ TEST_CASE("image writers fail cleanly and leave nothing behind", "[unit][image][
   parz::test::ScratchDir dir("imgbad");
   const Image img = gradient(4, 4);
   CHECK_THROWS_WITH(write_image(img, dir / "x.bmp"), Contains("unsupported image extension '.bmp'"));
-  CHECK_THROWS_AS(write_image(img, dir / "missing_dir" / "x.png"), OutputError);
-  CHECK_THROWS_AS(write_image(Image(0, 0), dir / "e.png"), OutputError);
+  CHECK_THROWS_AS(write_image(img, dir / "missing_dir" / "x.png"), parz::OutputError);
+  CHECK_THROWS_AS(write_image(Image(0, 0), dir / "e.png"), parz::OutputError);
   CHECK(std::filesystem::is_empty(dir.path()));
   CHECK_THROWS_WITH(read_image(dir / "nope.png"), Contains("nope.png"));
 }

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/scene.hpp"
 #include "support/support.hpp"
 

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <limits>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/volume_io.hpp"
 #include "support/support.hpp"
 

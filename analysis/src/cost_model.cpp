@@ -1,5 +1,6 @@
 // The cost model: look-up tables over a profile's measurements, the fit, and predictions.
 #include "parz/analysis/cost_model.hpp"
+#include "parz/base/error.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -412,22 +413,22 @@ std::string Profile::model_warning() const {
 }
 
 void Profile::fit_model() {
-  if (width < 1 || height < 1) throw std::invalid_argument("profile: empty image");
-  if (calibration.empty()) throw std::invalid_argument("profile: no calibration grid");
+  if (width < 1 || height < 1) throw InputError("profile: empty image");
+  if (calibration.empty()) throw InputError("profile: no calibration grid");
   for (std::size_t g = 0; g < calibration.size(); ++g) {
     const auto& cal = calibration[g];
     if (cal.size < 1 || (g > 0 && cal.size <= calibration[g - 1].size))
-      throw std::invalid_argument("profile: calibration sizes must be >= 1 and increasing");
+      throw InputError("profile: calibration sizes must be >= 1 and increasing");
     const std::size_t n = grid(cal.size).size();
     if (cal.time_s.size() != n || cal.counters.size() != n)
-      throw std::invalid_argument("profile: calibration grid " + std::to_string(cal.size) + " must hold " +
+      throw InputError("profile: calibration grid " + std::to_string(cal.size) + " must hold " +
                                   std::to_string(n) + " rects, has " + std::to_string(cal.time_s.size()));
   }
   if (!density.empty() && density.size() != static_cast<std::size_t>(width) * height)
-    throw std::invalid_argument("profile: density must hold width*height values");
+    throw InputError("profile: density must hold width*height values");
   if (!row_time_s.empty() &&
       row_time_s.size() != static_cast<std::size_t>((width + calibration.front().size - 1) / calibration.front().size) * height)
-    throw std::invalid_argument("profile: row_time_s must hold (the finest grid's columns) x height values");
+    throw InputError("profile: row_time_s must hold (the finest grid's columns) x height values");
   build_tables();
   // margin: the growth that best predicts every calibration rect's measured points (bounded
   // by the probes in choose_model)

@@ -1,5 +1,6 @@
 // The HTML report, its SVG charts and the Chrome trace export.
 #include "parz/analysis/html_report.hpp"
+#include "parz/base/error.hpp"
 
 #include "parz/analysis/run_check.hpp"
 
@@ -466,11 +467,11 @@ RunSelector parse_run_selector(const std::string& text) {
     const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
-      throw std::invalid_argument("run selector '" + text + "': '" + item + "' is not key=value (e.g. policy=fifo,P=64)");
+      throw UsageError("run selector '" + text + "': '" + item + "' is not key=value (e.g. policy=fifo,P=64)");
     std::string key = item.substr(0, eq);
     if (key == "threads") key = "P";
     if (key != "policy" && key != "P" && key != "mode" && key != "scene" && key != "tiles")
-      throw std::invalid_argument("run selector '" + text + "': unknown key '" + key + "' (valid: policy, P, mode, scene, tiles)");
+      throw UsageError("run selector '" + text + "': unknown key '" + key + "' (valid: policy, P, mode, scene, tiles)");
     out.emplace_back(key, item.substr(eq + 1));
     if (comma == std::string::npos) break;
     pos = comma + 1;

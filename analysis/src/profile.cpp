@@ -1,6 +1,7 @@
 // Measuring profiles, validating them, and their JSON form.
 #include "parz/analysis/profile.hpp"
 
+#include "parz/base/error.hpp"
 #include "parz/scheduling/executor.hpp"
 
 #include <algorithm>
@@ -156,8 +157,8 @@ double measure_task_overhead(int tasks) {
 }
 
 Profile measure_profile(sched::TileRenderer& renderer, int width, int height, const ProfileOptions& o) {
-  if (width < 1 || height < 1) throw std::invalid_argument("profile: the image is empty");
-  if (o.sizes.empty() || o.repeat < 1) throw std::invalid_argument("profile: give at least one cell size and repeat >= 1");
+  if (width < 1 || height < 1) throw UsageError("profile: the image is empty");
+  if (o.sizes.empty() || o.repeat < 1) throw UsageError("profile: give at least one cell size and repeat >= 1");
   const auto t0 = Clock::now();
   Profile p;
   p.width = width;
@@ -188,8 +189,8 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) pixels.push_back({x, y, x + 1, y + 1});
   p.density = renderer.estimate_costs(pixels);
-  if (!p.density.empty() && p.density.size() != pixels.size())
-    throw std::logic_error("TileRenderer::estimate_costs returned the wrong number of estimates");
+  PARZ_CHECK(p.density.empty() || p.density.size() == pixels.size(),
+             "TileRenderer::estimate_costs returned the wrong number of estimates");
   bool any = false;
   for (double d : p.density) any = any || d != 0;
   if (!any) p.density.clear();
@@ -286,24 +287,24 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
 Profile profile_from_costs(int width, int height, std::span<const double> seconds, double per_task_s,
                            const std::string& source) {
   if (width < 1 || height < 1)
-    throw std::invalid_argument("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
+    throw InputError(source + ": " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (n > kMaxCostImagePixels)
-    throw std::invalid_argument("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is more than " +
+    throw InputError(source + ": " + std::to_string(width) + "x" + std::to_string(height) + " is more than " +
                                 std::to_string(kMaxCostImagePixels) + " pixels (2048 x 2048)");
   if (seconds.size() != n)
-    throw std::invalid_argument("cost image: " + std::to_string(seconds.size()) + " values for " + std::to_string(width) +
+    throw InputError(source + ": " + std::to_string(seconds.size()) + " values for " + std::to_string(width) +
                                 "x" + std::to_string(height) + " pixels");
-  if (!(per_task_s >= 0 && per_task_s <= 1)) throw std::invalid_argument("cost image: the per-task cost must be in 0..1 s");
+  if (!(per_task_s >= 0 && per_task_s <= 1)) throw InputError(source + ": the per-task cost must be in 0..1 s");
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!(std::isfinite(seconds[i]) && seconds[i] >= 0 && seconds[i] <= 1e3))
-      throw std::invalid_argument("cost image: pixel (" + std::to_string(i % static_cast<std::size_t>(width)) + ", " +
+      throw InputError(source + ": pixel (" + std::to_string(i % static_cast<std::size_t>(width)) + ", " +
                                   std::to_string(i / static_cast<std::size_t>(width)) +
                                   ") is not a cost in 0..1000 s (NaN, infinite or negative?)");
     total += seconds[i];
   }
-  if (!(total > 0)) throw std::invalid_argument("cost image: every pixel costs 0 s");
+  if (!(total > 0)) throw InputError(source + ": every pixel costs 0 s");
   Profile p;
   p.source = source;
   p.width = width;
@@ -454,20 +455,20 @@ nlohmann::json Profile::to_json() const {
 
 namespace {
 const nlohmann::json& need(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw std::invalid_argument("profile: missing key '" + where + key + "'");
+  if (!j.is_object() || !j.contains(key)) throw InputError("profile: missing key '" + where + key + "'");
   return j.at(key);
 }
 double num(const nlohmann::json& j, const char* key, const std::string& where) {
   const auto& v = need(j, key, where);
-  if (!v.is_number()) throw std::invalid_argument("profile: '" + where + key + "' must be a number");
+  if (!v.is_number()) throw InputError("profile: '" + where + key + "' must be a number");
   const double d = v.get<double>();
-  if (!std::isfinite(d)) throw std::invalid_argument("profile: '" + where + key + "' must be finite");
+  if (!std::isfinite(d)) throw InputError("profile: '" + where + key + "' must be finite");
   return d;
 }
 int integer(const nlohmann::json& j, const char* key, const std::string& where, int lo, int hi) {
   const double d = num(j, key, where);
   if (d != std::floor(d) || d < lo || d > hi)
-    throw std::invalid_argument("profile: '" + where + key + "' must be an integer in " + std::to_string(lo) + ".." +
+    throw InputError("profile: '" + where + key + "' must be an integer in " + std::to_string(lo) + ".." +
                                 std::to_string(hi));
   return static_cast<int>(d);
 }
@@ -476,7 +477,7 @@ double seconds(const nlohmann::json& j, const char* key, const std::string& wher
   if (!(d >= 0 && d <= hi)) {
     char b[64];
     std::snprintf(b, sizeof b, "' must be in 0..%g s, not %g", hi, d);
-    throw std::invalid_argument("profile: '" + where + key + b);
+    throw InputError("profile: '" + where + key + b);
   }
   return d;
 }
@@ -484,7 +485,7 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, const std:
                             double max = 9e18) {
   const auto& v = need(j, key, where);
   if (!v.is_array() || v.size() != n)
-    throw std::invalid_argument("profile: '" + where + key + "' must be an array of " + std::to_string(n) + " numbers");
+    throw InputError("profile: '" + where + key + "' must be an array of " + std::to_string(n) + " numbers");
   std::vector<double> out;
   out.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -492,7 +493,7 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, const std:
     if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() < 0 || v[i].get<double>() > max) {
       char b[32];
       std::snprintf(b, sizeof b, "%g", max);
-      throw std::invalid_argument("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number in 0.." + b);
+      throw InputError("profile: '" + where + key + "[" + std::to_string(i) + "]' must be a number in 0.." + b);
     }
     out.push_back(v[i].get<double>());
   }
@@ -500,13 +501,13 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, const std:
 }
 }  // namespace
 
-Profile Profile::from_json(const nlohmann::json& j) {
+Profile Profile::from_json(const nlohmann::json& j, const std::string& source) try {
   if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "parzsweep-profile")
-    throw std::invalid_argument("profile: not a parzsweep profile (key 'format' must be \"parzsweep-profile\")");
-  if (integer(j, "version", "", 1, 1000) != 1) throw std::invalid_argument("profile: unsupported version (this build reads 1)");
+    throw InputError("profile: not a parzsweep profile (key 'format' must be \"parzsweep-profile\")");
+  if (integer(j, "version", "", 1, 1000) != 1) throw InputError("profile: unsupported version (this build reads 1)");
   Profile p;
   if (j.contains("source")) {
-    if (!j["source"].is_string()) throw std::invalid_argument("profile: 'source' must be a string");
+    if (!j["source"].is_string()) throw InputError("profile: 'source' must be a string");
     p.source = j["source"].get<std::string>();
   }
   const auto& img = need(j, "image", "");
@@ -520,26 +521,26 @@ Profile Profile::from_json(const nlohmann::json& j) {
   p.measure_s = j.contains("measure_s") ? seconds(j, "measure_s", "") : 0.0;
   if (j.contains("synchronisation")) p.sync = SyncModel::from_json(j["synchronisation"]);
   if (j.contains("shared_bands")) {  // absent in profiles older than shared shafts: bands priced alone
-    if (!j["shared_bands"].is_boolean()) throw std::invalid_argument("profile: 'shared_bands' must be true or false");
+    if (!j["shared_bands"].is_boolean()) throw InputError("profile: 'shared_bands' must be true or false");
     p.shared_bands = j["shared_bands"].get<bool>();
   }
   if (j.contains("band_call_s")) {
     p.band_call_s = num(j, "band_call_s", "");
-    if (!(p.band_call_s >= 0 && p.band_call_s <= 1)) throw std::invalid_argument("profile: 'band_call_s' must be in 0..1 s");
+    if (!(p.band_call_s >= 0 && p.band_call_s <= 1)) throw InputError("profile: 'band_call_s' must be in 0..1 s");
   }
   auto repeated = [](double v, const std::string& key) {
-    if (!(v >= 0 && v <= 1e6)) throw std::invalid_argument("profile: '" + key + "' must be in 0..1e6");
+    if (!(v >= 0 && v <= 1e6)) throw InputError("profile: '" + key + "' must be in 0..1e6");
     return v;
   };
   if (j.contains("band_repeats")) {
     const auto& br = j["band_repeats"];
-    if (!br.is_array()) throw std::invalid_argument("profile: 'band_repeats' must be an array");
+    if (!br.is_array()) throw InputError("profile: 'band_repeats' must be an array");
     for (std::size_t i = 0; i < br.size(); ++i) {
       const std::string where = "band_repeats[" + std::to_string(i) + "].";
       Profile::BandRepeat r;
       r.rows = integer(br[i], "rows", where, 1, 1 << 16);
       if (!p.band_repeats.empty() && r.rows <= p.band_repeats.back().rows)
-        throw std::invalid_argument("profile: '" + where + "rows' must increase");
+        throw InputError("profile: '" + where + "rows' must increase");
       r.banded_s = seconds(br[i], "banded_s", where);
       r.bands = integer(br[i], "bands", where, 0, 1 << 30);
       r.rows_repeated = repeated(num(br[i], "rows_repeated", where), where + "rows_repeated");
@@ -557,7 +558,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
                     bc.contains("bands") ? integer(bc, "bands", "band_check.", 0, 1 << 30) : 0};
   }
   const auto& grids = need(j, "calibration", "");
-  if (!grids.is_array() || grids.empty()) throw std::invalid_argument("profile: 'calibration' must be a non-empty array");
+  if (!grids.is_array() || grids.empty()) throw InputError("profile: 'calibration' must be a non-empty array");
   for (std::size_t g = 0; g < grids.size(); ++g) {
     const std::string where = "calibration[" + std::to_string(g) + "].";
     Calibration cal;
@@ -579,7 +580,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
   }
   const auto& d = need(j, "density", "");
   if (!d.is_array() || (!d.empty() && d.size() != static_cast<std::size_t>(p.width) * p.height))
-    throw std::invalid_argument("profile: 'density' must be empty or hold width*height numbers");
+    throw InputError("profile: 'density' must be empty or hold width*height numbers");
   if (!d.empty()) p.density = numbers(j, "density", "", d.size());
   if (j.contains("row_time_s")) {
     const std::size_t n = static_cast<std::size_t>((p.width + p.calibration.front().size - 1) / p.calibration.front().size) *
@@ -590,7 +591,7 @@ Profile Profile::from_json(const nlohmann::json& j) {
     const auto& pj = j["probes"];
     const auto& rects = need(pj, "rects", "probes.");
     if (!rects.is_array() || rects.size() > (1u << 20))
-      throw std::invalid_argument("profile: 'probes.rects' must be an array of at most 2^20 rects");
+      throw InputError("profile: 'probes.rects' must be an array of at most 2^20 rects");
     const std::size_t n = rects.size();
     const auto rows = numbers(pj, "band_rows", "probes.", n, double(p.height));
     const auto times = numbers(pj, "time_s", "probes.", n, 1e6);
@@ -599,21 +600,21 @@ Profile Profile::from_json(const nlohmann::json& j) {
       auto coord = [&](std::size_t k, int hi) {
         if (!r.is_array() || r.size() != 4 || !r[k].is_number_integer() || r[k].get<std::int64_t>() < 0 ||
             r[k].get<std::int64_t>() > hi)
-          throw std::invalid_argument("profile: 'probes.rects[" + std::to_string(i) +
+          throw InputError("profile: 'probes.rects[" + std::to_string(i) +
                                       "]' must be [x0, y0, x1, y1], integers inside the image");
         return static_cast<int>(r[k].get<std::int64_t>());
       };
       const Rect rect{coord(0, p.width), coord(1, p.height), coord(2, p.width), coord(3, p.height)};
       if (rect.x1 <= rect.x0 || rect.y1 <= rect.y0)
-        throw std::invalid_argument("profile: 'probes.rects[" + std::to_string(i) + "]' is empty");
+        throw InputError("profile: 'probes.rects[" + std::to_string(i) + "]' is empty");
       if (rows[i] != std::floor(rows[i]))
-        throw std::invalid_argument("profile: 'probes.band_rows[" + std::to_string(i) + "]' must be an integer");
+        throw InputError("profile: 'probes.band_rows[" + std::to_string(i) + "]' must be an integer");
       p.probes.push_back({rect, static_cast<int>(rows[i]), times[i]});
     }
   }
   if (j.contains("validation")) {  // written by profile --validate: the held-out error
     const auto& v = j["validation"];
-    if (!v.is_array()) throw std::invalid_argument("profile: 'validation' must be an array");
+    if (!v.is_array()) throw InputError("profile: 'validation' must be an array");
     p.held_out.measured = !v.empty();
     p.held_out.tilings = v.size();
     for (std::size_t i = 0; i < v.size(); ++i) {
@@ -622,12 +623,15 @@ Profile Profile::from_json(const nlohmann::json& j) {
       p.held_out.worst_p90_rel = std::max(p.held_out.worst_p90_rel, num(v[i], "p90_rel_err", where));
     }
     if (j.contains("validation_warning")) {
-      if (!j["validation_warning"].is_string()) throw std::invalid_argument("profile: 'validation_warning' must be a string");
+      if (!j["validation_warning"].is_string()) throw InputError("profile: 'validation_warning' must be a string");
       p.held_out.warning = j["validation_warning"].get<std::string>();
     }
   }
   p.fit_model();  // the fit is a function of the measurements: recomputed, never trusted from the file
   return p;
+} catch (const InputError& e) {
+  if (source.empty()) throw;
+  throw InputError(source + ": " + e.what());
 }
 
 std::string validation_warning(const std::vector<ValidationResult>& results) {

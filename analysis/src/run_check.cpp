@@ -1,4 +1,5 @@
 #include "parz/analysis/run_check.hpp"
+#include "parz/base/error.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -14,7 +15,7 @@ class Checker {
   explicit Checker(const std::string& source) : source_(source) {}
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw std::invalid_argument(source_ + ": " + key + ": " + what);
+    throw InputError(source_ + ": " + key + ": " + what);
   }
 
   /// A finite number (negative allowed only where `min` allows).

@@ -1,5 +1,6 @@
 // The virtual-time FrameContext, its turn-passing scheduler and the stealing model.
 #include "parz/analysis/simulator.hpp"
+#include "parz/base/error.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -121,7 +122,7 @@ class SimContext final : public sched::FrameContext {
       : profile_(profile), tiles_(tiles), opt_(o), log_(threads, observer), rng_(mix64(o.seed)),
         jitter_rng_(mix64(o.seed ^ 0x6a09e667f3bcc909ull)) {
     if (!(o.jitter >= 0 && o.jitter < 1))
-      throw std::invalid_argument("simulate: jitter must be in [0, 1), got " + std::to_string(o.jitter));
+      throw UsageError("simulate: jitter must be in [0, 1), got " + std::to_string(o.jitter));
     overhead_ = o.task_overhead_s >= 0 ? o.task_overhead_s : profile.task_overhead_s;
     sync_ = profile.sync.costs(profile.sync.charged_threads(threads, o.synchronisation));
     for (int w = 0; w < threads; ++w) {
@@ -141,7 +142,7 @@ class SimContext final : public sched::FrameContext {
   }
 
   void run_workers(const std::function<void(int)>& loop) override {
-    if (started_) throw std::logic_error("FrameContext::run_workers called twice in one frame");
+    if (started_) throw InternalError("FrameContext::run_workers called twice in one frame");
     started_ = true;
     setup_host_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - created_).count();
     loops_left_ = threads();
@@ -158,7 +159,7 @@ class SimContext final : public sched::FrameContext {
     pool().wait(workers_.size());
     for (auto& w : workers_) end_s_ = std::max(end_s_, w->t);
     workers_done_ = std::chrono::steady_clock::now();
-    if (!error_.empty()) throw std::logic_error(error_);
+    if (!error_.empty()) throw InternalError(error_);
   }
 
   sched::TaskResult run_task(int worker, const Rect& rect, const sched::BandRule& rule) override {
@@ -253,9 +254,9 @@ class SimContext final : public sched::FrameContext {
   };
 
   SimWorker& self(int worker) {
-    if (!t_current) throw std::logic_error("simulator: a FrameContext call outside the workers");
+    if (!t_current) throw InternalError("simulator: a FrameContext call outside the workers");
     if (worker >= 0 && worker != t_current->id)
-      throw std::logic_error("simulator: worker " + std::to_string(t_current->id) + " called with worker id " +
+      throw InternalError("simulator: worker " + std::to_string(t_current->id) + " called with worker id " +
                              std::to_string(worker));
     return *t_current;
   }
@@ -338,7 +339,7 @@ class SimContext final : public sched::FrameContext {
   void switch_from(SimWorker& me) {
     SimWorker* next = pick_next();
     if (next == &me) return;
-    if (!next) throw std::logic_error("simulator: no runnable worker");  // pick_next never leaves none
+    if (!next) throw InternalError("simulator: no runnable worker");  // pick_next never leaves none
     next->go.release();
     me.go.acquire();
     t_current = &me;
@@ -406,7 +407,7 @@ class SimContext final : public sched::FrameContext {
 sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
                       const SimOptions& options, sched::Observer* observer) {
   if (threads < 1 || threads > sched::Executor::kMaxThreads)
-    throw std::invalid_argument("simulate: threads must be in 1.." + std::to_string(sched::Executor::kMaxThreads) +
+    throw UsageError("simulate: threads must be in 1.." + std::to_string(sched::Executor::kMaxThreads) +
                                 ", got " + std::to_string(threads));
   if (observer) observer->on_frame_begin(threads, tiles.size());
   SimContext ctx(profile, tiles, threads, options, observer);
@@ -480,7 +481,7 @@ class ArenaWarmUp final : public sched::Policy {
 sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
                      double scale, const std::atomic<bool>* cancel) {
   if (threads < 1 || threads > kMaxEmulatedThreads)
-    throw std::invalid_argument("emulation runs real threads: 1.." + std::to_string(kMaxEmulatedThreads) + ", got " +
+    throw UsageError("emulation runs real threads: 1.." + std::to_string(kMaxEmulatedThreads) + ", got " +
                                 std::to_string(threads));
   EmulatedRenderer renderer(profile, scale, cancel);
   sched::Executor ex(threads);

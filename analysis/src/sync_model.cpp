@@ -1,5 +1,6 @@
 // Measuring the executor's start and wake-up costs, and their JSON form.
 #include "parz/analysis/sync_model.hpp"
+#include "parz/base/error.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -129,7 +130,7 @@ const char* sync_charge_name(SyncCharge c) {
 SyncCharge parse_sync_charge(const std::string& text) {
   for (const auto c : {SyncCharge::machine, SyncCharge::oversubscribed, SyncCharge::off})
     if (text == sync_charge_name(c)) return c;
-  throw std::invalid_argument("synchronisation: unknown charge '" + text + "' (valid: machine, oversubscribed, off)");
+  throw UsageError("synchronisation: unknown charge '" + text + "' (valid: machine, oversubscribed, off)");
 }
 
 double SyncCosts::start_offset_s(int p, int k) const {
@@ -156,7 +157,7 @@ SyncModel measure_sync(const std::vector<int>& threads, int repeat) {
   const std::vector<sched::Rect> none = {sched::Rect{0, 0, 1, 1}};  // never rendered
   for (const int p : threads) {
     if (p < 2 || p > sched::Executor::kMaxThreads || (!m.at.empty() && p <= m.at.back().threads))
-      throw std::invalid_argument("measure_sync: worker counts must be increasing, in 2..1024");
+      throw UsageError("measure_sync: worker counts must be increasing, in 2..1024");
     sched::Executor ex(p);
     SyncProbe probe;
     StartProbe start;
@@ -192,35 +193,35 @@ nlohmann::json SyncModel::to_json() const {
 SyncModel SyncModel::from_json(const nlohmann::json& j) {
   SyncModel m;
   if (!j.is_object() || !j.contains("at") || !j["at"].is_array())
-    throw std::invalid_argument("profile: 'synchronisation.at' must be an array");
+    throw InputError("profile: 'synchronisation.at' must be an array");
   const auto& a = j["at"];
   if (j.contains("cores")) {
     if (!j["cores"].is_number_integer() || j["cores"].get<long long>() < 0 || j["cores"].get<long long>() > 1 << 20)
-      throw std::invalid_argument("profile: 'synchronisation.cores' must be an integer in 0..2^20");
+      throw InputError("profile: 'synchronisation.cores' must be an integer in 0..2^20");
     m.cores = j["cores"].get<int>();
   }
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string where = "synchronisation.at[" + std::to_string(i) + "].";
     auto num = [&](const char* key, double lo, double hi) {
       if (!a[i].is_object() || !a[i].contains(key) || !a[i][key].is_number())
-        throw std::invalid_argument("profile: '" + where + key + "' must be a number");
+        throw InputError("profile: '" + where + key + "' must be a number");
       const double v = a[i][key].get<double>();
       if (!(v >= lo && v <= hi))
-        throw std::invalid_argument("profile: '" + where + key + "' must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+        throw InputError("profile: '" + where + key + "' must be in " + std::to_string(lo) + ".." + std::to_string(hi));
       return v;
     };
     const double p = num("threads", 2, sched::Executor::kMaxThreads);
     if (p != std::floor(p) || (!m.at.empty() && p <= m.at.back().threads))
-      throw std::invalid_argument("profile: '" + where + "threads' must be an integer, increasing");
+      throw InputError("profile: '" + where + "threads' must be an integer, increasing");
     SyncCosts c{static_cast<int>(p), {}, num("wake_s", 0, 1), num("wake_step_s", 0, 1)};
     const auto& s = a[i].contains("start_s") ? a[i]["start_s"] : nlohmann::json();
     if (!s.is_array() || s.size() != static_cast<std::size_t>(SyncCosts::kStartPoints))
-      throw std::invalid_argument("profile: '" + where + "start_s' must be an array of " +
+      throw InputError("profile: '" + where + "start_s' must be an array of " +
                                   std::to_string(SyncCosts::kStartPoints) + " numbers");
     for (std::size_t k = 0; k < s.size(); ++k) {
       if (!s[k].is_number() || !(s[k].get<double>() >= (c.start_s.empty() ? 0.0 : c.start_s.back())) ||
           !(s[k].get<double>() <= 1))
-        throw std::invalid_argument("profile: '" + where + "start_s[" + std::to_string(k) +
+        throw InputError("profile: '" + where + "start_s[" + std::to_string(k) +
                                     "]' must be a number in 0..1 s, not below the one before");
       c.start_s.push_back(s[k].get<double>());
     }

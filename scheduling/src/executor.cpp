@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include "parz/base/error.hpp"
 #include "parz/scheduling/threads.hpp"
 #include "parz/scheduling/tsan.hpp"
 
@@ -37,16 +38,16 @@ class ExecutorContext final : public FrameContext {
   const std::vector<double>& cost_estimates() override {
     if (!costs_ready_) {
       costs_ = renderer_.estimate_costs(tiles_);
-      if (!costs_.empty() && costs_.size() != tiles_.size())
-        throw std::logic_error("TileRenderer::estimate_costs returned " + std::to_string(costs_.size()) +
-                               " estimates for " + std::to_string(tiles_.size()) + " rects");
+      PARZ_CHECK(costs_.empty() || costs_.size() == tiles_.size(),
+                 "TileRenderer::estimate_costs returned " + std::to_string(costs_.size()) + " estimates for " +
+                     std::to_string(tiles_.size()) + " rects");
       costs_ready_ = true;
     }
     return costs_;
   }
 
   void run_workers(const std::function<void(int)>& loop) override {
-    if (workers_started_) throw std::logic_error("FrameContext::run_workers called twice in one frame");
+    PARZ_CHECK(!workers_started_, "FrameContext::run_workers called twice in one frame");
     workers_started_ = true;
     work_begin_s_ = now();
     auto guarded = [&](int w) {
@@ -181,9 +182,8 @@ class TaskBands final : public BandSource {
 };
 
 TaskResult ExecutorContext::run_task(int worker, const Rect& rect, const BandRule& rule) {
-  if (worker < 0 || worker >= threads_)
-    throw std::logic_error("run_task: worker " + std::to_string(worker) + " outside 0.." +
-                           std::to_string(threads_ - 1));
+  PARZ_CHECK(worker >= 0 && worker < threads_,
+             "run_task: worker " + std::to_string(worker) + " outside 0.." + std::to_string(threads_ - 1));
   TaskRecord rec = log_.begin_task(worker, rect, now());
   TaskBands bands(*this, rect, rule, rec.start_s);
   bool failed = false;
@@ -218,8 +218,7 @@ struct Executor::Impl {
 
 Executor::Executor(int threads) : threads_(threads) {
   if (threads < 1 || threads > kMaxThreads)
-    throw std::invalid_argument("threads must be in 1.." + std::to_string(kMaxThreads) + ", got " +
-                                std::to_string(threads));
+    throw UsageError("threads must be in 1.." + std::to_string(kMaxThreads) + ", got " + std::to_string(threads));
   // TBB aborts the process when it cannot start a worker: check first that the system will
   // start them all (at TBB's stack size), and say which limit stands in the way if not
   const auto stack = tbb::global_control::active_value(tbb::global_control::thread_stack_size);
@@ -230,7 +229,7 @@ Executor::~Executor() = default;
 
 void Executor::set_clock_scale(double scale) {
   if (!(scale > 0) || !std::isfinite(scale))
-    throw std::invalid_argument("clock scale must be a finite number > 0, got " + std::to_string(scale));
+    throw UsageError("clock scale must be a finite number > 0, got " + std::to_string(scale));
   clock_scale_ = scale;
 }
 

@@ -1,10 +1,10 @@
 #include "parz/scheduling/rect.hpp"
 
-#include "quote.hpp"
-
 #include <algorithm>
 #include <charconv>
-#include <stdexcept>
+
+#include "parz/base/error.hpp"
+#include "parz/base/text.hpp"
 
 namespace parz::sched {
 
@@ -15,15 +15,15 @@ std::string to_string(const Rect& r) {
 
 TileSpec TileSpec::by_count(int columns, int rows) {
   if (columns < 1 || rows < 1)
-    throw std::invalid_argument("tile grid " + std::to_string(columns) + "x" + std::to_string(rows) +
-                                ": columns and rows must be >= 1");
+    throw UsageError("tile grid " + std::to_string(columns) + "x" + std::to_string(rows) +
+                     ": columns and rows must be >= 1");
   return {Kind::count, columns, rows};
 }
 
 TileSpec TileSpec::by_size(int width, int height) {
   if (width < 1 || height < 1)
-    throw std::invalid_argument("tile size " + std::to_string(width) + "x" + std::to_string(height) +
-                                ": width and height must be >= 1 pixel");
+    throw UsageError("tile size " + std::to_string(width) + "x" + std::to_string(height) +
+                     ": width and height must be >= 1 pixel");
   return {Kind::size, width, height};
 }
 
@@ -36,7 +36,7 @@ TileSpec TileSpec::parse(std::string_view text, Kind kind) {
   };
   int a = 0, b = 0;
   if (x == std::string_view::npos || !num(text.substr(0, x), a) || !num(text.substr(x + 1), b))
-    throw std::invalid_argument("'" + detail::quote_text(text, 80) + "' is not of the form AxB (e.g. 4x4)");
+    throw UsageError("'" + short_text(text, 80) + "' is not of the form AxB (e.g. 4x4)");
   return kind == Kind::count ? by_count(a, b) : by_size(a, b);
 }
 
@@ -45,9 +45,9 @@ TileSpec TileSpec::from_text(std::string_view text) {
     if (text.rfind("tile:", 0) == 0) return parse(text.substr(5), Kind::size);
     if (text.size() > 2 && text.substr(text.size() - 2) == "px") return parse(text.substr(0, text.size() - 2), Kind::size);
     return parse(text, Kind::count);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(e.what()) +
-                                "; a tiling is CxR (a grid, e.g. 8x8), WxHpx or tile:WxH (tiles of W x H pixels, e.g. 64x64px)");
+  } catch (const UsageError& e) {
+    throw UsageError(std::string(e.what()) +
+                     "; a tiling is CxR (a grid, e.g. 8x8), WxHpx or tile:WxH (tiles of W x H pixels, e.g. 64x64px)");
   }
 }
 
@@ -64,9 +64,8 @@ std::vector<Rect> make_fitting_tiles(int width, int height, const TileSpec& spec
 }
 
 std::vector<Rect> make_tiles(int width, int height, const TileSpec& spec) {
-  if (width < 0 || height < 0)
-    throw std::invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
-                                " is negative");
+  PARZ_CHECK(width >= 0 && height >= 0,
+             "image size " + std::to_string(width) + "x" + std::to_string(height) + " is negative");
   std::vector<int> xs, ys;
   if (spec.kind == TileSpec::Kind::count) {
     // More columns than pixels gives one column per pixel (the rest are empty and dropped):

@@ -1,10 +1,10 @@
 #include "parz/scheduling/registry.hpp"
 
-#include "quote.hpp"
-
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+
+#include "parz/base/text.hpp"
 
 namespace parz::sched {
 namespace {
@@ -54,7 +54,7 @@ bool is_decimal(std::string_view v) {
   return i == v.size();
 }
 
-std::string cut(std::string_view s) { return detail::quote_text(s); }
+std::string cut(std::string_view s) { return short_text(s, 60); }
 
 }  // namespace
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "io_util.hpp"
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 
 namespace parz::sweep {
 namespace {

@@ -4,7 +4,7 @@
 #include <numbers>
 #include <string>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {

@@ -15,7 +15,7 @@
 #include <string>
 
 #include "image_plugin.hpp"
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 
 namespace parz::sweep {
 namespace fs = std::filesystem;

@@ -11,8 +11,8 @@
 #include <sstream>
 #include <string>
 
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 
 namespace parz::sweep::io {
 namespace fs = std::filesystem;

@@ -11,7 +11,7 @@
 #include <map>
 
 #include "io_util.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {

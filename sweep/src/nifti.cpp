@@ -16,7 +16,7 @@
 #include <memory>
 
 #include "io_util.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 extern "C" {

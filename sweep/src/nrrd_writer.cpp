@@ -5,8 +5,8 @@
 #include <optional>
 
 #include "io_util.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/output.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/output.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {

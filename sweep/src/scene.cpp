@@ -4,9 +4,9 @@
 #include <fstream>
 #include <set>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/generators.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/json_input.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 namespace parz::sweep {

@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 
 namespace parz::sweep {
 namespace {

@@ -25,9 +25,9 @@
 #include <string_view>
 #include <sstream>
 
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
-#include "parz/sweep/memory.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
+#include "parz/base/memory.hpp"
 
 namespace parz::sweep {
 namespace fs = std::filesystem;

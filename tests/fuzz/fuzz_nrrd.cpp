@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.non_finite = size % 2 ? parz::sweep::NonFinitePolicy::transparent : parz::sweep::NonFinitePolicy::reject;
   try {
     parz::sweep::read_nrrd("/proc/self/fd/" + std::to_string(fd), options);
-  } catch (const parz::sweep::InputError&) {
+  } catch (const parz::InputError&) {
   }
   return 0;
 }

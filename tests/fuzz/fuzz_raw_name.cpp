@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_bytes = std::uint64_t{64} << 20;
   try {
     parz::sweep::read_raw("/nonexistent-parz-fuzz/" + name, {}, options);
-  } catch (const parz::sweep::InputError&) {
+  } catch (const parz::InputError&) {
   }
   return 0;
 }

@@ -9,16 +9,16 @@
 
 #include "parz/analysis/html_report.hpp"
 #include "parz/analysis/run_check.hpp"
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   nlohmann::json j;
   try {
-    j = parz::sweep::parse_json(text, "run.json");
+    j = parz::parse_json(text, "run.json");
     parz::analysis::check_run_record(j, "run.json");
-  } catch (const parz::sweep::InputError&) {
+  } catch (const parz::InputError&) {
     return 0;
   } catch (const std::invalid_argument&) {
     return 0;

@@ -10,8 +10,8 @@
 #include <fstream>
 #include <string>
 
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 #include "sweep.hpp"
 
 namespace {
@@ -29,14 +29,14 @@ const std::filesystem::path& scene_dir() {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    const auto j = parz::sweep::parse_json(text, "spec.json");
+    const auto j = parz::parse_json(text, "spec.json");
     (void)parz::app::parse_sweep_spec(j, scene_dir());
-  } catch (const parz::sweep::InputError&) {
+  } catch (const parz::InputError&) {
   }
   try {
     std::size_t end = 0;
     (void)parz::app::parse_results(text, "results.jsonl", end);
-  } catch (const parz::sweep::InputError&) {
+  } catch (const parz::InputError&) {
   }
   return 0;
 }

@@ -192,10 +192,9 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
   int group = 0, below = task.y0;  // the block row whose shafts bw holds; where the last band ended
   while (const auto band = next()) {
     const PixelRect& b = *band;
-    if (b.x0 != task.x0 || b.x1 != task.x1 || b.y0 < below || b.y1 > task.y1 || b.y0 > b.y1)
-      throw std::invalid_argument("band rows " + std::to_string(b.y0) + ".." + std::to_string(b.y1) + " x " +
-                                  std::to_string(b.x0) + ".." + std::to_string(b.x1) +
-                                  " are not full-width rows of the task below the last band");
+    PARZ_CHECK(b.x0 == task.x0 && b.x1 == task.x1 && b.y0 >= below && b.y1 <= task.y1 && b.y0 <= b.y1,
+               "band rows " + std::to_string(b.y0) + ".." + std::to_string(b.y1) + " x " + std::to_string(b.x0) + ".." +
+                   std::to_string(b.x1) + " are not full-width rows of the task below the last band");
     below = b.y1;
     if (settings_.traversal == Traversal::rays) {  // per pixel: nothing to share
       k += impl_->rays(b, image, nullptr);

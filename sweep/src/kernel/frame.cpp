@@ -32,8 +32,8 @@ Frame::~Frame() { delete impl_; }
 
 SweepCounters Frame::render(const PixelRect& rect, Image& image, std::vector<double>* exact) const {
   check_rect(rect, image, *cam_);
-  if (exact && exact->size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
-    throw std::invalid_argument("exact buffer must hold width*height*4 doubles");
+  PARZ_CHECK(!exact || exact->size() == static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4,
+             "exact buffer must hold width*height*4 doubles");
   if (rect.empty()) return {};
   if (settings_.traversal == Traversal::rays) return impl_->rays(rect, image, exact);  // per pixel: no blocks
   // A large rect is swept in blocks of at most kBlock x kBlock pixels: one block's pixel state

@@ -23,7 +23,7 @@
 #include <utility>
 #include <vector>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 #include "parz/sweep/kernel.hpp"
 #include "../integrate_inline.hpp"  // integrate.hpp, and its one-piece case inline
 
@@ -136,11 +136,11 @@ inline int to_row(double c, bool up) {
 
 /// The rect must lie inside the image, which must have the camera's size.
 inline void check_rect(const PixelRect& r, const Image& img, const Camera& cam) {
-  if (img.width != cam.width() || img.height != cam.height())
-    throw std::invalid_argument("image is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
-                                ", the camera renders " + std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
-  if (r.x0 < 0 || r.y0 < 0 || r.x1 > img.width || r.y1 > img.height || r.x0 > r.x1 || r.y0 > r.y1)
-    throw std::invalid_argument("rect outside the image");
+  PARZ_CHECK(img.width == cam.width() && img.height == cam.height(),
+             "image is " + std::to_string(img.width) + "x" + std::to_string(img.height) + ", the camera renders " +
+                 std::to_string(cam.width()) + "x" + std::to_string(cam.height()));
+  PARZ_CHECK(r.x0 >= 0 && r.y0 >= 0 && r.x1 <= img.width && r.y1 <= img.height && r.x0 <= r.x1 && r.y0 <= r.y1,
+             "rect outside the image");
 }
 
 }  // namespace kernel_detail

@@ -171,7 +171,7 @@ void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, P
     // each axis's crossings come in ray order, which is the strict order: a fragment's depth
     // is its ray parameter clamped into its face's range, and planes of one axis lie whole
     // plane spacings apart along the ray, far beyond that rounding. Checked, never assumed.
-    if (w[best].has && !before(f, w[best].next)) throw std::logic_error("rays: an axis's crossings out of depth order");
+    PARZ_CHECK(!w[best].has || before(f, w[best].next), "rays: an axis's crossings out of depth order");
   }
 }
 

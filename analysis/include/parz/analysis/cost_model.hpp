@@ -214,7 +214,7 @@ class Profile {
   /// The rects of a calibration grid of side `size`.
   std::vector<sched::Rect> grid(int size) const;
   /// Fit margin and models. Call after filling the measured fields; throws
-  /// std::invalid_argument when they are inconsistent.
+  /// InputError when they are inconsistent.
   void fit_model();
 
   /// Predicted single-thread seconds to render `rect` as one task (blocks, points, pixels).
@@ -231,8 +231,9 @@ class Profile {
   std::vector<sched::Rect> blocks(const sched::Rect& rect) const;
 
   nlohmann::json to_json() const;
-  /// Throws std::invalid_argument naming the key for a malformed profile.
-  static Profile from_json(const nlohmann::json& j);
+  /// Throws InputError "`source`: profile: KEY ..." naming the key of a malformed profile
+  /// (no "`source`: " when `source` is empty).
+  static Profile from_json(const nlohmann::json& j, const std::string& source = "");
 
  private:
   // summed-area tables ((w+1) x (h+1)): point density over pixels; counters over fine cells

@@ -15,7 +15,7 @@ namespace parz::analysis {
 /// Which runs to draw: "policy=job-sharing,P=64" as key=value pairs that must all hold. Keys:
 /// policy (the name, or the name with its parameters), P (or threads), mode, scene, tiles.
 using RunSelector = std::vector<std::pair<std::string, std::string>>;
-/// Parse a selector; std::invalid_argument naming an unknown key or a pair without '='.
+/// Parse a selector; UsageError naming an unknown key or a pair without '='.
 RunSelector parse_run_selector(const std::string& text);
 /// Whether `run` matches every pair of `selector`.
 bool run_matches(const RunSelector& selector, const nlohmann::json& run);

@@ -35,7 +35,7 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
 /// width x height seconds, finite and >= 0, at most kMaxCostImagePixels. The additive model on
 /// cells of one pixel: a rect costs the sum of its pixels, and each task `per_task_s` more
 /// (the framework's and the renderer's per-call cost; Profile::task_overhead_s). Throws
-/// std::invalid_argument naming the first bad pixel, or the size.
+/// InputError "`source`: ..." naming the first bad pixel, or the size.
 Profile profile_from_costs(int width, int height, std::span<const double> seconds, double per_task_s,
                            const std::string& source = "cost image");
 inline constexpr std::size_t kMaxCostImagePixels = std::size_t{1} << 22;  ///< 2048 x 2048

@@ -15,7 +15,7 @@ inline constexpr long long kMaxRecordWorkers = 1024LL * 1024;
 /// Largest image side a record may declare (the kernel's own limit is far below).
 inline constexpr long long kMaxRecordSide = 1LL << 20;
 
-/// Throws std::invalid_argument "`source`: KEY: what is wrong" (e.g.
+/// Throws InputError "`source`: KEY: what is wrong" (e.g.
 /// "runs/a.json: tasks[3].rect[2]: must be an integer in 0..256 (the image's width)") for
 /// the first value the report could not use. Absent optional keys are fine.
 void check_run_record(const nlohmann::json& run, const std::string& source);

@@ -47,7 +47,7 @@ struct SimOptions {
 
 /// Simulate one frame of `policy` on `threads` virtual workers (1..1024) over `tiles`, priced
 /// by `profile`. The trace has the real executor's shape; times are virtual seconds. Throws
-/// std::logic_error if the policy deadlocks (every worker blocked) or breaks the contract.
+/// InternalError (a std::logic_error) if the policy deadlocks (every worker blocked) or breaks the contract.
 sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<const sched::Rect> tiles, int threads,
                       const SimOptions& options = {}, sched::Observer* observer = nullptr);
 

@@ -43,7 +43,7 @@ struct SyncCosts {
 /// How a simulation charges a SyncModel (see the top of this file).
 enum class SyncCharge { machine, oversubscribed, off };
 const char* sync_charge_name(SyncCharge c);
-/// "machine", "oversubscribed" or "off"; throws std::invalid_argument naming the valid ones.
+/// "machine", "oversubscribed" or "off"; throws UsageError naming the valid ones.
 SyncCharge parse_sync_charge(const std::string& text);
 
 class SyncModel {
@@ -65,7 +65,7 @@ class SyncModel {
   double start_offset_s(int threads, int k) const { return costs(threads).start_offset_s(threads, k); }
   double wake_delay_s(int threads, int k) const { return costs(threads).wake_delay_s(k); }
   nlohmann::json to_json() const;
-  /// Throws std::invalid_argument naming the key.
+  /// Throws InputError naming the key.
   static SyncModel from_json(const nlohmann::json& j);
 };
 

@@ -19,7 +19,7 @@ namespace parz::sched {
 
 class Executor {
  public:
-  /// threads in 1..kMaxThreads; throws std::invalid_argument otherwise.
+  /// threads in 1..kMaxThreads; throws UsageError otherwise.
   explicit Executor(int threads);
   ~Executor();
   Executor(const Executor&) = delete;
@@ -31,7 +31,7 @@ class Executor {
   /// sees (FrameContext::now, a band rule's elapsed time) and the trace records is real time
   /// divided by `scale`. For emulation, where a renderer sleeps `scale` times a modelled cost:
   /// then time stamps, traces and metrics all read in the model's seconds. Throws
-  /// std::invalid_argument unless scale > 0. Not thread-safe against a running frame.
+  /// UsageError unless scale > 0. Not thread-safe against a running frame.
   void set_clock_scale(double scale);
   double clock_scale() const { return clock_scale_; }
 

@@ -7,6 +7,8 @@
 #include <string_view>
 #include <vector>
 
+#include "parz/base/error.hpp"
+
 namespace parz::sched {
 
 /// Pixels [x0, x1) x [y0, y1); row 0 is the top of the image.
@@ -26,9 +28,9 @@ std::string to_string(const Rect& r);  ///< "[x0,y0,x1,y1)"
 /// most one pixel) or by pixel size ("WxH": ragged last column and row).
 /// A tile grid that does not fit its image (more columns or rows than pixels): a usage
 /// error, refused before anything is allocated.
-class TileGridError : public std::invalid_argument {
+class TileGridError : public UsageError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using UsageError::UsageError;
 };
 
 struct TileSpec {
@@ -37,11 +39,11 @@ struct TileSpec {
   int a = 1, b = 1;  ///< columns x rows, or width x height in pixels
   static TileSpec by_count(int columns, int rows);
   static TileSpec by_size(int width, int height);
-  /// Parse "AxB" (both >= 1); throws std::invalid_argument naming the text.
+  /// Parse "AxB" (both >= 1); throws UsageError naming the text.
   static TileSpec parse(std::string_view text, Kind kind);
   /// The one text form of a tiling, what str() writes: "CxR" (a grid of C x R tiles), "WxHpx"
   /// (tiles of W x H pixels), or "tile:WxH" (the same, as sweep specs have written it). Used by
-  /// the CLI's --tiles, sweep specs and Python alike; throws std::invalid_argument naming the
+  /// the CLI's --tiles, sweep specs and Python alike; throws UsageError naming the
   /// text and the forms.
   static TileSpec from_text(std::string_view text);
   std::string str() const;  ///< "4x4" or "64x64px"; from_text reads it back

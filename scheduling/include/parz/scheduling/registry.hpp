@@ -14,14 +14,15 @@
 #include <utility>
 #include <vector>
 
+#include "parz/base/error.hpp"
 #include "parz/scheduling/policy.hpp"
 
 namespace parz::sched {
 
 /// Bad policy name, parameter or value; the message lists the valid choices.
-class PolicyError : public std::invalid_argument {
+class PolicyError : public UsageError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using UsageError::UsageError;
 };
 
 enum class ParamType { integer, real, boolean };

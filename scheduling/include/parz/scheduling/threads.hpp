@@ -11,13 +11,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "parz/base/error.hpp"
+
 namespace parz::sched {
 
 /// The system refused a thread: the message names how many were asked for, which one failed,
-/// why, and the limits in force.
-class ThreadLimitError : public std::runtime_error {
+/// why, and the limits in force. A request the system cannot meet: input (exit 1).
+class ThreadLimitError : public InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using InputError::InputError;
 };
 
 /// "ulimit -u 63457, ulimit -v unlimited, kernel.threads-max 126914": the limits that bound

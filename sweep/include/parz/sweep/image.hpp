@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "parz/sweep/output.hpp"
+#include "parz/base/output.hpp"
 
 namespace parz::sweep {
 

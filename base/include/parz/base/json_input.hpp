@@ -12,7 +12,9 @@
 #include <string>
 #include <string_view>
 
-namespace parz::sweep {
+#include "parz/base/text.hpp"
+
+namespace parz {
 
 /// Deepest nesting accepted; a scene needs 4 levels, a sweep spec 6, a run.json 5.
 constexpr int kMaxJsonDepth = 64;
@@ -33,13 +35,10 @@ nlohmann::json parse_json(std::string_view text, const std::string& source);
 /// `kind` names it in messages ("cannot open scene file").
 nlohmann::json read_json_file(const std::filesystem::path& path, const std::string& kind = "JSON file");
 
-/// `s` cut to at most `max` bytes for an error line ("abc... (12345 bytes)"); bytes that
-/// are not printable ASCII are written as \xNN so that a message is always one clean line.
-std::string short_text(std::string_view s, std::size_t max = 80);
 /// A JSON value as text, cut like short_text.
 std::string short_dump(const nlohmann::json& v, std::size_t max = 80);
 /// Serialise for a file: invalid UTF-8 in strings (a path with Latin-1 bytes) becomes U+FFFD
 /// instead of throwing.
 std::string dump_for_file(const nlohmann::json& v, int indent = 2);
 
-}  // namespace parz::sweep
+}  // namespace parz

@@ -1,4 +1,4 @@
-#include "parz/sweep/output.hpp"
+#include "parz/base/output.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -9,10 +9,10 @@
 #include <cerrno>
 #include <cstring>
 
-#include "parz/sweep/error.hpp"
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/error.hpp"
+#include "parz/base/json_input.hpp"
 
-namespace parz::sweep {
+namespace parz {
 namespace fs = std::filesystem;
 
 namespace {
@@ -173,4 +173,4 @@ void write_file_atomically(const fs::path& path, std::string_view bytes) {
   f.commit();
 }
 
-}  // namespace parz::sweep
+}  // namespace parz

@@ -1,4 +1,4 @@
-#include "parz/sweep/memory.hpp"
+#include "parz/base/memory.hpp"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -10,9 +10,9 @@
 #include <limits>
 #include <string>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 
-namespace parz::sweep {
+namespace parz {
 
 namespace {
 std::atomic<const char*> g_current{nullptr};
@@ -66,4 +66,4 @@ const char* current_allocation() { return g_current.load(); }
 AllocationScope::AllocationScope(const char* what) : previous_(g_current.exchange(what)) {}
 AllocationScope::~AllocationScope() { g_current.store(previous_); }
 
-}  // namespace parz::sweep
+}  // namespace parz

@@ -1,4 +1,4 @@
-#include "parz/sweep/json_input.hpp"
+#include "parz/base/json_input.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -11,29 +11,11 @@
 #include <sstream>
 #include <vector>
 
-#include "parz/sweep/error.hpp"
+#include "parz/base/error.hpp"
 
-namespace parz::sweep {
+namespace parz {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-std::string short_text(std::string_view s, std::size_t max) {
-  std::string out;
-  std::size_t i = 0;
-  for (; i < s.size() && out.size() < max; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      static const char* hex = "0123456789abcdef";
-      out += "\\x";
-      out += hex[c >> 4];
-      out += hex[c & 15];
-    }
-  }
-  if (i < s.size()) out += "... (" + std::to_string(s.size()) + " bytes)";
-  return out;
-}
 
 std::string short_dump(const json& v, std::size_t max) {
   return short_text(v.dump(-1, ' ', false, json::error_handler_t::replace), max);
@@ -150,4 +132,4 @@ json read_json_file(const fs::path& path, const std::string& kind) {
   return parse_json(read_regular_file(path, kind, kMaxJsonBytes), short_text(path.string(), 400));
 }
 
-}  // namespace parz::sweep
+}  // namespace parz

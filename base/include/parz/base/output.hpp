@@ -15,7 +15,7 @@
 #include <string>
 #include <string_view>
 
-namespace parz::sweep {
+namespace parz {
 
 class StagedFile {
  public:
@@ -61,4 +61,4 @@ void install_cleanup_handlers();
 /// Remove every registered temporary now (what the handlers do; async-signal-safe).
 void remove_staged_temporaries() noexcept;
 
-}  // namespace parz::sweep
+}  // namespace parz

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace parz::sweep {
+namespace parz {
 
 /// Bytes this process can still allocate (UINT64_MAX when nothing limits it).
 std::uint64_t available_memory();
@@ -30,4 +30,4 @@ class AllocationScope {
   const char* previous_;
 };
 
-}  // namespace parz::sweep
+}  // namespace parz
