@@ -21,7 +21,7 @@
 #include "parz/policies/builtin.hpp"
 #include "parz/scheduling/executor.hpp"
 #include "parz/base/error.hpp"
-#include "parz/sweep/image.hpp"
+#include "cost_image.hpp"
 #include "parz/base/json_input.hpp"
 #include "parz/base/output.hpp"
 #include "parz/sweep/scene.hpp"
@@ -311,12 +311,10 @@ int cmd_simulate(const SimulateArgs& a) {
   std::vector<analysis::Profile> sequence;
   std::string source;
   if (!a.cost_image.empty()) {
-    const sweep::Image img = sweep::read_image(a.cost_image);
-    std::vector<double> seconds(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
-    for (std::size_t i = 0; i < seconds.size(); ++i) seconds[i] = img.rgba[4 * i];  // the first channel
+    const CostImage img = read_cost_image(a.cost_image);
     sequence.push_back(analysis::profile_from_costs(
-        img.width, img.height, seconds, a.task_cost_us >= 0 ? 1e-6 * a.task_cost_us : analysis::measure_task_overhead(),
-        a.cost_image));
+        img.width, img.height, img.seconds,
+        a.task_cost_us >= 0 ? 1e-6 * a.task_cost_us : analysis::measure_task_overhead(), a.cost_image));
     source = a.cost_image;
   } else if (!a.profiles.empty()) {
     for (const auto& path : a.profiles) {

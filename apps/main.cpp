@@ -109,10 +109,14 @@ json reference_error(const sweep::Image& image, sweep::Image ref, const std::str
 }
 
 int cmd_render(const std::string& scene_path, const std::vector<std::string>& sets, app::RenderOptions opts,
-               const std::string& out, const std::string& report, bool png_alpha, const std::string& reference) {
+               const std::string& out, const std::string& report, bool png_alpha, const std::string& reference,
+               const std::string& cost_image) {
   if (!out.empty()) app::check_output_path(out, {".png", ".exr"});
   if (!report.empty()) app::check_output_path(report, {".json"});
-  if (!out.empty() || !reference.empty()) sweep::require_image_io();  // before the frame, not after it
+  if (!cost_image.empty()) app::check_output_path(cost_image, {".npy", ".exr"});
+  opts.cost_image = !cost_image.empty();
+  if (!out.empty() || !reference.empty() || fs::path(cost_image).extension() == ".exr")
+    sweep::require_image_io();  // before the frame, not after it
   json j = sweep::read_scene_json(scene_path);
   for (const auto& s : sets) sweep::apply_override(j, s);
   const app::RenderJob job(j, fs::absolute(scene_path).parent_path(), scene_path);
@@ -150,8 +154,18 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   if (r.contains("error_vs_reference"))
     std::printf("image vs %s: rmse %.3g, max abs %.3g (colour)\n", reference.c_str(),
                 r["error_vs_reference"]["rmse"].get<double>(), r["error_vs_reference"]["max_abs"].get<double>());
-  app::write_render_outputs(result.image, job.scene(), out, png_alpha, r, report);
+  if (opts.cost_image) {
+    double total = 0;
+    for (double s : result.cost.seconds) total += s;
+    r["cost_image"] = {{"path", cost_image}, {"total_s", total},
+                       {"spread_by", "the kernel's per-pixel work estimate (points projected into each pixel)"}};
+  }
+  app::write_render_outputs(result.image, job.scene(), out, png_alpha, r, report, opts.cost_image ? &result.cost : nullptr,
+                            cost_image);
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());
+  if (opts.cost_image)
+    std::printf("wrote %s (the last frame's seconds per pixel, %.2f ms in all: parzsweep simulate --cost-image reads it)\n",
+                cost_image.c_str(), 1e3 * r["cost_image"]["total_s"].get<double>());
   if (!report.empty()) std::printf("wrote %s\n", report.c_str());
   if (r.contains("error") && !r["error"]["identical"].get<bool>()) {
     std::fprintf(stderr, "parzsweep: internal error: the parallel image differs from the serial one\n");
@@ -179,7 +193,7 @@ int main(int argc, char** argv) {
   app::RenderOptions ropts;
   ropts.threads = app::defaults::render_threads();
   bool no_check = false, png_alpha = false;
-  std::string reference;
+  std::string reference, render_cost_image;
   render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
   render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
                                               policies::builtin_registry().default_policy + ")");
@@ -199,6 +213,11 @@ int main(int argc, char** argv) {
   render->add_option("--reference", reference,
                      "also report the colour error (rmse, max abs) against this image, e.g. a converged reference "
                      "(bench_kernel --reference-out) or another renderer's output over black");
+  render->add_option("--cost-image", render_cost_image,
+                     "write the last frame's cost per pixel in seconds (.npy float64, or .exr float32 in R, G and B): each "
+                     "task's measured time spread over its pixels by the kernel's work estimate. `simulate --cost-image` "
+                     "reads it (give --task-cost-us 0 there: the task times already hold the framework's share). Use --repeat 3 or "
+                     "more: a process's first frame is slower");
   std::string distribute;
   int fail_rank = -1;
   render->add_option("--distribute", distribute,
@@ -268,8 +287,9 @@ int main(int argc, char** argv) {
                                  "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
   sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile or --cost-image");
   sim->add_option("--cost-image", sa.cost_image,
-                  "a per-pixel cost image instead of a scene (EXR or any image OpenImageIO reads; its first channel is "
-                  "seconds per pixel): any renderer's timing image, priced additively (docs/simulator.md)");
+                  "a per-pixel cost image instead of a scene, seconds per pixel: .npy (float64 or float32, shape "
+                  "(height, width), numpy.save's) or EXR or any image OpenImageIO reads (its first channel): any "
+                  "renderer's timing image, priced additively (docs/simulator.md); `render --cost-image` writes one");
   sim->add_option("--task-cost-us", sa.task_cost_us,
                   "with --cost-image: microseconds each task costs besides its pixels (default: the framework's "
                   "measured per-task overhead)")
@@ -386,6 +406,7 @@ int main(int argc, char** argv) {
         dist::builtin_strategies().resolve(distribute);
         if (ropts.repeat != 1) throw UsageError("render --distribute renders one frame (no --repeat)");
         if (!reference.empty()) throw UsageError("render --distribute: --reference is not supported yet");
+        if (!render_cost_image.empty()) throw UsageError("render --distribute: --cost-image is not supported yet");
 #ifdef PARZ_WITH_MPI
         return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank, measure_broadcast}, argc, argv);
 #else
@@ -398,7 +419,7 @@ int main(int argc, char** argv) {
         error_line("error", "render --fail-rank needs --distribute");
         return kExitUsage;
       }
-      return cmd_render(scene, sets, ropts, out, report, png_alpha, reference);
+      return cmd_render(scene, sets, ropts, out, report, png_alpha, reference, render_cost_image);
     }
     if (*strat) {
       std::printf("%s", dist::builtin_strategies().help().c_str());

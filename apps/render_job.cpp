@@ -161,6 +161,14 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     frames.push_back({{"frame_s", fj["frame_s"]}, {"makespan_s", fj["makespan_s"]}});
     frame_times.push_back(fj["frame_s"].get<double>());
     result.report = std::move(fj);  // the last frame's full record
+    if (o.cost_image && f == std::max(o.repeat, 1) - 1) {
+      std::vector<sched::Rect> pixels;  // the kernel's work estimate per pixel: the points projected into it
+      pixels.reserve(static_cast<std::size_t>(scene_.width) * static_cast<std::size_t>(scene_.height));
+      for (int y = 0; y < scene_.height; ++y)
+        for (int x = 0; x < scene_.width; ++x) pixels.push_back({x, y, x + 1, y + 1});
+      const std::vector<double> weights = renderer.estimate_costs(pixels);
+      result.cost = {scene_.width, scene_.height, analysis::cost_image_from_trace(trace, scene_.width, scene_.height, weights)};
+    }
     result.image = std::move(image);
   }
   json& r = result.report;
@@ -201,8 +209,10 @@ json serial_error_json(const sweep::Image& image, const sweep::Image& serial) {
 }
 
 void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
-                          const json& report, const std::string& report_path) {
-  std::optional<parz::StagedFile> image_file, report_file;
+                          const json& report, const std::string& report_path, const CostImage* cost,
+                          const std::string& cost_path) {
+  std::optional<parz::StagedFile> image_file, report_file, cost_file;
+  if (cost && !cost_path.empty()) cost_file.emplace(stage_cost_image(*cost, cost_path));
   if (!out.empty()) {
     sweep::ImageWriteOptions wo;
     wo.background = scene.background;
@@ -213,7 +223,8 @@ void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, 
     report_file.emplace(fs::path(report_path));
     report_file->write(parz::dump_for_file(report) + "\n");
   }
-  parz::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr});
+  parz::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr,
+                    cost_file ? &*cost_file : nullptr});
 }
 
 void check_output_path(const fs::path& path, const std::vector<std::string>& extensions) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cost_image.hpp"
 #include "defaults.hpp"
 #include "parz/analysis/profile.hpp"
 #include "parz/scheduling/rect.hpp"
@@ -24,11 +25,15 @@ struct RenderOptions {
   sched::TileSpec tiles = sched::TileSpec::from_text(defaults::kTiles);
   int repeat = 1;
   bool check = true;  ///< compare with the serial single-tile render (image error)
+  /// Also make the last frame's per-pixel cost image (RenderResult::cost): each task's time
+  /// spread by the kernel's per-pixel work estimate (analysis::cost_image_from_trace).
+  bool cost_image = false;
 };
 
 struct RenderResult {
   sweep::Image image;
   nlohmann::json report;
+  CostImage cost;  ///< with RenderOptions::cost_image
 };
 
 class RenderJob {
@@ -76,11 +81,13 @@ class RenderJob {
 
 /// The image against the serial single-tile render: run.json's "error".
 nlohmann::json serial_error_json(const sweep::Image& image, const sweep::Image& serial);
-/// Write the image (when `out` is given; PNG over the scene's background or EXR) and run.json
-/// (when `report_path` is given). Both are written in full before either is put in place: a
-/// failed report leaves no image behind, and a signal meanwhile leaves neither.
+/// Write the image (when `out` is given; PNG over the scene's background or EXR), run.json
+/// (when `report_path` is given) and the cost image (when `cost_path` is given: .npy or .exr).
+/// All are written in full before any is put in place: a failed report leaves no image
+/// behind, and a signal meanwhile leaves none.
 void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
-                          const nlohmann::json& report, const std::string& report_path);
+                          const nlohmann::json& report, const std::string& report_path,
+                          const CostImage* cost = nullptr, const std::string& cost_path = {});
 
 /// Write `j` to `path` through a temporary name and rename (nothing half-written).
 void write_json_file(const nlohmann::json& j, const std::filesystem::path& path);

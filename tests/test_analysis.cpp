@@ -616,6 +616,26 @@ TEST_CASE("a per-pixel cost image prices every rect by its pixels and reproduces
   CHECK_THROWS_WITH(analysis::profile_from_costs(4096, 4096, {}, 0), Catch::Contains("2048 x 2048"));
 }
 
+TEST_CASE("a frame's trace becomes a cost image: each task's time spread by the weights of its pixels", "[unit][analysis]") {
+  sched::Trace t;
+  t.threads = 2;
+  // a 4x2 image: the left 2x2 in 6 ms, the right 2x2 in 2 ms; pixel weights 1, 2 / 0, 3 on the left
+  t.tasks.push_back({.id = 0, .worker = 0, .rect = {0, 0, 2, 2}, .assigned = {0, 0, 2, 2}, .start_s = 1e-3, .end_s = 7e-3, .counters = {}, .ok = true});
+  t.tasks.push_back({.id = 1, .worker = 1, .rect = {2, 0, 4, 2}, .assigned = {2, 0, 4, 2}, .start_s = 0, .end_s = 2e-3, .counters = {}, .ok = true});
+  const std::vector<double> w = {1, 2, 0, 0, 0, 3, 0, 0};  // the right half weighs nothing: spread evenly
+  const auto c = analysis::cost_image_from_trace(t, 4, 2, w);
+  const std::vector<double> expected = {1e-3, 2e-3, 0.5e-3, 0.5e-3, 0, 3e-3, 0.5e-3, 0.5e-3};
+  for (std::size_t i = 0; i < c.size(); ++i) CHECK(c[i] == Approx(expected[i]).margin(1e-15));
+  // no weights: every task spread evenly; and read back, each task's rect costs its time
+  const auto even = analysis::cost_image_from_trace(t, 4, 2);
+  CHECK(even[0] == Approx(1.5e-3));
+  const auto p = analysis::profile_from_costs(4, 2, c, 0);
+  CHECK(p.predict_s(Rect{0, 0, 2, 2}) == Approx(6e-3));
+  CHECK(p.predict_s(Rect{2, 0, 4, 2}) == Approx(2e-3));
+  CHECK_THROWS_AS(analysis::cost_image_from_trace(t, 4, 2, std::vector<double>(3, 1.0)), parz::UsageError);
+  CHECK_THROWS_AS(analysis::cost_image_from_trace(t, 0, 2), parz::UsageError);
+}
+
 TEST_CASE("a point margin fitted to counts cannot price thin bands over a bound", "[unit][analysis]") {
   // The renderer's time is c + k * (its estimates inside the rect), but the points it counts
   // reach 3 px beyond the rect (another footprint than its estimates'). Fitted to the counts

@@ -294,6 +294,73 @@ TEST_CASE("simulate --cost-image: a per-pixel seconds image, every policy, the s
   CHECK_FALSE(fs::exists(dir / "x"));
 }
 
+namespace {
+/// A .npy file of version 1.0: magic, header length, `header` padded to 64 bytes, `data`.
+std::string npy_file(const std::string& header, const std::string& data, char version = 1) {
+  std::string h = header;
+  h.append((64 - (10 + h.size() + 1) % 64) % 64, ' ');
+  h += '\n';
+  std::string out = std::string("\x93NUMPY", 6) + version + '\0' + static_cast<char>(h.size() & 0xff) +
+                    static_cast<char>(h.size() >> 8) + h;
+  return out + data;
+}
+}  // namespace
+
+TEST_CASE("render --cost-image writes what simulate --cost-image reads: the frame's task times, pixel by pixel", "[cli]") {
+  test::ScratchDir dir("cli_cost_render");
+  test::write_text(dir / "scene.json", small_scene().dump());
+  for (const std::string ext : {".npy", ".exr"}) {
+    INFO(ext);
+    const std::string costs = (dir / ("c" + ext)).string(), report = (dir / ("r" + ext + ".json")).string();
+    const Run r = run("render '" + (dir / "scene.json").string() + "' --threads 2 --tiles 4x4 --policy fifo --cost-image '" +
+                          costs + "' --report '" + report + "'",
+                      dir.path());
+    INFO(r.out << r.err);
+    REQUIRE(r.code == 0);
+    const json rj = json::parse(std::ifstream(report));
+    double tasks_s = 0;
+    for (const auto& t : rj["tasks"]) tasks_s += t["end_s"].get<double>() - t["start_s"].get<double>();
+    REQUIRE(tasks_s > 0);
+    CHECK(rj["cost_image"]["total_s"].get<double>() == Approx(tasks_s).epsilon(1e-9));
+    // simulated on one worker over the frame's own tiles, with no per-task cost: each task is
+    // priced at its measured time, so the makespan is their sum (EXR: float32 pixels, 1e-5)
+    const Run s = run("simulate --cost-image '" + costs + "' --task-cost-us 0 --policies fifo --threads 1 --tiles 4x4 --out '" +
+                          (dir / ("s" + ext)).string() + "'",
+                      dir.path());
+    INFO(s.out << s.err);
+    REQUIRE(s.code == 0);
+    const json sj = json::parse(std::ifstream(dir / ("s" + ext) / "fifo-1t.json"));
+    CHECK(sj["makespan_s"].get<double>() == Approx(tasks_s).epsilon(ext == ".npy" ? 1e-9 : 1e-5));
+  }
+  // an output the cost image cannot be: refused before the frame, nothing written
+  const Run png = run("render '" + (dir / "scene.json").string() + "' --cost-image '" + (dir / "c.png").string() + "'", dir.path());
+  CHECK(png.code == 3);
+  CHECK_THAT(png.err, Contains("c.png: unsupported extension '.png' (valid: .npy, .exr)"));
+  CHECK_FALSE(Catch::contains(png.out, "frame"));
+  // .npy files that are not a cost image: exit 1 naming the file and the fault
+  const std::string f8 = std::string(8 * 4, '\0');
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"hello, world", "not a .npy file"},
+      {npy_file("{'descr': '<i4', 'fortran_order': False, 'shape': (2, 2), }", std::string(16, '\0')), "npy dtype '<i4'"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2, 1), }", f8), "3 dimensions"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f8.substr(0, 20)), "npy data of 20 bytes, expected 32"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f8, 9), "npy version 9"},
+      {npy_file("{'descr': '<f8', 'shape': (2, 2), }", f8), "no 'fortran_order'"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (0, 2), }", ""), "is not 1..65536 a side"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999, 2), }", ""), "absurdly large"},
+      {std::string("\x93NUMPY\x01\x00\xff\xff{", 11), "truncated npy header"},
+  };
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    const fs::path f = dir / ("bad" + std::to_string(i) + ".npy");
+    test::write_text(f, bad[i].first);
+    const Run b = run("simulate --cost-image '" + f.string() + "' --out '" + (dir / "x").string() + "'", dir.path());
+    INFO(i << ": " << b.err);
+    CHECK(b.code == 1);
+    CHECK_THAT(b.err, Contains(f.filename().string() + ": ") && Contains(bad[i].second));
+  }
+  CHECK_FALSE(fs::exists(dir / "x"));
+}
+
 TEST_CASE("profile, simulate and report: files, keys and agreement with the library", "[cli]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());

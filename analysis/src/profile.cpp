@@ -319,6 +319,34 @@ Profile profile_from_costs(int width, int height, std::span<const double> second
   return p;
 }
 
+std::vector<double> cost_image_from_trace(const sched::Trace& trace, int width, int height, std::span<const double> weights) {
+  if (width < 1 || height < 1)
+    throw UsageError("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
+  const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (!weights.empty() && weights.size() != n)
+    throw UsageError("cost image: " + std::to_string(weights.size()) + " weights for " + std::to_string(n) + " pixels");
+  auto weight = [&](int x, int y) {
+    const double w = weights[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+    return std::isfinite(w) && w > 0 ? w : 0.0;
+  };
+  std::vector<double> out(n, 0.0);
+  for (const auto& t : trace.tasks) {
+    const Rect r{std::max(t.rect.x0, 0), std::max(t.rect.y0, 0), std::min(t.rect.x1, width), std::min(t.rect.y1, height)};
+    if (r.empty()) continue;
+    const double seconds = std::max(0.0, t.end_s - t.start_s);
+    double total = 0;
+    if (!weights.empty())
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) total += weight(x, y);
+    const double even = seconds / (static_cast<double>(r.width()) * static_cast<double>(r.height()));
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x)
+        out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] +=
+            total > 0 ? seconds * (weight(x, y) / total) : even;
+  }
+  return out;
+}
+
 std::vector<ValidationCase> validation_cases(int width, int height) {
   using sched::TileSpec;
   std::vector<ValidationCase> out;

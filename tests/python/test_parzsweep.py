@@ -120,6 +120,41 @@ def test_simulate_a_per_pixel_cost_image(tmp_path):
         parzsweep.simulate(costs, policies="fifo", threads=[2])
 
 
+def test_a_cost_image_saved_by_numpy_is_read_by_the_cli(tmp_path):
+    # numpy.save's files, float32 in Fortran order and float64 big-endian, read by the CLI's
+    # own .npy reader: the same schedule as the array handed to Python
+    rng = np.random.default_rng(7)
+    costs = rng.uniform(1e-6, 1e-4, size=(12, 20))
+    (expected,) = parzsweep.simulate(costs.astype(np.float32).astype(np.float64), policies="fifo", threads=[3],
+                                     tiles="4x3", task_cost_us=0)
+    for name, array in (("f4-fortran.npy", np.asfortranarray(costs.astype(np.float32))),
+                        ("f8-big.npy", costs.astype(np.float32).astype(">f8"))):
+        np.save(tmp_path / name, array)
+        out = tmp_path / name.replace(".npy", "")
+        r = cli("simulate", "--cost-image", tmp_path / name, "--task-cost-us", 0, "--policies", "fifo", "--threads", 3,
+                "--tiles", "4x3", "--out", out)
+        assert r.returncode == 0, r.stderr
+        run = json.loads((out / "fifo-3t.json").read_text())
+        assert run["makespan_s"] == pytest.approx(expected["makespan_s"], rel=1e-12)
+    np.save(tmp_path / "ints.npy", np.ones((4, 4), dtype=np.int32))
+    r = cli("simulate", "--cost-image", tmp_path / "ints.npy", "--out", tmp_path / "x")
+    assert r.returncode == 1 and "ints.npy: npy dtype '<i4'" in r.stderr
+
+
+def test_render_writes_a_cost_image_numpy_loads(scene_file, tmp_path):
+    r = cli("render", scene_file, "--threads", 2, "--tiles", "4x4", "--policy", "fifo", "--cost-image", tmp_path / "c.npy",
+            "--report", tmp_path / "r.json")
+    assert r.returncode == 0, r.stderr
+    costs = np.load(tmp_path / "c.npy")
+    run = json.loads((tmp_path / "r.json").read_text())
+    assert costs.shape == (48, 64) and costs.dtype == np.float64 and (costs >= 0).all()
+    tasks_s = sum(t["end_s"] - t["start_s"] for t in run["tasks"])
+    assert costs.sum() == pytest.approx(tasks_s, rel=1e-9) == run["cost_image"]["total_s"]
+    # and back through Python: one thread, the frame's tiling, no per-task cost: the tasks' sum
+    (one,) = parzsweep.simulate(costs, policies="fifo", threads=[1], tiles="4x4", task_cost_us=0)
+    assert one["makespan_s"] == pytest.approx(tasks_s, rel=1e-9)
+
+
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
     # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere

@@ -9,6 +9,7 @@
 
 #include "parz/analysis/cost_model.hpp"
 #include "parz/scheduling/renderer.hpp"
+#include "parz/scheduling/trace.hpp"
 
 namespace parz::analysis {
 
@@ -39,6 +40,16 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
 Profile profile_from_costs(int width, int height, std::span<const double> seconds, double per_task_s,
                            const std::string& source = "cost image");
 inline constexpr std::size_t kMaxCostImagePixels = std::size_t{1} << 22;  ///< 2048 x 2048
+
+/// The other end: a frame's per-pixel cost image from its trace. Each task's time (end_s -
+/// start_s, the framework's share of it included) is spread over the pixels of the rect it
+/// rendered in proportion to `weights` (width x height per-pixel work estimates, e.g. the
+/// renderer's estimate_costs on one-pixel rects), and evenly where there are none or the
+/// rect's weights sum to 0. The image sums to the tasks' total time; profile_from_costs
+/// reads it back (with a per-task cost of 0, it prices each whole task of the frame's tiling
+/// at its measured time). UsageError for a bad size or weights of the wrong length.
+std::vector<double> cost_image_from_trace(const sched::Trace& trace, int width, int height,
+                                          std::span<const double> weights = {});
 
 /// Seconds the framework spends per task outside the renderer (run_task's bookkeeping and a
 /// policy's hand-out), measured with a renderer that does nothing, on one thread.
