@@ -14,3 +14,8 @@ endif()
 target_link_libraries(mandelbrot_tiles PRIVATE parz::scheduling parz::policies parz::analysis)
 add_executable(foreign_model foreign_model.cpp)
 target_link_libraries(foreign_model PRIVATE parz::scheduling parz::policies parz::analysis)
+# docs/extending.md's programs: a renderer of one's own, a policy of one's own
+foreach(x my_renderer my_policy)
+  add_executable(${x} extending/${x}.cpp)
+  target_link_libraries(${x} PRIVATE parz::scheduling parz::policies parz::analysis)
+endforeach()

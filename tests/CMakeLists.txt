@@ -93,6 +93,17 @@ target_compile_definitions(hostile_tests PRIVATE PARZ_CLI_PATH="$<TARGET_FILE:pa
                            PARZ_SANITIZED=$<BOOL:${PARZ_SANITIZE}>)
 add_dependencies(hostile_tests parzsweep)
 
+# docs/extending.md: its programs run (built from examples/extending/), and the code the page
+# shows is theirs, byte for byte (tests/doc_snippets.sh)
+add_test(NAME extending_my_renderer COMMAND extending_my_renderer)
+set_tests_properties(extending_my_renderer PROPERTIES TIMEOUT 300 LABELS "docs"
+                     PASS_REGULAR_EXPRESSION "fifo +real, +P = 2.*fifo +simulated, P = 64: makespan")
+add_test(NAME extending_my_policy COMMAND extending_my_policy)
+set_tests_properties(extending_my_policy PROPERTIES TIMEOUT 120 LABELS "docs"
+                     PASS_REGULAR_EXPRESSION "every pixel once: yes.*simulated, P = 16: makespan")
+add_test(NAME doc_snippets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_snippets.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(doc_snippets PROPERTIES TIMEOUT 60 LABELS "docs")
+
 # docs/architecture.md's module graph: every module's includes within the modules it may use.
 add_test(NAME module_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/module_graph.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(module_graph PROPERTIES TIMEOUT 60 LABELS "unit;design")
