@@ -12,7 +12,7 @@ namespace fs = std::filesystem;
 
 int cmd_profile(const ProfileArgs& a) {
   if (!a.out.empty()) check_output_path(a.out, {".json"});
-  nlohmann::json j = sweep::read_scene_json(a.scene);
+  nlohmann::json j = read_scene_or_volume(a.scene);
   for (const auto& s : a.sets) sweep::apply_override(j, s);
   const RenderJob job(j, fs::absolute(a.scene).parent_path(), a.scene);
   analysis::ProfileOptions o;

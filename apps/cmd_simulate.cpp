@@ -323,7 +323,7 @@ int cmd_simulate(const SimulateArgs& a) {
     }
     source = check_sequence(sequence, a.profiles, sequence[0].source.empty() ? a.profiles[0] : sequence[0].source);
   } else {
-    json j = sweep::read_scene_json(a.scene);
+    json j = read_scene_or_volume(a.scene);
     for (const auto& s : a.sets) sweep::apply_override(j, s);
     const RenderJob job(j, fs::absolute(a.scene).parent_path(), a.scene);
     std::fprintf(stderr, "simulate: profiling %s on one thread first (parzsweep profile --out saves it for reuse)\n",

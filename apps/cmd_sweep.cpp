@@ -188,7 +188,7 @@ int cmd_sweep(const SweepArgs& a) {
     if (!st.job) {
       const std::string entry = "scenes[" + std::to_string(run.scene_index) + "]";
       try {
-        json j = sweep::read_scene_json(run.scene_path);
+        json j = read_scene_or_volume(run.scene_path);
         for (const auto& [k, v] : run.set.items()) sweep::apply_override(j, k + "=" + v.dump(), entry + ".set");
         st.job = std::make_unique<RenderJob>(j, run.scene_path.parent_path(), run.scene);
       } catch (const parz::InputError& e) {

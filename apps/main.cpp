@@ -117,7 +117,10 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   opts.cost_image = !cost_image.empty();
   if (!out.empty() || !reference.empty() || fs::path(cost_image).extension() == ".exr")
     sweep::require_image_io();  // before the frame, not after it
-  json j = sweep::read_scene_json(scene_path);
+  json j = app::read_scene_or_volume(scene_path);
+  if (sweep::is_volume_path(scene_path))  // a bare volume: the scene made for it, shown so that --set can refine it
+    std::printf("scene for %s (refine with --set KEY=VALUE; `parzsweep scene %s > scene.json` writes it):\n  %s\n",
+                scene_path.c_str(), scene_path.c_str(), j.dump().c_str());
   for (const auto& s : sets) sweep::apply_override(j, s);
   const app::RenderJob job(j, fs::absolute(scene_path).parent_path(), scene_path);
   std::optional<sweep::Image> ref;
@@ -194,7 +197,7 @@ int main(int argc, char** argv) {
   ropts.threads = app::defaults::render_threads();
   bool no_check = false, png_alpha = false;
   std::string reference, render_cost_image;
-  render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md)")->required();
+  render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md), or a volume file (.nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz, .raw): rendered with the scene `parzsweep scene VOLUME` prints")->required();
   render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
                                               policies::builtin_registry().default_policy + ")");
   render->add_option("--threads", ropts.threads,
@@ -250,6 +253,16 @@ int main(int argc, char** argv) {
   info->add_option("VOLUME", info_path, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
   info->add_option("--non-finite", non_finite, "NaN/Inf samples: reject (error) or transparent (count and continue)")
       ->check(CLI::IsMember({"reject", "transparent"}));
+
+  std::string scene_volume, scene_out;
+  auto* scn = app.add_subcommand("scene", "Print the scene `render VOLUME` uses for a volume (to edit, or to --set from)");
+  scn->add_option("VOLUME", scene_volume, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
+  scn->add_option("--out", scene_out, "write it to this .json file instead of printing it");
+  scn->footer(footer("  parzsweep scene ../shared/data/fuel_64x64x64_uint8.nhdr > fuel.json\n"
+                     "  parzsweep render fuel.json --set transfer_function.threshold=60 --out fuel.png",
+                     "\n\nThe scene: the volume by absolute path; a threshold transfer function at Otsu's threshold of the "
+                     "volume's histogram (max opacity 0.5); an orthographic camera at azimuth 30, elevation 20 (the "
+                     "shared scenes'); 512x512; early termination 1e-4 and empty-space skipping."));
 
   std::string convert_in, convert_out, convert_non_finite = "reject";
   auto* conv = app.add_subcommand("convert", "Read a volume in any supported format and write it as NRRD (.nhdr + .raw, or .nrrd)");
@@ -372,7 +385,7 @@ int main(int argc, char** argv) {
                      "  parzsweep sweep spec.json --out sweep-out --resume",
                      "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run."));
 
-  const std::vector<std::string> commands = {"render", "policies", "strategies", "info", "convert", "demo", "profile", "simulate", "report", "sweep"};
+  const std::vector<std::string> commands = {"render", "policies", "strategies", "info", "convert", "demo", "profile", "simulate", "report", "sweep", "scene"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
@@ -434,6 +447,20 @@ int main(int argc, char** argv) {
       sweep::LoadOptions opts;
       opts.non_finite = non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
       print_summary(sweep::read_volume(info_path, opts));
+      return 0;
+    }
+    if (*scn) {
+      if (!sweep::is_volume_path(scene_volume))
+        throw UsageError("scene: '" + parz::short_text(scene_volume) +
+                         "' is not a volume file (.nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz, .hdr or .raw)");
+      const json j = sweep::scene_for_volume(scene_volume);
+      if (scene_out.empty()) {
+        std::printf("%s\n", parz::dump_for_file(j).c_str());
+      } else {
+        app::check_output_path(scene_out, {".json"});
+        app::write_json_file(j, scene_out);
+        std::printf("wrote %s\n", scene_out.c_str());
+      }
       return 0;
     }
     if (*conv) {

@@ -155,7 +155,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
       if (!a.out.empty()) check_output_path(a.out, {".png", ".exr"});
       if (!a.report.empty()) check_output_path(a.report, {".json"});
     }
-    json j = sweep::read_scene_json(a.scene);
+    json j = read_scene_or_volume(a.scene);
     for (const auto& s : a.sets) sweep::apply_override(j, s);
     job = std::make_unique<RenderJob>(j, fs::absolute(a.scene).parent_path(), a.scene);
   } catch (const parz::OutputError& e) {

@@ -201,6 +201,10 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
   return result;
 }
 
+json read_scene_or_volume(const fs::path& path) {
+  return sweep::is_volume_path(path) ? sweep::scene_for_volume(path) : sweep::read_scene_json(path);
+}
+
 json serial_error_json(const sweep::Image& image, const sweep::Image& serial) {
   const auto d = sweep::compare(image, serial);
   return {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},

@@ -79,6 +79,11 @@ class RenderJob {
   mutable std::map<std::string, TilingReference> references_;
 };
 
+/// The scene JSON of a path, before overrides: a scene file, or for a volume file the scene
+/// `parzsweep scene VOLUME` prints (sweep::scene_for_volume). Every command that takes SCENE
+/// reads it through here.
+nlohmann::json read_scene_or_volume(const std::filesystem::path& path);
+
 /// The image against the serial single-tile render: run.json's "error".
 nlohmann::json serial_error_json(const sweep::Image& image, const sweep::Image& serial);
 /// Write the image (when `out` is given; PNG over the scene's background or EXR), run.json

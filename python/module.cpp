@@ -47,7 +47,7 @@ std::unique_ptr<app::RenderJob> load_scene(const py::object& scene, const py::di
   std::string source = "<dict>";
   if (py::isinstance<py::str>(scene) || py::hasattr(scene, "__fspath__")) {
     source = py::str(scene).cast<std::string>();
-    j = sweep::read_scene_json(source);
+    j = app::read_scene_or_volume(source);
     base = fs::absolute(source).parent_path();
   } else if (py::isinstance<py::dict>(scene)) {
     j = from_py(scene);

@@ -12,7 +12,7 @@ find_library(PARZ_ZNZ_LIB znz REQUIRED)
 find_path(PARZ_NIFTI_INCLUDE nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 parz_add_module(sweep
   SOURCES src/io_util.cpp src/volume.cpp src/volume_io.cpp src/metaimage.cpp src/vti.cpp src/nifti.cpp src/nrrd_writer.cpp src/generators.cpp src/image.cpp
-          src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp
+          src/transfer_function.cpp src/integrate.cpp src/camera.cpp src/scene.cpp src/volume_scene.cpp
           src/kernel/classification.cpp src/kernel/frame.cpp src/kernel/shaft.cpp src/kernel/sweep.cpp
           src/kernel/bands.cpp src/kernel/rays.cpp src/kernel/oracle.cpp src/kernel/reference.cpp
   PUBLIC parz::base

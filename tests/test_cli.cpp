@@ -16,7 +16,9 @@
 #include <sstream>
 
 #include "parz/policies/builtin.hpp"
+#include "parz/sweep/generators.hpp"
 #include "parz/sweep/image.hpp"
+#include "parz/sweep/volume_io.hpp"
 #include "support/kernel_setup.hpp"
 #include "support/support.hpp"
 
@@ -359,6 +361,37 @@ TEST_CASE("render --cost-image writes what simulate --cost-image reads: the fram
     CHECK_THAT(b.err, Contains(f.filename().string() + ": ") && Contains(bad[i].second));
   }
   CHECK_FALSE(fs::exists(dir / "x"));
+}
+
+TEST_CASE("render VOLUME renders the scene `scene VOLUME` prints, bit for bit", "[cli]") {
+  test::ScratchDir dir("cli_volume");
+  sweep::write_nrrd(sweep::marschner_lobb({24, 24, 24}), dir / "ml.nhdr");
+  const std::string vol = (dir / "ml.nhdr").string();
+  const Run direct = run("render '" + vol + "' --threads 2 --set image.width=64 --set image.height=48 --out '" +
+                             (dir / "a.exr").string() + "'",
+                         dir.path());
+  INFO(direct.out << direct.err);
+  REQUIRE(direct.code == 0);
+  CHECK_THAT(direct.out, Contains("scene for " + vol) && Contains("\"threshold\":") && Contains("bit-identical"));
+  const Run printed = run("scene '" + vol + "' --out '" + (dir / "s.json").string() + "'", dir.path());
+  REQUIRE(printed.code == 0);
+  const json scene = json::parse(std::ifstream(dir / "s.json"));
+  CHECK(scene["volume"]["path"] == fs::absolute(vol).lexically_normal().string());
+  REQUIRE(run("render '" + (dir / "s.json").string() + "' --threads 1 --set image.width=64 --set image.height=48 --out '" +
+                  (dir / "b.exr").string() + "'",
+              dir.path())
+              .code == 0);
+  CHECK(sweep::compare(sweep::read_image(dir / "a.exr"), sweep::read_image(dir / "b.exr")).bitwise_equal);
+  // to stdout, the same scene
+  const Run out = run("scene '" + vol + "'", dir.path());
+  CHECK(json::parse(out.out) == scene);
+  // not a volume, or no such file
+  const Run notvol = run("scene '" + (dir / "s.json").string() + "'", dir.path());
+  CHECK(notvol.code == 2);
+  CHECK_THAT(notvol.err, Contains("is not a volume file"));
+  const Run missing = run("render '" + (dir / "none.nhdr").string() + "'", dir.path());
+  CHECK(missing.code == 1);
+  CHECK_THAT(missing.err, Contains("none.nhdr"));
 }
 
 TEST_CASE("profile, simulate and report: files, keys and agreement with the library", "[cli]") {

@@ -132,3 +132,42 @@ TEST_CASE("the shared scene files parse and load", "[data][scene]") {
     CHECK(tf.tau(v.value_min) == 0);
   }
 }
+
+TEST_CASE("a bare volume's scene: Otsu's threshold between its classes, the shared scenes' view", "[unit][scene]") {
+  Volume v;
+  v.dims = {4, 4, 4};
+  v.type = VoxelType::uint8;
+  v.samples.assign(64, 10.0f);
+  for (std::size_t i = 0; i < 24; ++i) v.samples[i] = 200.0f;  // two classes, nothing between
+  v.update_statistics();
+  // every split between 10 and 200 separates them equally well: the middle of that run
+  CHECK(otsu_threshold(v) == Approx(105.0));
+  // three classes 0, 100 and 110 in equal parts: the split puts the close pair together
+  std::vector<float> three;
+  for (int i = 0; i < 64; ++i) three.push_back(i % 3 == 0 ? 0.0f : i % 3 == 1 ? 100.0f : 110.0f);
+  v.samples = three;
+  v.update_statistics();
+  const double t = otsu_threshold(v);
+  CHECK(t > 0);
+  CHECK(t < 100);
+  // float data: bins over the range; one value only: no split, the value itself
+  v.type = VoxelType::float32;
+  v.samples.assign(64, 0.25f);
+  v.update_statistics();
+  CHECK(otsu_threshold(v) == 0.25);
+  for (std::size_t i = 0; i < 32; ++i) v.samples[i] = 0.75f;
+  v.update_statistics();
+  CHECK(otsu_threshold(v) > 0.25);
+  CHECK(otsu_threshold(v) < 0.75);
+  // the scene: parseable, the volume by absolute path, the threshold a number for float data
+  const json j = scene_for_volume("rel/v_4x4x4_float32.raw", v);
+  CHECK(std::filesystem::path(j["volume"]["path"].get<std::string>()).is_absolute());
+  CHECK(j["transfer_function"]["threshold"].get<double>() == Approx(otsu_threshold(v)).epsilon(1e-3));
+  CHECK(j["camera"]["azimuth"] == 30);
+  CHECK_NOTHROW(parse_scene(j, ".", "volume scene"));
+  CHECK(is_volume_path("a.nhdr"));
+  CHECK(is_volume_path("dir/head.nii.gz"));
+  CHECK(is_volume_path("x_2x2x2_uint8.raw"));
+  CHECK_FALSE(is_volume_path("scene.json"));
+  CHECK_FALSE(is_volume_path("archive.tar.gz"));
+}

@@ -155,6 +155,22 @@ def test_render_writes_a_cost_image_numpy_loads(scene_file, tmp_path):
     assert one["makespan_s"] == pytest.approx(tasks_s, rel=1e-9)
 
 
+def test_a_volume_file_renders_as_the_cli_renders_it(tmp_path):
+    # a bare volume instead of a scene: the scene `parzsweep scene VOLUME` prints, in Python too
+    z, y, x = np.mgrid[0:12, 0:12, 0:12]
+    ball = ((x - 6) ** 2 + (y - 5) ** 2 + (z - 6) ** 2 < 16) * 180 + 20
+    volume = tmp_path / "ball_12x12x12_uint8.raw"
+    ball.astype(np.uint8).tofile(volume)
+    printed = cli("scene", volume)
+    assert printed.returncode == 0, printed.stderr
+    scene = json.loads(printed.stdout)
+    assert 20 < scene["transfer_function"]["threshold"] < 200  # Otsu's, between the two classes
+    small = {"image.width": 32, "image.height": 24}
+    image, run = parzsweep.render(str(volume), threads=1, set=small)
+    again, _ = parzsweep.render(scene, threads=1, set=small)
+    assert image.shape == (24, 32, 4) and image[..., 3].max() > 0 and np.array_equal(image, again)
+
+
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
     # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere

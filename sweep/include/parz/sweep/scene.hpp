@@ -90,4 +90,17 @@ std::array<Vec3, 2> bounds(const Volume& v);
 /// The built-in default scene: an off-centre cluster of Gaussian blobs (real load imbalance).
 nlohmann::json default_scene_json();
 
+/// Whether `path` names a volume file rather than a scene (by extension: .nrrd, .nhdr, .mhd,
+/// .mha, .vti, .nii, .nii.gz, .hdr, .raw).
+bool is_volume_path(const std::filesystem::path& path);
+/// Otsu's threshold of the finite samples' histogram (`bins` bins over the value range, or one
+/// per value for integer data of fewer values): the value that best splits them in two.
+double otsu_threshold(const Volume& volume, int bins = 256);
+/// The scene `render VOLUME` uses: the volume by absolute path, a threshold transfer function
+/// at Otsu's threshold (max opacity 0.5), the shared scenes' camera (orthographic, azimuth 30,
+/// elevation 20), 512x512, early termination 1e-4 and empty-space skipping.
+nlohmann::json scene_for_volume(const std::filesystem::path& path, const Volume& volume);
+/// The same, reading the volume (InputError naming the file).
+nlohmann::json scene_for_volume(const std::filesystem::path& path);
+
 }  // namespace parz::sweep
