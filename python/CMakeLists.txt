@@ -21,8 +21,11 @@ target_link_libraries(_parzsweep PRIVATE parz_app parz::warnings)
 target_compile_definitions(_parzsweep PRIVATE PARZ_VERSION="${PROJECT_VERSION}")
 # the package next to the built extension, so PYTHONPATH=build/.../python imports it
 set_target_properties(_parzsweep PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/parzsweep)
-configure_file(parzsweep/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/parzsweep/__init__.py COPYONLY)
+foreach(f __init__.py __init__.pyi py.typed)  # the package, its type stubs and their PEP 561 marker
+  configure_file(parzsweep/${f} ${CMAKE_CURRENT_BINARY_DIR}/parzsweep/${f} COPYONLY)
+endforeach()
 set(PARZ_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR} CACHE INTERNAL "where `import parzsweep` is built")
 set(PARZ_PYTHON_EXE ${Python_EXECUTABLE} CACHE INTERNAL "the interpreter the module is built for")
 install(TARGETS _parzsweep LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/parzsweep)
-install(FILES parzsweep/__init__.py DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/parzsweep)
+install(FILES parzsweep/__init__.py parzsweep/__init__.pyi parzsweep/py.typed
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/parzsweep)
