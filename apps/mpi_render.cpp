@@ -28,6 +28,7 @@
 #include "parz/adapter/kernel_tile_renderer.hpp"
 #include "parz/analysis/metrics.hpp"
 #include "parz/analysis/rank_sim.hpp"
+#include "parz/distributed/messages.hpp"
 #include "parz/analysis/report.hpp"
 #include "parz/distributed/strategy.hpp"
 #include "parz/policies/builtin.hpp"
@@ -99,7 +100,7 @@ std::vector<T> recv(int src, int tag, int* from = nullptr) {
 }
 
 /// A task as it travels: worker, rendered rect, assigned rect, times, counters, ok.
-using analysis::kTaskFields;
+using dist::kTaskFields;
 void pack_task(const sched::TaskRecord& t, std::vector<double>& out) {
   const double f[kTaskFields] = {static_cast<double>(t.worker), double(t.rect.x0), double(t.rect.y0), double(t.rect.x1),
                                  double(t.rect.y1), double(t.assigned.x0), double(t.assigned.y0), double(t.assigned.x1),
@@ -299,13 +300,14 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     std::vector<double> head = {me.setup_s, me.frame_s, me.load_s, me.classify_s, double(me.tiles), double(me.batches),
                                 0, 0, double(me.part.tasks.size()), double(rendered.size()), double(me.part.events.size()),
                                 me.broadcast_s};
-    assert(head.size() == analysis::kResultHeaderFields);    for (const auto& t : me.part.tasks) pack_task(t, head);
+    assert(head.size() == dist::kResultHeaderFields);
+    for (const auto& t : me.part.tasks) pack_task(t, head);
     for (const auto i : rendered) head.push_back(static_cast<double>(i));
     for (const auto& e : me.part.events) {
-      const double f[analysis::kEventFields] = {double(static_cast<int>(e.kind)), double(e.worker), double(e.other),
+      const double f[dist::kEventFields] = {double(static_cast<int>(e.kind)), double(e.worker), double(e.other),
                                                 double(e.rect.x0), double(e.rect.y0), double(e.rect.x1),
                                                 double(e.rect.y1), e.t_s};
-      head.insert(head.end(), f, f + analysis::kEventFields);
+      head.insert(head.end(), f, f + dist::kEventFields);
     }
     // the two result messages count as sent too
     head[6] = static_cast<double>(me.sent.messages + 2);
@@ -337,7 +339,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     const auto ntasks = static_cast<std::size_t>(head[8]), nrect = static_cast<std::size_t>(head[9]),
                nev = static_cast<std::size_t>(head[10]);
     rr.broadcast_s = head[11];
-    std::size_t at = analysis::kResultHeaderFields;
+    std::size_t at = dist::kResultHeaderFields;
     for (std::size_t k = 0; k < ntasks; ++k, at += kTaskFields) rr.part.tasks.push_back(unpack_task(head.data() + at));
     std::size_t p = 0;
     for (std::size_t k = 0; k < nrect; ++k) {
@@ -347,7 +349,7 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
                   px.begin() + static_cast<std::ptrdiff_t>(p + 4 * static_cast<std::size_t>(rect.width())),
                   image.pixel(rect.x0, y));
     }
-    for (std::size_t k = 0; k < nev; ++k, at += analysis::kEventFields) {
+    for (std::size_t k = 0; k < nev; ++k, at += dist::kEventFields) {
       const double* f = head.data() + at;
       rr.part.events.push_back({static_cast<sched::EventKind>(static_cast<int>(f[0])), static_cast<int>(f[1]),
                            static_cast<int>(f[2]), {int(f[3]), int(f[4]), int(f[5]), int(f[6])}, f[7]});

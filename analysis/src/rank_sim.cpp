@@ -1,16 +1,15 @@
 #include "parz/analysis/rank_sim.hpp"
 
+#include "parz/distributed/messages.hpp"
+
 #include <algorithm>
 #include <queue>
 
 namespace parz::analysis {
 
-std::uint64_t request_bytes() { return sizeof(int); }
-std::uint64_t batch_bytes(std::size_t tiles) { return tiles * sizeof(int); }
-std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events) {
-  return (kResultHeaderFields + kTaskFields * tasks + tiles + kEventFields * events) * sizeof(double) +
-         pixels * 4 * sizeof(float);
-}
+using dist::batch_bytes;
+using dist::request_bytes;
+using dist::result_bytes;
 
 sched::Trace merge_rank_traces(const std::vector<RankTrace>& ranks, int threads_per_rank, const std::string& policy) {
   sched::Trace tr;

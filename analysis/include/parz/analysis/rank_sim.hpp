@@ -51,14 +51,6 @@ RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>(
                              const dist::RankPlan& plan, const Profile& profile, std::span<const sched::Rect> tiles,
                              int ranks, int threads, const LatencyModel& latency = {}, const SimOptions& options = {});
 
-/// The layout of a rank's results message in the real engine (apps/mpi_render.cpp), in
-/// doubles: a header, then one record per task, one index per tile, one record per event.
-inline constexpr std::size_t kResultHeaderFields = 12, kTaskFields = 17, kEventFields = 8;
-
-/// Bytes of the messages the real engine sends: a request, a batch of k tile indices, and a
-/// rank's results (the doubles above, then its tiles' RGBA floats).
-std::uint64_t request_bytes();
-std::uint64_t batch_bytes(std::size_t tiles);
-std::uint64_t result_bytes(std::size_t tasks, std::size_t tiles, std::uint64_t pixels, std::size_t events);
+// The messages' layout and sizes are distributed/messages.hpp's, shared with the MPI engine.
 
 }  // namespace parz::analysis
