@@ -1,5 +1,5 @@
 // `mpirun -np R parzsweep render SCENE --distribute STRATEGY ...`: one frame on R MPI ranks x
-// T threads (issue 15, docs/distributed.md). Built only when CMake finds MPI.
+// T threads (docs/distributed.md). Built only when CMake finds MPI.
 #pragma once
 #include <string>
 #include <vector>

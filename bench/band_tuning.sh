@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench/band_tuning.sh [OUT]: choose the banded policies' band_rows and min_rows on the real
-# scenes (issue 11 §1; docs/policies.md). Profiles mri_head, lobster and cthead on one core
+# scenes (docs/policies.md). Profiles mri_head, lobster and cthead on one core
 # (the profile measures that the kernel's bands share their task's shaft), then simulates
 # job-sharing and timestamp-resplit at band_rows = min_rows = 1, 2, 4, 8, 16, 32 on 8x8 and
 # 16x16 tiles at P = 4, 16, 64, 256, and prints, per scene, tiling and P, each setting's

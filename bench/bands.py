@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""What row bands cost on the real kernel (issue 11 §1; docs/policies.md).
+"""What row bands cost on the real kernel (docs/policies.md).
 
     bench/bands.py [--base OLD_PARZSWEEP] [--rounds 3] [--threads 2] [--scenes mri_head,lobster,cthead]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmarks of render --distribute (issue 15; docs/distributed.md).
+"""Benchmarks of render --distribute (docs/distributed.md).
 
 For each shared scene present (../shared/scenes: fuel, lobster, mri_head, cthead):
   1. R x T = 2 x 1 under mpirun, every rank strategy, against the same frame on one process

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Error against run time, parzsweep and VTK side by side in one run (issue 11 section 4).
+"""Error against run time, parzsweep and VTK side by side in one run.
 
 For each scene and image size: the converged reference (bench_kernel --reference-out, the
 trilinear field sampled every 1/16 cell in double), then, all on one pinned core, one after

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/orbit.sh [OUT]: a camera orbit, simulated for every policy (issue 14).
+# bench/orbit.sh [OUT]: a camera orbit, simulated for every policy.
 # For each scene (default lobster and mri_head), one cost profile per view of a 36-view orbit
 # (azimuth 0, 10, ..., 350 degrees at the scene's elevation; `parzsweep profile`, one pass over
 # each calibration grid, each on a pinned core of its own, two at a time where there are two).

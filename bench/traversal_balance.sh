@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench/traversal_balance.sh [OUT]: how the policies' balance differs between the kernel's two
-# traversals of the same image (issue 11 §3; docs/policies.md). Profiles fuel, lobster,
+# traversals of the same image (docs/policies.md). Profiles fuel, lobster,
 # mri_head and cthead on one core under render.traversal "sweep" and "rays", simulates every
 # registered policy on 8x8 tiles at P = 4, 16, 64, 256 on each profile, and prints each
 # policy's simulated makespan over its lower bound under both. About 5 minutes here.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# render --distribute under mpirun (issue 15, docs/distributed.md): for R = 1..4 ranks x every
+# render --distribute under mpirun (docs/distributed.md): for R = 1..4 ranks x every
 # rank strategy x local policies fifo and work-stealing, the image must be bit-identical to the
 # serial render and every pixel rendered exactly once (from the merged trace in run.json); a
 # rank that throws mid-frame must end the run with its message and a non-zero exit within

@@ -1,4 +1,4 @@
-// The formats users arrive with (issue 12): MetaImage, VTK XML ImageData and NIfTI, read
+// The formats users arrive with: MetaImage, VTK XML ImageData and NIfTI, read
 // from files written by VTK's and NiBabel's own writers (tests/data/formats, made by
 // make_formats.py; rewritten fresh when python3-vtk9 and python3-nibabel are installed), their
 // errors, and `convert` to NRRD.

@@ -1,4 +1,4 @@
-// Hostile but ordinary input (issue 12): each case a user met, reproduced. Crashes from
+// Hostile but ordinary input: each case a user met, reproduced. Crashes from
 // stack exhaustion, runs that left files behind or reported success wrongly, internal errors
 // that were the user's input, misleading messages, and the PNG viewers expect. Each case
 // asserts the exit code, what the one error line names, and that nothing is left behind.

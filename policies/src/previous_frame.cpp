@@ -19,18 +19,10 @@
 // sort of all pieces would order them), each LPT layout stops once nothing left can raise its
 // makespan, and the caps stop once a cap's work over P alone exceeds the best plan so far.
 // A cap that cuts nothing more than the coarser one is the same plan and is not laid out
-// again. (Measured with `parzsweep simulate`'s setup_host_s: 0.4-0.9 ms a frame at 1024-1600
-// tiles and 64 workers before, 0.15-0.26 ms after, cost estimates included; the same plans.
-// Then, with the estimates read at whole pixels, a square root for the default tile_trust
-// and the repeated caps skipped: lobster at 1600 tiles 160-189 -> 118-122 us, at 1024 tiles
-// 105-161 -> 86-99 us, medians of 30 frames, 3 alternating runs; the same makespans.)
-// What a frame keeps for the next is kept as the workers wrote it (two buffers in turn, so
-// that the workers' slots allocate and free nothing in a steady state) and gathered tile by
-// tile, into arrays of the frame's own (keeping those as members too measured no different:
-// set-up + teardown 127.7-129.8 us either way, lobster 40x40, 64 workers), in the next
-// frame's set-up, where it is counted: the work after the workers end (teardown_host_s) fell
-// from 34-64 us to 11-20 us, set-up and teardown together by 0.78-0.85 of before in five of
-// six alternating runs (lobster 1600 tiles, mri_head 1024, 64 workers); the same makespans.
+// again. What a frame keeps for the next is kept as the workers wrote it (two buffers in
+// turn: no allocation in a steady state) and gathered tile by tile in the next frame's
+// set-up, where it is counted. What each step saved: docs/policies.md, "What previous-frame's
+// plan costs".
 //
 // The measured time of every piece is kept with its rows, so the next frame knows where in a
 // tile the cost lies and cuts it into pieces of equal measured cost; the redundant work a

@@ -118,7 +118,7 @@ double psi_closed_form(double a, double b) {
 
 // Out of line and whole: GCC otherwise splits off the checks above the quadrature
 // (partial inlining), and a call from the kernel's other files then pays a second call to
-// the split-off body. Kept whole, a sweep frame ran 1.004-1.01x faster (docs/results.md).
+// the split-off body (measured: docs/results.md).
 [[gnu::noinline]] PieceWeights piece_weights(double a, double b) {
   PieceWeights w;
   const double a_back = a + b;  // tau_b * D
@@ -131,8 +131,8 @@ double psi_closed_form(double a, double b) {
   if (a == 0 && a_back == 0) return w;  // transparent piece: exactly nothing
   const double m = a + 0.5 * b;
   // m < 1, the common case: H doublings where m / 2^H < 1/8. H is a template parameter, so
-  // each case's doublings are unrolled, with no loop exit to predict: 1.015x on lobster's frame,
-  // 1.007x cthead, 1.000x mri_head (docs/results.md, 2026-12-25); the same operations, the same bits
+  // each case's doublings are unrolled, with no loop exit to predict (docs/results.md); the
+  // same operations, the same bits
   if (m < kVeryThin) return quadrature<6, 0>(kGL6, a, b, m);
   if (m < kThin) return quadrature<8, 0>(kGL8, a, b, m);
   if (m < 2 * kThin) return quadrature<8, 1>(kGL8, a, b, m);

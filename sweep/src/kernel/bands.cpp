@@ -1,4 +1,4 @@
-// The bands of one task sharing its shaft (issue 11 §1). A banded policy (job sharing,
+// The bands of one task sharing its shaft. A banded policy (job sharing,
 // timestamp re-splitting) hands a task's rows out a band at a time; rendering each band as a
 // rect of its own would walk and sort the shaft of every band again, and a band of 4 rows
 // has nearly as many shaft vertices as a whole 64-row block. Here the task's blocks (the

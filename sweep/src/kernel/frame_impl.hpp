@@ -104,9 +104,8 @@ struct Workspace {
   std::vector<std::uint32_t> cand, bricks;
   std::vector<std::uint64_t> done_bits;   // the sweep's done pixels (touched == 2): a word a row, a bit a pixel
   // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
-  // when its slots are full, so K sets how often it stops to: 16 rather than 4 made lobster's
-  // and cthead's sweep 1.02x and 1.04x faster (mri_head 1.00x; docs/results.md). The slots
-  // a pixel does not fill are never touched, and it holds about as many fragments as before.
+  // when its slots are full, so K sets how often it stops to (16: docs/results.md, fragment
+  // slots). The slots a pixel does not fill are never touched.
   std::size_t K = 16;
 };
 inline Workspace& workspace() {
@@ -705,13 +704,8 @@ struct Frame::Impl {
   /// Asks the cache for the lines of `rect`'s output pixels ahead of their writes (a hint:
   /// no bits change). The callers ask for a rect's first kPrefetchRows rows before its shaft
   /// work, and project() for each later row while it writes the one kPrefetchRows above.
-  /// Without it a tile's cost depended on the tile before it: on lobster, mri_head and
-  /// cthead (one thread, 8x8 tiles, in order) the first tile of each row of tiles cost
-  /// 14-15 us where its empty neighbours cost 5.5-7, 23-24 us against 7.5-11 in bands of one
-  /// row; reversing the order moved the extra cost to the last column, so it is the memory
-  /// met before, not the place. (Presumably the hardware prefetcher: each row of a tile
-  /// continues a run of lines that the tile to its left wrote.) With it, 6.7-7.3 us against
-  /// 5.5-5.7, and 7.9-8.3 against 7.5-7.6 in bands of one row.
+  /// Without it a tile's cost depended on the tile before it (the first tile of each row of
+  /// tiles cost twice its empty neighbours): docs/kernel.md, "Output lines asked for ahead".
   /// Inlined before GCC's pure-const pass: left a function of its own, GCC 12 at -O2 found
   /// it had no side effect (a prefetch is not one) and deleted every call.
   [[gnu::always_inline]] static void prefetch_pixels(const PixelRect& rect, const Image& img) {

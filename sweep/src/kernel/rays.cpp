@@ -1,4 +1,4 @@
-// The ray traversal (render.traversal = "rays"; issue 11 §3, docs/kernel.md §4b): the sweep's
+// The ray traversal (render.traversal = "rays", docs/kernel.md §4b): the sweep's
 // fragments generated along each pixel's own ray. On each grid plane of axis A the ray
 // crosses, at most one face can pass hit()'s half-open test, and its in-plane indices follow
 // from the crossing point (the proof is in docs/kernel.md). So a pixel walks the planes of

@@ -1,4 +1,4 @@
-// One bound for every policy on a tiling, so that runs can be ranked (design §5; issue 42 §3).
+// One bound for every policy on a tiling, so that runs can be ranked (design §5).
 // A run's own bound, max(work / P, its longest task), moves with the policy's own splitting:
 // a policy that splits finely meets it at P = 256 while far slower than one that does not,
 // and every run then reads makespan/LB = 1.000. The common bound is what no schedule of the

@@ -1,4 +1,4 @@
-// The simulator's rank level (issue 15): one frame on R ranks x T threads, each rank's tiles
+// The simulator's rank level: one frame on R ranks x T threads, each rank's tiles
 // scheduled by its own policy object in virtual time (simulate(), per list or batch), the
 // rank plan's pool served by rank 0 under a message-latency model, and the results gathered
 // on rank 0. What it models, and what it does not, is in docs/distributed.md.

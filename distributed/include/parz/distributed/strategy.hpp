@@ -1,4 +1,4 @@
-// Rank-level strategies (issue 15): which rank renders which tile when one frame runs on R
+// Rank-level strategies: which rank renders which tile when one frame runs on R
 // MPI ranks, each scheduling its own tiles over its threads with any registry policy. A
 // strategy is a plan, computed identically on every rank from the tiles and the renderer's
 // cost estimates: an initial list per rank, and a pool that rank 0 serves in batches, in

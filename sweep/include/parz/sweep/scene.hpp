@@ -1,5 +1,5 @@
 // Scene: volume, transfer function, camera, image size and render settings, loadable from
-// JSON with fixed keys (issue "kernel"; ../shared/scenes and the VTK peer script use them):
+// JSON with fixed keys (../shared/scenes and the VTK peer script use them):
 //   volume             {"path", "spacing"?, "non_finite"?, raw layout?} or {"generator", "size", params..., "spacing"?}
 //                      raw layout (a raw file not named name_XxYxZ_type.raw):
 //                      "dims": [x,y,z], "type", "endian" (little|big), "byte_offset"
