@@ -293,7 +293,7 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           ++n;
         }
   parz::write_files_together(outputs);  // all of them or none, whatever signal comes
-  std::printf("wrote %zu run.json files in %s\n", n, fs::path(a.out).string().c_str());
+  std::printf("wrote %zu run.json file%s in %s\n", n, n == 1 ? "" : "s", fs::path(a.out).string().c_str());
   return 0;
 }
 

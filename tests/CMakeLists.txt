@@ -104,6 +104,13 @@ set_tests_properties(extending_my_policy PROPERTIES TIMEOUT 120 LABELS "docs"
 add_test(NAME doc_snippets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_snippets.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_snippets PROPERTIES TIMEOUT 60 LABELS "docs")
 
+# the README's marked command blocks, run as written from a scratch checkout, their output as shown
+if(PARZ_PYTHON_DIR)
+  add_test(NAME readme_commands COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_commands.py ${PROJECT_SOURCE_DIR}
+           ${PROJECT_BINARY_DIR})
+  set_tests_properties(readme_commands PROPERTIES TIMEOUT 900 LABELS "docs")
+endif()
+
 # docs/architecture.md's module graph: every module's includes within the modules it may use.
 add_test(NAME module_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/module_graph.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(module_graph PROPERTIES TIMEOUT 60 LABELS "unit;design")
