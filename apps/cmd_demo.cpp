@@ -33,15 +33,18 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
   fs::create_directories(dir);
   try {
     fs::create_directories(fs::path(dir) / "runs");
-    std::printf("parzsweep demo: the built-in scene (an off-centre cluster of Gaussian blobs, %dx%dx%d), every policy\n",
-                j["volume"]["size"][0].get<int>(), j["volume"]["size"][1].get<int>(), j["volume"]["size"][2].get<int>());
-    std::printf("image %dx%d. 1. real runs: each policy at 1 and 2 threads, two tilings, checked against the serial "
-                "render\n\n", job.scene().width, job.scene().height);
+    std::printf(
+        "parzsweep demo: the built-in scene (an off-centre cluster of Gaussian blobs, %dx%dx%d), every policy\n",
+        j["volume"]["size"][0].get<int>(), j["volume"]["size"][1].get<int>(), j["volume"]["size"][2].get<int>());
+    std::printf(
+        "image %dx%d. 1. real runs: each policy at 1 and 2 threads, two tilings, checked against the serial "
+        "render\n\n",
+        job.scene().width, job.scene().height);
     sweep::write_image(job.serial(), fs::path(dir) / "serial.png");
     // makespan over the tiling's common bound (measured: its tiles once each on one thread),
     // which ranks the policies; makespan/LB divides by each run's own bound
-    std::printf("%-18s %7s %6s %10s %9s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "mksp/CB", "makespan/LB",
-                "efficiency", "bit-identical to serial");
+    std::printf("%-18s %7s %6s %10s %9s %13s %10s  %s\n", "policy", "threads", "tiles", "frame ms", "mksp/CB",
+                "makespan/LB", "efficiency", "bit-identical to serial");
     bool all_same = true;
     std::vector<json> runs;
     for (const auto& name : policies::builtin_registry().names())
@@ -64,8 +67,9 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
           if (threads == 2 && std::string(tiles) == "16x16") runs.push_back(std::move(r));
         }
     // 2. the same policy objects in virtual time on the scene's measured cost profile
-    std::printf("\n2. simulated: the cost profile of the frame (measured on one thread), every policy at P = 4..256, "
-                "16x16 tiles\n\n");
+    std::printf(
+        "\n2. simulated: the cost profile of the frame (measured on one thread), every policy at P = 4..256, "
+        "16x16 tiles\n\n");
     analysis::Profile profile = job.profile({});
     app::write_json_file(profile.to_json(), fs::path(dir) / "profile.json");
     // the demo goes on (it is a tour), but says so when its model misses the held-out goal
@@ -73,8 +77,8 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
     if (const std::string w = profile.model_warning(); !w.empty())
       std::printf("WARNING: %s The simulated numbers below carry that error.\n", w.c_str());
     else if (const auto* c = profile.chosen())
-      std::printf("cost model: %s, chosen on held-out probes (score %.2f, within the goal)\n", analysis::model_name(profile.kind),
-                  c->score);
+      std::printf("cost model: %s, chosen on held-out probes (score %.2f, within the goal)\n",
+                  analysis::model_name(profile.kind), c->score);
     const auto tiles = sched::make_tiles(profile.width, profile.height, sched::TileSpec::by_count(16, 16));
     // every policy against one bound per P (the common bound: the tiling's whole tiles' work
     // over P, or its costliest row), so that the numbers rank the policies
@@ -118,10 +122,11 @@ int cmd_demo(const std::string& dir, const std::vector<std::string>& sets) {
     ro.image_png = app::read_file((fs::path(dir) / "serial.png").string(), "PNG image");
     const fs::path report = fs::path(dir) / "report.html";
     app::write_text_file(analysis::html_report(runs, ro), report.string());
-    std::printf("\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s comes "
-                "closest to the common bound (%.3fx; %s %.3fx; the %s binds)\n",
-                all_same ? "yes" : "NO", best.c_str(), best_ratio, second.c_str(), second_ratio,
-                std::string(analysis::at_threads(bound, 256).binds()) == "work/P" ? "work over P" : "indivisible unit");
+    std::printf(
+        "\nsummary: every real image bit-identical to the serial render: %s; at 256 simulated workers %s comes "
+        "closest to the common bound (%.3fx; %s %.3fx; the %s binds)\n",
+        all_same ? "yes" : "NO", best.c_str(), best_ratio, second.c_str(), second_ratio,
+        std::string(analysis::at_threads(bound, 256).binds()) == "work/P" ? "work over P" : "indivisible unit");
     std::printf("images, run.json files and profile.json in %s/; the report: %s\n", dir.c_str(), report.c_str());
     if (!all_same) {
       std::fprintf(stderr, "parzsweep: internal error: a parallel image differs from the serial one\n");

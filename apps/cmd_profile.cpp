@@ -24,28 +24,34 @@ int cmd_profile(const ProfileArgs& a) {
   };
   const analysis::Profile p = job.profile(o);
   std::printf("%s: %dx%d, calibrated on", a.scene.c_str(), p.width, p.height);
-  for (const auto& c : p.calibration) std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
+  for (const auto& c : p.calibration)
+    std::printf(" %zu tiles of %d px%s", c.time_s.size(), c.size, &c == &p.calibration.back() ? "" : ",");
   std::printf(", in %.2f s on one thread\n", p.measure_s);
-  std::printf("%-8s %12s %12s %14s %13s %12s %13s %10s %8s\n", "block", "per call us", "per point ns", "per fragment ns",
-              "per segment ns", "empty us", "empty excess", "median err", "R^2");
+  std::printf("%-8s %12s %12s %14s %13s %12s %13s %10s %8s\n", "block", "per call us", "per point ns",
+              "per fragment ns", "per segment ns", "empty us", "empty excess", "median err", "R^2");
   for (const auto& m : p.models)
-    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %13.3f %9.1f%% %8.4f\n", (std::to_string(m.size) + " px").c_str(),
-                1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment, 1e9 * m.per_segment, 1e6 * m.empty,
-                m.empty_excess, 100 * m.fit.median_rel, m.fit.r2);
-  std::printf("blocks without a point: %.3f us + %.3f ns/pixel + %.3f ns/row + the size's empty excess x the finest cells' time above "
-              "their median empty one; on the %zu calibration rects without a point: median %.1f%%, p90 %.1f%%\n",
-              1e6 * p.empty_call, 1e9 * p.empty_per_pixel, 1e9 * p.empty_per_row, p.empty_fit.samples, 100 * p.empty_fit.median_rel,
-              100 * p.empty_fit.p90_rel);
-  std::printf("point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
-              "median %.1f%%, p90 %.1f%%\n",
-              p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);
+    std::printf("%-8s %12.3f %12.2f %14.2f %13.2f %12.3f %13.3f %9.1f%% %8.4f\n",
+                (std::to_string(m.size) + " px").c_str(), 1e6 * m.per_call, 1e9 * m.per_point, 1e9 * m.per_fragment,
+                1e9 * m.per_segment, 1e6 * m.empty, m.empty_excess, 100 * m.fit.median_rel, m.fit.r2);
+  std::printf(
+      "blocks without a point: %.3f us + %.3f ns/pixel + %.3f ns/row + the size's empty excess x the finest cells' "
+      "time above "
+      "their median empty one; on the %zu calibration rects without a point: median %.1f%%, p90 %.1f%%\n",
+      1e6 * p.empty_call, 1e9 * p.empty_per_pixel, 1e9 * p.empty_per_row, p.empty_fit.samples,
+      100 * p.empty_fit.median_rel, 100 * p.empty_fit.p90_rel);
+  std::printf(
+      "point margin %.2f px; framework %.2f us/task; whole model on the calibration rects: "
+      "median %.1f%%, p90 %.1f%%\n",
+      p.margin, 1e6 * p.task_overhead_s, 100 * p.fit.median_rel, 100 * p.fit.p90_rel);
   const auto& bc = p.band_check;
-  std::printf("bands %s their task's set-up: %d costliest tiles in %d-row bands %.2f ms, whole %.2f ms, "
-              "as separate rects %.2f ms",
-              p.shared_bands ? "share" : "do not share", bc.tiles, bc.rows, 1e3 * bc.banded_s, 1e3 * bc.whole_s,
-              1e3 * bc.separate_s);
+  std::printf(
+      "bands %s their task's set-up: %d costliest tiles in %d-row bands %.2f ms, whole %.2f ms, "
+      "as separate rects %.2f ms",
+      p.shared_bands ? "share" : "do not share", bc.tiles, bc.rows, 1e3 * bc.banded_s, 1e3 * bc.whole_s,
+      1e3 * bc.separate_s);
   if (p.shared_bands && !p.band_repeats.empty()) {
-    std::printf("; each band after a task's first costs %.3f us and repeats, in rows' worth of its work:", 1e6 * p.band_call_s);
+    std::printf("; each band after a task's first costs %.3f us and repeats, in rows' worth of its work:",
+                1e6 * p.band_call_s);
     for (const auto& r : p.band_repeats) std::printf(" %.2f (%d-row bands)", r.rows_repeated, r.rows);
   }
   std::printf("\n");
@@ -57,8 +63,8 @@ int cmd_profile(const ProfileArgs& a) {
     std::printf("\n");
   }
   if (!p.candidates.empty()) {
-    std::printf("model chosen on %zu held-out probes (tiles of %d px, whole and in 1- and 4-row bands): %s\n", p.probes.size(),
-                p.probes.front().task.width(), analysis::model_name(p.kind));
+    std::printf("model chosen on %zu held-out probes (tiles of %d px, whole and in 1- and 4-row bands): %s\n",
+                p.probes.size(), p.probes.front().task.width(), analysis::model_name(p.kind));
     std::printf("%-10s %8s %7s", "candidate", "margin", "score");
     for (const auto& g : p.candidates.front().groups) std::printf(" %24s", (g.name + " med/p90").c_str());
     std::printf("\n");
@@ -69,8 +75,10 @@ int cmd_profile(const ProfileArgs& a) {
     }
     const std::string warning = p.model_warning();
     if (!warning.empty())
-      std::fprintf(stderr, "parzsweep: warning: %s Simulated results on this profile carry that error; rerun on an idle core "
-                   "(taskset -c 0, --repeat 5), and simulate takes it only with --accept-model-error\n", warning.c_str());
+      std::fprintf(stderr,
+                   "parzsweep: warning: %s Simulated results on this profile carry that error; rerun on an idle core "
+                   "(taskset -c 0, --repeat 5), and simulate takes it only with --accept-model-error\n",
+                   warning.c_str());
   }
   nlohmann::json out = p.to_json();
   if (a.validate) {
@@ -85,10 +93,17 @@ int cmd_profile(const ProfileArgs& a) {
                   1e3 * r.measured_total_s, 1e3 * r.predicted_total_s);
       nlohmann::json per_task = nlohmann::json::array();
       for (std::size_t i = 0; i < r.rects.size(); ++i)
-        per_task.push_back({r.rects[i].x0, r.rects[i].y0, r.rects[i].x1, r.rects[i].y1, r.measured_s[i], r.predicted_s[i]});
-      v.push_back({{"tiling", r.name}, {"tasks", r.tasks}, {"median_rel_err", r.median_rel}, {"p90_rel_err", r.p90_rel},
-                   {"max_rel_err", r.max_rel}, {"work_median_rel_err", r.work_median_rel},
-                   {"work_p90_rel_err", r.work_p90_rel}, {"measured_s", r.measured_total_s}, {"predicted_s", r.predicted_total_s},
+        per_task.push_back(
+            {r.rects[i].x0, r.rects[i].y0, r.rects[i].x1, r.rects[i].y1, r.measured_s[i], r.predicted_s[i]});
+      v.push_back({{"tiling", r.name},
+                   {"tasks", r.tasks},
+                   {"median_rel_err", r.median_rel},
+                   {"p90_rel_err", r.p90_rel},
+                   {"max_rel_err", r.max_rel},
+                   {"work_median_rel_err", r.work_median_rel},
+                   {"work_p90_rel_err", r.work_p90_rel},
+                   {"measured_s", r.measured_total_s},
+                   {"predicted_s", r.predicted_total_s},
                    {"per_task", per_task}});
     }
     out["validation"] = v;

@@ -48,14 +48,16 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
     std::error_code ec;
     fs::path in = given;
     // a sweep's output directory: its run.json files are in runs/
-    if (fs::is_directory(in, ec) && fs::exists(in / "results.jsonl", ec) && fs::is_directory(in / "runs", ec)) in /= "runs";
+    if (fs::is_directory(in, ec) && fs::exists(in / "results.jsonl", ec) && fs::is_directory(in / "runs", ec))
+      in /= "runs";
     if (fs::is_directory(in, ec)) {
       std::vector<fs::path> files;
       for (const auto& e : fs::directory_iterator(in)) {
         if (e.path().extension() != ".json") continue;
         std::error_code fec;
         if (!e.is_regular_file(fec)) {  // a FIFO or device named *.json would block or never end
-          std::fprintf(stderr, "report: skipping %s: not a regular file\n", parz::short_text(e.path().string(), 400).c_str());
+          std::fprintf(stderr, "report: skipping %s: not a regular file\n",
+                       parz::short_text(e.path().string(), 400).c_str());
           continue;
         }
         files.push_back(e.path());
@@ -77,7 +79,8 @@ int cmd_report(const ReportArgs& a) {
   analysis::ReportOptions o;
   if (!a.title.empty()) o.title = a.title;
   o.max_gantt = static_cast<std::size_t>(a.max_gantt);
-  for (const auto& g : a.gantt) o.gantt.push_back(analysis::parse_run_selector(g));  // a bad one: exit 2, before reading
+  for (const auto& g : a.gantt)
+    o.gantt.push_back(analysis::parse_run_selector(g));  // a bad one: exit 2, before reading
   if (!a.image.empty()) {
     o.image_png = read_file(a.image, "PNG image");
     if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
@@ -87,7 +90,8 @@ int cmd_report(const ReportArgs& a) {
   // before anything is written
   const json* traced = &runs.front();
   if (!o.gantt.empty()) {
-    const auto it = std::find_if(runs.begin(), runs.end(), [&](const json& r) { return analysis::run_selected(o.gantt, r); });
+    const auto it =
+        std::find_if(runs.begin(), runs.end(), [&](const json& r) { return analysis::run_selected(o.gantt, r); });
     traced = it == runs.end() ? nullptr : &*it;
     if (!traced && !a.trace.empty()) throw parz::InputError("report --trace: no run matches the --gantt selection");
   }

@@ -84,14 +84,16 @@ void check_model_trust(const analysis::Profile& profile, const std::string& name
   if (warning.empty()) return;
   const char* env = std::getenv("PARZSWEEP_ACCEPT_MODEL_ERROR");
   if (accept || (env && std::string(env) == "1")) {
-    std::fprintf(stderr, "parzsweep: warning: %s: %s Simulating on it anyway (model error accepted); its results carry that error.\n",
-                 name.c_str(), warning.c_str());
+    std::fprintf(
+        stderr,
+        "parzsweep: warning: %s: %s Simulating on it anyway (model error accepted); its results carry that error.\n",
+        name.c_str(), warning.c_str());
     return;
   }
   throw parz::InputError(name + ": " + warning +
-                          " Measure the profile again on an idle core (taskset -c 0, --repeat 5), or accept the "
-                          "error: simulate --accept-model-error, a sweep spec's \"accept_model_error\": true, Python "
-                          "simulate(..., accept_model_error=True)");
+                         " Measure the profile again on an idle core (taskset -c 0, --repeat 5), or accept the "
+                         "error: simulate --accept-model-error, a sweep spec's \"accept_model_error\": true, Python "
+                         "simulate(..., accept_model_error=True)");
 }
 
 json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
@@ -110,17 +112,24 @@ json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const
   // on tilings it was not fitted on (profile --validate), and the synchronisation charged
   json held_out = nullptr;
   if (profile.held_out.measured)
-    held_out = {{"tilings", profile.held_out.tilings}, {"worst_median_rel_err", profile.held_out.worst_median_rel},
-                {"worst_p90_rel_err", profile.held_out.worst_p90_rel}, {"warning", profile.held_out.warning}};
+    held_out = {{"tilings", profile.held_out.tilings},
+                {"worst_median_rel_err", profile.held_out.worst_median_rel},
+                {"worst_p90_rel_err", profile.held_out.worst_p90_rel},
+                {"warning", profile.held_out.warning}};
   json probes = nullptr;  // the chosen model's error on the profile's held-out probes
   if (const auto* c = profile.chosen()) {
     probes = json::array();
     for (const auto& g : c->groups)
-      probes.push_back({{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
+      probes.push_back(
+          {{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
   }
-  r["model"] = {{"profile", profile.source}, {"kind", analysis::model_name(profile.kind)}, {"margin_px", profile.margin},
-                {"probes", probes}, {"probe_score", profile.chosen() ? json(profile.chosen()->score) : json(nullptr)},
-                {"fit_median_rel_err", profile.fit.median_rel}, {"fit_p90_rel_err", profile.fit.p90_rel},
+  r["model"] = {{"profile", profile.source},
+                {"kind", analysis::model_name(profile.kind)},
+                {"margin_px", profile.margin},
+                {"probes", probes},
+                {"probe_score", profile.chosen() ? json(profile.chosen()->score) : json(nullptr)},
+                {"fit_median_rel_err", profile.fit.median_rel},
+                {"fit_p90_rel_err", profile.fit.p90_rel},
                 {"held_out", held_out},
                 {"synchronisation", nullptr}};
   if (mode == "emulated") {  // the real executor pays its own
@@ -139,9 +148,10 @@ std::string check_sequence(std::span<const analysis::Profile> sequence, const st
   for (std::size_t i = 1; i < sequence.size(); ++i)
     if (sequence[i].width != sequence[0].width || sequence[i].height != sequence[0].height)
       throw parz::InputError(names[i] + ": image is " + std::to_string(sequence[i].width) + "x" +
-                              std::to_string(sequence[i].height) + ", the sequence's first profile " +
-                              std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
-  return sequence.size() > 1 ? first_source + " (+" + std::to_string(sequence.size() - 1) + " more frames)" : first_source;
+                             std::to_string(sequence[i].height) + ", the sequence's first profile " +
+                             std::to_string(sequence[0].width) + "x" + std::to_string(sequence[0].height));
+  return sequence.size() > 1 ? first_source + " (+" + std::to_string(sequence.size() - 1) + " more frames)"
+                             : first_source;
 }
 
 std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, const std::string& source,
@@ -188,13 +198,24 @@ std::vector<json> simulate_runs(std::span<const analysis::Profile> sequence, con
             if (each_frame && lap + 1 == laps) {
               const auto m = analysis::frame_metrics(trace);
               const double bound = tiles_work[i] / p;
-              each_frame({{"frame", i}, {"scene", sequence[i].source}, {"policy", policy->name()},
-                          {"params", policy->params()}, {"threads", p}, {"tiles", tile_spec.str()},
-                          {"makespan_s", m.makespan_s}, {"lower_bound_s", m.lower_bound_s}, {"work_s", m.work_s},
-                          {"tiles_work_s", tiles_work[i]}, {"bound_s", bound},
-                          {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0}, {"splits", m.splits},
-                          {"steals", m.steals}, {"shares", m.shares}, {"mode", mode},
-                          {"setup_host_s", trace.setup_host_s}, {"teardown_host_s", trace.teardown_host_s}});
+              each_frame({{"frame", i},
+                          {"scene", sequence[i].source},
+                          {"policy", policy->name()},
+                          {"params", policy->params()},
+                          {"threads", p},
+                          {"tiles", tile_spec.str()},
+                          {"makespan_s", m.makespan_s},
+                          {"lower_bound_s", m.lower_bound_s},
+                          {"work_s", m.work_s},
+                          {"tiles_work_s", tiles_work[i]},
+                          {"bound_s", bound},
+                          {"makespan_over_bound", bound > 0 ? m.makespan_s / bound : 0.0},
+                          {"splits", m.splits},
+                          {"steals", m.steals},
+                          {"shares", m.shares},
+                          {"mode", mode},
+                          {"setup_host_s", trace.setup_host_s},
+                          {"teardown_host_s", trace.teardown_host_s}});
             }
           }
         json r = simulated_run(trace, *policy, mode, source, sequence.back(), tile_spec, tiles.size(), set.sync);
@@ -235,7 +256,8 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
   std::vector<dist::Strategy> strategies;
   for (const auto& d : a.distribute) strategies.push_back(dist::builtin_strategies().resolve(d));
   if (strategies.empty())
-    for (const auto& info : dist::builtin_strategies().all()) strategies.push_back(dist::builtin_strategies().resolve(info.name));
+    for (const auto& info : dist::builtin_strategies().all())
+      strategies.push_back(dist::builtin_strategies().resolve(info.name));
   const auto tiles = sched::make_fitting_tiles(profile.width, profile.height, a.tiles);
   analysis::LatencyModel lat;
   lat.per_message_s = a.latency_us * 1e-6;
@@ -265,7 +287,8 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           const auto res = analysis::simulate_ranks([&] { return policies::builtin_registry().create(spec); }, plan,
                                                     profile, tiles, r, t, lat, o);
           auto policy = policies::builtin_registry().create(spec);
-          json j = simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size(), a.synchronisation);
+          json j =
+              simulated_run(res.trace, *policy, "simulated", source, profile, a.tiles, tiles.size(), a.synchronisation);
           analysis::add_common_bound(j, analysis::at_threads(bound, r * t));
           j["ranks"] = r;
           j["threads_per_rank"] = t;
@@ -274,8 +297,11 @@ int simulate_rank_runs(const SimulateArgs& a, const analysis::Profile& profile, 
           json per = json::array();
           for (int k = 0; k < r; ++k) {
             const auto K = static_cast<std::size_t>(k);
-            per.push_back({{"rank", k}, {"frame_s", res.rank_end_s[K]}, {"busy_s", res.rank_busy_s[K]},
-                           {"tiles", res.rank_tiles[K]}, {"messages_sent", res.rank_messages[K]},
+            per.push_back({{"rank", k},
+                           {"frame_s", res.rank_end_s[K]},
+                           {"busy_s", res.rank_busy_s[K]},
+                           {"tiles", res.rank_tiles[K]},
+                           {"messages_sent", res.rank_messages[K]},
                            {"bytes_sent", res.rank_bytes[K]}});
           }
           j["per_rank"] = per;
@@ -351,49 +377,59 @@ int cmd_simulate(const SimulateArgs& a) {
     const auto p = policies::builtin_registry().create(spec);
     width = std::max(width, static_cast<int>(p->name().size() + (p->params().empty() ? 0 : 1 + p->params().size())));
   }
-  std::printf("%-*s %6s %12s %12s %10s %10s %-6s %10s %9s %7s %7s %7s%s\n", width, "policy", "P", "makespan ms", "LB ms",
-              "mksp/LB", "mksp/CB", "binds", "efficiency", "speedup", "splits", "steals", "shares",
+  std::printf("%-*s %6s %12s %12s %10s %10s %-6s %10s %9s %7s %7s %7s%s\n", width, "policy", "P", "makespan ms",
+              "LB ms", "mksp/LB", "mksp/CB", "binds", "efficiency", "speedup", "splits", "steals", "shares",
               a.runs > 1 ? "   runs min..max ms" : "");
   // a sequence of profiles (a camera orbit, an animation): one record per frame of the last lap
   std::string frames_out;
   const fs::path frames_path = fs::path(a.out) / "frames.jsonl";
   std::vector<std::pair<fs::path, std::string>> outputs;  // every file, written together at the end
   if (sequence.size() > 1) {
-    std::printf("%zu frames in sequence, played %d time%s on one policy object per case; every frame of the last in %s\n",
-                sequence.size(), a.frames, a.frames > 1 ? "s" : "", frames_path.string().c_str());
+    std::printf(
+        "%zu frames in sequence, played %d time%s on one policy object per case; every frame of the last in %s\n",
+        sequence.size(), a.frames, a.frames > 1 ? "s" : "", frames_path.string().c_str());
   }
   auto each_frame = [&](json f) {
     f["profile"] = a.profiles[f["frame"].get<std::size_t>()];
     frames_out += parz::dump_for_file(f, -1) + "\n";
   };
-  const RunSettings settings{
-      .emulate = a.emulate, .scale = a.scale, .seed = a.seed, .laps = a.frames, .jitter = a.jitter, .cancel = nullptr,
-      .sync = a.synchronisation, .runs = a.runs};
-  simulate_runs(sequence, source, specs, threads, a.tiles, settings, [&](const json& r) {
-    const std::string params = r["params"].get<std::string>();
-    const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
-    std::string file = label;
-    for (char& c : file)
-      if (c == ':' || c == ',' || c == '=') c = '_';
-    outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"),
-                         parz::dump_for_file(r) + "\n");
-    const double mk = r["makespan_s"].get<double>();
-    std::string range;
-    if (r.contains("runs_makespan_s")) {
-      double lo = mk, hi = mk;
-      for (const auto& v : r["runs_makespan_s"]) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "   %.3f..%.3f", 1e3 * lo, 1e3 * hi);
-      range = buf;
-    }
-    std::printf("%-*s %6d %12.3f %12.3f %10.3f %10.3f %-6s %10.3f %9.2f %7llu %7llu %7llu%s\n", width, label.c_str(),
-                r["threads"].get<int>(), 1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(), r["makespan_over_lb"].get<double>(),
-                r["makespan_over_common_bound"].get<double>(),
-                r["bound_binds"].get<std::string>() == "work/P" ? "work" : "unit", r["efficiency"].get<double>(), mk > 0 ? r["work_s"].get<double>() / mk : 0.0,
-                r["splits"].get<unsigned long long>(), r["steals"].get<unsigned long long>(),
-                r["shares"].get<unsigned long long>(), range.c_str());
-    std::fflush(stdout);
-  }, sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
+  const RunSettings settings{.emulate = a.emulate,
+                             .scale = a.scale,
+                             .seed = a.seed,
+                             .laps = a.frames,
+                             .jitter = a.jitter,
+                             .cancel = nullptr,
+                             .sync = a.synchronisation,
+                             .runs = a.runs};
+  simulate_runs(
+      sequence, source, specs, threads, a.tiles, settings,
+      [&](const json& r) {
+        const std::string params = r["params"].get<std::string>();
+        const std::string label = r["policy"].get<std::string>() + (params.empty() ? "" : ":" + params);
+        std::string file = label;
+        for (char& c : file)
+          if (c == ':' || c == ',' || c == '=') c = '_';
+        outputs.emplace_back(fs::path(a.out) / (file + "-" + std::to_string(r["threads"].get<int>()) + "t.json"),
+                             parz::dump_for_file(r) + "\n");
+        const double mk = r["makespan_s"].get<double>();
+        std::string range;
+        if (r.contains("runs_makespan_s")) {
+          double lo = mk, hi = mk;
+          for (const auto& v : r["runs_makespan_s"])
+            lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
+          char buf[64];
+          std::snprintf(buf, sizeof buf, "   %.3f..%.3f", 1e3 * lo, 1e3 * hi);
+          range = buf;
+        }
+        std::printf("%-*s %6d %12.3f %12.3f %10.3f %10.3f %-6s %10.3f %9.2f %7llu %7llu %7llu%s\n", width,
+                    label.c_str(), r["threads"].get<int>(), 1e3 * mk, 1e3 * r["lower_bound_s"].get<double>(),
+                    r["makespan_over_lb"].get<double>(), r["makespan_over_common_bound"].get<double>(),
+                    r["bound_binds"].get<std::string>() == "work/P" ? "work" : "unit", r["efficiency"].get<double>(),
+                    mk > 0 ? r["work_s"].get<double>() / mk : 0.0, r["splits"].get<unsigned long long>(),
+                    r["steals"].get<unsigned long long>(), r["shares"].get<unsigned long long>(), range.c_str());
+        std::fflush(stdout);
+      },
+      sequence.size() > 1 ? std::function<void(const json&)>(each_frame) : std::function<void(const json&)>());
   if (sequence.size() > 1) outputs.emplace_back(frames_path, std::move(frames_out));
   parz::write_files_together(outputs);  // an interrupted simulate leaves none of its files
   std::printf("wrote %zu run.json files in %s\n", specs.size() * threads.size(), fs::path(a.out).string().c_str());

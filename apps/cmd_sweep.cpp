@@ -52,7 +52,8 @@ std::string clock_text(double s) {
 /// One line per run on a terminal (a bar redrawn in place), plain lines otherwise.
 class Progress {
  public:
-  Progress(std::size_t total, std::size_t skipped) : total_(total), done_(skipped), skipped_(skipped), tty_(::isatty(2)) {}
+  Progress(std::size_t total, std::size_t skipped)
+      : total_(total), done_(skipped), skipped_(skipped), tty_(::isatty(2)) {}
   void step(const std::string& what) {
     ++done_;
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
@@ -61,12 +62,12 @@ class Progress {
     if (tty_) {
       const int width = 30, fill = total_ ? static_cast<int>(width * done_ / total_) : width;
       std::fprintf(stderr, "\r[%s%s] %zu/%zu runs, %s elapsed, ETA %s  %-40.40s", std::string(fill, '#').c_str(),
-                   std::string(width - fill, '.').c_str(), done_, total_, clock_text(el).c_str(), clock_text(eta).c_str(),
-                   what.c_str());
+                   std::string(width - fill, '.').c_str(), done_, total_, clock_text(el).c_str(),
+                   clock_text(eta).c_str(), what.c_str());
       if (done_ == total_) std::fprintf(stderr, "\n");
     } else {
-      std::fprintf(stderr, "sweep: %zu/%zu runs done (%s), %.1f s elapsed, ETA %.1f s\n", done_, total_, what.c_str(), el,
-                   eta);
+      std::fprintf(stderr, "sweep: %zu/%zu runs done (%s), %.1f s elapsed, ETA %.1f s\n", done_, total_, what.c_str(),
+                   el, eta);
     }
   }
   void finish_line() {
@@ -88,13 +89,16 @@ std::vector<json> load_results(const fs::path& path, bool cut_torn) {
   const auto st = fs::symlink_status(path, ec);
   if (ec || st.type() == fs::file_type::not_found) return out;
   if (st.type() == fs::file_type::symlink)
-    throw parz::InputError(path.string() + ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
+    throw parz::InputError(path.string() +
+                           ": is a symbolic link; a sweep writes its own results.jsonl and never through a link");
   const std::string text = parz::read_regular_file(path, "results.jsonl", parz::kMaxJsonBytes);
   std::size_t pos = 0;
   out = parse_results(text, path.string(), pos);
   if (pos < text.size()) {
-    std::fprintf(stderr, "sweep: %s: dropped the torn last line at byte %zu (%zu bytes without a newline: an interrupted write)\n",
-                 path.string().c_str(), pos, text.size() - pos);
+    std::fprintf(
+        stderr,
+        "sweep: %s: dropped the torn last line at byte %zu (%zu bytes without a newline: an interrupted write)\n",
+        path.string().c_str(), pos, text.size() - pos);
     if (cut_torn) {
       const int fd = ::open(path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
       if (fd < 0 || ::ftruncate(fd, static_cast<off_t>(pos)) != 0) {
@@ -121,7 +125,7 @@ class DirLock {
       ::close(fd_);
       const std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "?";
       throw parz::OutputError(dir.string() + ": another sweep (pid " + parz::short_text(pid.substr(0, pid.find('\n'))) +
-                               ") is writing this directory; wait for it to end, or give another --out");
+                              ") is writing this directory; wait for it to end, or give another --out");
     }
     const std::string pid = std::to_string(::getpid()) + "\n";
     if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
@@ -159,7 +163,8 @@ json result_line(const SweepRun& run, const json& r) {
   line["key"] = run.key();
   for (const char* k : kResultMetrics) line[k] = r.at(k);
   line["counters"] = r.at("counters");
-  for (const char* k : {"tiling_work_s", "common_bound_s", "bound_binds", "makespan_over_common_bound", "redundant_work_s"})
+  for (const char* k :
+       {"tiling_work_s", "common_bound_s", "bound_binds", "makespan_over_common_bound", "redundant_work_s"})
     if (r.contains(k)) line[k] = r[k];  // the common bound (a real run without its error check has none)
   line["tile_count"] = r.value("tile_count", 0);
   if (r.contains("error")) line["identical"] = r["error"]["identical"];
@@ -205,9 +210,9 @@ int cmd_sweep(const SweepArgs& a) {
       auto p = std::make_unique<analysis::Profile>(read_profile(run.profile_path.string()));
       check_model_trust(*p, entry, spec.accept_model_error);
       if (p->width != job.scene().width || p->height != job.scene().height)
-        throw parz::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" + std::to_string(p->height) +
-                                " image, the scene renders " + std::to_string(job.scene().width) + "x" +
-                                std::to_string(job.scene().height));
+        throw parz::InputError(entry + ": the profile is of a " + std::to_string(p->width) + "x" +
+                               std::to_string(p->height) + " image, the scene renders " +
+                               std::to_string(job.scene().width) + "x" + std::to_string(job.scene().height));
       return p;
     }
     auto p = std::make_unique<analysis::Profile>(job.profile({}));
@@ -256,8 +261,8 @@ int cmd_sweep(const SweepArgs& a) {
       } else if (run.mode == "emulated") est += 2 * frame_s[run.scene_index] * spec.emulate_scale / run.threads;
       else est += 0.01;
     }
-    std::printf("%s: %zu runs (%zu scenes), mode %s; estimated %.1f s (from one timed frame per scene)\n", a.spec.c_str(),
-                total, spec.scenes, spec.runs.empty() ? "-" : spec.runs.front().mode.c_str(), est);
+    std::printf("%s: %zu runs (%zu scenes), mode %s; estimated %.1f s (from one timed frame per scene)\n",
+                a.spec.c_str(), total, spec.scenes, spec.runs.empty() ? "-" : spec.runs.front().mode.c_str(), est);
     return 0;
   }
   if (a.out.empty()) throw parz::OutputError("sweep: give --out DIR");
@@ -279,12 +284,14 @@ int cmd_sweep(const SweepArgs& a) {
   }
   std::size_t skipped = 0;
   for (const auto& run : spec.runs) skipped += done.count(run.key());
-  if (a.resume) std::printf("resume: %zu of %zu runs already recorded in %s, skipped\n", skipped, total, results.c_str());
+  if (a.resume)
+    std::printf("resume: %zu of %zu runs already recorded in %s, skipped\n", skipped, total, results.c_str());
 
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   const int fd = ::open(results.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
@@ -344,7 +351,7 @@ int cmd_sweep(const SweepArgs& a) {
       fs::remove(run_file, ec);  // nothing of a run that is not recorded
       if (!image_file.empty()) fs::remove(image_file, ec);
       throw parz::OutputError(results.string() + ": append failed: " + std::strerror(err) +
-                               "; the run was not recorded (resume once there is room)");
+                              "; the run was not recorded (resume once there is room)");
     }
     done.insert(key);
     ++ran;
@@ -389,12 +396,14 @@ int cmd_sweep(const SweepArgs& a) {
   }
   const std::size_t recorded = runs.size();
   if (interrupted) {
-    std::printf("interrupted: %zu of %zu runs recorded (%zu this time); resume with:\n  parzsweep sweep %s --out %s --resume\n",
-                recorded, total, ran, shell_word(a.spec).c_str(), shell_word(a.out).c_str());
+    std::printf(
+        "interrupted: %zu of %zu runs recorded (%zu this time); resume with:\n  parzsweep sweep %s --out %s --resume\n",
+        recorded, total, ran, shell_word(a.spec).c_str(), shell_word(a.out).c_str());
     return 130;
   }
-  std::printf("%zu runs (%zu run now, %zu recorded before); results in %s/: results.jsonl, results.csv, runs/, report.html\n",
-              total, ran, skipped, a.out.c_str());
+  std::printf(
+      "%zu runs (%zu run now, %zu recorded before); results in %s/: results.jsonl, results.csv, runs/, report.html\n",
+      total, ran, skipped, a.out.c_str());
   return 0;
 }
 

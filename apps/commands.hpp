@@ -19,9 +19,9 @@
 namespace parz::app {
 
 // The CLI's exit codes (main.cpp's help lists them), one per kind of error (parz/base/error.hpp).
-inline constexpr int kExitInput = static_cast<int>(ErrorKind::input);        // bad scene, volume or parameter value
-inline constexpr int kExitUsage = static_cast<int>(ErrorKind::usage);        // unknown command, option, policy or parameter
-inline constexpr int kExitOutput = static_cast<int>(ErrorKind::output);      // output not writable
+inline constexpr int kExitInput = static_cast<int>(ErrorKind::input);    // bad scene, volume or parameter value
+inline constexpr int kExitUsage = static_cast<int>(ErrorKind::usage);    // unknown command, option, policy or parameter
+inline constexpr int kExitOutput = static_cast<int>(ErrorKind::output);  // output not writable
 inline constexpr int kExitInternal = static_cast<int>(ErrorKind::internal);  // a bug: please report
 
 int cmd_demo(const std::string& dir, const std::vector<std::string>& sets);
@@ -47,11 +47,11 @@ struct SimulateArgs {
   std::uint64_t seed = 1;
   double jitter = 0;  ///< simulated: relative noise on each band's price (analysis::SimOptions::jitter)
   int runs = 1;       ///< each case run this many times (seeds seed..seed+runs-1); the median run is recorded
-  int frames = 1;  ///< times the sequence is played per case on one policy object; the last frame is recorded
-  std::string ranks;                    ///< --ranks R1,R2,...: simulate R ranks x --threads each (rank level)
-  std::vector<std::string> distribute;  ///< with --ranks: rank strategies (default: every one)
+  int frames = 1;     ///< times the sequence is played per case on one policy object; the last frame is recorded
+  std::string ranks;  ///< --ranks R1,R2,...: simulate R ranks x --threads each (rank level)
+  std::vector<std::string> distribute;       ///< with --ranks: rank strategies (default: every one)
   double latency_us = 20, gbytes_per_s = 1;  ///< with --ranks: the message model
-  bool accept_model_error = false;  ///< simulate on a profile whose model misses its held-out goal
+  bool accept_model_error = false;           ///< simulate on a profile whose model misses its held-out goal
   analysis::SyncCharge synchronisation = analysis::SyncCharge::machine;  ///< --synchronisation
 };
 int cmd_simulate(const SimulateArgs& a);
@@ -78,14 +78,14 @@ struct RunSettings {
   bool emulate = false;  ///< the real executor and threads (P <= 256) on a sleeping renderer
   double scale = 20;     ///< emulation: sleep this many times the modelled cost
   std::uint64_t seed = 1;
-  int laps = 1;        ///< times the sequence is played on one policy object; the last frame is recorded
-  double jitter = 0;   ///< simulated only: analysis::SimOptions::jitter
+  int laps = 1;       ///< times the sequence is played on one policy object; the last frame is recorded
+  double jitter = 0;  ///< simulated only: analysis::SimOptions::jitter
   const std::atomic<bool>* cancel = nullptr;  ///< optional: set, the study stops with analysis::Cancelled
                                               ///< (between frames; within 50 ms in an emulated one)
   analysis::SyncCharge sync = analysis::SyncCharge::machine;  ///< simulated: SimOptions::synchronisation
-  int runs = 1;        ///< > 1: the case is run this many times (seeds seed, seed+1, ...; one policy object
-                       ///< each) and the run with the median makespan is recorded (the lower middle for
-                       ///< an even count), with every run's makespan under "runs_makespan_s"
+  int runs = 1;  ///< > 1: the case is run this many times (seeds seed, seed+1, ...; one policy object
+                 ///< each) and the run with the median makespan is recorded (the lower middle for
+                 ///< an even count), with every run's makespan under "runs_makespan_s"
 };
 
 /// Every spec x thread count on a sequence of profiles (one profile: a still frame; several:

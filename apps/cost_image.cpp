@@ -76,11 +76,13 @@ CostImage read_npy(const fs::path& path) {
   std::size_t at = 8;
   std::uint32_t header_len = 0;
   if (major == 1) {
-    header_len = static_cast<unsigned char>(bytes[8]) | static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[9])) << 8;
+    header_len = static_cast<unsigned char>(bytes[8]) | static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[9]))
+                                                            << 8;
     at = 10;
   } else {
     if (bytes.size() < 12) fail(path, "truncated npy header");
-    for (int b = 0; b < 4; ++b) header_len |= static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[8 + b])) << (8 * b);
+    for (int b = 0; b < 4; ++b)
+      header_len |= static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[8 + b])) << (8 * b);
     at = 12;
   }
   if (header_len > kMaxHeader) fail(path, "npy header of " + std::to_string(header_len) + " bytes (at most 65536)");
@@ -96,14 +98,16 @@ CostImage read_npy(const fs::path& path) {
   else if (descr == "<f4" || descr == ">f4") item = 4;
   else fail(path, "npy dtype '" + short_text(descr) + "': a cost image is float64 or float32 (<f8, >f8, <f4, >f4)");
   big = descr[0] == '>';
-  if (order != "False" && order != "True") fail(path, "npy fortran_order '" + short_text(order) + "' is not True or False");
-  if (dims.size() != 2) fail(path, "npy shape has " + std::to_string(dims.size()) + " dimensions; a cost image is (height, width)");
+  if (order != "False" && order != "True")
+    fail(path, "npy fortran_order '" + short_text(order) + "' is not True or False");
+  if (dims.size() != 2)
+    fail(path, "npy shape has " + std::to_string(dims.size()) + " dimensions; a cost image is (height, width)");
   if (dims[0] < 1 || dims[1] < 1 || dims[0] > 65536 || dims[1] > 65536)
     fail(path, "npy shape (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) + ") is not 1..65536 a side");
   const std::uint64_t n = dims[0] * dims[1];
   if (bytes.size() - at != n * item)
-    fail(path, "npy data of " + std::to_string(bytes.size() - at) + " bytes, expected " + std::to_string(n * item) + " for shape (" +
-                   std::to_string(dims[0]) + ", " + std::to_string(dims[1]) + ") of " + descr);
+    fail(path, "npy data of " + std::to_string(bytes.size() - at) + " bytes, expected " + std::to_string(n * item) +
+                   " for shape (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) + ") of " + descr);
   CostImage c;
   c.height = static_cast<int>(dims[0]);
   c.width = static_cast<int>(dims[1]);
@@ -147,7 +151,8 @@ std::string npy_bytes(const CostImage& c) {
   out.resize(at + 8 * c.seconds.size());
   for (std::size_t i = 0; i < c.seconds.size(); ++i) {
     std::uint64_t bits = std::bit_cast<std::uint64_t>(c.seconds[i]);
-    for (int b = 0; b < 8; ++b) out[at + 8 * i + static_cast<std::size_t>(b)] = static_cast<char>((bits >> (8 * b)) & 0xff);
+    for (int b = 0; b < 8; ++b)
+      out[at + 8 * i + static_cast<std::size_t>(b)] = static_cast<char>((bits >> (8 * b)) & 0xff);
   }
   return out;
 }

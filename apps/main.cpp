@@ -104,7 +104,10 @@ void error_line(const char* kind, std::string_view what) {
 /// colour over black: an EXR of ours, or a PNG or another renderer's image over black).
 json reference_error(const sweep::Image& image, sweep::Image ref, const std::string& path) {
   const auto d = sweep::compare_colour(image, std::move(ref));
-  return {{"against", path}, {"channels", "rgb"}, {"rmse", d.rmse}, {"max_abs", d.max_abs},
+  return {{"against", path},
+          {"channels", "rgb"},
+          {"rmse", d.rmse},
+          {"max_abs", d.max_abs},
           {"differing_pixels", d.differing_pixels}};
 }
 
@@ -127,26 +130,28 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   if (!reference.empty()) {  // read and checked before the frame, so that a bad one costs nothing
     ref.emplace(sweep::read_image(reference));
     if (ref->width != job.scene().width || ref->height != job.scene().height)
-      throw parz::InputError(reference + ": image is " + std::to_string(ref->width) + "x" + std::to_string(ref->height) +
-                              ", the render is " + std::to_string(job.scene().width) + "x" +
-                              std::to_string(job.scene().height));
+      throw parz::InputError(reference + ": image is " + std::to_string(ref->width) + "x" +
+                             std::to_string(ref->height) + ", the render is " + std::to_string(job.scene().width) +
+                             "x" + std::to_string(job.scene().height));
   }
   const auto result = job.run(opts);
   json r = result.report;
   if (ref) r["error_vs_reference"] = reference_error(result.image, std::move(*ref), reference);
   std::printf("%s: %dx%d, policy %s%s%s, %d threads, tiles %s (%zu)\n", scene_path.c_str(), job.scene().width,
-              job.scene().height, r["policy"].get<std::string>().c_str(), r["params"].get<std::string>().empty() ? "" : ":",
-              r["params"].get<std::string>().c_str(), opts.threads, opts.tiles.str().c_str(), r["tile_count"].get<std::size_t>());
+              job.scene().height, r["policy"].get<std::string>().c_str(),
+              r["params"].get<std::string>().empty() ? "" : ":", r["params"].get<std::string>().c_str(), opts.threads,
+              opts.tiles.str().c_str(), r["tile_count"].get<std::size_t>());
   std::printf("frame %.2f ms (prepare %.2f ms), makespan %.2f ms, makespan/LB %.3f, efficiency %.3f, points %llu\n",
               1e3 * r["frame_s"].get<double>(), 1e3 * r["prepare_s"].get<double>(), 1e3 * r["makespan_s"].get<double>(),
               r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
               static_cast<unsigned long long>(r["counters"]["points"].get<std::uint64_t>()));
   if (r.contains("common_bound_s"))
-    std::printf("common bound %.2f ms (%s; the tiling's tiles on one thread: %.2f ms of work), makespan/bound %.3f, "
-                "redundant work %.2f ms\n",
-                1e3 * r["common_bound_s"].get<double>(), r["bound_binds"].get<std::string>().c_str(),
-                1e3 * r["tiling_work_s"].get<double>(), r["makespan_over_common_bound"].get<double>(),
-                1e3 * r["redundant_work_s"].get<double>());
+    std::printf(
+        "common bound %.2f ms (%s; the tiling's tiles on one thread: %.2f ms of work), makespan/bound %.3f, "
+        "redundant work %.2f ms\n",
+        1e3 * r["common_bound_s"].get<double>(), r["bound_binds"].get<std::string>().c_str(),
+        1e3 * r["tiling_work_s"].get<double>(), r["makespan_over_common_bound"].get<double>(),
+        1e3 * r["redundant_work_s"].get<double>());
   if (r.contains("frame_s_min"))
     std::printf("%d frames: min %.2f ms, median %.2f ms\n", opts.repeat, 1e3 * r["frame_s_min"].get<double>(),
                 1e3 * r["frame_s_median"].get<double>());
@@ -160,15 +165,17 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
   if (opts.cost_image) {
     double total = 0;
     for (double s : result.cost.seconds) total += s;
-    r["cost_image"] = {{"path", cost_image}, {"total_s", total},
+    r["cost_image"] = {{"path", cost_image},
+                       {"total_s", total},
                        {"spread_by", "the kernel's per-pixel work estimate (points projected into each pixel)"}};
   }
-  app::write_render_outputs(result.image, job.scene(), out, png_alpha, r, report, opts.cost_image ? &result.cost : nullptr,
-                            cost_image);
+  app::write_render_outputs(result.image, job.scene(), out, png_alpha, r, report,
+                            opts.cost_image ? &result.cost : nullptr, cost_image);
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());
   if (opts.cost_image)
-    std::printf("wrote %s (the last frame's seconds per pixel, %.2f ms in all: parzsweep simulate --cost-image reads it)\n",
-                cost_image.c_str(), 1e3 * r["cost_image"]["total_s"].get<double>());
+    std::printf(
+        "wrote %s (the last frame's seconds per pixel, %.2f ms in all: parzsweep simulate --cost-image reads it)\n",
+        cost_image.c_str(), 1e3 * r["cost_image"]["total_s"].get<double>());
   if (!report.empty()) std::printf("wrote %s\n", report.c_str());
   if (r.contains("error") && !r["error"]["identical"].get<bool>()) {
     std::fprintf(stderr, "parzsweep: internal error: the parallel image differs from the serial one\n");
@@ -182,106 +189,138 @@ int cmd_render(const std::string& scene_path, const std::vector<std::string>& se
 int main(int argc, char** argv) {
   parz::install_cleanup_handlers();
   CLI::App app{"parzsweep: tiled RZSweep volume rendering under pluggable load-balancing policies."};
-  app.footer(footer("  parzsweep demo                                  # every policy on the built-in scene\n"
-                    "  parzsweep render ../shared/scenes/fuel.json --threads 2 --out fuel.png\n"
-                    "  parzsweep simulate ../shared/scenes/lobster.json --threads 1,16,256 --out sim/"));
+  app.footer(
+      footer("  parzsweep demo                                  # every policy on the built-in scene\n"
+             "  parzsweep render ../shared/scenes/fuel.json --threads 2 --out fuel.png\n"
+             "  parzsweep simulate ../shared/scenes/lobster.json --threads 1,16,256 --out sim/"));
   app.set_version_flag("--version", std::string("parzsweep ") + PARZ_VERSION);
   app.option_defaults()->always_capture_default();  // every option's default in its --help
   app.require_subcommand(1);
 
   // render
-  auto* render = app.add_subcommand("render", "Render a scene file under a policy; report timing, balance and image error");
+  auto* render =
+      app.add_subcommand("render", "Render a scene file under a policy; report timing, balance and image error");
   std::string scene, out, report, policy, tiles, tile_size;
   std::vector<std::string> sets;
   app::RenderOptions ropts;
   ropts.threads = app::defaults::render_threads();
   bool no_check = false, png_alpha = false;
   std::string reference, render_cost_image;
-  render->add_option("SCENE", scene, "scene file (JSON; keys in docs/kernel.md), or a volume file (.nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz, .raw): rendered with the scene `parzsweep scene VOLUME` prints")->required();
-  render->add_option("--policy", policy, "NAME[:key=value,...] (see `parzsweep policies`; default " +
-                                              policies::builtin_registry().default_policy + ")");
-  render->add_option("--threads", ropts.threads,
-                     "worker threads (may exceed the cores; default " + std::to_string(ropts.threads) + ", the cores)")
+  render
+      ->add_option("SCENE", scene,
+                   "scene file (JSON; keys in docs/kernel.md), or a volume file (.nhdr/.nrrd, .mhd/.mha, .vti, "
+                   ".nii/.nii.gz, .raw): rendered with the scene `parzsweep scene VOLUME` prints")
+      ->required();
+  render->add_option(
+      "--policy", policy,
+      "NAME[:key=value,...] (see `parzsweep policies`; default " + policies::builtin_registry().default_policy + ")");
+  render
+      ->add_option("--threads", ropts.threads,
+                   "worker threads (may exceed the cores; default " + std::to_string(ropts.threads) + ", the cores)")
       ->check(CLI::Range(1, 1024));
-  auto* tiles_opt = render->add_option("--tiles", tiles,
-                                       std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") +
-                                           app::defaults::kTiles + ")");
-  render->add_option("--tile-size", tile_size, "tile grid by pixel size, WxH (ragged last row/column)")->excludes(tiles_opt);
+  auto* tiles_opt = render->add_option(
+      "--tiles", tiles,
+      std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") + app::defaults::kTiles + ")");
+  render->add_option("--tile-size", tile_size, "tile grid by pixel size, WxH (ragged last row/column)")
+      ->excludes(tiles_opt);
   render->add_option("--set", sets, "override a scene key, e.g. --set camera.azimuth=37 (value read as JSON)");
-  render->add_option("--out", out, "write the image (.png 8-bit RGB over image.background, .exr premultiplied float RGBA)");
-  render->add_flag("--png-alpha", png_alpha, "write the PNG as straight-alpha RGBA instead of RGB over image.background");
+  render->add_option("--out", out,
+                     "write the image (.png 8-bit RGB over image.background, .exr premultiplied float RGBA)");
+  render->add_flag("--png-alpha", png_alpha,
+                   "write the PNG as straight-alpha RGBA instead of RGB over image.background");
   render->add_option("--report", report, "write run.json (timing, per-worker balance, tasks, counters, image error)");
-  render->add_option("--repeat", ropts.repeat, "render K frames; report each, min and median")->check(CLI::Range(1, 100000));
+  render->add_option("--repeat", ropts.repeat, "render K frames; report each, min and median")
+      ->check(CLI::Range(1, 100000));
   render->add_flag("--no-check", no_check, "skip the serial render used for the image-error check");
   render->add_option("--reference", reference,
                      "also report the colour error (rmse, max abs) against this image, e.g. a converged reference "
                      "(bench_kernel --reference-out) or another renderer's output over black");
-  render->add_option("--cost-image", render_cost_image,
-                     "write the last frame's cost per pixel in seconds (.npy float64, or .exr float32 in R, G and B): each "
-                     "task's measured time spread over its pixels by the kernel's work estimate. `simulate --cost-image` "
-                     "reads it (give --task-cost-us 0 there: the task times already hold the framework's share). Use --repeat 3 or "
-                     "more: a process's first frame is slower");
+  render->add_option(
+      "--cost-image", render_cost_image,
+      "write the last frame's cost per pixel in seconds (.npy float64, or .exr float32 in R, G and B): each "
+      "task's measured time spread over its pixels by the kernel's work estimate. `simulate --cost-image` "
+      "reads it (give --task-cost-us 0 there: the task times already hold the framework's share). Use --repeat 3 or "
+      "more: a process's first frame is slower");
   std::string distribute;
   int fail_rank = -1;
   render->add_option("--distribute", distribute,
                      "under mpirun: render one frame on the job's ranks, tiles to ranks by this strategy "
                      "(static, dynamic[:batch=K], cost-lpt[:reserve=F]; `parzsweep strategies`), each rank's tiles "
                      "over --threads by --policy; rank 0 writes the image and run.json (docs/distributed.md)");
-  render->add_option("--fail-rank", fail_rank, "with --distribute, for testing the failure path: this rank throws after its first tiles")
+  render
+      ->add_option("--fail-rank", fail_rank,
+                   "with --distribute, for testing the failure path: this rank throws after its first tiles")
       ->check(CLI::Range(0, 1 << 20));
   bool measure_broadcast = false;
-  render->add_flag("--measure-broadcast", measure_broadcast,
-                   "with --distribute: also time a broadcast of the volume's samples from rank 0 (per_rank broadcast_s), "
-                   "against every rank reading it (load_s)");
-  render->footer(footer("  parzsweep render ../shared/scenes/fuel.json --threads 2 --policy fifo --tiles 4x4 --out fuel.png\n"
-                        "  parzsweep render scene.json --policy timestamp-resplit:quantum_ms=5 --report run.json\n"
-                        "  parzsweep render scene.json --set camera.azimuth=60 --set image.width=1024 --out big.exr"));
+  render->add_flag(
+      "--measure-broadcast", measure_broadcast,
+      "with --distribute: also time a broadcast of the volume's samples from rank 0 (per_rank broadcast_s), "
+      "against every rank reading it (load_s)");
+  render->footer(
+      footer("  parzsweep render ../shared/scenes/fuel.json --threads 2 --policy fifo --tiles 4x4 --out fuel.png\n"
+             "  parzsweep render scene.json --policy timestamp-resplit:quantum_ms=5 --report run.json\n"
+             "  parzsweep render scene.json --set camera.azimuth=60 --set image.width=1024 --out big.exr"));
 
-  auto* pol = app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
+  auto* pol =
+      app.add_subcommand("policies", "List every scheduling policy with its description, parameters and defaults");
   bool policies_markdown = false;
   pol->add_flag("--markdown", policies_markdown,
                 "print the table of docs/policies.md instead: traits (bands, splits, deterministic, keeps state, "
                 "spawns), granularity, parameters, locking, origin");
-  pol->footer(footer("  parzsweep policies\n  parzsweep policies --markdown\n"
-                     "  parzsweep render scene.json --policy job-sharing:band_rows=2,min_rows=2"));
-  auto* strat = app.add_subcommand("strategies", "List every rank-level strategy (render --distribute) with its parameters");
-  strat->footer(footer("  parzsweep strategies\n  mpirun -np 4 parzsweep render scene.json --distribute dynamic:batch=2 --threads 2"));
+  pol->footer(
+      footer("  parzsweep policies\n  parzsweep policies --markdown\n"
+             "  parzsweep render scene.json --policy job-sharing:band_rows=2,min_rows=2"));
+  auto* strat =
+      app.add_subcommand("strategies", "List every rank-level strategy (render --distribute) with its parameters");
+  strat->footer(footer(
+      "  parzsweep strategies\n  mpirun -np 4 parzsweep render scene.json --distribute dynamic:batch=2 --threads 2"));
 
   std::string info_path, non_finite = "reject";
-  auto* info = app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
+  auto* info =
+      app.add_subcommand("info", "Print a volume's dims, type, spacing, value range, histogram and NaN/Inf count");
   info->footer(footer("  parzsweep info ../shared/data/fuel_64x64x64_uint8.nhdr\n  parzsweep info head.nii.gz"));
-  info->add_option("VOLUME", info_path, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
+  info->add_option("VOLUME", info_path, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")
+      ->required();
   info->add_option("--non-finite", non_finite, "NaN/Inf samples: reject (error) or transparent (count and continue)")
       ->check(CLI::IsMember({"reject", "transparent"}));
 
   std::string scene_volume, scene_out;
-  auto* scn = app.add_subcommand("scene", "Print the scene `render VOLUME` uses for a volume (to edit, or to --set from)");
-  scn->add_option("VOLUME", scene_volume, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
+  auto* scn =
+      app.add_subcommand("scene", "Print the scene `render VOLUME` uses for a volume (to edit, or to --set from)");
+  scn->add_option("VOLUME", scene_volume, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")
+      ->required();
   scn->add_option("--out", scene_out, "write it to this .json file instead of printing it");
-  scn->footer(footer("  parzsweep scene ../shared/data/fuel_64x64x64_uint8.nhdr > fuel.json\n"
-                     "  parzsweep render fuel.json --set transfer_function.threshold=60 --out fuel.png",
-                     "\n\nThe scene: the volume by absolute path; a threshold transfer function at Otsu's threshold of the "
-                     "volume's histogram (max opacity 0.5); an orthographic camera at azimuth 30, elevation 20 (the "
-                     "shared scenes'); 512x512; early termination 1e-4 and empty-space skipping."));
+  scn->footer(
+      footer("  parzsweep scene ../shared/data/fuel_64x64x64_uint8.nhdr > fuel.json\n"
+             "  parzsweep render fuel.json --set transfer_function.threshold=60 --out fuel.png",
+             "\n\nThe scene: the volume by absolute path; a threshold transfer function at Otsu's threshold of the "
+             "volume's histogram (max opacity 0.5); an orthographic camera at azimuth 30, elevation 20 (the "
+             "shared scenes'); 512x512; early termination 1e-4 and empty-space skipping."));
 
   std::string convert_in, convert_out, convert_non_finite = "reject";
-  auto* conv = app.add_subcommand("convert", "Read a volume in any supported format and write it as NRRD (.nhdr + .raw, or .nrrd)");
-  conv->add_option("IN", convert_in, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")->required();
+  auto* conv = app.add_subcommand(
+      "convert", "Read a volume in any supported format and write it as NRRD (.nhdr + .raw, or .nrrd)");
+  conv->add_option("IN", convert_in, "a .nhdr/.nrrd, .mhd/.mha, .vti, .nii/.nii.gz or name_XxYxZ_type.raw file")
+      ->required();
   conv->add_option("OUT", convert_out, "OUT.nhdr (with OUT.raw beside it) or OUT.nrrd")->required();
   conv->add_option("--non-finite", convert_non_finite, "NaN/Inf samples: reject (error) or transparent (keep them)")
       ->check(CLI::IsMember({"reject", "transparent"}));
-  conv->footer(footer("  parzsweep convert head.nii.gz head.nhdr\n"
-                      "  parzsweep convert volume.vti volume.nrrd"));
+  conv->footer(
+      footer("  parzsweep convert head.nii.gz head.nhdr\n"
+             "  parzsweep convert volume.vti volume.nrrd"));
 
   std::string demo_dir = "demo-out";
   std::vector<std::string> demo_sets;
-  auto* demo = app.add_subcommand("demo", "The main job on the built-in scene: every policy at 1 and 2 threads, two tilings");
-  demo->footer(footer("  parzsweep demo\n  parzsweep demo --out demo-out --set image.width=256 --set image.height=256"));
+  auto* demo =
+      app.add_subcommand("demo", "The main job on the built-in scene: every policy at 1 and 2 threads, two tilings");
+  demo->footer(
+      footer("  parzsweep demo\n  parzsweep demo --out demo-out --set image.width=256 --set image.height=256"));
   demo->add_option("--out", demo_dir, "directory for the images (created if missing)");
   demo->add_option("--set", demo_sets, "override a key of the built-in scene (e.g. image.width=128)");
 
   app::ProfileArgs pa;
-  auto* prof = app.add_subcommand("profile", "Measure what any rect of a scene's frame costs on one thread; fit the cost model");
+  auto* prof =
+      app.add_subcommand("profile", "Measure what any rect of a scene's frame costs on one thread; fit the cost model");
   prof->add_option("SCENE", pa.scene, "scene file (JSON)")->required();
   prof->add_option("--set", pa.sets, "override a scene key (value read as JSON)");
   prof->add_option("--out", pa.out, "write PROFILE.json (measurements, model, fit error)");
@@ -291,13 +330,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100));
   prof->add_flag("--validate", pa.validate,
                  "also time the tasks of 4x4..32x32 tiles, 64x64-px tiles and 1/4/16-row bands and compare");
-  prof->footer(footer("  parzsweep profile ../shared/scenes/lobster.json --out lobster.prof.json --validate\n"
-                      "  parzsweep profile scene.json --sizes 8 24 56 --repeat 3 --out p.json"));
+  prof->footer(
+      footer("  parzsweep profile ../shared/scenes/lobster.json --out lobster.prof.json --validate\n"
+             "  parzsweep profile scene.json --sizes 8 24 56 --repeat 3 --out p.json"));
 
   app::SimulateArgs sa;
   std::string sim_tiles, sim_tile_size, sim_sync = "machine";
-  auto* sim = app.add_subcommand("simulate",
-                                 "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
+  auto* sim = app.add_subcommand(
+      "simulate", "Run the policies at many worker counts in virtual time on a cost profile (or emulate them)");
   sim->add_option("SCENE", sa.scene, "scene file (profiled first on one thread); or give --profile or --cost-image");
   sim->add_option("--cost-image", sa.cost_image,
                   "a per-pixel cost image instead of a scene, seconds per pixel: .npy (float64 or float32, shape "
@@ -314,12 +354,13 @@ int main(int argc, char** argv) {
   sim->add_option("--policies", sa.policies, "all, or NAME[:k=v,...],NAME,... (default all)");
   sim->add_option("--threads", sa.threads,
                   std::string("worker counts, e.g. 1,2,4,...,1024 (default ") + app::defaults::kSimulateThreads + ")");
-  auto* sim_tiles_opt = sim->add_option("--tiles", sim_tiles,
-                                        std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") +
-                                            app::defaults::kTiles + ")");
+  auto* sim_tiles_opt = sim->add_option(
+      "--tiles", sim_tiles,
+      std::string("tile grid by count, CxR, or by pixel size, WxHpx (default ") + app::defaults::kTiles + ")");
   sim->add_option("--tile-size", sim_tile_size, "tile grid by pixel size, WxH")->excludes(sim_tiles_opt);
   sim->add_option("--out", sa.out, "directory for one run.json per case (created if missing)")->required();
-  sim->add_flag("--emulate", sa.emulate, "real executor and threads (P <= 256), a renderer sleeping for the modelled costs");
+  sim->add_flag("--emulate", sa.emulate,
+                "real executor and threads (P <= 256), a renderer sleeping for the modelled costs");
   sim->add_option("--scale", sa.scale, "emulation: sleep this many times the modelled cost (default 20)")
       ->check(CLI::Range(1.0, 1e6));
   sim->add_option("--seed", sa.seed, "seed of the stealing model's victim choice and of --jitter (default 1)");
@@ -343,20 +384,22 @@ int main(int argc, char** argv) {
                   "times the frame (or the --profile sequence) is played per case on one policy object, the last "
                   "frame recorded (previous-frame learns from the one before)")
       ->check(CLI::Range(1, 1000));
-  sim->add_option("--synchronisation", sim_sync,
-                  "machine: the executor's start and wake-up costs as measured at min(P, the profiling machine's cores), "
-                  "for a machine with a core per worker; oversubscribed: as measured at P, for P threads on that "
-                  "machine's cores (as real runs of a sleeping renderer and --emulate are); off (default machine; "
-                  "docs/simulator.md \"Synchronisation priced\")")
+  sim->add_option(
+         "--synchronisation", sim_sync,
+         "machine: the executor's start and wake-up costs as measured at min(P, the profiling machine's cores), "
+         "for a machine with a core per worker; oversubscribed: as measured at P, for P threads on that "
+         "machine's cores (as real runs of a sleeping renderer and --emulate are); off (default machine; "
+         "docs/simulator.md \"Synchronisation priced\")")
       ->check(CLI::IsMember({"machine", "oversubscribed", "off"}));
   sim->add_flag("--accept-model-error", sa.accept_model_error,
                 "simulate even when the profile's model misses its held-out goal (median <= 10%, p90 <= 25% on its "
                 "probes and on profile --validate's tilings); the results then carry that error (also: "
                 "PARZSWEEP_ACCEPT_MODEL_ERROR=1)");
-  sim->footer(footer("  parzsweep simulate --profile lobster.prof.json --policies all --threads 1,4,16,64,256 --out sim/\n"
-                     "  parzsweep simulate --cost-image pixel-seconds.exr --task-cost-us 20 --threads 4,64 --out sim/\n"
-                     "  parzsweep simulate scene.json --policies fifo,job-sharing --threads 64 --jitter 0.02 --runs 9 --out sim/\n"
-                     "  parzsweep simulate --profile p.json --threads 4,16 --emulate --out emu/"));
+  sim->footer(footer(
+      "  parzsweep simulate --profile lobster.prof.json --policies all --threads 1,4,16,64,256 --out sim/\n"
+      "  parzsweep simulate --cost-image pixel-seconds.exr --task-cost-us 20 --threads 4,64 --out sim/\n"
+      "  parzsweep simulate scene.json --policies fifo,job-sharing --threads 64 --jitter 0.02 --runs 9 --out sim/\n"
+      "  parzsweep simulate --profile p.json --threads 4,16 --emulate --out emu/"));
 
   app::ReportArgs ra;
   auto* rep = app.add_subcommand("report", "Turn run.json files into one HTML report (table, Gantt, heat map, curves)");
@@ -366,32 +409,38 @@ int main(int argc, char** argv) {
   rep->add_option("--trace", ra.trace, "write the first run's Chrome trace-event JSON (Perfetto, chrome://tracing)");
   rep->add_option("--image", ra.image, "a PNG of the frame, drawn under the tile-cost heat map");
   rep->add_option("--title", ra.title, "the report's title");
-  rep->add_option("--gantt", ra.gantt,
-                  "draw the runs matching key=value pairs, e.g. 'policy=job-sharing,P=64' (keys: policy, P, mode, scene, "
-                  "tiles); repeatable, a run matching any is drawn; --trace exports the first match");
+  rep->add_option(
+      "--gantt", ra.gantt,
+      "draw the runs matching key=value pairs, e.g. 'policy=job-sharing,P=64' (keys: policy, P, mode, scene, "
+      "tiles); repeatable, a run matching any is drawn; --trace exports the first match");
   rep->add_option("--max-gantt", ra.max_gantt, "draw at most this many Gantt charts")->check(CLI::Range(0, 100000));
-  rep->footer(footer("  parzsweep report sim/ --out report.html --trace trace.json\n"
-                     "  parzsweep report sweep-out/ --out report.html\n"
-                     "  parzsweep report run.json --image frame.png --out report.html"));
+  rep->footer(
+      footer("  parzsweep report sim/ --out report.html --trace trace.json\n"
+             "  parzsweep report sweep-out/ --out report.html\n"
+             "  parzsweep report run.json --image frame.png --out report.html"));
 
   app::SweepArgs swa;
-  auto* swp = app.add_subcommand("sweep", "Run a sweep spec (scenes x policies x threads x tilings x repeats); resumable");
+  auto* swp =
+      app.add_subcommand("sweep", "Run a sweep spec (scenes x policies x threads x tilings x repeats); resumable");
   swp->add_option("SPEC", swa.spec, "sweep spec (JSON; keys in docs/sweeps.md)")->required();
   swp->add_option("--out", swa.out, "directory for results.jsonl, results.csv, runs/, report.html");
   swp->add_flag("--resume", swa.resume, "skip the runs already recorded in DIR/results.jsonl");
   swp->add_flag("--dry-run", swa.dry_run, "print the run count and an estimated time; run nothing");
-  swp->footer(footer("  parzsweep sweep spec.json --dry-run\n"
-                     "  parzsweep sweep spec.json --out sweep-out\n"
-                     "  parzsweep sweep spec.json --out sweep-out --resume",
-                     "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run."));
+  swp->footer(
+      footer("  parzsweep sweep spec.json --dry-run\n"
+             "  parzsweep sweep spec.json --out sweep-out\n"
+             "  parzsweep sweep spec.json --out sweep-out --resume",
+             "\nAn interrupted sweep (SIGINT, SIGTERM) exits 130 after the current run."));
 
-  const std::vector<std::string> commands = {"render", "policies", "strategies", "info", "convert", "demo", "profile", "simulate", "report", "sweep", "scene"};
+  const std::vector<std::string> commands = {"render",  "policies", "strategies", "info",  "convert", "demo",
+                                             "profile", "simulate", "report",     "sweep", "scene"};
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
     if (std::find(commands.begin(), commands.end(), cmd) == commands.end()) {
       std::string list;
       for (const auto& c : commands) list += (list.empty() ? "" : ", ") + c;
-      std::fprintf(stderr, "parzsweep: error: unknown command '%s' (valid: %s; see --help)\n", cmd.c_str(), list.c_str());
+      std::fprintf(stderr, "parzsweep: error: unknown command '%s' (valid: %s; see --help)\n", cmd.c_str(),
+                   list.c_str());
       return kExitUsage;
     }
   }
@@ -421,10 +470,12 @@ int main(int argc, char** argv) {
         if (!reference.empty()) throw UsageError("render --distribute: --reference is not supported yet");
         if (!render_cost_image.empty()) throw UsageError("render --distribute: --cost-image is not supported yet");
 #ifdef PARZ_WITH_MPI
-        return app::cmd_render_mpi({scene, sets, ropts, distribute, out, report, png_alpha, fail_rank, measure_broadcast}, argc, argv);
+        return app::cmd_render_mpi(
+            {scene, sets, ropts, distribute, out, report, png_alpha, fail_rank, measure_broadcast}, argc, argv);
 #else
-        error_line("error", "render --distribute: this parzsweep was built without MPI (install libopenmpi-dev, "
-                            "scripts/bootstrap does, and rebuild)");
+        error_line("error",
+                   "render --distribute: this parzsweep was built without MPI (install libopenmpi-dev, "
+                   "scripts/bootstrap does, and rebuild)");
         return kExitUsage;
 #endif
       }
@@ -445,7 +496,8 @@ int main(int argc, char** argv) {
     }
     if (*info) {
       sweep::LoadOptions opts;
-      opts.non_finite = non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
+      opts.non_finite =
+          non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
       print_summary(sweep::read_volume(info_path, opts));
       return 0;
     }
@@ -465,12 +517,13 @@ int main(int argc, char** argv) {
     }
     if (*conv) {
       sweep::LoadOptions opts;
-      opts.non_finite = convert_non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
+      opts.non_finite =
+          convert_non_finite == "transparent" ? sweep::NonFinitePolicy::transparent : sweep::NonFinitePolicy::reject;
       const auto v = sweep::read_volume(convert_in, opts);
       sweep::write_nrrd(v, convert_out);
-      std::printf("wrote %s (%lld x %lld x %lld %s, spacing %g %g %g)\n", convert_out.c_str(), static_cast<long long>(v.nx()),
-                  static_cast<long long>(v.ny()), static_cast<long long>(v.nz()), std::string(to_string(v.type)).c_str(),
-                  v.spacing[0], v.spacing[1], v.spacing[2]);
+      std::printf("wrote %s (%lld x %lld x %lld %s, spacing %g %g %g)\n", convert_out.c_str(),
+                  static_cast<long long>(v.nx()), static_cast<long long>(v.ny()), static_cast<long long>(v.nz()),
+                  std::string(to_string(v.type)).c_str(), v.spacing[0], v.spacing[1], v.spacing[2]);
       return 0;
     }
     if (*demo) return app::cmd_demo(demo_dir, demo_sets);
@@ -497,7 +550,8 @@ int main(int argc, char** argv) {
     if (*sim) {  // every refusal here is a UsageError (exit 2)
       if (int(!sa.scene.empty()) + int(!sa.profiles.empty()) + int(!sa.cost_image.empty()) != 1)
         throw UsageError("simulate: give one of SCENE, --profile PROFILE.json or --cost-image IMAGE");
-      if (sa.task_cost_us >= 0 && sa.cost_image.empty()) throw UsageError("simulate --task-cost-us goes with --cost-image");
+      if (sa.task_cost_us >= 0 && sa.cost_image.empty())
+        throw UsageError("simulate --task-cost-us goes with --cost-image");
       sa.tiles = tile_spec(sim_tiles, sim_tile_size);
       app::parse_policy_list(sa.policies);
       app::parse_thread_list(sa.threads);
@@ -513,7 +567,8 @@ int main(int argc, char** argv) {
         throw UsageError("--jitter: Value " + std::to_string(sa.jitter) + " not in range 0 to 0.5");
       if (sa.emulate && sa.jitter != 0)
         throw UsageError("simulate --jitter is the simulator's noise; --emulate has the host's own");
-      if (sa.runs > 1 && sa.profiles.size() > 1) throw UsageError("simulate --runs takes one frame, not a --profile sequence");
+      if (sa.runs > 1 && sa.profiles.size() > 1)
+        throw UsageError("simulate --runs takes one frame, not a --profile sequence");
       sa.synchronisation = analysis::parse_sync_charge(sim_sync);
       return app::cmd_simulate(sa);
     }

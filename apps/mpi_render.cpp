@@ -53,16 +53,23 @@ struct Traffic {
 template <class T>
 MPI_Datatype mpi_type();
 template <>
-MPI_Datatype mpi_type<int>() { return MPI_INT; }
+MPI_Datatype mpi_type<int>() {
+  return MPI_INT;
+}
 template <>
-MPI_Datatype mpi_type<double>() { return MPI_DOUBLE; }
+MPI_Datatype mpi_type<double>() {
+  return MPI_DOUBLE;
+}
 template <>
-MPI_Datatype mpi_type<float>() { return MPI_FLOAT; }
+MPI_Datatype mpi_type<float>() {
+  return MPI_FLOAT;
+}
 
 template <class T>
 void send(const std::vector<T>& v, int dest, int tag, Traffic& t) {
   if (v.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
-    throw std::runtime_error("a message of " + std::to_string(v.size()) + " values is more than MPI's int count can carry");
+    throw std::runtime_error("a message of " + std::to_string(v.size()) +
+                             " values is more than MPI's int count can carry");
   MPI_Send(v.data(), static_cast<int>(v.size()), mpi_type<T>(), dest, tag, MPI_COMM_WORLD);
   ++t.messages;
   t.bytes += v.size() * sizeof(T);
@@ -102,11 +109,23 @@ std::vector<T> recv(int src, int tag, int* from = nullptr) {
 /// A task as it travels: worker, rendered rect, assigned rect, times, counters, ok.
 using dist::kTaskFields;
 void pack_task(const sched::TaskRecord& t, std::vector<double>& out) {
-  const double f[kTaskFields] = {static_cast<double>(t.worker), double(t.rect.x0), double(t.rect.y0), double(t.rect.x1),
-                                 double(t.rect.y1), double(t.assigned.x0), double(t.assigned.y0), double(t.assigned.x1),
-                                 double(t.assigned.y1), t.start_s, t.end_s, double(t.counters.points),
-                                 double(t.counters.faces), double(t.counters.fragments), double(t.counters.segments),
-                                 double(t.counters.early_terminated), t.ok ? 1.0 : 0.0};
+  const double f[kTaskFields] = {static_cast<double>(t.worker),
+                                 double(t.rect.x0),
+                                 double(t.rect.y0),
+                                 double(t.rect.x1),
+                                 double(t.rect.y1),
+                                 double(t.assigned.x0),
+                                 double(t.assigned.y0),
+                                 double(t.assigned.x1),
+                                 double(t.assigned.y1),
+                                 t.start_s,
+                                 t.end_s,
+                                 double(t.counters.points),
+                                 double(t.counters.faces),
+                                 double(t.counters.fragments),
+                                 double(t.counters.segments),
+                                 double(t.counters.early_terminated),
+                                 t.ok ? 1.0 : 0.0};
   out.insert(out.end(), f, f + kTaskFields);
 }
 sched::TaskRecord unpack_task(const double* f) {
@@ -172,7 +191,8 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     if (!ok) std::fprintf(stderr, "parzsweep: error: rank %d: %s\n", rank, err.c_str());
     int code = ok ? 0 : err_code, worst = 0;  // every rank exits with the failing rank's code
     MPI_Allreduce(&code, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    if (ok && rank == 0) std::fprintf(stderr, "parzsweep: error: rank 0: stopping: set-up failed on another rank (above)\n");
+    if (ok && rank == 0)
+      std::fprintf(stderr, "parzsweep: error: rank 0: stopping: set-up failed on another rank (above)\n");
     MPI_Finalize();
     return worst;
   }
@@ -246,7 +266,8 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   auto take_batch = [&] {
     std::lock_guard l(pool_mu);
     std::vector<int> b;
-    for (; pool_next < plan.pool.size() && b.size() < plan.batch * static_cast<std::size_t>(T); ++pool_next) b.push_back(static_cast<int>(plan.pool[pool_next]));
+    for (; pool_next < plan.pool.size() && b.size() < plan.batch * static_cast<std::size_t>(T); ++pool_next)
+      b.push_back(static_cast<int>(plan.pool[pool_next]));
     return b;
   };
   Traffic server_sent;  // rank 0's batches (its server thread's own count: no sharing)
@@ -297,16 +318,30 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
       const auto& r = tiles[i];
       for (int y = r.y0; y < r.y1; ++y) px.insert(px.end(), image.pixel(r.x0, y), image.pixel(r.x0, y) + 4 * r.width());
     }
-    std::vector<double> head = {me.setup_s, me.frame_s, me.load_s, me.classify_s, double(me.tiles), double(me.batches),
-                                0, 0, double(me.part.tasks.size()), double(rendered.size()), double(me.part.events.size()),
+    std::vector<double> head = {me.setup_s,
+                                me.frame_s,
+                                me.load_s,
+                                me.classify_s,
+                                double(me.tiles),
+                                double(me.batches),
+                                0,
+                                0,
+                                double(me.part.tasks.size()),
+                                double(rendered.size()),
+                                double(me.part.events.size()),
                                 me.broadcast_s};
     assert(head.size() == dist::kResultHeaderFields);
     for (const auto& t : me.part.tasks) pack_task(t, head);
     for (const auto i : rendered) head.push_back(static_cast<double>(i));
     for (const auto& e : me.part.events) {
-      const double f[dist::kEventFields] = {double(static_cast<int>(e.kind)), double(e.worker), double(e.other),
-                                                double(e.rect.x0), double(e.rect.y0), double(e.rect.x1),
-                                                double(e.rect.y1), e.t_s};
+      const double f[dist::kEventFields] = {double(static_cast<int>(e.kind)),
+                                            double(e.worker),
+                                            double(e.other),
+                                            double(e.rect.x0),
+                                            double(e.rect.y0),
+                                            double(e.rect.x1),
+                                            double(e.rect.y1),
+                                            e.t_s};
       head.insert(head.end(), f, f + dist::kEventFields);
     }
     // the two result messages count as sent too
@@ -351,8 +386,11 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     }
     for (std::size_t k = 0; k < nev; ++k, at += dist::kEventFields) {
       const double* f = head.data() + at;
-      rr.part.events.push_back({static_cast<sched::EventKind>(static_cast<int>(f[0])), static_cast<int>(f[1]),
-                           static_cast<int>(f[2]), {int(f[3]), int(f[4]), int(f[5]), int(f[6])}, f[7]});
+      rr.part.events.push_back({static_cast<sched::EventKind>(static_cast<int>(f[0])),
+                                static_cast<int>(f[1]),
+                                static_cast<int>(f[2]),
+                                {int(f[3]), int(f[4]), int(f[5]), int(f[6])},
+                                f[7]});
     }
   }
   MPI_Finalize();
@@ -389,9 +427,17 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
     const RankRecord& rr = recs[static_cast<std::size_t>(k)];
     double busy = 0;
     for (const auto& t : rr.part.tasks) busy += t.end_s - t.start_s;
-    per_rank.push_back({{"rank", k}, {"setup_s", rr.setup_s}, {"load_s", rr.load_s}, {"classify_s", rr.classify_s},
-                        {"frame_s", rr.frame_s}, {"busy_s", busy}, {"tiles", rr.tiles}, {"tasks", rr.part.tasks.size()},
-                        {"batches", rr.batches}, {"messages_sent", rr.sent.messages}, {"bytes_sent", rr.sent.bytes}});
+    per_rank.push_back({{"rank", k},
+                        {"setup_s", rr.setup_s},
+                        {"load_s", rr.load_s},
+                        {"classify_s", rr.classify_s},
+                        {"frame_s", rr.frame_s},
+                        {"busy_s", busy},
+                        {"tiles", rr.tiles},
+                        {"tasks", rr.part.tasks.size()},
+                        {"batches", rr.batches},
+                        {"messages_sent", rr.sent.messages},
+                        {"bytes_sent", rr.sent.bytes}});
     if (rr.broadcast_s >= 0) per_rank.back()["broadcast_s"] = rr.broadcast_s;
     msgs += rr.sent.messages;
     bytes += rr.sent.bytes;
@@ -402,14 +448,16 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   std::printf("%s: %dx%d, %d ranks x %d threads, distribute %s, policy %s, tiles %s (%zu)\n", a.scene.c_str(), W, H,
               ranks, T, strategy.spec().c_str(), policy->name().c_str(), a.opts.tiles.str().c_str(), tiles.size());
   std::printf("frame %.2f ms, makespan %.2f ms, makespan/LB %.3f, efficiency %.3f, messages %llu (%llu bytes)\n",
-              1e3 * frame_s, 1e3 * metrics.makespan_s, r["makespan_over_lb"].get<double>(), r["efficiency"].get<double>(),
-              static_cast<unsigned long long>(msgs), static_cast<unsigned long long>(bytes));
+              1e3 * frame_s, 1e3 * metrics.makespan_s, r["makespan_over_lb"].get<double>(),
+              r["efficiency"].get<double>(), static_cast<unsigned long long>(msgs),
+              static_cast<unsigned long long>(bytes));
   for (const auto& pr : per_rank)
     std::printf("  rank %d: %llu tiles, busy %.2f ms, set-up %.2f ms\n", pr["rank"].get<int>(),
                 static_cast<unsigned long long>(pr["tiles"].get<std::uint64_t>()), 1e3 * pr["busy_s"].get<double>(),
                 1e3 * pr["setup_s"].get<double>());
   if (r.contains("error"))
-    std::printf("image vs serial render: %s (max abs %.3g)\n", r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
+    std::printf("image vs serial render: %s (max abs %.3g)\n",
+                r["error"]["identical"].get<bool>() ? "bit-identical" : "DIFFERENT",
                 r["error"]["max_abs"].get<double>());
   try {
     write_render_outputs(image, scene, a.out, a.png_alpha, r, a.report);

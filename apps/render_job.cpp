@@ -39,13 +39,15 @@ RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::str
     const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
     if (!scene_.volume.generator.empty()) {
       const auto& sz = scene_.volume.size;
-      parz::require_memory(static_cast<std::uint64_t>(sz[0] * sz[1] * sz[2]) * sizeof(float),
-                            "volume.size " + std::to_string(sz[0]) + "x" + std::to_string(sz[1]) + "x" + std::to_string(sz[2]),
-                            "the generated samples");
+      parz::require_memory(
+          static_cast<std::uint64_t>(sz[0] * sz[1] * sz[2]) * sizeof(float),
+          "volume.size " + std::to_string(sz[0]) + "x" + std::to_string(sz[1]) + "x" + std::to_string(sz[2]),
+          "the generated samples");
     }
-    parz::require_memory(pixels * 4 * sizeof(float),
-                          "image.width x image.height = " + std::to_string(scene_.width) + "x" + std::to_string(scene_.height),
-                          "one frame (4 floats per pixel)");
+    parz::require_memory(
+        pixels * 4 * sizeof(float),
+        "image.width x image.height = " + std::to_string(scene_.width) + "x" + std::to_string(scene_.height),
+        "one frame (4 floats per pixel)");
     const auto t0 = std::chrono::steady_clock::now();
     {
       const parz::AllocationScope scope("loading the volume");
@@ -55,8 +57,8 @@ RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::str
     for (int a = 0; a < 3; ++a)
       if (volume_.dims[a] > sweep::Frame::kMaxAxisSamples)
         throw parz::InputError(volume_.origin + ": " + std::to_string(volume_.dims[a]) + " samples along axis " +
-                                std::to_string(a) + "; the kernel handles at most " +
-                                std::to_string(sweep::Frame::kMaxAxisSamples) + " per axis");
+                               std::to_string(a) + "; the kernel handles at most " +
+                               std::to_string(sweep::Frame::kMaxAxisSamples) + " per axis");
     tf_ = std::make_unique<sweep::TransferFunction>(sweep::make_transfer_function(scene_, volume_));
     const auto t1 = std::chrono::steady_clock::now();
     {
@@ -74,10 +76,11 @@ RenderJob::RenderJob(const json& scene, const fs::path& base_dir, const std::str
 void RenderJob::require_images(int count, bool exact_serial) const {
   const std::uint64_t pixels = static_cast<std::uint64_t>(scene_.width) * static_cast<std::uint64_t>(scene_.height);
   const int buffers = count + (exact_serial && !serial_ ? 1 : 0);
-  parz::require_memory(pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(buffers),
-                        scene_.source + ": image.width x image.height = " + std::to_string(scene_.width) + "x" +
-                            std::to_string(scene_.height),
-                        std::to_string(buffers) + " frame buffers (4 floats per pixel; --no-check saves the serial one)");
+  parz::require_memory(
+      pixels * 4 * sizeof(float) * static_cast<std::uint64_t>(buffers),
+      scene_.source + ": image.width x image.height = " + std::to_string(scene_.width) + "x" +
+          std::to_string(scene_.height),
+      std::to_string(buffers) + " frame buffers (4 floats per pixel; --no-check saves the serial one)");
 }
 
 const sweep::Image& RenderJob::serial() const {
@@ -167,7 +170,8 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
       for (int y = 0; y < scene_.height; ++y)
         for (int x = 0; x < scene_.width; ++x) pixels.push_back({x, y, x + 1, y + 1});
       const std::vector<double> weights = renderer.estimate_costs(pixels);
-      result.cost = {scene_.width, scene_.height, analysis::cost_image_from_trace(trace, scene_.width, scene_.height, weights)};
+      result.cost = {scene_.width, scene_.height,
+                     analysis::cost_image_from_trace(trace, scene_.width, scene_.height, weights)};
     }
     result.image = std::move(image);
   }
@@ -207,8 +211,11 @@ json read_scene_or_volume(const fs::path& path) {
 
 json serial_error_json(const sweep::Image& image, const sweep::Image& serial) {
   const auto d = sweep::compare(image, serial);
-  return {{"against", "serial single-tile render"}, {"identical", d.bitwise_equal},
-          {"differing_pixels", d.differing_pixels}, {"max_abs", d.max_abs}, {"rmse", d.rmse},
+  return {{"against", "serial single-tile render"},
+          {"identical", d.bitwise_equal},
+          {"differing_pixels", d.differing_pixels},
+          {"max_abs", d.max_abs},
+          {"rmse", d.rmse},
           {"psnr", finite_or_null(d.psnr)}};
 }
 
@@ -227,8 +234,8 @@ void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, 
     report_file.emplace(fs::path(report_path));
     report_file->write(parz::dump_for_file(report) + "\n");
   }
-  parz::commit_all({image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr,
-                    cost_file ? &*cost_file : nullptr});
+  parz::commit_all(
+      {image_file ? &*image_file : nullptr, report_file ? &*report_file : nullptr, cost_file ? &*cost_file : nullptr});
 }
 
 void check_output_path(const fs::path& path, const std::vector<std::string>& extensions) {
@@ -240,11 +247,15 @@ void check_output_path(const fs::path& path, const std::vector<std::string>& ext
   }
   const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' does not exist");
-  if (::access(dir.c_str(), W_OK) != 0) throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' is not writable");
+  if (!fs::is_directory(dir, ec))
+    throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' does not exist");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw parz::OutputError(path.string() + ": directory '" + dir.string() + "' is not writable");
   if (fs::is_directory(path, ec)) throw parz::OutputError(path.string() + ": is a directory");
 }
 
-void write_json_file(const json& j, const fs::path& path) { parz::write_file_atomically(path, parz::dump_for_file(j) + "\n"); }
+void write_json_file(const json& j, const fs::path& path) {
+  parz::write_file_atomically(path, parz::dump_for_file(j) + "\n");
+}
 
 }  // namespace parz::app

@@ -91,8 +91,8 @@ nlohmann::json serial_error_json(const sweep::Image& image, const sweep::Image& 
 /// All are written in full before any is put in place: a failed report leaves no image
 /// behind, and a signal meanwhile leaves none.
 void write_render_outputs(const sweep::Image& image, const sweep::Scene& scene, const std::string& out, bool png_alpha,
-                          const nlohmann::json& report, const std::string& report_path,
-                          const CostImage* cost = nullptr, const std::string& cost_path = {});
+                          const nlohmann::json& report, const std::string& report_path, const CostImage* cost = nullptr,
+                          const std::string& cost_path = {});
 
 /// Write `j` to `path` through a temporary name and rename (nothing half-written).
 void write_json_file(const nlohmann::json& j, const std::filesystem::path& path);

@@ -17,9 +17,7 @@ using nlohmann::json;
 
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw parz::InputError(path + ": " + what);
-}
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw parz::InputError(path + ": " + what); }
 
 void known_keys(const json& j, const std::string& path, const std::vector<std::string>& keys) {
   for (const auto& [k, v] : j.items()) {
@@ -134,7 +132,7 @@ bool matches(const json& ex, const SweepRun& r) {
 }  // namespace
 
 json SweepRun::config() const {
-  json c = {{"scene", scene}, {"set", set},         {"policy", policy}, {"params", params},
+  json c = {{"scene", scene},     {"set", set},     {"policy", policy}, {"params", params},
             {"threads", threads}, {"tiles", tiles}, {"mode", mode},     {"repeat", repeat}};
   if (!profile.empty()) c["profile"] = profile;  // only when given: the keys of specs without one are unchanged
   return c;
@@ -172,7 +170,8 @@ std::vector<json> parse_results(std::string_view text, const std::string& name, 
     const std::string where = name + ":" + std::to_string(line_no);
     const std::string_view line = text.substr(pos, nl - pos);
     if (line.find_first_not_of(" \t\r") == std::string_view::npos)
-      throw parz::InputError(where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
+      throw parz::InputError(
+          where + ": blank line (results.jsonl has one run per line; remove it, or the runs after it would be lost)");
     json j = parz::parse_json(line, where);
     check_result_line(j, where);
     out.push_back(std::move(j));
@@ -183,18 +182,44 @@ std::vector<json> parse_results(std::string_view text, const std::string& name, 
 }
 
 const std::vector<std::string>& sweep_csv_columns() {
-  static const std::vector<std::string> c = {
-      "key", "scene", "set", "policy", "params", "threads", "tiles", "mode", "repeat", "frame_s", "makespan_s",
-      "lower_bound_s", "work_s", "efficiency", "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance",
-      "splits", "steals", "shares", "points", "faces", "fragments", "segments", "identical", "tiling_work_s",
-      "common_bound_s", "bound_binds", "makespan_over_common_bound", "redundant_work_s"};
+  static const std::vector<std::string> c = {"key",
+                                             "scene",
+                                             "set",
+                                             "policy",
+                                             "params",
+                                             "threads",
+                                             "tiles",
+                                             "mode",
+                                             "repeat",
+                                             "frame_s",
+                                             "makespan_s",
+                                             "lower_bound_s",
+                                             "work_s",
+                                             "efficiency",
+                                             "makespan_over_lb",
+                                             "imbalance_max_over_mean",
+                                             "relative_imbalance",
+                                             "splits",
+                                             "steals",
+                                             "shares",
+                                             "points",
+                                             "faces",
+                                             "fragments",
+                                             "segments",
+                                             "identical",
+                                             "tiling_work_s",
+                                             "common_bound_s",
+                                             "bound_binds",
+                                             "makespan_over_common_bound",
+                                             "redundant_work_s"};
   return c;
 }
 
 SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   if (!spec.is_object()) fail("spec", "must be a JSON object");
-  known_keys(spec, "", {"scenes", "policies", "threads", "tiles", "repeat", "mode", "exclude", "images", "emulate_scale",
-                        "accept_model_error"});
+  known_keys(spec, "",
+             {"scenes", "policies", "threads", "tiles", "repeat", "mode", "exclude", "images", "emulate_scale",
+              "accept_model_error"});
   SweepSpec out;
   // mode
   std::string mode = "real";
@@ -220,7 +245,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   }
   int repeat = 1;
   if (spec.contains("repeat")) {
-    if (!spec["repeat"].is_number_integer() || spec["repeat"].get<long long>() < 1 || spec["repeat"].get<long long>() > 1000)
+    if (!spec["repeat"].is_number_integer() || spec["repeat"].get<long long>() < 1 ||
+        spec["repeat"].get<long long>() > 1000)
       fail("repeat", "must be an integer in 1..1000");
     repeat = spec["repeat"].get<int>();
   }
@@ -250,7 +276,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
       }
       if (sc[i].contains("profile")) {
         if (!sc[i]["profile"].is_string()) fail(path + ".profile", "must be a PROFILE.json file name");
-        if (mode == "real") fail(path + ".profile", "a profile prices simulated and emulated runs; this sweep's mode is real");
+        if (mode == "real")
+          fail(path + ".profile", "a profile prices simulated and emulated runs; this sweep's mode is real");
         e.profile = sc[i]["profile"].get<std::string>();
         e.profile_path = fs::path(e.profile).is_absolute() ? fs::path(e.profile) : dir / e.profile;
         std::error_code pec;
@@ -288,7 +315,7 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
     const int max = mode == "emulated" ? analysis::kMaxEmulatedThreads : sched::Executor::kMaxThreads;
     if (!th[i].is_number_integer() || th[i].get<long long>() < 1 || th[i].get<long long>() > max)
       fail("threads[" + std::to_string(i) + "]", "must be an integer in 1.." + std::to_string(max) +
-                                                   (mode == "emulated" ? " (emulation runs real threads)" : ""));
+                                                     (mode == "emulated" ? " (emulation runs real threads)" : ""));
     if (mode == "real" && th[i].get<int>() > 64)
       fail("threads[" + std::to_string(i) + "]", "real runs take at most 64 threads; use mode \"simulated\" beyond");
     threads.push_back(th[i].get<int>());
@@ -310,7 +337,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   const json& ex = array_of(spec, "exclude", false);
   for (std::size_t i = 0; i < ex.size(); ++i) {
     const std::string path = "exclude[" + std::to_string(i) + "]";
-    if (!ex[i].is_object() || ex[i].empty()) fail(path, "must be a non-empty object of scene, policy, threads, tiles, mode");
+    if (!ex[i].is_object() || ex[i].empty())
+      fail(path, "must be a non-empty object of scene, policy, threads, tiles, mode");
     known_keys(ex[i], path, {"scene", "policy", "threads", "tiles", "mode"});
   }
   // counted before anything is built: a product of 10^12 must be refused, not allocated
@@ -318,7 +346,8 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
   for (std::uint64_t f : {std::uint64_t(threads.size()), std::uint64_t(tilings.size()), std::uint64_t(repeat)})
     product = saturating_mul(product, f);
   if (product > kMaxSweepRuns)
-    fail("spec", "expands to " + count_text(product) + " runs (scenes x policies x threads x tiles x repeat), more than the " +
+    fail("spec", "expands to " + count_text(product) +
+                     " runs (scenes x policies x threads x tiles x repeat), more than the " +
                      std::to_string(kMaxSweepRuns) + " a sweep may have; split it into several specs");
   std::map<std::string, std::string> origin_of;  // run key -> the entries that made it
   for (std::size_t s = 0; s < scenes.size(); ++s)
@@ -348,9 +377,10 @@ SweepSpec parse_sweep_spec(const json& spec, const fs::path& dir) {
             const auto [it, fresh] = origin_of.emplace(run.key(), origin);
             run.origin = origin;
             if (!fresh)
-              fail(origin, "the same run as " + it->second + " (" + run.policy + (run.params.empty() ? "" : ":" + run.params) +
-                               ", " + std::to_string(run.threads) + (run.threads == 1 ? " thread" : " threads") + ", tiles " +
-                               run.tiles + "): remove the duplicate entry");
+              fail(origin, "the same run as " + it->second + " (" + run.policy +
+                               (run.params.empty() ? "" : ":" + run.params) + ", " + std::to_string(run.threads) +
+                               (run.threads == 1 ? " thread" : " threads") + ", tiles " + run.tiles +
+                               "): remove the duplicate entry");
             out.runs.push_back(std::move(run));
           }
   if (out.runs.empty())

@@ -23,27 +23,27 @@ inline constexpr std::uint64_t kMaxSweepRuns = 100000;
 
 /// One run of a sweep, resolved.
 struct SweepRun {
-  std::string scene;       ///< the scene file as the spec names it
-  std::filesystem::path scene_path;  ///< resolved against the spec's directory
+  std::string scene;                              ///< the scene file as the spec names it
+  std::filesystem::path scene_path;               ///< resolved against the spec's directory
   nlohmann::json set = nlohmann::json::object();  ///< --set-style overrides, "key.path": value
-  std::string policy;      ///< registry name
-  std::string params;      ///< resolved parameters, "k=v,..." (every parameter, defaults included)
+  std::string policy;                             ///< registry name
+  std::string params;  ///< resolved parameters, "k=v,..." (every parameter, defaults included)
   int threads = 1;
-  std::string tiles;       ///< as in the spec: "8x8" (count) or "tile:32x32" (pixel size)
+  std::string tiles;  ///< as in the spec: "8x8" (count) or "tile:32x32" (pixel size)
   sched::TileSpec tile_spec;
-  std::string mode = "real";  ///< real, simulated, emulated
-  int repeat = 0;          ///< repetition index, 0-based
+  std::string mode = "real";    ///< real, simulated, emulated
+  int repeat = 0;               ///< repetition index, 0-based
   std::size_t scene_index = 0;  ///< which scene entry (for loading each scene once)
-  std::string origin;      ///< the spec entries that made it: "scenes[0], policies[2], threads[1], tiles[0]"
-  std::string profile;     ///< simulated/emulated: the scene entry's "profile" as the spec names it (empty: measured)
+  std::string origin;           ///< the spec entries that made it: "scenes[0], policies[2], threads[1], tiles[0]"
+  std::string profile;  ///< simulated/emulated: the scene entry's "profile" as the spec names it (empty: measured)
   std::filesystem::path profile_path;  ///< resolved against the spec's directory
-  nlohmann::json config() const;  ///< the resolved configuration (what the key hashes)
-  std::string key() const;        ///< 16 hex digits: FNV-1a 64 of config().dump()
+  nlohmann::json config() const;       ///< the resolved configuration (what the key hashes)
+  std::string key() const;             ///< 16 hex digits: FNV-1a 64 of config().dump()
 };
 
 struct SweepSpec {
   std::vector<SweepRun> runs;
-  bool images = false;      ///< write each real run's image
+  bool images = false;  ///< write each real run's image
   double emulate_scale = 20;
   bool accept_model_error = false;  ///< simulate on profiles whose model misses its held-out goal
   std::size_t scenes = 0;
@@ -55,9 +55,17 @@ struct SweepSpec {
 SweepSpec parse_sweep_spec(const nlohmann::json& spec, const std::filesystem::path& spec_dir);
 
 /// The metrics every results.jsonl line carries (besides its configuration and counters).
-inline constexpr const char* kResultMetrics[] = {"frame_s", "makespan_s", "lower_bound_s", "work_s", "efficiency",
-                                                 "makespan_over_lb", "imbalance_max_over_mean", "relative_imbalance",
-                                                 "splits", "steals", "shares"};
+inline constexpr const char* kResultMetrics[] = {"frame_s",
+                                                 "makespan_s",
+                                                 "lower_bound_s",
+                                                 "work_s",
+                                                 "efficiency",
+                                                 "makespan_over_lb",
+                                                 "imbalance_max_over_mean",
+                                                 "relative_imbalance",
+                                                 "splits",
+                                                 "steals",
+                                                 "shares"};
 
 /// One results.jsonl record the sweep can use (an object with a 16-hex-digit key, counters
 /// and the metrics results.csv reads); InputError "`where`: ..." otherwise.

@@ -85,8 +85,8 @@ struct ViewSpec {
   std::vector<std::string> set;
 };
 
-void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& sizes, const std::vector<ViewSpec>& views,
-                  int rounds, bool reference) {
+void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& sizes,
+                  const std::vector<ViewSpec>& views, int rounds, bool reference) {
   for (const auto& path : scenes) {
     for (int size : sizes)
       for (const auto& view : views) {
@@ -132,8 +132,10 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
           out["reference_s"] = seconds_since(t2);
           out["rmse_vs_reference"] = d.rmse;
           out["max_abs_vs_reference"] = d.max_abs;
-          if (view.name == "scene") sweep::write_image(ref, "reference_" + path.stem().string() + "_" + std::to_string(size) + ".png");
-          sweep::write_image(img, "parzsweep_" + path.stem().string() + "_" + std::to_string(size) + "_" + view.name + ".png");
+          if (view.name == "scene")
+            sweep::write_image(ref, "reference_" + path.stem().string() + "_" + std::to_string(size) + ".png");
+          sweep::write_image(
+              img, "parzsweep_" + path.stem().string() + "_" + std::to_string(size) + "_" + view.name + ".png");
         }
         emit(out);
       }
@@ -142,7 +144,8 @@ void bench_frames(const std::vector<fs::path>& scenes, const std::vector<int>& s
 
 /// The converged reference of one frame, rows split over the cores (render_reference is a
 /// pure per-pixel function, so the split changes nothing), written as float EXR.
-void write_reference(const fs::path& path, int size, const std::vector<std::string>& sets, double step, const fs::path& out) {
+void write_reference(const fs::path& path, int size, const std::vector<std::string>& sets, double step,
+                     const fs::path& out) {
   const LoadedFrame fr(path, size, sets);
   const sweep::Classification& cls = *fr.cls;
   const sweep::Camera& cam = *fr.cam;
@@ -153,12 +156,18 @@ void write_reference(const fs::path& path, int size, const std::vector<std::stri
   std::atomic<int> next_row{0};
   for (int t = 0; t < nt; ++t)
     pool.emplace_back([&] {
-      for (int y; (y = next_row.fetch_add(1)) < size;) sweep::render_reference(cls, cam, {0, y, size, y + 1}, ref, step);
+      for (int y; (y = next_row.fetch_add(1)) < size;)
+        sweep::render_reference(cls, cam, {0, y, size, y + 1}, ref, step);
     });
   for (auto& th : pool) th.join();
   sweep::write_image(ref, out);
-  emit({{"case", "reference"}, {"scene", path.filename().string()}, {"size", size}, {"step", step},
-        {"threads", nt}, {"seconds", seconds_since(t0)}, {"out", out.string()}});
+  emit({{"case", "reference"},
+        {"scene", path.filename().string()},
+        {"size", size},
+        {"step", step},
+        {"threads", nt},
+        {"seconds", seconds_since(t0)},
+        {"out", out.string()}});
 }
 
 void bench_integral() {
@@ -207,7 +216,11 @@ void bench_integral() {
         sink += w.front + w.back;
       }
     const double ns = seconds_since(t0) * 1e9 / (reps * static_cast<double>(args.size()));
-    emit({{"case", "integral"}, {"regime", g.name}, {"ns_per_piece", ns}, {"worst_rel_error", worst}, {"sink", sink > 0}});
+    emit({{"case", "integral"},
+          {"regime", g.name},
+          {"ns_per_piece", ns},
+          {"worst_rel_error", worst},
+          {"sink", sink > 0}});
   }
 }
 
@@ -227,8 +240,10 @@ int main(int argc, char** argv) {
   double step = 1.0 / 16;
   app.add_option("--compare", compare_png, "IMAGE REFERENCE: print the error of IMAGE against REFERENCE and exit")
       ->expected(2);
-  app.add_flag("--quantize", quantize, "with --compare: quantise IMAGE to 8 bits per channel first (as a PNG stores it)");
-  app.add_option("--reference-out", reference_out, "write the converged reference of --scene at --sizes as EXR and exit");
+  app.add_flag("--quantize", quantize,
+               "with --compare: quantise IMAGE to 8 bits per channel first (as a PNG stores it)");
+  app.add_option("--reference-out", reference_out,
+                 "write the converged reference of --scene at --sizes as EXR and exit");
   app.add_option("--set", sets, "with --reference-out: override a scene key (key.path=value)");
   app.add_option("--step", step, "with --reference-out: reference sample step in cells (default 1/16)")
       ->check(CLI::Range(1e-4, 1.0));
@@ -236,7 +251,8 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", sizes, "square image sizes")->check(CLI::Range(1, 16384));
   app.add_option("--rounds", rounds, "timed frames per case (after one warm-up)")->check(CLI::Range(1, 1000));
   std::string view_set = "all";
-  app.add_option("--views", view_set, "all (three views) or default (the scene's own)")->check(CLI::IsMember({"all", "default"}));
+  app.add_option("--views", view_set, "all (three views) or default (the scene's own)")
+      ->check(CLI::IsMember({"all", "default"}));
   app.add_flag("--reference", reference, "also render the converged reference and report the error (slow)");
   app.add_option("--case", which, "frame, integral or all")->check(CLI::IsMember({"frame", "integral", "all"}));
   CLI11_PARSE(app, argc, argv);
@@ -247,8 +263,14 @@ int main(int argc, char** argv) {
       if (quantize)
         for (float& v : a.rgba) v = static_cast<float>(sweep::quantize8(v)) / 255.0f;
       const auto d = sweep::compare_colour(std::move(a), sweep::read_image(compare_png[1]));
-      emit({{"case", "compare"}, {"image", compare_png[0]}, {"reference", compare_png[1]}, {"quantized", quantize}, {"same_size", d.same_size},
-            {"rmse", d.rmse}, {"max_abs", d.max_abs}, {"differing_pixels", d.differing_pixels}});
+      emit({{"case", "compare"},
+            {"image", compare_png[0]},
+            {"reference", compare_png[1]},
+            {"quantized", quantize},
+            {"same_size", d.same_size},
+            {"rmse", d.rmse},
+            {"max_abs", d.max_abs},
+            {"differing_pixels", d.differing_pixels}});
       return 0;
     }
     if (!reference_out.empty()) {
@@ -262,7 +284,8 @@ int main(int argc, char** argv) {
       const fs::path dir = fs::path(PARZ_DEFAULT_SCENES_DIR);
       for (const char* n : {"fuel.json", "lobster.json", "cthead.json", "mri_head.json"})
         if (fs::exists(dir / n)) scenes.push_back(dir / n);
-      if (scenes.empty()) std::fprintf(stderr, "SKIPPED: no scene files in %s; pass --scene FILE\n", dir.string().c_str());
+      if (scenes.empty())
+        std::fprintf(stderr, "SKIPPED: no scene files in %s; pass --scene FILE\n", dir.string().c_str());
     } else {
       for (const auto& s : scene_args) scenes.emplace_back(s);
     }

@@ -52,9 +52,10 @@ int main(int argc, char** argv) {
   }
   if (rank == 0) {  // least squares: one_way = a + b * bytes
     const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx), a = (sy - b * sx) / n;
-    std::printf("{\"bench\":\"mpi_pingpong\",\"fit\":\"one_way = per_message + bytes * per_byte\",\"per_message_s\":%.6g,"
-                "\"per_byte_s\":%.6g,\"latency_us\":%.3g,\"gbytes_per_s\":%.3g}\n",
-                a, b, 1e6 * a, b > 0 ? 1e-9 / b : 0.0);
+    std::printf(
+        "{\"bench\":\"mpi_pingpong\",\"fit\":\"one_way = per_message + bytes * per_byte\",\"per_message_s\":%.6g,"
+        "\"per_byte_s\":%.6g,\"latency_us\":%.3g,\"gbytes_per_s\":%.3g}\n",
+        a, b, 1e6 * a, b > 0 ? 1e-9 / b : 0.0);
   }
   MPI_Finalize();
   return 0;

@@ -53,8 +53,13 @@ void bench_overhead(const std::vector<std::string>& specs, const std::vector<int
       std::vector<double> frame;
       for (int i = 0; i < rounds; ++i) frame.push_back(ex.run(*policy, r, tiles).frame_s);
       const double med = median(frame);
-      emit({{"case", "overhead"}, {"policy", spec}, {"threads", n}, {"tasks", tiles.size()}, {"rounds", rounds},
-            {"frame_s_median", med}, {"frame_s_min", *std::min_element(frame.begin(), frame.end())},
+      emit({{"case", "overhead"},
+            {"policy", spec},
+            {"threads", n},
+            {"tasks", tiles.size()},
+            {"rounds", rounds},
+            {"frame_s_median", med},
+            {"frame_s_min", *std::min_element(frame.begin(), frame.end())},
             {"ns_per_task", med * 1e9 / static_cast<double>(tiles.size())},
             {"worker_ns_per_task", med * 1e9 * n / static_cast<double>(tiles.size())}});
     }
@@ -63,7 +68,7 @@ void bench_overhead(const std::vector<std::string>& specs, const std::vector<int
 
 void bench_parallel_for(const std::vector<std::string>& specs, const std::vector<int>& threads, int rounds) {
   const auto tiles = sched::make_tiles(256, 256, sched::TileSpec::by_size(8, 8));  // 1024 tiles
-  test::SyntheticRenderer r(256, 256, test::CostShape::uniform, 1);  // ~64 spin units per tile
+  test::SyntheticRenderer r(256, 256, test::CostShape::uniform, 1);                // ~64 spin units per tile
   for (int n : threads) {
     for (const auto& spec : specs) {
       std::vector<double> ours, tbb_pf;
@@ -83,8 +88,13 @@ void bench_parallel_for(const std::vector<std::string>& specs, const std::vector
           tbb_pf.push_back(seconds_since(t0));
         }
       }
-      emit({{"case", "parallel_for"}, {"policy", spec}, {"threads", n}, {"tasks", tiles.size()}, {"rounds", rounds},
-            {"framework_s_median", median(ours)}, {"parallel_for_s_median", median(tbb_pf)},
+      emit({{"case", "parallel_for"},
+            {"policy", spec},
+            {"threads", n},
+            {"tasks", tiles.size()},
+            {"rounds", rounds},
+            {"framework_s_median", median(ours)},
+            {"parallel_for_s_median", median(tbb_pf)},
             {"ratio", median(ours) / median(tbb_pf)}});
     }
   }
@@ -119,13 +129,22 @@ void bench_skewed(const std::vector<std::string>& specs, const std::vector<int>&
         ideal.push_back(last.makespan_s / lb);
         eff.push_back(last.efficiency);
       }
-      emit({{"case", "skewed"}, {"policy", spec}, {"threads", n}, {"rounds", rounds}, {"work_s_ideal", target_work_s},
-            {"work_s_measured", last.work_s}, {"lower_bound_s_ideal", lb}, {"lower_bound_s", last.lower_bound_s},
+      emit({{"case", "skewed"},
+            {"policy", spec},
+            {"threads", n},
+            {"rounds", rounds},
+            {"work_s_ideal", target_work_s},
+            {"work_s_measured", last.work_s},
+            {"lower_bound_s_ideal", lb},
+            {"lower_bound_s", last.lower_bound_s},
             {"makespan_over_lb_median", median(ratio)},
             {"makespan_over_lb_min", *std::min_element(ratio.begin(), ratio.end())},
             {"makespan_over_ideal_lb_median", median(ideal)},
-            {"efficiency_median", median(eff)}, {"tasks", last.tasks}, {"splits", last.splits},
-            {"steals", last.steals}, {"shares", last.shares}});
+            {"efficiency_median", median(eff)},
+            {"tasks", last.tasks},
+            {"splits", last.splits},
+            {"steals", last.steals},
+            {"shares", last.shares}});
     }
   }
 }
@@ -133,13 +152,15 @@ void bench_skewed(const std::vector<std::string>& specs, const std::vector<int>&
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Scheduling benchmarks: per-task overhead, framework vs tbb::parallel_for, skewed makespan.\n"
-               "Prints one JSON line per measurement."};
+  CLI::App app{
+      "Scheduling benchmarks: per-task overhead, framework vs tbb::parallel_for, skewed makespan.\n"
+      "Prints one JSON line per measurement."};
   std::vector<std::string> specs;
   std::vector<int> threads;
   int rounds = 7;
   std::string which = "all";
-  app.add_option("--policy", specs, "policy spec(s), NAME[:k=v,...]; default: every registered policy plus split-happy settings");
+  app.add_option("--policy", specs,
+                 "policy spec(s), NAME[:k=v,...]; default: every registered policy plus split-happy settings");
   app.add_option("--threads", threads, "thread counts (default: 1 2 for overhead and parallel_for, 8 16 for skewed)");
   app.add_option("--rounds", rounds, "frames per measurement")->check(CLI::Range(1, 1000));
   app.add_option("--case", which, "overhead, parallel_for, skewed or all")

@@ -52,17 +52,24 @@ int main(int argc, char** argv) {
         const auto m = analysis::frame_metrics(trace);
         tasks += m.tasks;
         ++runs;
-        std::printf("%s\n", json{{"bench", "simulate"}, {"policy", name}, {"threads", p}, {"tiles", spec.str()},
-                                 {"tasks", m.tasks}, {"makespan_s", m.makespan_s}, {"makespan_over_lb", m.makespan_over_lb},
+        std::printf("%s\n", json{{"bench", "simulate"},
+                                 {"policy", name},
+                                 {"threads", p},
+                                 {"tiles", spec.str()},
+                                 {"tasks", m.tasks},
+                                 {"makespan_s", m.makespan_s},
+                                 {"makespan_over_lb", m.makespan_over_lb},
                                  {"wall_s", wall}}
                                 .dump()
                                 .c_str());
       }
     }
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%s\n", json{{"bench", "simulate_total"}, {"profile", profile.source}, {"runs", runs}, {"tasks", tasks},
-                           {"wall_s", total}}
-                          .dump()
-                          .c_str());
+  std::printf(
+      "%s\n",
+      json{
+          {"bench", "simulate_total"}, {"profile", profile.source}, {"runs", runs}, {"tasks", tasks}, {"wall_s", total}}
+          .dump()
+          .c_str());
   return 0;
 }

@@ -47,10 +47,11 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 [[noreturn]] void usage(const char* why) {
-  std::fprintf(stderr,
-               "foreign_model: %s\nusage: foreign_model [--renderers mandelbrot,sleep-proportional,sleep-nonlinear,sleep-none] "
-               "[--threads 1,2,4,8,16,32,64] [--frame-ms 400] [--repeat 3] [--no-real]\n",
-               why);
+  std::fprintf(
+      stderr,
+      "foreign_model: %s\nusage: foreign_model [--renderers mandelbrot,sleep-proportional,sleep-nonlinear,sleep-none] "
+      "[--threads 1,2,4,8,16,32,64] [--frame-ms 400] [--repeat 3] [--no-real]\n",
+      why);
   std::exit(2);
 }
 
@@ -157,9 +158,14 @@ int main(int argc, char** argv) {
     pin.reset();
     profile.sync = analysis::machine_sync();  // measured once, after the pin is gone
     json cands = json::array();
-    for (const auto& c : profile.candidates) cands.push_back({{"kind", analysis::model_name(c.kind)}, {"score", c.score}});
-    std::printf("%s\n", json{{"bench", "foreign_profile"}, {"renderer", name}, {"model", analysis::model_name(profile.kind)},
-                             {"cell_call_s", profile.cell_call_s}, {"margin_px", profile.margin}, {"candidates", cands},
+    for (const auto& c : profile.candidates)
+      cands.push_back({{"kind", analysis::model_name(c.kind)}, {"score", c.score}});
+    std::printf("%s\n", json{{"bench", "foreign_profile"},
+                             {"renderer", name},
+                             {"model", analysis::model_name(profile.kind)},
+                             {"cell_call_s", profile.cell_call_s},
+                             {"margin_px", profile.margin},
+                             {"candidates", cands},
                              {"measure_s", profile.measure_s}}
                             .dump()
                             .c_str());
@@ -167,8 +173,13 @@ int main(int argc, char** argv) {
     for (const auto& v : validation) {
       worst_med = std::max(worst_med, v.median_rel);
       worst_p90 = std::max(worst_p90, v.p90_rel);
-      std::printf("%s\n", json{{"bench", "foreign_validate"}, {"renderer", name}, {"tiling", v.name}, {"tasks", v.tasks},
-                               {"median_rel_err", v.median_rel}, {"p90_rel_err", v.p90_rel}, {"max_rel_err", v.max_rel}}
+      std::printf("%s\n", json{{"bench", "foreign_validate"},
+                               {"renderer", name},
+                               {"tiling", v.name},
+                               {"tasks", v.tasks},
+                               {"median_rel_err", v.median_rel},
+                               {"p90_rel_err", v.p90_rel},
+                               {"max_rel_err", v.max_rel}}
                               .dump()
                               .c_str());
     }
@@ -188,29 +199,43 @@ int main(int argc, char** argv) {
           auto policy = registry.create(spec);
           analysis::SimOptions charged;
           charged.synchronisation = analysis::SyncCharge::oversubscribed;
-          const double sim = analysis::frame_metrics(analysis::simulate(*policy, profile, tiles, p, charged)).makespan_s;
+          const double sim =
+              analysis::frame_metrics(analysis::simulate(*policy, profile, tiles, p, charged)).makespan_s;
           analysis::SimOptions plain;
           plain.synchronisation = analysis::SyncCharge::off;
           auto again = registry.create(spec);
-          const double sim_plain = analysis::frame_metrics(analysis::simulate(*again, profile, tiles, p, plain)).makespan_s;
+          const double sim_plain =
+              analysis::frame_metrics(analysis::simulate(*again, profile, tiles, p, plain)).makespan_s;
           const double rm = median(real_s), err = sim / rm - 1;
           errs.push_back(std::abs(err));
-          std::printf("%s\n", json{{"bench", "foreign_sim_vs_real"}, {"renderer", name}, {"policy", spec}, {"threads", p},
-                                   {"tiles", "16x16"}, {"real_makespan_s", rm}, {"simulated_makespan_s", sim},
-                                   {"rel_err", err}, {"simulated_unsynchronised_s", sim_plain},
+          std::printf("%s\n", json{{"bench", "foreign_sim_vs_real"},
+                                   {"renderer", name},
+                                   {"policy", spec},
+                                   {"threads", p},
+                                   {"tiles", "16x16"},
+                                   {"real_makespan_s", rm},
+                                   {"simulated_makespan_s", sim},
+                                   {"rel_err", err},
+                                   {"simulated_unsynchronised_s", sim_plain},
                                    {"rel_err_unsynchronised", sim_plain / rm - 1}}
                                   .dump()
                                   .c_str());
         }
       }
     const double emax = errs.empty() ? 0 : *std::max_element(errs.begin(), errs.end());
-    std::printf("%s\n", json{{"bench", "foreign_summary"}, {"renderer", name}, {"model", analysis::model_name(profile.kind)},
-                             {"validation_worst_median", worst_med}, {"validation_worst_p90", worst_p90},
-                             {"sim_abs_err_median", median(errs)}, {"sim_abs_err_max", emax}, {"cases", errs.size()}}
+    std::printf("%s\n", json{{"bench", "foreign_summary"},
+                             {"renderer", name},
+                             {"model", analysis::model_name(profile.kind)},
+                             {"validation_worst_median", worst_med},
+                             {"validation_worst_p90", worst_p90},
+                             {"sim_abs_err_median", median(errs)},
+                             {"sim_abs_err_max", emax},
+                             {"cases", errs.size()}}
                             .dump()
                             .c_str());
-    std::fprintf(stderr, "%-20s %-9s %8.1f%% %8.1f%% %11.1f%% %11.1f%% %6zu\n", name.c_str(), analysis::model_name(profile.kind),
-                 100 * worst_med, 100 * worst_p90, 100 * median(errs), 100 * emax, errs.size());
+    std::fprintf(stderr, "%-20s %-9s %8.1f%% %8.1f%% %11.1f%% %11.1f%% %6zu\n", name.c_str(),
+                 analysis::model_name(profile.kind), 100 * worst_med, 100 * worst_p90, 100 * median(errs), 100 * emax,
+                 errs.size());
     std::fflush(stdout);
   }
 }

@@ -18,7 +18,6 @@
 
 using parz_example::Mandelbrot;
 
-
 nlohmann::json run_json(const parz::sched::Trace& trace, const parz::sched::Policy& policy, const char* mode, int w,
                         int h) {
   auto j = parz::analysis::frame_json(trace, parz::analysis::frame_metrics(trace));
@@ -37,7 +36,8 @@ int main() {
   const auto& registry = parz::policies::builtin_registry();
   const auto tiles = parz::sched::make_tiles(w, h, parz::sched::TileSpec::by_count(8, 8));
   std::vector<nlohmann::json> runs;
-  std::printf("real runs, 2 threads, 8x8 tiles\n%-20s %12s %10s %10s\n", "policy", "makespan ms", "mksp/LB", "efficiency");
+  std::printf("real runs, 2 threads, 8x8 tiles\n%-20s %12s %10s %10s\n", "policy", "makespan ms", "mksp/LB",
+              "efficiency");
   {
     parz::sched::Executor ex(2);
     for (const auto& name : registry.names()) {

@@ -37,13 +37,19 @@ class SleepingRenderer final : public parz::sched::TileRenderer {
  public:
   /// A width x height frame whose pixels' costs add up to frame_s seconds.
   SleepingRenderer(int width, int height, double frame_s, Estimates estimates, double call_s = 20e-6)
-      : w_(width), h_(height), call_s_(call_s), estimates_(estimates),
+      : w_(width),
+        h_(height),
+        call_s_(call_s),
+        estimates_(estimates),
         sat_(static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1), 0.0) {
     if (width < 1 || height < 1 || !(frame_s > 0) || !(call_s >= 0))
       throw parz::UsageError("SleepingRenderer: a non-empty frame with a positive cost");
-    struct Blob { double cx, cy, sigma, weight; };
+    struct Blob {
+      double cx, cy, sigma, weight;
+    };
     // in units of the frame's side, so that any size keeps the picture
-    const Blob blobs[] = {{0.31, 0.27, 0.045, 9.0}, {0.69, 0.41, 0.09, 4.0}, {0.43, 0.77, 0.025, 14.0}, {0.83, 0.83, 0.06, 3.0}};
+    const Blob blobs[] = {
+        {0.31, 0.27, 0.045, 9.0}, {0.69, 0.41, 0.09, 4.0}, {0.43, 0.77, 0.025, 14.0}, {0.83, 0.83, 0.06, 3.0}};
     std::vector<double> field(static_cast<std::size_t>(width) * height);
     double total = 0;
     for (int y = 0; y < height; ++y)
@@ -102,8 +108,7 @@ class SleepingRenderer final : public parz::sched::TileRenderer {
     const auto ns = static_cast<std::int64_t>(t.tv_nsec) + static_cast<std::int64_t>(std::llround(seconds * 1e9));
     t.tv_sec += static_cast<time_t>(ns / 1000000000);
     t.tv_nsec = static_cast<long>(ns % 1000000000);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
-    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {}
   }
   double& at(int x, int y) { return sat_[static_cast<std::size_t>(y) * (w_ + 1) + x]; }
   double at(int x, int y) const { return sat_[static_cast<std::size_t>(y) * (w_ + 1) + x]; }

@@ -87,7 +87,9 @@ py::list policies_list() {
     for (const auto& s : p.params) {
       py::dict d;
       d["name"] = s.name;
-      d["type"] = s.type == sched::ParamType::integer ? "integer" : s.type == sched::ParamType::real ? "real" : "boolean";
+      d["type"] = s.type == sched::ParamType::integer ? "integer"
+                  : s.type == sched::ParamType::real  ? "real"
+                                                      : "boolean";
       d["default"] = s.default_value;
       d["min"] = s.min;
       d["max"] = s.max;
@@ -186,7 +188,8 @@ class SigintScope {
 
 /// `threads` as the CLI takes it: one count or a list of counts (TypeError naming the argument).
 std::vector<int> thread_counts(const py::object& threads) {
-  if (py::isinstance<py::bool_>(threads)) throw py::type_error("threads: give a worker count or a list of them, not a bool");
+  if (py::isinstance<py::bool_>(threads))
+    throw py::type_error("threads: give a worker count or a list of them, not a bool");
   if (py::isinstance<py::int_>(threads)) return {threads.cast<int>()};
   std::vector<int> out;
   if (py::isinstance<py::str>(threads) || !py::hasattr(threads, "__iter__"))
@@ -210,9 +213,11 @@ std::string policy_spec_of(const py::handle& p) {
   const json j = from_py(py::reinterpret_borrow<py::object>(p));
   for (const auto& [k, v] : j.items()) {
     (void)v;
-    if (k != "policy" && k != "params") throw parz::InputError("policies: unknown key '" + k + "' (valid: policy, params)");
+    if (k != "policy" && k != "params")
+      throw parz::InputError("policies: unknown key '" + k + "' (valid: policy, params)");
   }
-  if (!j.contains("policy") || !j["policy"].is_string()) throw parz::InputError("policies: a dict needs \"policy\": a name");
+  if (!j.contains("policy") || !j["policy"].is_string())
+    throw parz::InputError("policies: a dict needs \"policy\": a name");
   std::string spec = j["policy"].get<std::string>(), params;
   if (j.contains("params")) {
     if (!j["params"].is_object()) throw parz::InputError("policies: \"params\" must be a dict {name: value}");
@@ -247,7 +252,8 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
     const int h = static_cast<int>(costs.shape(0)), w = static_cast<int>(costs.shape(1));
     sequence.push_back(analysis::profile_from_costs(
         w, h, std::span<const double>(costs.data(), static_cast<std::size_t>(costs.size())),
-        task_cost_us >= 0 ? 1e-6 * task_cost_us : analysis::measure_task_overhead(), "scene_or_profile (a cost image)"));
+        task_cost_us >= 0 ? 1e-6 * task_cost_us : analysis::measure_task_overhead(),
+        "scene_or_profile (a cost image)"));
     source = "<cost image>";
   } else if (py::isinstance<py::list>(scene_or_profile) || py::isinstance<py::tuple>(scene_or_profile)) {
     // a sequence of frames (a camera orbit): one profile each, the same image size
@@ -283,7 +289,8 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
       specs.push_back(s);
     }
   for (int p : threads)
-    if (p < 1 || p > sched::Executor::kMaxThreads) throw parz::UsageError("threads: " + std::to_string(p) + " is not in 1..1024");
+    if (p < 1 || p > sched::Executor::kMaxThreads)
+      throw parz::UsageError("threads: " + std::to_string(p) + " is not in 1..1024");
   std::vector<json> records, summaries;
   SigintScope sigint;
   try {
@@ -297,8 +304,9 @@ py::object simulate(const py::object& scene_or_profile, const py::object& polici
                                     .sync = sync,
                                     .runs = runs};
     records = app::simulate_runs(sequence, source, specs, threads, tiles_of(tiles), settings, {},
-                              sequence.size() > 1 ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
-                                                  : std::function<void(const json&)>());
+                                 sequence.size() > 1
+                                     ? std::function<void(const json&)>([&](const json& f) { summaries.push_back(f); })
+                                     : std::function<void(const json&)>());
   } catch (const analysis::Cancelled&) {
     // raised below, with the GIL
   }
@@ -328,7 +336,8 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
     if (j.contains("scenes") && j["scenes"].is_array())
       for (auto& s : j["scenes"]) {
         auto fix = [](json& f) {
-          if (f.is_string() && fs::path(f.get<std::string>()).is_relative()) f = fs::absolute(f.get<std::string>()).string();
+          if (f.is_string() && fs::path(f.get<std::string>()).is_relative())
+            f = fs::absolute(f.get<std::string>()).string();
         };
         if (s.is_object() && s.contains("file")) fix(s["file"]);
         else fix(s);
@@ -346,8 +355,8 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
     code = app::cmd_sweep(a);
   }
   if (code == 130) {  // SIGINT stopped it after a run; the CLI's resume line has been printed
-    PyErr_SetString(PyExc_KeyboardInterrupt, ("sweep interrupted; resume with parzsweep.sweep(spec, '" + out_dir +
-                                              "', resume=True)").c_str());
+    PyErr_SetString(PyExc_KeyboardInterrupt,
+                    ("sweep interrupted; resume with parzsweep.sweep(spec, '" + out_dir + "', resume=True)").c_str());
     throw py::error_already_set();
   }
   py::list out;
@@ -410,19 +419,22 @@ PYBIND11_MODULE(_parzsweep, m) {
   m.def("policies", &policies_list, "Every registered policy: name, description, parameters, notes.");
   m.def("profile", &profile, py::arg("scene"), py::arg("set") = py::dict(), py::arg("sizes") = std::vector<int>{},
         py::arg("repeat") = 2, "Measure a scene's cost profile on one thread; returns the profile dict.");
-  m.def("simulate", &simulate, py::arg("scene_or_profile"), py::arg("policies") = py::str(app::defaults::kSimulatePolicies),
+  m.def("simulate", &simulate, py::arg("scene_or_profile"),
+        py::arg("policies") = py::str(app::defaults::kSimulatePolicies),
         py::arg("threads") = py::cast(app::parse_thread_list(app::defaults::kSimulateThreads)),
-        py::arg("tiles") = app::defaults::kTiles,
-        py::arg("seed") = 1, py::arg("emulate") = false, py::arg("scale") = 20.0, py::arg("set") = py::dict(),
-        py::arg("frames") = 1, py::arg("jitter") = 0.0, py::arg("runs") = 1, py::arg("accept_model_error") = false,
-        py::arg("synchronisation") = "machine", py::arg("task_cost_us") = -1.0,
+        py::arg("tiles") = app::defaults::kTiles, py::arg("seed") = 1, py::arg("emulate") = false,
+        py::arg("scale") = 20.0, py::arg("set") = py::dict(), py::arg("frames") = 1, py::arg("jitter") = 0.0,
+        py::arg("runs") = 1, py::arg("accept_model_error") = false, py::arg("synchronisation") = "machine",
+        py::arg("task_cost_us") = -1.0,
         "Simulate policies at many worker counts on a profile (dict or file), a scene, a per-pixel cost image (a 2-D "
-        "array of seconds, each task costing task_cost_us more; default: the framework's measured overhead), or a list of profiles (a "
+        "array of seconds, each task costing task_cost_us more; default: the framework's measured overhead), or a list "
+        "of profiles (a "
         "sequence of frames, e.g. a camera orbit, played `frames` times on one policy object per case; each run "
         "dict then holds the last lap's per-frame summaries under 'sequence'); jitter (simulated only) is the "
         "relative noise on each band's price, runs > 1 runs each case at seeds seed.. and returns the median run "
         "with every run's makespan under 'runs_makespan_s'; synchronisation ('machine', 'oversubscribed' or 'off', "
-        "as the CLI's --synchronisation) is how the executor's start and wake-up costs are charged; a profile whose model misses its held-out goal raises "
+        "as the CLI's --synchronisation) is how the executor's start and wake-up costs are charged; a profile whose "
+        "model misses its held-out goal raises "
         "ValueError unless accept_model_error=True; returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");

@@ -16,7 +16,7 @@ for doc in "$root"/docs/*.md; do
       want == 2 && /^```/ { exit }
       want == 2 { print }' "$doc")
     if [ "$block" != "$(cat "$root/$path")" ]; then
-      echo "FAIL: ${doc#"$root"/}'s block for $path differs from the file; copy the file into the page:"
+      echo "FAIL: ${doc#"$root"/}'s block for $path differs from the file; copy the file into the page (after scripts/format):"
       diff <(printf '%s\n' "$block") "$root/$path" | head -20 || true
       bad=1
     fi

@@ -44,7 +44,8 @@ inline std::vector<std::string> leftovers(const std::filesystem::path& dir, cons
 inline void check_one_line(const Run& r) {
   INFO(r.err);
   std::string err = r.err;
-  while (err.rfind("parzsweep: warning: ", 0) == 0 && err.find('\n') != std::string::npos) err.erase(0, err.find('\n') + 1);
+  while (err.rfind("parzsweep: warning: ", 0) == 0 && err.find('\n') != std::string::npos)
+    err.erase(0, err.find('\n') + 1);
   CHECK(err.size() < 2000);
   CHECK(err.find('\n') == err.size() - 1);
 }

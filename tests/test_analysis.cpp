@@ -50,7 +50,8 @@ void add_calibration(analysis::Profile& p, const std::vector<int>& sizes, Time t
 /// A profile whose every calibration rect costs exactly c + k * points, with points = the
 /// sum of a per-pixel density (margin 0, no blocks): the fit must find c and k.
 /// hot_far: the hot spot in the opposite (bottom-right) corner, as after the camera moved
-analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<int> sizes = {4, 8, 16}, bool hot_far = false) {
+analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<int> sizes = {4, 8, 16},
+                                 bool hot_far = false) {
   analysis::Profile p;
   p.width = w;
   p.height = h;
@@ -58,7 +59,8 @@ analysis::Profile linear_profile(int w, int h, double c, double k, std::vector<i
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)  // a hot spot in one corner, a little everywhere else
       p.density[static_cast<std::size_t>(y) * w + x] =
-          (hot_far ? (x >= w - w / 4 && y >= h - h / 3) : (x < w / 4 && y < h / 3)) ? 40.0 : double((x * 7 + y * 3) % 5 + 1);
+          (hot_far ? (x >= w - w / 4 && y >= h - h / 3) : (x < w / 4 && y < h / 3)) ? 40.0
+                                                                                    : double((x * 7 + y * 3) % 5 + 1);
   add_calibration(p, sizes, [&](const Rect&, double pts, int, std::size_t) { return c + k * pts; });
   p.task_overhead_s = 0;
   p.fit_model();
@@ -130,21 +132,23 @@ TEST_CASE("the cost model recovers a known linear cost and prices unseen rects",
   for (std::size_t i = 0; i < rects.size(); ++i) {
     double pts = 0;
     for (int y = std::max(0, rects[i].y0); y < std::min(80, rects[i].y1); ++y)
-      for (int x = std::max(0, rects[i].x0); x < std::min(96, rects[i].x1); ++x) pts += p.density[static_cast<std::size_t>(y) * 96 + x];
+      for (int x = std::max(0, rects[i].x0); x < std::min(96, rects[i].x1); ++x)
+        pts += p.density[static_cast<std::size_t>(y) * 96 + x];
     INFO("rect " << sched::to_string(rects[i]));
     CHECK(est[i] == Approx(pts).epsilon(1e-12).margin(1e-9));
   }
   CHECK(est[3] == 0);  // an empty rect
 }
 
-TEST_CASE("the cost model prices blocks without a point by their pixels, rows and the cells' excess", "[unit][analysis]") {
+TEST_CASE("the cost model prices blocks without a point by their pixels, rows and the cells' excess",
+          "[unit][analysis]") {
   // Points in the lower right only (x >= 48, y >= 40). A rect without a point costs e0 + e1 *
   // pixels + e2 * rows, plus, in strips above and left of the data (x >= 48 and y in [24, 40); x in [40,
   // 48) and y >= 40: a shaft walking bricks that hold no point of it),
   // an irregular extra per finest cell of the strip for the finest grid and k_g times the
   // strip cells' excess for the coarser grids (cells of one rect share its walk). The fit must
-  // find e0, e1, e2 and each k_g (three square sizes tell 1, pixels and rows apart), and price rects it never saw. With excess above the data and
-  // beside it, the summed-area table's four-corner differences leave the rects with points a
+  // find e0, e1, e2 and each k_g (three square sizes tell 1, pixels and rows apart), and price rects it never saw. With
+  // excess above the data and beside it, the summed-area table's four-corner differences leave the rects with points a
   // rounding-sized excess that is not there (on fuel it made the finest grid's per_excess 2e12).
   const int w = 96, h = 80;
   const double c = 3e-6, k = 2e-8, e0 = 4e-8, e1 = 1.5e-9, e2 = 6e-9;
@@ -161,12 +165,15 @@ TEST_CASE("the cost model prices blocks without a point by their pixels, rows an
     for (int cy = 6; cy < 20; ++cy)
       for (int cx = 10; cx < 24; ++cx) {
         if (cy < 10 ? cx < 12 : cx >= 12) continue;  // above the data, or left of it
-        const int ox = std::min(r.x1, 4 * cx + 4) - std::max(r.x0, 4 * cx), oy = std::min(r.y1, 4 * cy + 4) - std::max(r.y0, 4 * cy);
+        const int ox = std::min(r.x1, 4 * cx + 4) - std::max(r.x0, 4 * cx),
+                  oy = std::min(r.y1, 4 * cy + 4) - std::max(r.y0, 4 * cy);
         if (ox > 0 && oy > 0) e += extra(cx, cy) * ox * oy / 16.0;
       }
     return e;
   };
-  auto empty_cost = [&](const Rect& r, double kr) { return e0 + e1 * r.area() + e2 * r.height() + kr * strip_excess(r); };
+  auto empty_cost = [&](const Rect& r, double kr) {
+    return e0 + e1 * r.area() + e2 * r.height() + kr * strip_excess(r);
+  };
   add_calibration(p, {4, 8, 16}, [&](const Rect& r, double pts, int size, std::size_t i) {
     // the rects with points a little off the line (as measured times are), so that a column
     // of rounding noise could absorb the residual
@@ -181,7 +188,7 @@ TEST_CASE("the cost model prices blocks without a point by their pixels, rows an
   for (const auto& m : p.models) {
     INFO("grid " << m.size);
     CHECK(m.empty_excess == Approx(kg.at(m.size)).epsilon(1e-6));
-    CHECK(m.per_excess < 1e-6);  // the rects with points have no excess
+    CHECK(m.per_excess < 1e-6);      // the rects with points have no excess
     CHECK(m.fit.median_rel < 0.05);  // and cost c + k * points, within the wobble
   }
   CHECK(p.empty_fit.median_rel < 1e-6);
@@ -263,12 +270,14 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
   for (const auto& spec : policy_specs()) {
     // shared bands change only the banded policies' prices: the others hand out whole tasks
     if (shared && !banded(spec)) continue;
-    for (const auto& grid : {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
+    for (const auto& grid :
+         {sched::TileSpec::by_count(4, 4), sched::TileSpec::by_count(16, 12), sched::TileSpec::by_size(7, 5)})
       for (int threads : {1, 2, 3, 8, 64, grid.kind == sched::TileSpec::Kind::size ? kWidest : 5}) {
         const auto tiles = sched::make_tiles(128, 96, grid);
         auto policy = reg.create(spec);
         const auto trace = analysis::simulate(*policy, profile, tiles, threads);
-        INFO("reproduce: simulate policy " << spec << ", threads " << threads << ", tiles " << grid.str() << ", seed 1");
+        INFO("reproduce: simulate policy " << spec << ", threads " << threads << ", tiles " << grid.str()
+                                           << ", seed 1");
         REQUIRE(test::check_trace(trace, 128, 96) == "");
         const auto m = analysis::frame_metrics(trace);
         // the work is the model's price of what was rendered (virtual time has no noise);
@@ -276,8 +285,7 @@ TEST_CASE("simulator: every policy renders each rect once, conserves work and re
         // set-up: then a task's bands add up to the task
         if (shared || (m.splits == 0 && m.shares == 0 && !banded(spec)))
           CHECK(m.work_s == Approx(sum_costs(profile, trace)).epsilon(1e-9));
-        else
-          CHECK(m.work_s >= sum_costs(profile, trace) * (1 - 1e-9));
+        else CHECK(m.work_s >= sum_costs(profile, trace) * (1 - 1e-9));
         // points are additive at margin 0: every pixel's density counted once, however split
         CHECK(std::abs(double(m.counters.points) - total_points) <= double(m.tasks));
         CHECK(m.makespan_s >= m.lower_bound_s * (1 - 1e-12));
@@ -292,8 +300,7 @@ namespace {
 /// Spins `s` seconds (a cost the profile can time without sleep's coarse wake-ups).
 void spin(double s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
-  while (std::chrono::steady_clock::now() < end) {
-  }
+  while (std::chrono::steady_clock::now() < end) {}
 }
 /// Pays a set-up of 200 us per call plus 20 ns per pixel; with `share`, a task's bands pay
 /// the set-up once.
@@ -365,7 +372,8 @@ analysis::Profile hand_profile(int w, int h, std::vector<double> density, Cost c
 double field_sum(const std::vector<double>& f, int w, int h, const Rect& r, int grow = 0) {
   double s = 0;
   for (int y = std::max(0, r.y0 - grow); y < std::min(h, r.y1 + grow); ++y)
-    for (int x = std::max(0, r.x0 - grow); x < std::min(w, r.x1 + grow); ++x) s += f[static_cast<std::size_t>(y) * w + x];
+    for (int x = std::max(0, r.x0 - grow); x < std::min(w, r.x1 + grow); ++x)
+      s += f[static_cast<std::size_t>(y) * w + x];
   return s;
 }
 }  // namespace
@@ -402,7 +410,8 @@ TEST_CASE("the model is chosen on held-out probes: a renderer with additive cost
     INFO("rect " << sched::to_string(r));
     CHECK(p.predict_s(r) == Approx(true_cost(r)).epsilon(1e-9));
   }
-  for (int y = 0; y < h; ++y) CHECK(p.predict_s(Rect{11, y, 44, y + 1}) == Approx(true_cost(Rect{11, y, 44, y + 1})).epsilon(1e-9));
+  for (int y = 0; y < h; ++y)
+    CHECK(p.predict_s(Rect{11, y, 44, y + 1}) == Approx(true_cost(Rect{11, y, 44, y + 1})).epsilon(1e-9));
   // the choice and the probes survive JSON (the fit is recomputed from the measurements)
   const auto q = analysis::Profile::from_json(p.to_json());
   CHECK(q.kind == p.kind);
@@ -430,7 +439,8 @@ TEST_CASE("without estimates, a cell's time is shared down its rows by their mea
   const int w = 96, h = 80;
   std::vector<double> cost(static_cast<std::size_t>(w) * h);
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) cost[static_cast<std::size_t>(y) * w + x] = 1e-8 * (1 + (y % 4) * (y % 4) * (1 + (x / 4) % 3));
+    for (int x = 0; x < w; ++x)
+      cost[static_cast<std::size_t>(y) * w + x] = 1e-8 * (1 + (y % 4) * (y % 4) * (1 + (x / 4) % 3));
   auto true_cost = [&](const Rect& r) { return 1e-6 + field_sum(cost, w, h, r); };
   const auto p = hand_profile(w, h, {}, true_cost, [](const Rect&) { return 0.0; });
   REQUIRE(p.candidates.size() == 1);
@@ -575,7 +585,8 @@ TEST_CASE("simulator: the executor's start and wake-up costs are charged where i
   CHECK_THROWS_WITH(analysis::Profile::from_json(j), Catch::Contains("synchronisation.at[0].wake_s"));
 }
 
-TEST_CASE("the synchronisation measured on this machine: a start curve and wake-ups per worker count", "[unit][analysis]") {
+TEST_CASE("the synchronisation measured on this machine: a start curve and wake-ups per worker count",
+          "[unit][analysis]") {
   const auto m = analysis::measure_sync({2, 8}, 3);
   REQUIRE(m.at.size() == 2);
   for (const auto& c : m.at) {
@@ -612,16 +623,32 @@ TEST_CASE("a per-pixel cost image prices every rect by its pixels and reproduces
   s[6] = -1;
   CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, s, 0), Catch::Contains("pixel (2, 1)"));
   CHECK_THROWS_WITH(analysis::profile_from_costs(4, 3, s, 0), Catch::Contains("16 values for 4x3"));
-  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, std::vector<double>(16, 0.0), 0), Catch::Contains("every pixel costs 0"));
+  CHECK_THROWS_WITH(analysis::profile_from_costs(4, 4, std::vector<double>(16, 0.0), 0),
+                    Catch::Contains("every pixel costs 0"));
   CHECK_THROWS_WITH(analysis::profile_from_costs(4096, 4096, {}, 0), Catch::Contains("2048 x 2048"));
 }
 
-TEST_CASE("a frame's trace becomes a cost image: each task's time spread by the weights of its pixels", "[unit][analysis]") {
+TEST_CASE("a frame's trace becomes a cost image: each task's time spread by the weights of its pixels",
+          "[unit][analysis]") {
   sched::Trace t;
   t.threads = 2;
   // a 4x2 image: the left 2x2 in 6 ms, the right 2x2 in 2 ms; pixel weights 1, 2 / 0, 3 on the left
-  t.tasks.push_back({.id = 0, .worker = 0, .rect = {0, 0, 2, 2}, .assigned = {0, 0, 2, 2}, .start_s = 1e-3, .end_s = 7e-3, .counters = {}, .ok = true});
-  t.tasks.push_back({.id = 1, .worker = 1, .rect = {2, 0, 4, 2}, .assigned = {2, 0, 4, 2}, .start_s = 0, .end_s = 2e-3, .counters = {}, .ok = true});
+  t.tasks.push_back({.id = 0,
+                     .worker = 0,
+                     .rect = {0, 0, 2, 2},
+                     .assigned = {0, 0, 2, 2},
+                     .start_s = 1e-3,
+                     .end_s = 7e-3,
+                     .counters = {},
+                     .ok = true});
+  t.tasks.push_back({.id = 1,
+                     .worker = 1,
+                     .rect = {2, 0, 4, 2},
+                     .assigned = {2, 0, 4, 2},
+                     .start_s = 0,
+                     .end_s = 2e-3,
+                     .counters = {},
+                     .ok = true});
   const std::vector<double> w = {1, 2, 0, 0, 0, 3, 0, 0};  // the right half weighs nothing: spread evenly
   const auto c = analysis::cost_image_from_trace(t, 4, 2, w);
   const std::vector<double> expected = {1e-3, 2e-3, 0.5e-3, 0.5e-3, 0, 3e-3, 0.5e-3, 0.5e-3};
@@ -646,14 +673,16 @@ TEST_CASE("a point margin fitted to counts cannot price thin bands over a bound"
   std::vector<double> d(static_cast<std::size_t>(w) * h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
-      d[static_cast<std::size_t>(y) * w + x] = (x > 30 && x < 70 && y > 20 && y < 60) ? 30.0 + (x * y) % 7 : double((x + y) % 3);
+      d[static_cast<std::size_t>(y) * w + x] =
+          (x > 30 && x < 70 && y > 20 && y < 60) ? 30.0 + (x * y) % 7 : double((x + y) % 3);
   auto cost = [&](const Rect& r) { return c + k * field_sum(d, w, h, r); };
   auto counted = [&](const Rect& r) { return field_sum(d, w, h, r, 3); };
   const auto p = hand_profile(w, h, d, cost, counted);
   auto j = p.to_json();
   j.erase("probes");
   const auto unbounded = analysis::Profile::from_json(j);  // the margin from the counts alone
-  INFO("counted margin " << unbounded.margin << ", chosen model " << analysis::model_name(p.kind) << " margin " << p.margin);
+  INFO("counted margin " << unbounded.margin << ", chosen model " << analysis::model_name(p.kind) << " margin "
+                         << p.margin);
   REQUIRE(unbounded.margin > 2);
   double worst_unbounded = 0, worst = 0;
   for (const auto& t : sched::make_tiles(w, h, sched::TileSpec::by_count(6, 5)))
@@ -748,7 +777,8 @@ TEST_CASE("simulator: jitter moves each band's price within its bound, reproduci
   auto ws = policies::builtin_registry().create("work-stealing");
   analysis::SimOptions plain, zero;
   zero.jitter = 0;
-  const auto a = analysis::simulate(*ws, profile, tiles, 4, plain), b = analysis::simulate(*ws, profile, tiles, 4, zero);
+  const auto a = analysis::simulate(*ws, profile, tiles, 4, plain),
+             b = analysis::simulate(*ws, profile, tiles, 4, zero);
   REQUIRE(a.tasks.size() == b.tasks.size());
   for (std::size_t i = 0; i < a.tasks.size(); ++i) CHECK(a.tasks[i].worker == b.tasks[i].worker);
 }
@@ -868,9 +898,10 @@ TEST_CASE("simulator: the work-stealing model against the real policy on a sleep
       real_steals = std::max<std::uint64_t>(real_steals, analysis::frame_metrics(real).steals);
     }
     const auto sm = analysis::frame_metrics(sim);
-    std::printf("work-stealing P=%d: simulated %.3f ms (%llu steals), emulated best of 3 %.3f ms (%+.1f%%, %llu steals)\n",
-                threads, 1e3 * ms, static_cast<unsigned long long>(sm.steals), 1e3 * mr, 100 * (ms - mr) / mr,
-                static_cast<unsigned long long>(real_steals));
+    std::printf(
+        "work-stealing P=%d: simulated %.3f ms (%llu steals), emulated best of 3 %.3f ms (%+.1f%%, %llu steals)\n",
+        threads, 1e3 * ms, static_cast<unsigned long long>(sm.steals), 1e3 * mr, 100 * (ms - mr) / mr,
+        static_cast<unsigned long long>(real_steals));
     CHECK((sm.steals > 0) == (threads > 1));  // the model steals exactly when there is someone to steal
     diffs.push_back(std::abs(ms - mr) / mr);
   }
@@ -896,7 +927,8 @@ TEST_CASE("emulation meets a learning policy as a simulated single frame does: t
     const auto emu = analysis::emulate(*b, profile, tiles, threads, 5);
     auto rects = [](const sched::Trace& t) {
       std::vector<std::array<int, 4>> v;
-      for (const auto& task : t.tasks) v.push_back({task.assigned.x0, task.assigned.y0, task.assigned.x1, task.assigned.y1});
+      for (const auto& task : t.tasks)
+        v.push_back({task.assigned.x0, task.assigned.y0, task.assigned.x1, task.assigned.y1});
       std::sort(v.begin(), v.end());
       return v;
     };
@@ -931,8 +963,8 @@ TEST_CASE("previous-frame: the next frame is cut and ordered by this frame's mea
 
 TEST_CASE("previous-frame: where the camera moved, this frame's estimates move the prices; one worker cuts nothing",
           "[unit][analysis]") {
-  const auto before = linear_profile(128, 96, 2e-6, 3e-8);                      // hot top-left
-  const auto after = linear_profile(128, 96, 2e-6, 3e-8, {4, 8, 16}, true);     // hot bottom-right
+  const auto before = linear_profile(128, 96, 2e-6, 3e-8);                   // hot top-left
+  const auto after = linear_profile(128, 96, 2e-6, 3e-8, {4, 8, 16}, true);  // hot bottom-right
   const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(4, 4));
   auto policy = policies::builtin_registry().create("previous-frame");
   analysis::simulate(*policy, before, tiles, 8);
@@ -944,7 +976,7 @@ TEST_CASE("previous-frame: where the camera moved, this frame's estimates move t
       n += task.rect.x0 >= t.x0 && task.rect.x1 <= t.x1 && task.rect.y0 >= t.y0 && task.rect.y1 <= t.y1;
     return n;
   };
-  CHECK(tasks_in(tiles.back()) > 1);   // the tile hot now is cut,
+  CHECK(tasks_in(tiles.back()) > 1);    // the tile hot now is cut,
   CHECK(tasks_in(tiles.front()) == 1);  // the one hot before is not
   // as good as a fresh object that sees only this frame's estimates (which are exact here)
   auto fresh = policies::builtin_registry().create("previous-frame");
@@ -956,7 +988,8 @@ TEST_CASE("previous-frame: where the camera moved, this frame's estimates move t
   CHECK(analysis::simulate(*single, after, tiles, 1).tasks.size() == tiles.size());
 }
 
-TEST_CASE("rank level: plans over ranks simulated with the policies inside each rank", "[unit][analysis][distributed]") {
+TEST_CASE("rank level: plans over ranks simulated with the policies inside each rank",
+          "[unit][analysis][distributed]") {
   const auto profile = linear_profile(96, 80, 2e-6, 3e-8);
   const auto tiles = sched::make_tiles(96, 80, sched::TileSpec::by_count(8, 5));
   const auto& strategies = dist::builtin_strategies();
@@ -967,7 +1000,8 @@ TEST_CASE("rank level: plans over ranks simulated with the policies inside each 
   {
     auto p = fifo();
     const auto one = analysis::simulate(*p, profile, tiles, 3);
-    const auto r1 = analysis::simulate_ranks(fifo, strategies.resolve("static").plan(tiles, est, 1), profile, tiles, 1, 3);
+    const auto r1 =
+        analysis::simulate_ranks(fifo, strategies.resolve("static").plan(tiles, est, 1), profile, tiles, 1, 3);
     CHECK(r1.makespan_s == Approx(one.work_end_s - one.work_begin_s).epsilon(1e-12));
     CHECK(r1.messages == 0);
   }
@@ -981,7 +1015,7 @@ TEST_CASE("rank level: plans over ranks simulated with the policies inside each 
       double work = 0;
       for (const auto& t : tiles) work += profile.predict_s(t);
       CHECK(res.makespan_s >= work / (2 * r) * (1 - 1e-9));  // no schedule beats the work spread evenly
-      CHECK(res.frame_s >= res.makespan_s);                   // the gather comes after
+      CHECK(res.frame_s >= res.makespan_s);                  // the gather comes after
       for (int k = 1; k < r; ++k) CHECK(res.frame_s > res.rank_end_s[static_cast<std::size_t>(k)]);
       std::uint64_t tiles_done = 0;
       for (auto n : res.rank_tiles) tiles_done += n;
@@ -1017,7 +1051,8 @@ TEST_CASE("profile --validate warns when a tiling misses the goal, and names it"
   CHECK(analysis::validation_warning({result("4x4", 0.05, 0.20), result("8x8", 0.10, 0.25)}).empty());  // at the limits
   const std::string w =
       analysis::validation_warning({result("4x4", 0.05, 0.20), result("8x8", 0.14, 0.10), result("16x16", 0.02, 0.36)});
-  CHECK_THAT(w, Catch::Matchers::Contains("on 2 of 3 validation tilings: 8x8 (median 14.0%, p90 10.0%), 16x16 (median 2.0%, p90 36.0%)"));
+  CHECK_THAT(w, Catch::Matchers::Contains(
+                    "on 2 of 3 validation tilings: 8x8 (median 14.0%, p90 10.0%), 16x16 (median 2.0%, p90 36.0%)"));
   CHECK_THAT(w, Catch::Matchers::Contains("rerun on an idle core"));
   CHECK(w.find("4x4") == std::string::npos);
 }
@@ -1066,7 +1101,8 @@ TEST_CASE("report: runs are grouped by scene, size, tiling and mode, each group 
   const auto tiles = sched::make_tiles(128, 96, sched::TileSpec::by_count(8, 8));
   std::vector<nlohmann::json> runs;
   std::map<std::string, double> ratio;  // scene|policy|P -> makespan over the common bound
-  for (const auto& [scene, prof] : {std::pair{std::string("cheap.json"), &cheap}, std::pair{std::string("dear.json"), &dear}})
+  for (const auto& [scene, prof] :
+       {std::pair{std::string("cheap.json"), &cheap}, std::pair{std::string("dear.json"), &dear}})
     for (const char* spec : {"fifo", "static", "job-sharing"})
       for (int p : {1, 4, 16}) {
         auto policy = policies::builtin_registry().create(spec);
@@ -1091,7 +1127,7 @@ TEST_CASE("report: runs are grouped by scene, size, tiling and mode, each group 
   };
   CHECK(count("<section class=\"facet\">") == 2);
   CHECK(count("class=\"winners\"") == 2);
-  CHECK(count("<li>at ") == 2 * 3);  // a verdict per group and P
+  CHECK(count("<li>at ") == 2 * 3);               // a verdict per group and P
   CHECK(count("class=\"curves speedup\"") == 2);  // one set of curves per group, never merged
   // each group's section holds its own scene's numbers
   const auto a = html.find("scene cheap.json, image 128x96, tiles 8x8, simulated"),
@@ -1107,7 +1143,8 @@ TEST_CASE("report: runs are grouped by scene, size, tiling and mode, each group 
   double best = 1e300;
   std::string winner;
   for (const char* spec : {"fifo", "static", "job-sharing"})
-    if (ratio[std::string("dear.json|") + spec + "|16"] < best) best = ratio[std::string("dear.json|") + spec + "|16"], winner = spec;
+    if (ratio[std::string("dear.json|") + spec + "|16"] < best)
+      best = ratio[std::string("dear.json|") + spec + "|16"], winner = spec;
   CHECK_THAT(html.substr(b), Catch::Matchers::Contains("<li>at 16 workers " + winner + " wins by"));
   CHECK_THAT(html.substr(b), Catch::Matchers::Contains(" binds</li>"));
 }
@@ -1117,9 +1154,10 @@ TEST_CASE("report: across tilings, each policy's best run is held to the study's
   // bounds, so that a policy's best tiling can be read against what no run of the study beats
   const auto prof = linear_profile(128, 96, 2e-6, 3e-8);
   std::vector<nlohmann::json> runs;
-  std::map<int, double> study;  // P -> least common bound
+  std::map<int, double> study;                         // P -> least common bound
   std::map<std::pair<std::string, int>, double> best;  // (policy, P) -> least makespan
-  for (const auto& spec : {sched::TileSpec::by_count(2, 2), sched::TileSpec::by_count(8, 8), sched::TileSpec::by_count(32, 24)}) {
+  for (const auto& spec :
+       {sched::TileSpec::by_count(2, 2), sched::TileSpec::by_count(8, 8), sched::TileSpec::by_count(32, 24)}) {
     const auto tiles = sched::make_tiles(128, 96, spec);
     for (int p : {4, 64}) {
       const auto b = analysis::common_bound(prof, tiles, p);

@@ -24,8 +24,8 @@
 
 namespace fs = std::filesystem;
 using namespace parz;
-using nlohmann::json;
 using Catch::Matchers::Contains;
+using nlohmann::json;
 
 namespace {
 
@@ -50,9 +50,9 @@ std::size_t count_files(const fs::path& dir) {
 TEST_CASE("render writes PNG, EXR and run.json that agree with the library", "[cli]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
-  const Run r = run("render '" + (dir / "scene.json").string() + "' --policy timestamp-resplit:quantum_ms=0.01,min_rows=1 " +
-                        "--threads 3 --tiles 5x4 --out '" + (dir / "a.exr").string() + "' --report '" +
-                        (dir / "run.json").string() + "'",
+  const Run r = run("render '" + (dir / "scene.json").string() +
+                        "' --policy timestamp-resplit:quantum_ms=0.01,min_rows=1 " + "--threads 3 --tiles 5x4 --out '" +
+                        (dir / "a.exr").string() + "' --report '" + (dir / "run.json").string() + "'",
                     dir.path());
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
@@ -61,7 +61,8 @@ TEST_CASE("render writes PNG, EXR and run.json that agree with the library", "[c
   const sweep::Image lib = k->render_whole();
   CHECK(sweep::compare(lib, sweep::read_image(dir / "a.exr")).bitwise_equal);
   REQUIRE(run("render '" + (dir / "scene.json").string() + "' --threads 2 --out '" + (dir / "a.png").string() + "'",
-              dir.path()).code == 0);
+              dir.path())
+              .code == 0);
   // the PNG is RGB over image.background (black here), i.e. the premultiplied colour, opaque
   const sweep::Image png = sweep::read_image(dir / "a.png");
   for (std::size_t i = 0; i < lib.rgba.size(); ++i)
@@ -69,9 +70,9 @@ TEST_CASE("render writes PNG, EXR and run.json that agree with the library", "[c
 
   std::ifstream in(dir / "run.json");
   const json j = json::parse(in);
-  for (const char* key : {"policy", "params", "threads", "tiles", "image", "frame_s", "prepare_s", "makespan_s", "work_s",
-                          "lower_bound_s", "efficiency", "makespan_over_lb", "imbalance_max_over_mean", "workers", "tasks",
-                          "counters", "error"})
+  for (const char* key : {"policy", "params", "threads", "tiles", "image", "frame_s", "prepare_s", "makespan_s",
+                          "work_s", "lower_bound_s", "efficiency", "makespan_over_lb", "imbalance_max_over_mean",
+                          "workers", "tasks", "counters", "error"})
     CHECK(j.contains(key));
   CHECK(j["policy"] == "timestamp-resplit");
   CHECK_THAT(j["params"].get<std::string>(), Contains("min_rows=1") && Contains("quantum_ms=0.01"));
@@ -114,7 +115,8 @@ TEST_CASE("render --repeat reports each frame, min and median", "[cli]") {
   test::write_text(dir / "scene.json", small_scene().dump());
   REQUIRE(run("render '" + (dir / "scene.json").string() + "' --repeat 3 --no-check --set image.width=32 --report '" +
                   (dir / "r.json").string() + "'",
-              dir.path()).code == 0);
+              dir.path())
+              .code == 0);
   std::ifstream in(dir / "r.json");
   const json j = json::parse(in);
   REQUIRE(j["frames"].size() == 3);
@@ -130,7 +132,8 @@ TEST_CASE("render --reference reports the colour error against an image, and ref
   const std::string scene = (dir / "scene.json").string();
   REQUIRE(run("render '" + scene + "' --no-check --out '" + (dir / "a.exr").string() + "'", dir.path()).code == 0);
   // itself: exactly no error; with samples inside each segment: some, and below the 8-bit step
-  for (const auto& [extra, zero] : {std::pair{std::string(), true}, std::pair{std::string(" --set render.segment_samples=4"), false}}) {
+  for (const auto& [extra, zero] :
+       {std::pair{std::string(), true}, std::pair{std::string(" --set render.segment_samples=4"), false}}) {
     const Run r = run("render '" + scene + "' --no-check" + extra + " --reference '" + (dir / "a.exr").string() +
                           "' --report '" + (dir / "r.json").string() + "'",
                       dir.path());
@@ -189,7 +192,8 @@ TEST_CASE("policies, info and demo", "[cli]") {
   test::write_bytes(dir / "v_3x4x5_uint8.raw", bytes);
   const Run i = run("info '" + (dir / "v_3x4x5_uint8.raw").string() + "'", dir.path());
   REQUIRE(i.code == 0);
-  CHECK_THAT(i.out, Contains("dims      3 x 4 x 5 (60 samples)") && Contains("range     [7, 200]") && Contains("uint8"));
+  CHECK_THAT(i.out,
+             Contains("dims      3 x 4 x 5 (60 samples)") && Contains("range     [7, 200]") && Contains("uint8"));
 
   const Run d = run("demo --out '" + (dir / "demo").string() +
                         "' --set image.width=40 --set image.height=32 --set volume.size=[20,20,20]",
@@ -202,8 +206,8 @@ TEST_CASE("policies, info and demo", "[cli]") {
   CHECK(fs::exists(dir / "demo" / "serial.png"));
   CHECK(fs::exists(dir / "demo" / "report.html"));
   CHECK(fs::exists(dir / "demo" / "profile.json"));
-  const std::size_t n_pol = policies::builtin_registry().names().size();  // a new policy changes no test
-  CHECK(count_files(dir / "demo") == 1 + n_pol * 2 * 2 + 3);  // images, report.html, profile.json, runs/
+  const std::size_t n_pol = policies::builtin_registry().names().size();   // a new policy changes no test
+  CHECK(count_files(dir / "demo") == 1 + n_pol * 2 * 2 + 3);               // images, report.html, profile.json, runs/
   CHECK(count_files(dir / "demo" / "runs") == n_pol * 2 * 2 + n_pol * 7);  // real runs and simulated P = 4..256
   CHECK_THAT(d.out, Contains("P=256") && Contains("report.html"));
   // the simulated table ranks against the common bound, which no run beats
@@ -214,7 +218,8 @@ TEST_CASE("policies, info and demo", "[cli]") {
     const json r = json::parse(test::read_text(e.path()));
     INFO(e.path().filename().string());
     CHECK(r["makespan_over_common_bound"].get<double>() >= 1 - 1e-9);
-    CHECK(r["common_bound_s"].get<double>() >= r["tiling_work_s"].get<double>() / r["threads"].get<double>() * (1 - 1e-12));
+    CHECK(r["common_bound_s"].get<double>() >=
+          r["tiling_work_s"].get<double>() / r["threads"].get<double>() * (1 - 1e-12));
     ++simulated;
   }
   CHECK(simulated == static_cast<int>(n_pol) * 7);
@@ -241,7 +246,8 @@ TEST_CASE("policies, info and demo", "[cli]") {
   std::istringstream pls(pl.out);
   for (std::string line; std::getline(pls, line);)
     if (line.find("(integer, ") != std::string::npos) CHECK(line.find("e+") == std::string::npos);
-  CHECK_THAT(run("render --help", dir.path()).out, Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
+  CHECK_THAT(run("render --help", dir.path()).out,
+             Contains("--policy") && Contains("--tile-size") && Contains("Exit codes"));
 }
 
 TEST_CASE("images go through a plugin loaded on the first image: other commands never load it", "[cli][errors]") {
@@ -255,8 +261,9 @@ TEST_CASE("images go through a plugin loaded on the first image: other commands 
   CHECK(p.code == 0);
   CHECK_THAT(p.out, Contains("work-stealing"));
   test::write_text(dir / "s.json", small_scene().dump());
-  const Run r = test::run_program(PARZ_CLI_PATH, "render '" + (dir / "s.json").string() + "' --out '" +
-                                                     (dir / "x.png").string() + "'", dir.path(), env);
+  const Run r = test::run_program(PARZ_CLI_PATH,
+                                  "render '" + (dir / "s.json").string() + "' --out '" + (dir / "x.png").string() + "'",
+                                  dir.path(), env);
   INFO(r.out << r.err);
   CHECK(r.code == 4);
   CHECK_THAT(r.err, Contains(missing) && Contains("PARZ_IMAGE_PLUGIN") && Contains("parz_image_oiio"));
@@ -271,26 +278,29 @@ TEST_CASE("simulate --cost-image: a per-pixel seconds image, every policy, the s
   test::ScratchDir dir("cli_cost");
   sweep::Image img(4, 4);  // 2x2 tiles costing 4, 1, 1 and 1 ms (the first channel, seconds per pixel)
   for (int y = 0; y < 4; ++y)
-    for (int x = 0; x < 4; ++x) img.rgba[(static_cast<std::size_t>(y) * 4 + x) * 4] = (x < 2 && y < 2 ? 4e-3f : 1e-3f) / 4;
+    for (int x = 0; x < 4; ++x)
+      img.rgba[(static_cast<std::size_t>(y) * 4 + x) * 4] = (x < 2 && y < 2 ? 4e-3f : 1e-3f) / 4;
   sweep::write_image(img, dir / "costs.exr");
   const Run r = run("simulate --cost-image '" + (dir / "costs.exr").string() +
-                        "' --task-cost-us 500 --policies fifo,static --threads 2 --tiles 2x2 --out '" + (dir / "s").string() + "'",
+                        "' --task-cost-us 500 --policies fifo,static --threads 2 --tiles 2x2 --out '" +
+                        (dir / "s").string() + "'",
                     dir.path());
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   const json fifo = json::parse(std::ifstream(dir / "s" / "fifo-2t.json"));
   CHECK(fifo["makespan_s"].get<double>() == Approx(4.5e-3).epsilon(1e-6));  // float pixels: 1e-6
-  CHECK(json::parse(std::ifstream(dir / "s" / "static-2t.json"))["makespan_s"].get<double>() == Approx(6e-3).epsilon(1e-6));
+  CHECK(json::parse(std::ifstream(dir / "s" / "static-2t.json"))["makespan_s"].get<double>() ==
+        Approx(6e-3).epsilon(1e-6));
   CHECK(fifo["model"]["kind"] == "additive");
   CHECK(fifo["scene"].get<std::string>().find("costs.exr") != std::string::npos);
   // bad input: a scene and a cost image; the per-task cost without one; a missing image
-  CHECK(run("simulate '" + (dir / "costs.exr").string() + "' --cost-image '" + (dir / "costs.exr").string() + "' --out '" +
-                (dir / "x").string() + "'",
+  CHECK(run("simulate '" + (dir / "costs.exr").string() + "' --cost-image '" + (dir / "costs.exr").string() +
+                "' --out '" + (dir / "x").string() + "'",
             dir.path())
             .code == 2);
   CHECK(run("simulate --profile p.json --task-cost-us 3 --out '" + (dir / "x").string() + "'", dir.path()).code == 2);
-  const Run missing = run("simulate --cost-image '" + (dir / "none.exr").string() + "' --out '" + (dir / "x").string() + "'",
-                          dir.path());
+  const Run missing = run(
+      "simulate --cost-image '" + (dir / "none.exr").string() + "' --out '" + (dir / "x").string() + "'", dir.path());
   CHECK(missing.code == 1);
   CHECK_THAT(missing.err, Contains("none.exr: cannot read image"));
   CHECK_FALSE(fs::exists(dir / "x"));
@@ -308,15 +318,17 @@ std::string npy_file(const std::string& header, const std::string& data, char ve
 }
 }  // namespace
 
-TEST_CASE("render --cost-image writes what simulate --cost-image reads: the frame's task times, pixel by pixel", "[cli]") {
+TEST_CASE("render --cost-image writes what simulate --cost-image reads: the frame's task times, pixel by pixel",
+          "[cli]") {
   test::ScratchDir dir("cli_cost_render");
   test::write_text(dir / "scene.json", small_scene().dump());
   for (const std::string ext : {".npy", ".exr"}) {
     INFO(ext);
     const std::string costs = (dir / ("c" + ext)).string(), report = (dir / ("r" + ext + ".json")).string();
-    const Run r = run("render '" + (dir / "scene.json").string() + "' --threads 2 --tiles 4x4 --policy fifo --cost-image '" +
-                          costs + "' --report '" + report + "'",
-                      dir.path());
+    const Run r =
+        run("render '" + (dir / "scene.json").string() + "' --threads 2 --tiles 4x4 --policy fifo --cost-image '" +
+                costs + "' --report '" + report + "'",
+            dir.path());
     INFO(r.out << r.err);
     REQUIRE(r.code == 0);
     const json rj = json::parse(std::ifstream(report));
@@ -326,16 +338,18 @@ TEST_CASE("render --cost-image writes what simulate --cost-image reads: the fram
     CHECK(rj["cost_image"]["total_s"].get<double>() == Approx(tasks_s).epsilon(1e-9));
     // simulated on one worker over the frame's own tiles, with no per-task cost: each task is
     // priced at its measured time, so the makespan is their sum (EXR: float32 pixels, 1e-5)
-    const Run s = run("simulate --cost-image '" + costs + "' --task-cost-us 0 --policies fifo --threads 1 --tiles 4x4 --out '" +
-                          (dir / ("s" + ext)).string() + "'",
-                      dir.path());
+    const Run s =
+        run("simulate --cost-image '" + costs + "' --task-cost-us 0 --policies fifo --threads 1 --tiles 4x4 --out '" +
+                (dir / ("s" + ext)).string() + "'",
+            dir.path());
     INFO(s.out << s.err);
     REQUIRE(s.code == 0);
     const json sj = json::parse(std::ifstream(dir / ("s" + ext) / "fifo-1t.json"));
     CHECK(sj["makespan_s"].get<double>() == Approx(tasks_s).epsilon(ext == ".npy" ? 1e-9 : 1e-5));
   }
   // an output the cost image cannot be: refused before the frame, nothing written
-  const Run png = run("render '" + (dir / "scene.json").string() + "' --cost-image '" + (dir / "c.png").string() + "'", dir.path());
+  const Run png =
+      run("render '" + (dir / "scene.json").string() + "' --cost-image '" + (dir / "c.png").string() + "'", dir.path());
   CHECK(png.code == 3);
   CHECK_THAT(png.err, Contains("c.png: unsupported extension '.png' (valid: .npy, .exr)"));
   CHECK_FALSE(Catch::contains(png.out, "frame"));
@@ -343,13 +357,16 @@ TEST_CASE("render --cost-image writes what simulate --cost-image reads: the fram
   const std::string f8 = std::string(8 * 4, '\0');
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"hello, world", "not a .npy file"},
-      {npy_file("{'descr': '<i4', 'fortran_order': False, 'shape': (2, 2), }", std::string(16, '\0')), "npy dtype '<i4'"},
+      {npy_file("{'descr': '<i4', 'fortran_order': False, 'shape': (2, 2), }", std::string(16, '\0')),
+       "npy dtype '<i4'"},
       {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2, 1), }", f8), "3 dimensions"},
-      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f8.substr(0, 20)), "npy data of 20 bytes, expected 32"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f8.substr(0, 20)),
+       "npy data of 20 bytes, expected 32"},
       {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f8, 9), "npy version 9"},
       {npy_file("{'descr': '<f8', 'shape': (2, 2), }", f8), "no 'fortran_order'"},
       {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (0, 2), }", ""), "is not 1..65536 a side"},
-      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999, 2), }", ""), "absurdly large"},
+      {npy_file("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999, 2), }", ""),
+       "absurdly large"},
       {std::string("\x93NUMPY\x01\x00\xff\xff{", 11), "truncated npy header"},
   };
   for (std::size_t i = 0; i < bad.size(); ++i) {
@@ -377,8 +394,8 @@ TEST_CASE("render VOLUME renders the scene `scene VOLUME` prints, bit for bit", 
   REQUIRE(printed.code == 0);
   const json scene = json::parse(std::ifstream(dir / "s.json"));
   CHECK(scene["volume"]["path"] == fs::absolute(vol).lexically_normal().string());
-  REQUIRE(run("render '" + (dir / "s.json").string() + "' --threads 1 --set image.width=64 --set image.height=48 --out '" +
-                  (dir / "b.exr").string() + "'",
+  REQUIRE(run("render '" + (dir / "s.json").string() +
+                  "' --threads 1 --set image.width=64 --set image.height=48 --out '" + (dir / "b.exr").string() + "'",
               dir.path())
               .code == 0);
   CHECK(sweep::compare(sweep::read_image(dir / "a.exr"), sweep::read_image(dir / "b.exr")).bitwise_equal);
@@ -398,7 +415,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
   const std::string scene = (dir / "scene.json").string();
-  const Run p = run("profile '" + scene + "' --repeat 1 --validate --out '" + (dir / "p.json").string() + "'", dir.path());
+  const Run p =
+      run("profile '" + scene + "' --repeat 1 --validate --out '" + (dir / "p.json").string() + "'", dir.path());
   INFO(p.out << p.err);
   REQUIRE(p.code == 0);
   CHECK_THAT(p.out, Contains("per point ns") && Contains("8x8 bands of 4 rows") && Contains("work median"));
@@ -414,8 +432,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   REQUIRE(s.code == 0);
   CHECK(count_files(dir / "sim") == policies::builtin_registry().names().size() * 3);
   // a simulated run.json has the real one's frame keys, with mode "simulated"
-  const Run r = run("render '" + scene + "' --threads 2 --tiles 4x4 --report '" + (dir / "real.json").string() + "'",
-                    dir.path());
+  const Run r =
+      run("render '" + scene + "' --threads 2 --tiles 4x4 --report '" + (dir / "real.json").string() + "'", dir.path());
   REQUIRE(r.code == 0);
   const json real = json::parse(std::ifstream(dir / "real.json"));
   const json sim = json::parse(std::ifstream(dir / "sim" / "fifo-3t.json"));
@@ -426,7 +444,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(real["setup_host_s"].get<double>() <= real["prepare_s"].get<double>());
   // and its other end: after the workers, within the frame
   CHECK(real["teardown_host_s"].get<double>() >= 0);
-  CHECK(real["teardown_host_s"].get<double>() + real["prepare_s"].get<double>() <= real["frame_s"].get<double>() * (1 + 1e-9));
+  CHECK(real["teardown_host_s"].get<double>() + real["prepare_s"].get<double>() <=
+        real["frame_s"].get<double>() * (1 + 1e-9));
   for (const auto& [key, value] : real.items()) {
     if (key == "load_s" || key == "classify_s" || key == "active_cells" || key == "error") continue;  // the scene's own
     INFO("key " << key);
@@ -436,8 +455,9 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(sim["tasks"].size() == 16);
 
   // a sequence of profiles (two views, as of a camera orbit), played twice on one policy object
-  const Run p2 = run("profile '" + scene + "' --set camera.azimuth=80 --repeat 1 --out '" + (dir / "p80.json").string() + "'",
-                     dir.path());
+  const Run p2 =
+      run("profile '" + scene + "' --set camera.azimuth=80 --repeat 1 --out '" + (dir / "p80.json").string() + "'",
+          dir.path());
   REQUIRE(p2.code == 0);
   const Run q = run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p80.json").string() +
                         "' --frames 2 --policies fifo,previous-frame --threads 2,8 --tiles 4x4 --out '" +
@@ -460,7 +480,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   // the rank level: strategies x R ranks x T threads, one run.json each with per-rank records
   const Run rk = run("simulate --profile '" + (dir / "p.json").string() +
                          "' --ranks 1,3 --threads 2 --policies fifo --distribute static --distribute dynamic:batch=2 "
-                         "--tiles 4x4 --out '" + (dir / "ranks").string() + "'",
+                         "--tiles 4x4 --out '" +
+                         (dir / "ranks").string() + "'",
                      dir.path());
   INFO(rk.out << rk.err);
   REQUIRE(rk.code == 0);
@@ -473,12 +494,15 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(r3["messages"]["count"].get<int>() > 4);
   CHECK(r3["tasks"].size() == 16);
   CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --distribute static --out '" +
-                (dir / "bad").string() + "'", dir.path()).code == 2);  // --distribute needs --ranks
-  const Run bad = run("profile '" + scene + "' --set image.width=40 --repeat 1 --out '" + (dir / "p40.json").string() + "'",
-                      dir.path());
+                (dir / "bad").string() + "'",
+            dir.path())
+            .code == 2);  // --distribute needs --ranks
+  const Run bad =
+      run("profile '" + scene + "' --set image.width=40 --repeat 1 --out '" + (dir / "p40.json").string() + "'",
+          dir.path());
   REQUIRE(bad.code == 0);
-  const Run mixed = run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p40.json").string() +
-                            "' --out '" + (dir / "mixed").string() + "'",
+  const Run mixed = run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" +
+                            (dir / "p40.json").string() + "' --out '" + (dir / "mixed").string() + "'",
                         dir.path());
   CHECK(mixed.code == 1);
   CHECK_THAT(mixed.err, Contains("p40.json: image is 40x"));
@@ -491,7 +515,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   INFO(j.out << j.err);
   REQUIRE(j.code == 0);
   CHECK_THAT(j.out, Contains("each case run 5 times (seeds 1..5)") && Contains("runs min..max ms"));
-  const json jr = json::parse(std::ifstream(dir / "jit" / "timestamp-resplit_band_rows_4_min_rows_4_quantum_ms_2_ways_0-8t.json"));
+  const json jr =
+      json::parse(std::ifstream(dir / "jit" / "timestamp-resplit_band_rows_4_min_rows_4_quantum_ms_2_ways_0-8t.json"));
   REQUIRE(jr["runs_makespan_s"].size() == 5);
   std::vector<double> ms;
   for (const auto& v : jr["runs_makespan_s"]) ms.push_back(v.get<double>());
@@ -499,15 +524,21 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   CHECK(jr["makespan_s"].get<double>() == ms[2]);
   CHECK(jr["jitter"] == 0.05);
   CHECK(ms.front() < ms.back());  // the noise moved the makespan
-  const Run jrep = run("report '" + (dir / "jit").string() + "' --out '" + (dir / "jit.html").string() + "'", dir.path());
+  const Run jrep =
+      run("report '" + (dir / "jit").string() + "' --out '" + (dir / "jit.html").string() + "'", dir.path());
   REQUIRE(jrep.code == 0);
   std::ifstream jhtml(dir / "jit.html");
   const std::string jpage((std::istreambuf_iterator<char>(jhtml)), std::istreambuf_iterator<char>());
-  CHECK_THAT(jpage, Contains("<th>set-up ms</th>") && Contains("<th>wrap-up ms</th>") && Contains("<th>runs: min..max ms</th>") && Contains("<td>5: "));
+  CHECK_THAT(jpage, Contains("<th>set-up ms</th>") && Contains("<th>wrap-up ms</th>") &&
+                        Contains("<th>runs: min..max ms</th>") && Contains("<td>5: "));
   CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --emulate --jitter 0.01 --threads 2 --out '" +
-                (dir / "bad").string() + "'", dir.path()).code == 2);  // the emulation has the host's own noise
+                (dir / "bad").string() + "'",
+            dir.path())
+            .code == 2);  // the emulation has the host's own noise
   CHECK(run("simulate --profile '" + (dir / "p.json").string() + "' --profile '" + (dir / "p80.json").string() +
-                "' --runs 3 --threads 2 --out '" + (dir / "bad").string() + "'", dir.path()).code == 2);
+                "' --runs 3 --threads 2 --out '" + (dir / "bad").string() + "'",
+            dir.path())
+            .code == 2);
 
   const Run e = run("simulate --profile '" + (dir / "p.json").string() +
                         "' --policies fifo,work-stealing:grain=2 --threads 2,4 --emulate --scale 2 --out '" +
@@ -527,7 +558,8 @@ TEST_CASE("profile, simulate and report: files, keys and agreement with the libr
   std::ifstream html(dir / "r.html");
   std::stringstream ss;
   ss << html.rdbuf();
-  CHECK_THAT(ss.str(), Contains("class=\"gantt\"") && Contains("class=\"heatmap\"") && Contains("class=\"curves speedup\""));
+  CHECK_THAT(ss.str(),
+             Contains("class=\"gantt\"") && Contains("class=\"heatmap\"") && Contains("class=\"curves speedup\""));
   const json trace = json::parse(std::ifstream(dir / "t.json"));
   CHECK(trace["traceEvents"].is_array());
 }
@@ -556,7 +588,8 @@ TEST_CASE("a profile whose model misses its goal is refused by simulate and swee
       if (had) setenv("PARZSWEEP_ACCEPT_MODEL_ERROR", old.c_str(), 1);
     }
   } unset;
-  const std::string sim = "simulate --profile '" + (dir / "bad.json").string() + "' --policies fifo --threads 2 --tiles 4x4 --out '";
+  const std::string sim =
+      "simulate --profile '" + (dir / "bad.json").string() + "' --policies fifo --threads 2 --tiles 4x4 --out '";
   const Run refused = run(sim + (dir / "s").string() + "'", dir.path());
   INFO(refused.out << refused.err);
   CHECK(refused.code == 1);
@@ -571,8 +604,11 @@ TEST_CASE("a profile whose model misses its goal is refused by simulate and swee
   CHECK(rec["model"]["probe_score"].get<double>() > 1);
   CHECK(rec["model"]["probes"].size() == 3);  // whole tiles, 1-row and 4-row bands
   // a simulated sweep on that profile: refused by the spec's check, unless it accepts
-  json spec = {{"scenes", {{{"file", "scene.json"}, {"profile", "bad.json"}}}}, {"policies", {"fifo"}},
-               {"threads", {2}}, {"tiles", {"4x4"}}, {"mode", "simulated"}};
+  json spec = {{"scenes", {{{"file", "scene.json"}, {"profile", "bad.json"}}}},
+               {"policies", {"fifo"}},
+               {"threads", {2}},
+               {"tiles", {"4x4"}},
+               {"mode", "simulated"}};
   test::write_text(dir / "spec.json", spec.dump());
   const Run sw = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "sw").string() + "'", dir.path());
   INFO(sw.out << sw.err);
@@ -580,14 +616,16 @@ TEST_CASE("a profile whose model misses its goal is refused by simulate and swee
   CHECK_THAT(sw.err, Contains("scenes[0].profile") && Contains("accept_model_error"));
   spec["accept_model_error"] = true;
   test::write_text(dir / "spec.json", spec.dump());
-  CHECK(run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "sw2").string() + "'", dir.path()).code == 0);
+  CHECK(run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "sw2").string() + "'", dir.path()).code ==
+        0);
 }
 
 TEST_CASE("every error is one clear line, a documented exit code and no file left behind", "[cli][errors]") {
   test::ScratchDir dir("cli");
   const std::string scene = (dir / "scene.json").string();
   test::write_text(dir / "scene.json", small_scene().dump());
-  const std::string out = " --out '" + (dir / "out" / "x.png").string() + "' --report '" + (dir / "out" / "r.json").string() + "'";
+  const std::string out =
+      " --out '" + (dir / "out" / "x.png").string() + "' --report '" + (dir / "out" / "r.json").string() + "'";
   fs::create_directories(dir / "out");
   struct Case {
     std::string args;
@@ -609,19 +647,23 @@ TEST_CASE("every error is one clear line, a documented exit code and no file lef
       {"frobnicate", 2, "unknown command 'frobnicate' (valid: render, policies, strategies, info, convert, demo"},
       {"simulate '" + scene + "' --policies fifo,nope --out '" + (dir / "out" / "s").string() + "'", 2,
        "unknown policy 'nope'"},
-      {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'", 2,
-       "unknown parameter 'quantm_ms'"},
-      {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2, "--threads: '0' is not a count in 1..1024"},
-      {"simulate --out '" + (dir / "out" / "s").string() + "'", 2, "give one of SCENE, --profile PROFILE.json or --cost-image IMAGE"},
+      {"simulate '" + scene + "' --policies timestamp-resplit:quantm_ms=5 --out '" + (dir / "out" / "s").string() + "'",
+       2, "unknown parameter 'quantm_ms'"},
+      {"simulate '" + scene + "' --threads 1,0 --out '" + (dir / "out" / "s").string() + "'", 2,
+       "--threads: '0' is not a count in 1..1024"},
+      {"simulate --out '" + (dir / "out" / "s").string() + "'", 2,
+       "give one of SCENE, --profile PROFILE.json or --cost-image IMAGE"},
       {"simulate --profile '" + (dir / "malformed.json").string() + "' --out '" + (dir / "out" / "s").string() + "'", 1,
        "malformed JSON"},
       {"simulate --profile '" + scene + "' --out '" + (dir / "out" / "s").string() + "'", 1, "not a parzsweep profile"},
-      {"simulate '" + scene + "' --emulate --threads 300 --out '" + (dir / "out" / "s").string() + "'", 1, "at most 256"},
+      {"simulate '" + scene + "' --emulate --threads 300 --out '" + (dir / "out" / "s").string() + "'", 1,
+       "at most 256"},
       {"report '" + scene + "' --out '" + (dir / "out" / "r.html").string() + "'", 1, "not a run.json"},
       {"report '" + scene + "'", 2, "give --out report.html"},
       {"render '" + scene + "' --colour red" + out, 2, "--colour"},
       {"render '" + scene + "' --policy fifoo" + out, 2, "unknown policy 'fifoo' (valid: static, fifo"},
-      {"render '" + scene + "' --policy job-sharing:rows=3" + out, 2, "unknown parameter 'rows' (valid: band_rows, min_rows)"},
+      {"render '" + scene + "' --policy job-sharing:rows=3" + out, 2,
+       "unknown parameter 'rows' (valid: band_rows, min_rows)"},
       {"render '" + scene + "' --policy job-sharing:min_rows=0" + out, 2, "out of range"},
       {"render '" + scene + "' --tiles 4by4" + out, 2, "'4by4' is not of the form AxB"},
       {"render '" + scene + "' --threads 0" + out, 2, "--threads"},
@@ -667,12 +709,9 @@ std::string slurp(const fs::path& p) {
 
 /// A sweep spec over one generated scene: policies x threads x tilings x repeat.
 json sweep_spec(const std::string& scene, json threads, int repeat) {
-  return {{"scenes", {scene}},
-          {"policies", {"fifo", "timestamp-resplit:quantum_ms=5"}},
-          {"threads", threads},
-          {"tiles", {"4x4", "tile:16x16"}},
-          {"repeat", repeat},
-          {"mode", "real"},
+  return {{"scenes", {scene}},  {"policies", {"fifo", "timestamp-resplit:quantum_ms=5"}},
+          {"threads", threads}, {"tiles", {"4x4", "tile:16x16"}},
+          {"repeat", repeat},   {"mode", "real"},
           {"images", true}};
 }
 
@@ -711,22 +750,24 @@ TEST_CASE("sweep: a small real sweep writes every documented output", "[cli][swe
   std::ifstream csv(dir / "out" / "results.csv");
   std::string header;
   std::getline(csv, header);
-  CHECK(header == "key,scene,set,policy,params,threads,tiles,mode,repeat,frame_s,makespan_s,lower_bound_s,work_s,"
-                  "efficiency,makespan_over_lb,imbalance_max_over_mean,relative_imbalance,splits,steals,shares,points,"
-                  "faces,fragments,segments,identical,tiling_work_s,common_bound_s,bound_binds,makespan_over_common_bound,"
-                  "redundant_work_s");
+  CHECK(header ==
+        "key,scene,set,policy,params,threads,tiles,mode,repeat,frame_s,makespan_s,lower_bound_s,work_s,"
+        "efficiency,makespan_over_lb,imbalance_max_over_mean,relative_imbalance,splits,steals,shares,points,"
+        "faces,fragments,segments,identical,tiling_work_s,common_bound_s,bound_binds,makespan_over_common_bound,"
+        "redundant_work_s");
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   CHECK(rows == 8);
   CHECK_THAT(slurp(dir / "out" / "report.html"), Contains("class=\"gantt\""));
   // running it again without --resume would mix two sweeps: refused
-  const Run again = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+  const Run again =
+      run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
   CHECK(again.code == 3);
   CHECK_THAT(again.err, Contains("give --resume"));
   // an edited spec reruns exactly what changed: threads {1, 2} -> {1, 3}
   test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 3}, 1).dump());
-  const Run edit = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "' --resume",
-                       dir.path());
+  const Run edit =
+      run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "' --resume", dir.path());
   INFO(edit.out << edit.err);
   REQUIRE(edit.code == 0);
   CHECK_THAT(edit.out, Contains("resume: 4 of 8 runs already recorded") && Contains("4 run now"));
@@ -741,7 +782,9 @@ TEST_CASE("sweep: killed midway and resumed equals an uninterrupted sweep", "[cl
   test::write_text(dir / "spec.json", sweep_spec("scene.json", {1, 2}, 3).dump());  // 24 runs
   const std::string cmd = std::string("'") + PARZ_CLI_PATH + "' sweep '" + (dir / "spec.json").string() + "' --out '";
   // the uninterrupted reference
-  REQUIRE(run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "full").string() + "'", dir.path()).code == 0);
+  REQUIRE(
+      run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "full").string() + "'", dir.path()).code ==
+      0);
   // SIGKILL once a few runs are recorded, then a torn line as a kill mid-write would leave
   const fs::path part = dir / "part";
   const std::string kill_script = "bash -c \"" + cmd + part.string() + "' >/dev/null 2>&1 & pid=\\$!; " +
@@ -754,7 +797,8 @@ TEST_CASE("sweep: killed midway and resumed equals an uninterrupted sweep", "[cl
   REQUIRE(before.size() >= 5);
   REQUIRE(before.size() < 24);
   { std::ofstream(part / "results.jsonl", std::ios::app) << "{\"key\": \"0123"; }  // torn
-  const Run resumed = run("sweep '" + (dir / "spec.json").string() + "' --out '" + part.string() + "' --resume", dir.path());
+  const Run resumed =
+      run("sweep '" + (dir / "spec.json").string() + "' --out '" + part.string() + "' --resume", dir.path());
   INFO(resumed.out << resumed.err);
   REQUIRE(resumed.code == 0);
   CHECK_THAT(resumed.err, Contains("dropped the torn last line"));
@@ -788,7 +832,8 @@ TEST_CASE("sweep: SIGINT stops after the current run and says how to resume", "[
                              "' --out '" + out.string() + "' > '" + (dir / "o.txt").string() + "' 2>&1 & pid=\\$!; " +
                              "for i in \\$(seq 2000); do n=\\$(cat '" + (out / "results.jsonl").string() +
                              "' 2>/dev/null | wc -l); [ \\$n -ge 2 ] && break; sleep 0.01; done; kill -INT \\$pid; "
-                             "wait \\$pid; echo \\$? > '" + (dir / "code.txt").string() + "'\"";
+                             "wait \\$pid; echo \\$? > '" +
+                             (dir / "code.txt").string() + "'\"";
   std::system(script.c_str());
   const std::string text = slurp(dir / "o.txt");
   INFO(text);
@@ -816,21 +861,30 @@ TEST_CASE("sweep: every spec error names its JSON path before anything runs", "[
       {spec([](json& s) { s["policies"][1] = "timestamp-resplit:quantm_ms=5"; }),
        "policies[1]: policy 'timestamp-resplit': unknown parameter 'quantm_ms' (valid:"},
       {spec([](json& s) { s["policies"][0] = "fifoo"; }), "policies[0]: unknown policy 'fifoo'"},
-      {spec([](json& s) { s["policies"][0] = json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 0}}}}}; }),
+      {spec([](json& s) {
+         s["policies"][0] = json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 0}}}}};
+       }),
        "policies[0].grid.band_rows[1]: policy 'job-sharing': band_rows"},
       {spec([](json& s) { s["threds"] = 2; }), "threds: unknown key (valid: scenes"},
       {spec([](json& s) { s["threads"][1] = 0; }), "threads[1]: must be an integer in 1..1024"},
       {spec([](json& s) { s["tiles"][0] = "4by4"; }), "tiles[0]:"},
       {spec([](json& s) { s["scenes"][0] = "none.json"; }), "scenes[0]: scene file"},
-      {spec([](json& s) { s["scenes"][0] = json{{"file", "scene.json"}, {"sett", 1}}; }), "scenes[0].sett: unknown key"},
+      {spec([](json& s) {
+         s["scenes"][0] = json{{"file", "scene.json"}, {"sett", 1}};
+       }),
+       "scenes[0].sett: unknown key"},
       {spec([](json& s) { s["mode"] = "fast"; }), "mode: unknown mode 'fast' (valid: real, simulated, emulated)"},
-      {spec([](json& s) { s["exclude"] = {{{"polcy", "fifo"}}}; }), "exclude[0].polcy: unknown key"},
+      {spec([](json& s) {
+         s["exclude"] = {{{"polcy", "fifo"}}};
+       }),
+       "exclude[0].polcy: unknown key"},
       {spec([](json& s) { s["repeat"] = 0; }), "repeat: must be an integer in 1..1000"},
       {spec([](json& s) { s.erase("policies"); }), "policies: missing"},
   };
   for (const auto& c : cases) {
     test::write_text(dir / "spec.json", c.spec.dump());
-    const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
+    const Run r =
+        run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
     INFO("spec " << c.spec.dump() << "\nstderr: " << r.err);
     CHECK(r.code == 1);
     CHECK_THAT(r.err, Contains(c.message));
@@ -844,7 +898,8 @@ TEST_CASE("sweep: simulated mode and excludes", "[cli][sweep]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
   json s = {{"scenes", {json{{"file", "scene.json"}, {"set", {{"camera.azimuth", 37}}}}}},
-            {"policies", {"static", json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 4}}, {"min_rows", {1, 2}}}}}}},
+            {"policies",
+             {"static", json{{"policy", "job-sharing"}, {"grid", {{"band_rows", {1, 4}}, {"min_rows", {1, 2}}}}}}},
             {"threads", {1, 4, 256}},
             {"tiles", {"8x8"}},
             {"mode", "simulated"},
@@ -862,11 +917,13 @@ TEST_CASE("sweep: simulated mode and excludes", "[cli][sweep]") {
   }
 }
 
-TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in the spec, and says how far it is trusted",
-          "[cli][sweep]") {
+TEST_CASE(
+    "sweep: a simulated sweep keeps the profile it measured, takes one in the spec, and says how far it is trusted",
+    "[cli][sweep]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
-  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path()).code == 0);
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path())
+              .code == 0);
   // a profile as `profile --validate` leaves it: its held-out error, one tiling past the goal
   json prof = json::parse(slurp(dir / "p.json"));
   prof["validation"] = {{{"tiling", "4x4"}, {"median_rel_err", 0.04}, {"p90_rel_err", 0.12}},
@@ -874,7 +931,10 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
   prof["validation_warning"] = "the cost model misses its goal on 1 of 2 validation tilings: 8x8";
   test::write_text(dir / "validated.json", prof.dump());
   const json spec = {{"scenes", {json{{"file", "scene.json"}, {"profile", "validated.json"}}, "scene.json"}},
-                     {"policies", {"fifo"}}, {"threads", {1, 8}}, {"tiles", {"4x4"}}, {"mode", "simulated"}};
+                     {"policies", {"fifo"}},
+                     {"threads", {1, 8}},
+                     {"tiles", {"4x4"}},
+                     {"mode", "simulated"}};
   test::write_text(dir / "spec.json", spec.dump());
   const Run r = run("sweep '" + (dir / "spec.json").string() + "' --out '" + (dir / "out").string() + "'", dir.path());
   INFO(r.out << r.err);
@@ -909,7 +969,8 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
   const std::string html = slurp(dir / "out" / "report.html");
   // every profile measured its probes: none is unvalidated; whether the measured ones missed
   // the goal is the host's noise, so only the given ones' verdict is asserted
-  CHECK_THAT(html, Contains("Model trust:</b> 4 runs are priced by a cost model. 0 of them come from a profile whose error"));
+  CHECK_THAT(html,
+             Contains("Model trust:</b> 4 runs are priced by a cost model. 0 of them come from a profile whose error"));
   CHECK_THAT(html, Contains("and 0 simulated ones charge none of the executor's start and wake-up costs"));
   CHECK_THAT(html, Contains("held out 7.0%, 31.0% (worst of 2 tilings), past the goal"));
   CHECK_THAT(html, Contains("validated: not measured"));
@@ -920,8 +981,10 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
   CHECK(rep.code == 0);
   CHECK_THAT(rep.out, Contains("4 runs"));
   // a profile of another image, or one in a real sweep, is refused before anything runs
-  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --set image.width=40 --out '" + (dir / "other.json").string() + "'",
-              dir.path()).code == 0);
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --set image.width=40 --out '" +
+                  (dir / "other.json").string() + "'",
+              dir.path())
+              .code == 0);
   json bad = spec;
   bad["scenes"][0]["profile"] = "other.json";
   test::write_text(dir / "bad.json", bad.dump());
@@ -941,8 +1004,8 @@ TEST_CASE("sweep: a simulated sweep keeps the profile it measured, takes one in 
 TEST_CASE("render: a real run carries its tiling's measured common bound beside the error check", "[cli]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
-  const Run r = run("render '" + (dir / "scene.json").string() + "' --threads 2 --tiles 4x4 --policy job-sharing --report '" +
-                        (dir / "r.json").string() + "'",
+  const Run r = run("render '" + (dir / "scene.json").string() +
+                        "' --threads 2 --tiles 4x4 --policy job-sharing --report '" + (dir / "r.json").string() + "'",
                     dir.path());
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
@@ -954,11 +1017,13 @@ TEST_CASE("render: a real run carries its tiling's measured common bound beside 
   CHECK(unit > 0);
   CHECK(unit <= work);
   CHECK(j["common_bound_s"].get<double>() == Approx(std::max(work / 2, unit)));
-  CHECK(j["makespan_over_common_bound"].get<double>() == Approx(j["makespan_s"].get<double>() / j["common_bound_s"].get<double>()));
+  CHECK(j["makespan_over_common_bound"].get<double>() ==
+        Approx(j["makespan_s"].get<double>() / j["common_bound_s"].get<double>()));
   CHECK(j["redundant_work_s"].get<double>() == Approx(j["work_s"].get<double>() - work));
   // --no-check measures neither the serial image nor the bound's reference frame
-  const Run n = run("render '" + (dir / "scene.json").string() + "' --no-check --report '" + (dir / "n.json").string() + "'",
-                    dir.path());
+  const Run n =
+      run("render '" + (dir / "scene.json").string() + "' --no-check --report '" + (dir / "n.json").string() + "'",
+          dir.path());
   REQUIRE(n.code == 0);
   CHECK_FALSE(json::parse(slurp(dir / "n.json")).contains("common_bound_s"));
 }
@@ -966,19 +1031,22 @@ TEST_CASE("render: a real run carries its tiling's measured common bound beside 
 TEST_CASE("report: --gantt chooses the runs drawn and traced, --max-gantt how many", "[cli][report]") {
   test::ScratchDir dir("cli");
   test::write_text(dir / "scene.json", small_scene().dump());
-  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path()).code == 0);
-  REQUIRE(run("simulate --profile '" + (dir / "p.json").string() + "' --policies fifo,job-sharing,static --threads 1,4,16 --out '" +
-                  (dir / "sim").string() + "'",
+  REQUIRE(run("profile '" + (dir / "scene.json").string() + "' --out '" + (dir / "p.json").string() + "'", dir.path())
+              .code == 0);
+  REQUIRE(run("simulate --profile '" + (dir / "p.json").string() +
+                  "' --policies fifo,job-sharing,static --threads 1,4,16 --out '" + (dir / "sim").string() + "'",
               dir.path())
               .code == 0);
   auto charts = [](const std::string& html) {
     std::size_t n = 0;
-    for (auto at = html.find("class=\"gantt\""); at != std::string::npos; at = html.find("class=\"gantt\"", at + 1)) ++n;
+    for (auto at = html.find("class=\"gantt\""); at != std::string::npos; at = html.find("class=\"gantt\"", at + 1))
+      ++n;
     return n;
   };
   const std::string base = "report '" + (dir / "sim").string() + "' --out '" + (dir / "r.html").string() + "'";
-  Run r = run(base + " --gantt 'policy=job-sharing,P=16' --gantt policy=static --trace '" + (dir / "t.json").string() + "'",
-              dir.path());
+  Run r =
+      run(base + " --gantt 'policy=job-sharing,P=16' --gantt policy=static --trace '" + (dir / "t.json").string() + "'",
+          dir.path());
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   CHECK(charts(slurp(dir / "r.html")) == 1 + 3);  // job-sharing at 16, static at every P

@@ -74,10 +74,11 @@ TEST_CASE("rank strategies: static blocks, dynamic batches, LPT on estimates", "
   CHECK(pooled <= 0.2 * 31 + 1);
 }
 
-TEST_CASE("rank strategies: unknown names and parameters are refused with what is valid", "[unit][distributed][errors]") {
+TEST_CASE("rank strategies: unknown names and parameters are refused with what is valid",
+          "[unit][distributed][errors]") {
   const auto& reg = dist::builtin_strategies();
-  CHECK_THROWS_WITH(reg.resolve("round-robin"), Contains("unknown rank strategy 'round-robin'") &&
-                                                    Contains("static, dynamic, cost-lpt"));
+  CHECK_THROWS_WITH(reg.resolve("round-robin"),
+                    Contains("unknown rank strategy 'round-robin'") && Contains("static, dynamic, cost-lpt"));
   CHECK_THROWS_WITH(reg.resolve("dynamic:batch=0"), Contains("strategy 'dynamic'") && Contains("batch"));
   CHECK_THROWS_WITH(reg.resolve("dynamic:size=2"), Contains("unknown parameter 'size'"));
   CHECK_THROWS_WITH(reg.resolve("cost-lpt:reserve=2"), Contains("reserve"));

@@ -28,15 +28,21 @@ struct Expect {
   sweep::VoxelType type;
   double slope = 1, inter = 0;
 };
-const std::vector<Expect> kFiles = {
-    {"mha_uint8.mha", sweep::VoxelType::uint8},        {"mha_int16_z.mha", sweep::VoxelType::int16},
-    {"mhd_float.mhd", sweep::VoxelType::float32},      {"mhd_uint16_z.mhd", sweep::VoxelType::uint16},
-    {"vti_ascii.vti", sweep::VoxelType::float32},      {"vti_binary.vti", sweep::VoxelType::int16},
-    {"vti_binary_z.vti", sweep::VoxelType::uint16},    {"vti_appended_raw.vti", sweep::VoxelType::uint8},
-    {"vti_appended_raw_z.vti", sweep::VoxelType::float32}, {"vti_appended_b64_z.vti", sweep::VoxelType::int16},
-    {"nifti1_uint8.nii", sweep::VoxelType::uint8},     {"nifti1_int16.nii.gz", sweep::VoxelType::int16},
-    {"nifti2_float.nii", sweep::VoxelType::float32},   {"nifti1_uint16.nii.gz", sweep::VoxelType::uint16},
-    {"nifti1_scaled.nii", sweep::VoxelType::float32, 0.5, 1.0}};
+const std::vector<Expect> kFiles = {{"mha_uint8.mha", sweep::VoxelType::uint8},
+                                    {"mha_int16_z.mha", sweep::VoxelType::int16},
+                                    {"mhd_float.mhd", sweep::VoxelType::float32},
+                                    {"mhd_uint16_z.mhd", sweep::VoxelType::uint16},
+                                    {"vti_ascii.vti", sweep::VoxelType::float32},
+                                    {"vti_binary.vti", sweep::VoxelType::int16},
+                                    {"vti_binary_z.vti", sweep::VoxelType::uint16},
+                                    {"vti_appended_raw.vti", sweep::VoxelType::uint8},
+                                    {"vti_appended_raw_z.vti", sweep::VoxelType::float32},
+                                    {"vti_appended_b64_z.vti", sweep::VoxelType::int16},
+                                    {"nifti1_uint8.nii", sweep::VoxelType::uint8},
+                                    {"nifti1_int16.nii.gz", sweep::VoxelType::int16},
+                                    {"nifti2_float.nii", sweep::VoxelType::float32},
+                                    {"nifti1_uint16.nii.gz", sweep::VoxelType::uint16},
+                                    {"nifti1_scaled.nii", sweep::VoxelType::float32, 0.5, 1.0}};
 
 // sample(i, j, k) = i + 5 j + 20 k on a 5x4x3 grid with spacing (0.5, 1, 2), as written
 void check_grid(const sweep::Volume& v, const Expect& e) {
@@ -66,7 +72,9 @@ TEST_CASE("files freshly written by this machine's VTK and NiBabel read exactly"
     return;
   }
   test::ScratchDir dir("formats");
-  REQUIRE(std::system(("/usr/bin/python3 '" + (kShipped / "make_formats.py").string() + "' '" + dir.path().string() + "'").c_str()) == 0);
+  REQUIRE(
+      std::system(("/usr/bin/python3 '" + (kShipped / "make_formats.py").string() + "' '" + dir.path().string() + "'")
+                      .c_str()) == 0);
   for (const auto& e : kFiles) check_grid(sweep::read_volume(dir / e.file), e);
 }
 
@@ -98,19 +106,24 @@ TEST_CASE("bad MetaImage, VTI and NIfTI files give an error naming the file and 
   CHECK_THROWS_WITH(sweep::read_volume(cut("mha_uint8.mha", 5)), Contains("truncated data"));
   CHECK_THROWS_WITH(sweep::read_volume(write("nodata.mhd", mha_header + "ElementDataFile = missing.raw\n")),
                     Contains("file not found"));
-  CHECK_THROWS_WITH(sweep::read_volume(write("type.mha", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_DOUBLE\nElementDataFile = LOCAL\n")),
+  CHECK_THROWS_WITH(sweep::read_volume(write(
+                        "type.mha", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_DOUBLE\nElementDataFile = LOCAL\n")),
                     Contains("MET_DOUBLE' is not supported"));
-  CHECK_THROWS_WITH(sweep::read_volume(write("dims.mha", "NDims = 2\nDimSize = 2 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n")),
+  CHECK_THROWS_WITH(sweep::read_volume(write(
+                        "dims.mha", "NDims = 2\nDimSize = 2 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n")),
                     Contains("only 3-D"));
-  CHECK_THROWS_WITH(sweep::read_volume(write("rot.mha", mha_header + "TransformMatrix = 0 1 0 1 0 0 0 0 1\nElementDataFile = LOCAL\n" +
-                                                            std::string(8, 'x'))),
+  CHECK_THROWS_WITH(sweep::read_volume(
+                        write("rot.mha", mha_header + "TransformMatrix = 0 1 0 1 0 0 0 0 1\nElementDataFile = LOCAL\n" +
+                                             std::string(8, 'x'))),
                     Contains("not the identity"));
-  CHECK_THROWS_WITH(sweep::read_volume(write("huge.mha", "NDims = 3\nDimSize = 100000 100000 100000\nElementType = MET_UCHAR\n"
-                                                         "ElementDataFile = LOCAL\n")),
+  CHECK_THROWS_WITH(sweep::read_volume(write("huge.mha",
+                                             "NDims = 3\nDimSize = 100000 100000 100000\nElementType = MET_UCHAR\n"
+                                             "ElementDataFile = LOCAL\n")),
                     Contains("DimSize"));
   CHECK_THROWS_WITH(sweep::read_volume(write("nokey.mha", mha_header)), Contains("no ElementDataFile"));
 
-  CHECK_THROWS_WITH(sweep::read_volume(write("bad.vti", "<VTKFile type=\"ImageData\"><ImageData")), Contains("malformed XML"));
+  CHECK_THROWS_WITH(sweep::read_volume(write("bad.vti", "<VTKFile type=\"ImageData\"><ImageData")),
+                    Contains("malformed XML"));
   CHECK_THROWS_WITH(sweep::read_volume(write("poly.vti", "<VTKFile type=\"PolyData\"/>")), Contains("only ImageData"));
   CHECK_THROWS_WITH(sweep::read_volume(cut("vti_appended_raw_z.vti", 60)), Contains("vti"));
   {

@@ -33,8 +33,8 @@ TEST_CASE("constant cube, checkerboard, shell and blobs", "[unit][generators]") 
   CHECK(k.at(3, 3, 3) == 1.0f);
 
   const Volume s = spherical_shell({21, 21, 21}, 0.5, 0.2);
-  CHECK(s.at(10, 10, 10) == 0.0f);                     // centre: r = 0, far from the shell
-  CHECK(s.at(15, 10, 10) == Approx(1.0).margin(1e-6)); // r = 0.5 exactly on the shell
+  CHECK(s.at(10, 10, 10) == 0.0f);                      // centre: r = 0, far from the shell
+  CHECK(s.at(15, 10, 10) == Approx(1.0).margin(1e-6));  // r = 0.5 exactly on the shell
 
   const Volume b = gaussian_blobs({16, 16, 16}, {{{0.0, 0.0, 0.0}, 0.1, 2.0}});
   CHECK(b.at(0, 0, 0) == Approx(2.0));

@@ -26,8 +26,8 @@
 
 namespace fs = std::filesystem;
 using namespace parz;
-using nlohmann::json;
 using Catch::Matchers::Contains;
+using nlohmann::json;
 using namespace parz::test::hostile;
 
 namespace {
@@ -40,9 +40,10 @@ TEST_CASE("unbounded text does not exhaust the stack: long NRRD numbers, long pa
   test::ScratchDir dir("hostile");
   // a 50,000-character number in space directions (std::regex's recursive matcher crashed)
   const std::string big(50000, '1');
-  test::write_text(dir / "long.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nspace dimension: 3\n"
-                                      "space directions: (" + big + ",0,0) (0,1,0) (0,0,1)\nencoding: raw\n\n" +
-                                          std::string(8, '\0'));
+  test::write_text(dir / "long.nhdr",
+                   "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nspace dimension: 3\n"
+                   "space directions: (" +
+                       big + ",0,0) (0,1,0) (0,0,1)\nencoding: raw\n\n" + std::string(8, '\0'));
   CHECK_THROWS_WITH(sweep::read_volume(dir / "long.nhdr"), Contains("space directions"));
   auto r = cli("info " + q(dir / "long.nhdr"), dir.path());
   CHECK(r.code == 1);
@@ -63,8 +64,9 @@ TEST_CASE("unbounded text does not exhaust the stack: long NRRD numbers, long pa
   check_one_line(r);
 
   // JSON nested 100,000 deep as a scene value and as a --set value
-  test::write_text(dir / "deep.json", R"({"volume": {"generator": "blobs"}, "transfer_function": {"preset": "threshold", "threshold": )" +
-                                          nested(100000) + "}}");
+  test::write_text(dir / "deep.json",
+                   R"({"volume": {"generator": "blobs"}, "transfer_function": {"preset": "threshold", "threshold": )" +
+                       nested(100000) + "}}");
   r = cli("render " + q(dir / "deep.json"), dir.path());
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("nested deeper than 64"));
@@ -81,7 +83,8 @@ TEST_CASE("unbounded text does not exhaust the stack: long NRRD numbers, long pa
 TEST_CASE("duplicate JSON keys are refused with their path; numbers must fit a double", "[hostile]") {
   CHECK_THROWS_WITH(parz::parse_json(R"({"camera": {"azimuth": 1, "azimuth": 2}})", "s.json"),
                     Contains("s.json: camera.azimuth: key given twice"));
-  CHECK_THROWS_WITH(parz::parse_json(R"({"a": [{"b": 1}, {"b": 1, "b": 2}]})", "s.json"), Contains("a[1].b: key given twice"));
+  CHECK_THROWS_WITH(parz::parse_json(R"({"a": [{"b": 1}, {"b": 1, "b": 2}]})", "s.json"),
+                    Contains("a[1].b: key given twice"));
   CHECK(parz::parse_json(R"({"a": {"b": 1}, "c": {"b": 1}})", "s.json")["c"]["b"] == 1);  // same key, other objects
   CHECK_THROWS_WITH(parz::parse_json(R"({"image": {"width": 1e999}})", "s.json"), Contains("number overflow"));
 
@@ -134,7 +137,9 @@ TEST_CASE("null, a directory as the scene and a number where an array belongs na
     CHECK_THAT(r.err, Contains(std::string("volume.blobs[0].") + key + ": expected a number, got null"));
   }
   // null threshold keeps its documented meaning (the data's minimum)
-  CHECK(cli("render " + q(dir / "scene.json") + " --no-check --set transfer_function.threshold=null", dir.path()).code == 0);
+  CHECK(
+      cli("render " + q(dir / "scene.json") + " --no-check --set transfer_function.threshold=null", dir.path()).code ==
+      0);
 
   fs::create_directory(dir / "adir");
   auto r = cli("render " + q(dir / "adir"), dir.path());
@@ -241,7 +246,8 @@ TEST_CASE("a failed write reports failure and leaves nothing; outputs land toget
   s["image"] = {{"width", 256}, {"height", 256}};
   test::write_text(dir / "scene.json", s.dump());
   // a file-size limit of 4 KiB: the PNG (tens of KB) cannot be written
-  auto r = cli("render " + q(dir / "scene.json") + " --no-check --out " + q(dir / "img.png"), dir.path(), "ulimit -f 4;");
+  auto r =
+      cli("render " + q(dir / "scene.json") + " --no-check --out " + q(dir / "img.png"), dir.path(), "ulimit -f 4;");
   INFO(r.out << r.err);
   CHECK(r.code == 3);
   CHECK_THAT(r.err, Contains("img.png: write failed: File too large"));
@@ -261,7 +267,8 @@ TEST_CASE("a failed write reports failure and leaves nothing; outputs land toget
 
   // a full disk, where this machine lets the test mount a tiny tmpfs (root)
   fs::create_directory(dir / "full");
-  if (::geteuid() == 0 && std::system(("mount -t tmpfs -o size=16k tmpfs " + q(dir / "full") + " 2>/dev/null").c_str()) == 0) {
+  if (::geteuid() == 0 &&
+      std::system(("mount -t tmpfs -o size=16k tmpfs " + q(dir / "full") + " 2>/dev/null").c_str()) == 0) {
     s["image"] = {{"width", 512}, {"height", 512}};
     test::write_text(dir / "scene.json", s.dump());
     r = cli("render " + q(dir / "scene.json") + " --no-check --out " + q(dir / "full" / "img.exr"), dir.path());
@@ -280,9 +287,9 @@ TEST_CASE("a scene path with bytes that are not UTF-8 still gets its report", "[
   test::ScratchDir dir("hostile");
   const std::string name = "sc\xe9ne.json";  // Latin-1 e-acute
   test::write_text(dir / name, small_scene().dump());
-  const auto r = cli("render " + q(dir / name) + " --no-check --out " + q(dir / "img.png") + " --report " +
-                         q(dir / "r.json"),
-                     dir.path());
+  const auto r =
+      cli("render " + q(dir / name) + " --no-check --out " + q(dir / "img.png") + " --report " + q(dir / "r.json"),
+          dir.path());
   INFO(r.err);
   REQUIRE(r.code == 0);
   const json j = json::parse(test::read_text(dir / "r.json"));
@@ -315,9 +322,10 @@ TEST_CASE("SIGINT and SIGTERM remove the temporaries of outputs being written", 
   s["image"] = {{"width", 1024}, {"height", 1024}};
   test::write_text(dir / "scene.json", s.dump());
   for (int delay_ms : {50, 150, 300, 600}) {
-    const std::string cmd = "{ '" + std::string(PARZ_CLI_PATH) + "' render " + q(dir / "scene.json") + " --no-check --out " +
-                            q(dir / "img.exr") + " --report " + q(dir / "r.json") + " >/dev/null 2>&1 & pid=$!; sleep " +
-                            std::to_string(delay_ms / 1000.0) + "; kill -TERM $pid; wait $pid; } 2>/dev/null";
+    const std::string cmd = "{ '" + std::string(PARZ_CLI_PATH) + "' render " + q(dir / "scene.json") +
+                            " --no-check --out " + q(dir / "img.exr") + " --report " + q(dir / "r.json") +
+                            " >/dev/null 2>&1 & pid=$!; sleep " + std::to_string(delay_ms / 1000.0) +
+                            "; kill -TERM $pid; wait $pid; } 2>/dev/null";
     std::system(cmd.c_str());
     for (const auto& n : leftovers(dir.path(), {"scene.json", "img.exr", "r.json"})) FAIL("left behind: " << n);
     CHECK(fs::exists(dir / "img.exr") == fs::exists(dir / "r.json"));
@@ -332,8 +340,8 @@ TEST_CASE("volume file errors say what is wrong", "[hostile]") {
   auto gz = test::gzip(data);
   auto nhdr = [&](const std::string& name, const std::vector<unsigned char>& payload) {
     test::write_bytes(dir / (name + ".gz"), payload);
-    test::write_text(dir / (name + ".nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\ndata file: " +
-                                                 name + ".gz\n");
+    test::write_text(dir / (name + ".nhdr"),
+                     "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\ndata file: " + name + ".gz\n");
     return dir / (name + ".nhdr");
   };
   auto cut = gz;
@@ -348,9 +356,11 @@ TEST_CASE("volume file errors say what is wrong", "[hostile]") {
   two.insert(two.end(), half.begin(), half.end());
   CHECK(sweep::read_volume(nhdr("two", two)).count() == 64);
 
-  test::write_text(dir / "list.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 2\nencoding: raw\n"
-                                      "data file: LIST\nslice0.raw\nslice1.raw\n");
-  CHECK_THROWS_WITH(sweep::read_volume(dir / "list.nhdr"), Contains("'data file: LIST' (one slice file per line) is not supported"));
+  test::write_text(dir / "list.nhdr",
+                   "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 2\nencoding: raw\n"
+                   "data file: LIST\nslice0.raw\nslice1.raw\n");
+  CHECK_THROWS_WITH(sweep::read_volume(dir / "list.nhdr"),
+                    Contains("'data file: LIST' (one slice file per line) is not supported"));
 
   // a raw file whose name carries no layout: the message says what the user can do, and the
   // scene can give the layout
@@ -369,8 +379,9 @@ TEST_CASE("volume file errors say what is wrong", "[hostile]") {
   CHECK_THAT(r.err, Contains("trailing bytes"));
 
   // spacing out of range names the field, in a header and in a scene
-  test::write_text(dir / "sp.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1e300 1 1\n"
-                                    "encoding: gzip\ndata file: junk.gz\n");
+  test::write_text(dir / "sp.nhdr",
+                   "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1e300 1 1\n"
+                   "encoding: gzip\ndata file: junk.gz\n");
   CHECK_THROWS_WITH(sweep::read_volume(dir / "sp.nhdr"), Contains("spacings: '1e300' must lie in"));
   s = small_scene();
   s["volume"]["spacing"] = {1e300, 1, 1};

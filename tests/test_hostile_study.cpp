@@ -24,8 +24,8 @@
 
 namespace fs = std::filesystem;
 using namespace parz;
-using nlohmann::json;
 using Catch::Matchers::Contains;
+using nlohmann::json;
 using namespace parz::test::hostile;
 
 namespace {
@@ -67,14 +67,26 @@ TEST_CASE("a run.json is validated by type and range before the report draws it"
   };
   const std::vector<Case> cases = {
       // the script injection: a string in a rect of a run that is not the first
-      {[](json& j) { j["tasks"][0]["rect"][2] = "</title></svg><script>alert(1)</script>"; }, "tasks[0].rect[2]: must be an integer"},
-      {[](json& j) { j["tasks"][0]["rect"] = {0, 0}; }, "tasks[0].rect: must be [x0, y0, x1, y1]"},
+      {[](json& j) { j["tasks"][0]["rect"][2] = "</title></svg><script>alert(1)</script>"; },
+       "tasks[0].rect[2]: must be an integer"},
+      {[](json& j) {
+         j["tasks"][0]["rect"] = {0, 0};
+       },
+       "tasks[0].rect: must be [x0, y0, x1, y1]"},
       {[](json& j) { j["tasks"][0].erase("rect"); }, "tasks[0].rect: missing"},
       {[](json& j) { j["tasks"][0]["rect"][0] = -5; }, "tasks[0].rect[0]: must be an integer in 0..32"},
       {[](json& j) { j["tasks"][0]["rect"][3] = 25; }, "tasks[0].rect[3]: must be an integer in"},
-      {[](json& j) { j["threads"] = 1e8; j["threads_per_rank"] = 1; }, "threads: must be an integer in 1..1048576"},
+      {[](json& j) {
+         j["threads"] = 1e8;
+         j["threads_per_rank"] = 1;
+       },
+       "threads: must be an integer in 1..1048576"},
       {[](json& j) { j["threads"] = 2147483647; }, "threads: must be an integer in 1..1048576"},
-      {[](json& j) { j["threads"] = 4096; j["threads_per_rank"] = 1; }, "threads_per_rank: gives more than 1024 ranks"},
+      {[](json& j) {
+         j["threads"] = 4096;
+         j["threads_per_rank"] = 1;
+       },
+       "threads_per_rank: gives more than 1024 ranks"},
       {[](json& j) { j["policy"] = 3; }, "policy: must be a string"},
       {[](json& j) { j["mode"] = json::array(); }, "mode: must be a string"},
       {[](json& j) { j["tasks"] = "many"; }, "tasks: must be an array"},
@@ -119,7 +131,8 @@ TEST_CASE("a run.json is validated by type and range before the report draws it"
   // times beyond 1e9 s overflowed the report's differences
   j = good;
   j["tasks"][0]["end_s"] = 1e300;
-  CHECK_THROWS_WITH(analysis::check_run_record(j, "r.json"), Contains("r.json: tasks[0].end_s: must be a finite number in"));
+  CHECK_THROWS_WITH(analysis::check_run_record(j, "r.json"),
+                    Contains("r.json: tasks[0].end_s: must be a finite number in"));
   // a record that declares a million workers and uses two: the trace names only those two
   j = good;
   j["threads"] = analysis::kMaxRecordWorkers;
@@ -164,14 +177,18 @@ TEST_CASE("report: FIFOs and devices are refused at once, and skipped in a direc
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Contains("is a directory, not a PNG image"));
   // JSON inputs have a size cap: checked from the file's size, before reading
-  CHECK_THROWS_WITH(parz::read_regular_file(dir / "p.json", "profile", 10), Contains("more than the 0 MiB a profile may have"));
+  CHECK_THROWS_WITH(parz::read_regular_file(dir / "p.json", "profile", 10),
+                    Contains("more than the 0 MiB a profile may have"));
 }
 
 TEST_CASE("sweep resume refuses a damaged results.jsonl and cuts only a torn last line", "[hostile][sweep]") {
   test::ScratchDir dir("hostile2");
   test::write_text(dir / "scene.json", small_scene().dump());
-  const json spec = {{"scenes", {"scene.json"}}, {"policies", {"fifo", "static"}}, {"threads", {1, 2}},
-                     {"tiles", {"4x4"}}, {"mode", "simulated"}};
+  const json spec = {{"scenes", {"scene.json"}},
+                     {"policies", {"fifo", "static"}},
+                     {"threads", {1, 2}},
+                     {"tiles", {"4x4"}},
+                     {"mode", "simulated"}};
   test::write_text(dir / "spec.json", spec.dump());
   const std::string run = "sweep " + q(dir / "spec.json") + " --out " + q(dir / "out");
   REQUIRE(cli(run, dir.path()).code == 0);
@@ -228,7 +245,10 @@ TEST_CASE("sweep specs are checked whole before the first run", "[hostile][sweep
   test::ScratchDir dir("hostile2");
   test::write_text(dir / "scene.json", small_scene().dump());
   auto spec = [](auto edit) {
-    json s = {{"scenes", {"scene.json"}}, {"policies", {"fifo"}}, {"threads", {1, 2}}, {"tiles", {"4x4"}},
+    json s = {{"scenes", {"scene.json"}},
+              {"policies", {"fifo"}},
+              {"threads", {1, 2}},
+              {"tiles", {"4x4"}},
               {"mode", "simulated"}};
     edit(s);
     return s;
@@ -269,14 +289,26 @@ TEST_CASE("sweep specs are checked whole before the first run", "[hostile][sweep
        }),
        "policies[0].grid.quantm_ms[0]: policy 'timestamp-resplit': unknown parameter 'quantm_ms'"},
       {spec([](json& s) { s["policies"] = {"fifo:"}; }), "policies[0]: policy 'fifo': nothing after ':'"},
-      {spec([](json& s) { s["policies"] = {"fifo", json{{"policy", "fifo"}}}; }),
+      {spec([](json& s) {
+         s["policies"] = {"fifo", json{{"policy", "fifo"}}};
+       }),
        "scenes[0], policies[1], threads[0], tiles[0]: the same run as scenes[0], policies[0], threads[0], tiles[0]"},
-      {spec([](json& s) { s["exclude"] = {{{"policy", "fifo"}}}; }), "exclude: removes every one of the 2 runs"},
-      {spec([](json& s) { s["scenes"] = {json{{"file", "scene.json"}, {"set", {{"camera.azimth", 3}}}}}; }),
+      {spec([](json& s) {
+         s["exclude"] = {{{"policy", "fifo"}}};
+       }),
+       "exclude: removes every one of the 2 runs"},
+      {spec([](json& s) {
+         s["scenes"] = {json{{"file", "scene.json"}, {"set", {{"camera.azimth", 3}}}}};
+       }),
        "scenes[0]: scene.json: camera.azimth: unknown key"},
-      {spec([](json& s) { s["scenes"] = {json{{"file", "scene.json"}, {"set", {{"camera..x", 3}}}}}; }),
+      {spec([](json& s) {
+         s["scenes"] = {json{{"file", "scene.json"}, {"set", {{"camera..x", 3}}}}};
+       }),
        "scenes[0]: scenes[0].set camera..x=3: empty key"},
-      {spec([](json& s) { s["tiles"] = {"4x4", "100x4"}; }), "scenes[0], policies[0], threads[0], tiles[1]: tile grid 100x4"},
+      {spec([](json& s) {
+         s["tiles"] = {"4x4", "100x4"};
+       }),
+       "scenes[0], policies[0], threads[0], tiles[1]: tile grid 100x4"},
       {spec([](json& s) { s["tiles"] = {std::string("4\0x4", 4)}; }), "tiles[0]: '4\\x00x4' is not of the form AxB"},
       {spec([](json& s) { s["scenes"] = {"/dev/null"}; }), "scenes[0]: scene file '/dev/null' is not a regular file"},
   };
@@ -300,8 +332,9 @@ TEST_CASE("one sweep at a time writes a directory; an unrecorded run leaves no f
   test::ScratchDir dir("hostile2");
   test::write_text(dir / "scene.json", small_scene().dump());
   // emulated, slowed 5000x: long enough to be caught running
-  const json spec = {{"scenes", {"scene.json"}}, {"policies", {"fifo", "static"}}, {"threads", {1, 2}},
-                     {"tiles", {"2x2"}}, {"mode", "emulated"}, {"emulate_scale", 5000}};
+  const json spec = {{"scenes", {"scene.json"}}, {"policies", {"fifo", "static"}},
+                     {"threads", {1, 2}},        {"tiles", {"2x2"}},
+                     {"mode", "emulated"},       {"emulate_scale", 5000}};
   test::write_text(dir / "spec.json", spec.dump());
   const fs::path out = dir / "o u t";  // a space: the printed resume command must quote it
   const std::string cmd = "'" + std::string(PARZ_CLI_PATH) + "' sweep " + q(dir / "spec.json") + " --out " + q(out);
@@ -323,8 +356,8 @@ TEST_CASE("one sweep at a time writes a directory; an unrecorded run leaves no f
 
   // a full disk at the append: the run's image and run.json go too (a file-size limit of
   // 4 KiB, results.jsonl filled to just under it; an image and a run.json fit)
-  const json one = {{"scenes", {"scene.json"}}, {"policies", {"fifo"}}, {"threads", {1}}, {"tiles", {"1x1"}},
-                    {"images", true}};
+  const json one = {
+      {"scenes", {"scene.json"}}, {"policies", {"fifo"}}, {"threads", {1}}, {"tiles", {"1x1"}}, {"images", true}};
   test::write_text(dir / "one.json", one.dump());
   REQUIRE(cli("sweep " + q(dir / "one.json") + " --out " + q(dir / "a"), dir.path()).code == 0);
   const std::string line = lines_of(dir / "a" / "results.jsonl").at(0) + "\n";
@@ -332,10 +365,12 @@ TEST_CASE("one sweep at a time writes a directory; an unrecorded run leaves no f
   while (filled.size() + line.size() <= 4000) filled += line;  // /bin/sh's ulimit -f counts 512-byte blocks
   fs::create_directories(dir / "b");
   test::write_text(dir / "b" / "results.jsonl", filled);
-  test::write_text(dir / "two.json", json{{"scenes", {"scene.json"}}, {"policies", {"static"}}, {"threads", {1}},
-                                          {"tiles", {"1x1"}}, {"images", true}}
-                                         .dump());
-  const auto full = cli("sweep " + q(dir / "two.json") + " --out " + q(dir / "b") + " --resume", dir.path(), "ulimit -f 8;");
+  test::write_text(
+      dir / "two.json",
+      json{{"scenes", {"scene.json"}}, {"policies", {"static"}}, {"threads", {1}}, {"tiles", {"1x1"}}, {"images", true}}
+          .dump());
+  const auto full =
+      cli("sweep " + q(dir / "two.json") + " --out " + q(dir / "b") + " --resume", dir.path(), "ulimit -f 8;");
   INFO(full.out << full.err);
   CHECK(full.code == 3);
   CHECK_THAT(full.err, Contains("append failed") && Contains("the run was not recorded"));
@@ -360,8 +395,10 @@ TEST_CASE("profiles that lie are refused before anything is built", "[hostile][p
        "'calibration[0].time_s' must be an array of 4294967296 numbers"},
       {[](json& j) { j["task_overhead_s"] = -1; }, "'task_overhead_s' must be in 0..1 s, not -1"},
       {[](json& j) { j["task_overhead_s"] = 1e308; }, "'task_overhead_s' must be in 0..1 s, not 1e+308"},
-      {[](json& j) { j["calibration"][0]["time_s"][0] = 1e300; }, "'calibration[0].time_s[0]' must be a number in 0..1e+06"},
-      {[](json& j) { j["calibration"][0]["points"][0] = 1e30; }, "'calibration[0].points[0]' must be a number in 0..9e+18"},
+      {[](json& j) { j["calibration"][0]["time_s"][0] = 1e300; },
+       "'calibration[0].time_s[0]' must be a number in 0..1e+06"},
+      {[](json& j) { j["calibration"][0]["points"][0] = 1e30; },
+       "'calibration[0].points[0]' must be a number in 0..9e+18"},
       {[](json& j) { j["format"] = 3; }, "not a parzsweep profile"},
       {[](json& j) { j["source"] = json::array(); }, "'source' must be a string"},
       {[](json& j) { j["measure_s"] = "slow"; }, "'measure_s' must be a number"},
@@ -371,8 +408,8 @@ TEST_CASE("profiles that lie are refused before anything is built", "[hostile][p
     c.edit(j);
     test::write_text(dir / "bad.json", j.dump());
     const auto start = std::chrono::steady_clock::now();
-    const auto r = cli("simulate --profile " + q(dir / "bad.json") + " --policies fifo --threads 2 --out " + q(dir / "s"),
-                       dir.path());
+    const auto r = cli(
+        "simulate --profile " + q(dir / "bad.json") + " --policies fifo --threads 2 --out " + q(dir / "s"), dir.path());
     INFO("expected: " << c.message << "\nstderr: " << r.err);
     CHECK(r.code == 1);  // bad input, never exit 4 "internal error"
     CHECK_THAT(r.err, Contains("bad.json: profile: "));
@@ -418,11 +455,14 @@ TEST_CASE("simulate interrupted leaves none of its files", "[hostile][signals]")
   test::ScratchDir dir("hostile2");
   make_profile(dir);
   // emulated, slowed: the interrupt lands mid-study
-  const std::string cmd = "'" + std::string(PARZ_CLI_PATH) + "' simulate --profile " + q(dir / "p.json") + " --profile " +
-                          q(dir / "p.json") + " --policies fifo,static,job-sharing --threads 1,2 --emulate --scale 2000 --out " +
+  const std::string cmd = "'" + std::string(PARZ_CLI_PATH) + "' simulate --profile " + q(dir / "p.json") +
+                          " --profile " + q(dir / "p.json") +
+                          " --policies fifo,static,job-sharing --threads 1,2 --emulate --scale 2000 --out " +
                           q(dir / "s");
-  const std::string script = "bash -c \"" + cmd + " >/dev/null 2>&1 & pid=\\$!; sleep 1.5; kill -INT \\$pid; wait \\$pid; "
-                             "echo \\$? > '" + (dir / "code.txt").string() + "'\"";
+  const std::string script = "bash -c \"" + cmd +
+                             " >/dev/null 2>&1 & pid=\\$!; sleep 1.5; kill -INT \\$pid; wait \\$pid; "
+                             "echo \\$? > '" +
+                             (dir / "code.txt").string() + "'\"";
   std::system(script.c_str());
   CHECK(std::stoi(test::read_text(dir / "code.txt")) == 130);  // died by SIGINT
   std::vector<std::string> left;
@@ -450,29 +490,32 @@ TEST_CASE("VTI: a zlib header that wraps, trailing data, and lenient attributes 
   // without limit
   const std::string bomb = bytes(test::gzip(std::vector<unsigned char>(1 << 20, 0)));
   const std::string small = bytes(test::gzip(std::vector<unsigned char>(8, 1)));
-  const std::string header = le64(3) + le64(std::uint64_t{1} << 63) + le64(8) + le64(bomb.size()) + le64(small.size()) +
-                             le64(small.size());
+  const std::string header =
+      le64(3) + le64(std::uint64_t{1} << 63) + le64(8) + le64(bomb.size()) + le64(small.size()) + le64(small.size());
   const std::string zattrs = "byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\"";
   test::write_text(dir / "wrap.vti", vti(zattrs, "0 1 0 1 0 1",
                                          "<DataArray type=\"UInt8\" Name=\"s\" format=\"binary\">" +
                                              analysis::base64(header + bomb + small + small) + "</DataArray>"));
-  CHECK_THROWS_WITH(sweep::read_volume(dir / "wrap.vti"), Contains("3 blocks of 9223372036854775808 bytes exceed the 8 bytes"));
+  CHECK_THROWS_WITH(sweep::read_volume(dir / "wrap.vti"),
+                    Contains("3 blocks of 9223372036854775808 bytes exceed the 8 bytes"));
   // uncompressed inline data with 60 kB after the array
   const std::string plain = le64(8) + std::string(8, '\1');
-  test::write_text(dir / "trail.vti",
-                   vti("byte_order=\"LittleEndian\" header_type=\"UInt64\"", "0 1 0 1 0 1",
-                       "<DataArray type=\"UInt8\" Name=\"s\" format=\"binary\">" +
-                           analysis::base64(plain + std::string(60000, '\7')) + "</DataArray>"));
+  test::write_text(dir / "trail.vti", vti("byte_order=\"LittleEndian\" header_type=\"UInt64\"", "0 1 0 1 0 1",
+                                          "<DataArray type=\"UInt8\" Name=\"s\" format=\"binary\">" +
+                                              analysis::base64(plain + std::string(60000, '\7')) + "</DataArray>"));
   CHECK_THROWS_WITH(sweep::read_volume(dir / "trail.vti"), Contains("60000 bytes of inline data after the array"));
   test::write_text(dir / "ok.vti", vti("byte_order=\"LittleEndian\" header_type=\"UInt64\"", "0 1 0 1 0 1",
-                                       "<DataArray type=\"UInt8\" Name=\"s\" format=\"binary\">" + analysis::base64(plain) +
-                                           "</DataArray>"));
+                                       "<DataArray type=\"UInt8\" Name=\"s\" format=\"binary\">" +
+                                           analysis::base64(plain) + "</DataArray>"));
   CHECK(sweep::read_volume(dir / "ok.vti").samples.size() == 8);  // the same file without the tail reads
-  test::write_text(dir / "order.vti", vti("byte_order=\"Middle\"", "0 1 0 1 0 1",
-                                          "<DataArray type=\"UInt8\" Name=\"s\" format=\"ascii\">1 2 3 4 5 6 7 8</DataArray>"));
-  CHECK_THROWS_WITH(sweep::read_volume(dir / "order.vti"), Contains("byte_order 'Middle' (valid: LittleEndian, BigEndian)"));
-  test::write_text(dir / "extent.vti", vti("byte_order=\"LittleEndian\"", "-9223372036854775807 9223372036854775807 0 1 0 1",
-                                           "<DataArray type=\"UInt8\" Name=\"s\" format=\"ascii\">1</DataArray>"));
+  test::write_text(dir / "order.vti",
+                   vti("byte_order=\"Middle\"", "0 1 0 1 0 1",
+                       "<DataArray type=\"UInt8\" Name=\"s\" format=\"ascii\">1 2 3 4 5 6 7 8</DataArray>"));
+  CHECK_THROWS_WITH(sweep::read_volume(dir / "order.vti"),
+                    Contains("byte_order 'Middle' (valid: LittleEndian, BigEndian)"));
+  test::write_text(dir / "extent.vti",
+                   vti("byte_order=\"LittleEndian\"", "-9223372036854775807 9223372036854775807 0 1 0 1",
+                       "<DataArray type=\"UInt8\" Name=\"s\" format=\"ascii\">1</DataArray>"));
   CHECK_THROWS_WITH(sweep::read_volume(dir / "extent.vti"), Contains("outside a 32-bit integer"));
   const std::string appended =
       "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" "
@@ -492,7 +535,8 @@ TEST_CASE("NIfTI: scaled samples are checked, trailing bytes refused, libnifti k
   std::memcpy(s.data() + 112, &slope, 4);  // scl_slope: the samples times 3e38 are Inf
   test::write_text(dir / "slope.nii", s);
   CHECK_THROWS_WITH(sweep::read_volume(dir / "slope.nii"), Contains("scl_slope 3e+38") && Contains("non-finite"));
-  for (const std::string& c : std::vector<std::string>{"info " + q(dir / "slope.nii"), "convert " + q(dir / "slope.nii") + " " + q(dir / "o.nrrd")}) {
+  for (const std::string& c : std::vector<std::string>{"info " + q(dir / "slope.nii"),
+                                                       "convert " + q(dir / "slope.nii") + " " + q(dir / "o.nrrd")}) {
     const auto r = cli(c, dir.path());
     INFO(c << "\n" << r.err);
     CHECK(r.code == 1);
@@ -521,7 +565,8 @@ TEST_CASE("messages name what is wrong: directories, devices, NaN", "[hostile]")
   CHECK_THAT(r.err, Contains("/dev/null: not a regular file"));
   make_profile(dir);
   for (const char* j : {"nan", "-1", "2"}) {  // NaN passed the range check and exited 1, the others 2
-    r = cli("simulate --profile " + q(dir / "p.json") + " --threads 2 --out " + q(dir / "s") + " --jitter " + j, dir.path());
+    r = cli("simulate --profile " + q(dir / "p.json") + " --threads 2 --out " + q(dir / "s") + " --jitter " + j,
+            dir.path());
     INFO(j << ": " << r.err);
     CHECK(r.code == 2);
   }

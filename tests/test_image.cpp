@@ -107,9 +107,9 @@ TEST_CASE("PNG holds what viewers expect: RGB over image.background, or straight
   CHECK(byte(w.pixel(0, 0)[0]) == quantize8(0.25f + 0.5f));  // c + (1 - a) * background
   CHECK(byte(w.pixel(0, 0)[1]) == quantize8(0.1f + 0.5f));
   CHECK(byte(w.pixel(0, 0)[2]) == quantize8(0.5f));
-  CHECK(byte(w.pixel(1, 0)[0]) == 255);  // empty: the background
+  CHECK(byte(w.pixel(1, 0)[0]) == 255);              // empty: the background
   CHECK(byte(w.pixel(2, 0)[2]) == quantize8(0.9f));  // opaque: the colour itself
-  CHECK(byte(w.pixel(0, 0)[3]) == 255);  // no alpha channel: opaque
+  CHECK(byte(w.pixel(0, 0)[3]) == 255);              // no alpha channel: opaque
 
   ImageWriteOptions straight;
   straight.straight_alpha = true;

@@ -28,8 +28,12 @@ std::vector<PixelRect> to_pixel(const std::vector<sched::Rect>& t) {
   for (const auto& r : t) out.push_back({r.x0, r.y0, r.x1, r.y1});
   return out;
 }
-std::vector<PixelRect> grid(int w, int h, int c, int r) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_count(c, r))); }
-std::vector<PixelRect> pixels(int w, int h, int tw, int th) { return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_size(tw, th))); }
+std::vector<PixelRect> grid(int w, int h, int c, int r) {
+  return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_count(c, r)));
+}
+std::vector<PixelRect> pixels(int w, int h, int tw, int th) {
+  return to_pixel(sched::make_tiles(w, h, sched::TileSpec::by_size(tw, th)));
+}
 std::vector<PixelRect> bands(int w, int h, int rows) { return pixels(w, h, w, rows); }
 
 /// Render each task as Frame::render_bands with band heights cycling through `heights`; a
@@ -97,14 +101,23 @@ void check_invariance(const json& scene, const std::string& what, bool one_pixel
     CHECK(same(whole, render_banded(*k, grid(w, h, 2, 2), {1, 3, 2, 8})));
     CHECK(same(whole, render_banded(*k, grid(w, h, 3, 2), {4}, 2)));
     CHECK(same(whole, render_banded(*k, {{0, 0, w, h}}, {5, 1, 70})));
-    auto off = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.skip_empty=false"); return s; }());
+    auto off = test::make_kernel(scene, [&] {
+      auto s = view.set;
+      s.push_back("render.skip_empty=false");
+      return s;
+    }());
     CHECK(same(whole, off->render_whole()));
     Image oracle = k->blank();
     k->frame->render_oracle({0, 0, w, h}, oracle);
     CHECK(same(whole, oracle));
     // the ray traversal: skipping on and off, whole and in tiles
     for (const char* skip : {"render.skip_empty=true", "render.skip_empty=false"}) {
-      auto rays = test::make_kernel(scene, [&] { auto s = view.set; s.push_back("render.traversal=\"rays\""); s.push_back(skip); return s; }());
+      auto rays = test::make_kernel(scene, [&] {
+        auto s = view.set;
+        s.push_back("render.traversal=\"rays\"");
+        s.push_back(skip);
+        return s;
+      }());
       INFO("rays, " << skip);
       // whole with skipping, in tiles without: each pixel's walk is the same either way
       const bool skipping = std::string_view(skip).ends_with("true");
@@ -114,7 +127,9 @@ void check_invariance(const json& scene, const std::string& what, bool one_pixel
 }
 
 json generated(const json& volume, const json& tf, int w, int h) {
-  return {{"volume", volume}, {"transfer_function", tf}, {"image", {{"width", w}, {"height", h}}},
+  return {{"volume", volume},
+          {"transfer_function", tf},
+          {"image", {{"width", w}, {"height", h}}},
           {"render", {{"early_termination", 1e-3}}}};
 }
 
@@ -181,7 +196,11 @@ TEST_CASE("the ray traversal's jumps over empty space keep the sweep's bits", "[
   for (const auto& view : views()) {
     INFO("reproduce: three small blobs in 64x61x59 samples, view " << view.name);
     auto sweep_k = test::make_kernel(sparse_blobs(67, 53), view.set);
-    auto rays_k = test::make_kernel(sparse_blobs(67, 53), [&] { auto s = view.set; s.push_back("render.traversal=\"rays\""); return s; }());
+    auto rays_k = test::make_kernel(sparse_blobs(67, 53), [&] {
+      auto s = view.set;
+      s.push_back("render.traversal=\"rays\"");
+      return s;
+    }());
     const Image whole = sweep_k->render(grid(67, 53, 3, 2));
     CHECK(coverage(whole) > 0.01);
     CHECK(same(whole, rays_k->render_whole()));
@@ -225,7 +244,8 @@ TEST_CASE("render_bands refuses bands that are not rows of its task going down",
   };
   const PixelRect task{0, 0, 20, 20};
   CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 0, 10, 4}})), Catch::Contains("full-width rows"));
-  CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 4, 20, 8}, {0, 0, 20, 4}})), Catch::Contains("below the last band"));
+  CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 4, 20, 8}, {0, 0, 20, 4}})),
+                    Catch::Contains("below the last band"));
   CHECK_THROWS_WITH(k->frame->render_bands(task, img, feed({{0, 10, 20, 24}})), Catch::Contains("rows 10..24"));
   CHECK_NOTHROW(k->frame->render_bands(task, img, feed({})));
 }
@@ -273,10 +293,11 @@ TEST_CASE("views a hair off an axis: the sweep's crossing estimate keeps every c
   // check every rejection against hit() (sweep.cpp).
   const json scene = generated({{"generator", "marschner-lobb"}, {"size", {17, 17, 17}}},
                                {{"preset", "threshold"}, {"threshold", 0.3}, {"max_opacity", 0.6}}, 41, 37);
-  for (const auto& [azimuth, elevation] : {std::pair{"1e-9", "0"}, std::pair{"1e-5", "1e-7"}, std::pair{"89.99999", "1e-6"},
-                                          std::pair{"45", "89.9999"}}) {
+  for (const auto& [azimuth, elevation] :
+       {std::pair{"1e-9", "0"}, std::pair{"1e-5", "1e-7"}, std::pair{"89.99999", "1e-6"}, std::pair{"45", "89.9999"}}) {
     INFO("reproduce: marschner-lobb 17^3, 41x37, azimuth " << azimuth << ", elevation " << elevation);
-    auto k = test::make_kernel(scene, {std::string("camera.azimuth=") + azimuth, std::string("camera.elevation=") + elevation});
+    auto k = test::make_kernel(
+        scene, {std::string("camera.azimuth=") + azimuth, std::string("camera.elevation=") + elevation});
     const Image whole = k->render_whole();
     CHECK(coverage(whole) > 0.01);
     Image oracle = k->blank();
@@ -292,7 +313,8 @@ TEST_CASE("tilings, bands, skipping and the oracle give the same bits: fuel and 
     test::skip(std::string("no dataset directory at ") + PARZ_DEFAULT_DATA_DIR + " (set PARZ_DATA_DIR)");
     return;
   }
-  for (const auto& [file, threshold] : {std::pair{"fuel_64x64x64_uint8.nhdr", 75}, std::pair{"lobster_301x324x56_uint8.nhdr", 27}}) {
+  for (const auto& [file, threshold] :
+       {std::pair{"fuel_64x64x64_uint8.nhdr", 75}, std::pair{"lobster_301x324x56_uint8.nhdr", 27}}) {
     json scene = {{"volume", {{"path", (*dir / file).string()}}},
                   {"transfer_function", {{"preset", "threshold"}, {"threshold", threshold}, {"max_opacity", 0.5}}},
                   {"image", {{"width", 72}, {"height", 61}}}};
@@ -304,7 +326,8 @@ TEST_CASE("the ray traversal is the full-size oracle: the four shared scenes", "
   const auto dir = test::data_dir();
   const auto scenes = dir ? dir->parent_path() / "scenes" : std::filesystem::path();
   if (!dir || !std::filesystem::is_directory(scenes)) {
-    test::skip("no scene directory beside the dataset directory " + std::string(PARZ_DEFAULT_DATA_DIR) + " (set PARZ_DATA_DIR)");
+    test::skip("no scene directory beside the dataset directory " + std::string(PARZ_DEFAULT_DATA_DIR) +
+               " (set PARZ_DATA_DIR)");
     return;
   }
   // Full size (512x512) in three views; the sanitizer builds, 10-20 times slower, check a
@@ -319,14 +342,16 @@ TEST_CASE("the ray traversal is the full-size oracle: the four shared scenes", "
     }
     const json scene = sweep::read_scene_json(path.string());
     std::vector<std::vector<std::string>> views = {{}};
-    if (!PARZ_SANITIZED) views.insert(views.end(), {{"camera.azimuth=-50", "camera.elevation=35"}, {"camera.projection=\"perspective\""}});
+    if (!PARZ_SANITIZED)
+      views.insert(views.end(), {{"camera.azimuth=-50", "camera.elevation=35"}, {"camera.projection=\"perspective\""}});
     for (const auto& view : views) {
       auto set = size;
       set.insert(set.end(), view.begin(), view.end());
       auto sweep_k = test::make_kernel(scene, set, scenes.string());
       set.push_back("render.traversal=\"rays\"");
       auto rays_k = test::make_kernel(scene, set, scenes.string());
-      INFO("reproduce: " << path.string() << " " << (view.empty() ? "as given" : view[0]) << ", sweep in 8x8 tiles against rays");
+      INFO("reproduce: " << path.string() << " " << (view.empty() ? "as given" : view[0])
+                         << ", sweep in 8x8 tiles against rays");
       const Image swept = sweep_k->render(grid(sweep_k->width(), sweep_k->height(), 8, 8));
       CHECK(coverage(swept) > 0.01);
       CHECK(same(swept, rays_k->render_whole()));
@@ -338,9 +363,12 @@ TEST_CASE("every policy at every thread count gives the serial image", "[invaria
   // fuel when present, else the built-in blob scene: both have uneven load
   const auto dir = test::data_dir();
   json scene = sweep::default_scene_json();
-  if (dir) scene = {{"volume", {{"path", (*dir / "fuel_64x64x64_uint8.nhdr").string()}}},
-                    {"transfer_function", {{"preset", "threshold"}, {"threshold", 75}, {"max_opacity", 0.5}}}};
-  else std::printf("NOTE: fuel not found under %s; the policy x thread invariant uses the built-in scene\n", PARZ_DEFAULT_DATA_DIR);
+  if (dir)
+    scene = {{"volume", {{"path", (*dir / "fuel_64x64x64_uint8.nhdr").string()}}},
+             {"transfer_function", {{"preset", "threshold"}, {"threshold", 75}, {"max_opacity", 0.5}}}};
+  else
+    std::printf("NOTE: fuel not found under %s; the policy x thread invariant uses the built-in scene\n",
+                PARZ_DEFAULT_DATA_DIR);
   scene["image"] = {{"width", 97}, {"height", 83}};
   auto k = test::make_kernel(scene);
   const Image serial = k->render_whole();
@@ -378,7 +406,7 @@ TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
   const json opaque_tf = {{"color", {{0, 1, 1, 1}, {2, 1, 1, 1}}}, {"opacity", {{0, 1}, {2, 1}}}};
   SECTION("a 2x2x2 volume (one cell)") {
     auto k = make(generated({{"generator", "marschner-lobb"}, {"size", {2, 2, 2}}},
-                                         {{"preset", "threshold"}, {"threshold", 0}}, 16, 16));
+                            {{"preset", "threshold"}, {"threshold", 0}}, 16, 16));
     const Image img = k->render_whole();
     CHECK(finite(img));
     CHECK(coverage(img) > 0.2);
@@ -403,19 +431,19 @@ TEST_CASE("extreme scenes render finite images", "[stability][kernel]") {
   }
   SECTION("the whole volume inside one pixel") {
     auto k = make(generated({{"generator", "marschner-lobb"}, {"size", {24, 24, 24}}},
-                                         {{"preset", "threshold"}, {"threshold", 0.2}, {"max_opacity", 0.9}}, 1, 1));
+                            {{"preset", "threshold"}, {"threshold", 0.2}, {"max_opacity", 0.9}}, 1, 1));
     const Image img = k->render_whole();
     CHECK(finite(img));
     CHECK(img.rgba[3] > 0);
   }
   SECTION("all transparent and all opaque") {
     auto t = make(generated({{"generator", "marschner-lobb"}, {"size", {12, 12, 12}}},
-                                         {{"preset", "threshold"}, {"threshold", 5}}, 16, 16));
+                            {{"preset", "threshold"}, {"threshold", 5}}, 16, 16));
     const Image ti = t->render_whole();
     CHECK(finite(ti));
     CHECK(coverage(ti) == 0);
     auto o = make(generated({{"generator", "constant"}, {"size", {6, 6, 6}}, {"value", 1}}, opaque_tf, 16, 16),
-                               {"render.early_termination=0"});
+                  {"render.early_termination=0"});
     const Image oi = o->render_whole();
     CHECK(finite(oi));
     CHECK(oi.pixel(8, 8)[3] == 1.0f);
@@ -436,16 +464,16 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
   json huge = s;
   huge["volume"]["spacing"] = {big, 1.25 * big, 1.5 * big};
   huge["transfer_function"]["unit_distance"] = big;
-  for (const auto& [proj, scene, scale] : {std::tuple{std::string("orthographic"), s, 1.0},
-                                            std::tuple{std::string("perspective"), s, 1.0},
-                                            std::tuple{std::string("orthographic"), huge, big},
-                                            std::tuple{std::string("perspective"), huge, big}}) {
+  for (const auto& [proj, scene, scale] :
+       {std::tuple{std::string("orthographic"), s, 1.0}, std::tuple{std::string("perspective"), s, 1.0},
+        std::tuple{std::string("orthographic"), huge, big}, std::tuple{std::string("perspective"), huge, big}}) {
     INFO("projection " << proj << ", world scale " << scale);
     // segment_samples = 4 samples the (constant) field inside each segment: still exact
     const int samples = GENERATE(1, 4);
     INFO("render.segment_samples " << samples);
-    auto k = test::make_kernel(scene, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
-                                       "render.early_termination=0", "render.segment_samples=" + std::to_string(samples)});
+    auto k =
+        test::make_kernel(scene, {"camera.projection=" + proj, "camera.azimuth=27", "camera.elevation=-33",
+                                  "render.early_termination=0", "render.segment_samples=" + std::to_string(samples)});
     Image img = k->blank();
     std::vector<double> exact(static_cast<std::size_t>(23 * 19 * 4));
     k->frame->render({0, 0, 23, 19}, img, &exact);
@@ -463,7 +491,7 @@ TEST_CASE("a constant cube has the exact answer C = L (1 - exp(-tau chord)) per 
           t1 = std::min(t1, tb);
         }
         const double chord = t1 > t0 ? (t1 - t0) * r.d_length / scale : 0.0;  // in unit distances
-        if (chord < 1e-6) continue;  // grazing rays: a chord of rounding size
+        if (chord < 1e-6) continue;                                           // grazing rays: a chord of rounding size
         const double want = L * -std::expm1(-tau * chord);
         const double got = exact[(static_cast<std::size_t>(y) * 23 + x) * 4];
         INFO("pixel " << x << "," << y << " chord " << chord);
@@ -493,7 +521,8 @@ TEST_CASE("segment_samples: tilings, shared bands and both traversals give the s
     CHECK(coverage(whole) > 0.01);
     // the knob changes the image, except along an axis, where the trilinear field is linear
     // on every ray (the samples then lie on the line, and differ from it only in double rounding)
-    if (std::string_view(view.name) != "axis-aligned") CHECK_FALSE(same(whole, test::make_kernel(scene, view.set)->render_whole()));
+    if (std::string_view(view.name) != "axis-aligned")
+      CHECK_FALSE(same(whole, test::make_kernel(scene, view.set)->render_whole()));
     CHECK(same(whole, k->render(grid(w, h, 7, 13))));
     CHECK(same(whole, k->render(pixels(w, h, 16, 16))));
     CHECK(same(whole, render_banded(*k, grid(w, h, 2, 2), {1, 3, 2, 8})));
@@ -532,7 +561,8 @@ TEST_CASE("a grey transfer function composites one channel with the three channe
       CHECK(coverage(a) > 0.01);
       std::size_t differ = 0, blue_differs = 0;
       for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
-        differ += std::memcmp(&a.rgba[i], &b.rgba[i], 2 * sizeof(float)) != 0 || std::memcmp(&a.rgba[i + 3], &b.rgba[i + 3], sizeof(float)) != 0;
+        differ += std::memcmp(&a.rgba[i], &b.rgba[i], 2 * sizeof(float)) != 0 ||
+                  std::memcmp(&a.rgba[i + 3], &b.rgba[i + 3], sizeof(float)) != 0;
         differ += a.rgba[i] != a.rgba[i + 1] || a.rgba[i] != a.rgba[i + 2];
         blue_differs += a.rgba[i + 2] != b.rgba[i + 2];
       }
@@ -641,8 +671,14 @@ TEST_CASE("point estimates come from one pass and track the real sweep", "[unit]
   for (std::size_t i = 0; i < tiles.size(); ++i) {
     const auto c = k->frame->render(tiles[i], img);
     total += est[i];
-    if (est[i] > max_est) { max_est = est[i]; argmax_est = i; }
-    if (c.points > max_real) { max_real = c.points; argmax_real = i; }
+    if (est[i] > max_est) {
+      max_est = est[i];
+      argmax_est = i;
+    }
+    if (c.points > max_real) {
+      max_real = c.points;
+      argmax_real = i;
+    }
   }
   CHECK(total > 0);
   CHECK(argmax_est == argmax_real);  // the heaviest tile is found

@@ -9,8 +9,8 @@
 #include "support/support.hpp"
 
 using namespace parz::sweep;
-using nlohmann::json;
 using Catch::Matchers::Contains;
+using nlohmann::json;
 
 namespace {
 Scene parse(const json& j) { return parse_scene(j, ".", "s.json"); }
@@ -24,7 +24,8 @@ TEST_CASE("scene keys are validated with the JSON path of the bad key", "[unit][
   CHECK_THROWS_WITH(parse(j), Contains("s.json: camera.azimut: unknown key (valid: projection, azimuth"));
   j = base();
   j["colour"] = 1;
-  CHECK_THROWS_WITH(parse(j), Contains("colour: unknown key (valid: volume, transfer_function, camera, image, render)"));
+  CHECK_THROWS_WITH(parse(j),
+                    Contains("colour: unknown key (valid: volume, transfer_function, camera, image, render)"));
   j = base();
   j["camera"] = {{"azimuth", "abc"}};
   CHECK_THROWS_WITH(parse(j), Contains("camera.azimuth: expected a number, got \"abc\""));
@@ -36,7 +37,8 @@ TEST_CASE("scene keys are validated with the JSON path of the bad key", "[unit][
   CHECK_THROWS_WITH(parse(j), Contains("image.height"));
   CHECK_THROWS_WITH(parse(json::object()), Contains("volume: required"));
   CHECK_THROWS_WITH(parse({{"volume", {{"path", "a.raw"}, {"generator", "blobs"}}}}), Contains("exactly one of"));
-  CHECK_THROWS_WITH(parse({{"volume", {{"generator", "cubes"}}}}), Contains("unknown generator 'cubes' (valid: marschner-lobb"));
+  CHECK_THROWS_WITH(parse({{"volume", {{"generator", "cubes"}}}}),
+                    Contains("unknown generator 'cubes' (valid: marschner-lobb"));
   j = base();
   j["transfer_function"] = {{"preset", "ramp"}};
   CHECK_THROWS_WITH(parse(j), Contains("unknown preset 'ramp'"));

@@ -14,9 +14,9 @@
 #include "support/trace_check.hpp"
 
 using namespace parz;
+using Catch::Matchers::Contains;
 using parz::test::CostShape;
 using parz::test::SyntheticRenderer;
-using Catch::Matchers::Contains;
 
 namespace {
 
@@ -102,8 +102,8 @@ TEST_CASE("tile grids by count and by pixel size", "[unit][scheduling]") {
 
 TEST_CASE("registry: names, parameters, defaults and loud rejection", "[unit][scheduling][errors]") {
   const auto& reg = policies::builtin_registry();
-  const std::vector<std::string> expected = {"static", "fifo", "priority-points", "work-stealing", "job-sharing",
-                                             "timestamp-resplit", "previous-frame"};
+  const std::vector<std::string> expected = {
+      "static", "fifo", "priority-points", "work-stealing", "job-sharing", "timestamp-resplit", "previous-frame"};
   CHECK(reg.names() == expected);
   CHECK_NOTHROW(reg.find(reg.default_policy));
   for (const auto& info : reg.all()) {
@@ -139,23 +139,22 @@ TEST_CASE("executor rejects bad thread counts", "[unit][scheduling][errors]") {
 }
 
 TEST_CASE("every policy renders every pixel exactly once: small images", "[invariant][scheduling]") {
-  contract_matrix({{0, 0}, {1, 1}, {5, 3}},
-                  {{"1x1", sched::TileSpec::by_count(1, 1)},
-                   {"2x2", sched::TileSpec::by_count(2, 2)},
-                   {"7x13", sched::TileSpec::by_count(7, 13)},
-                   {"9x40 (more tiles than rows)", sched::TileSpec::by_count(9, 40)},
-                   {"1x1px", sched::TileSpec::by_size(1, 1)}});
+  contract_matrix({{0, 0}, {1, 1}, {5, 3}}, {{"1x1", sched::TileSpec::by_count(1, 1)},
+                                             {"2x2", sched::TileSpec::by_count(2, 2)},
+                                             {"7x13", sched::TileSpec::by_count(7, 13)},
+                                             {"9x40 (more tiles than rows)", sched::TileSpec::by_count(9, 40)},
+                                             {"1x1px", sched::TileSpec::by_size(1, 1)}});
 }
 
 TEST_CASE("every policy renders every pixel exactly once: odd 301x157 image", "[invariant][scheduling]") {
-  contract_matrix({{301, 157}},
-                  {{"1x1", sched::TileSpec::by_count(1, 1)},
-                   {"2x2", sched::TileSpec::by_count(2, 2)},
-                   {"7x13", sched::TileSpec::by_count(7, 13)},
-                   {"5x200 (more tiles than rows)", sched::TileSpec::by_count(5, 200)}});
+  contract_matrix({{301, 157}}, {{"1x1", sched::TileSpec::by_count(1, 1)},
+                                 {"2x2", sched::TileSpec::by_count(2, 2)},
+                                 {"7x13", sched::TileSpec::by_count(7, 13)},
+                                 {"5x200 (more tiles than rows)", sched::TileSpec::by_count(5, 200)}});
 }
 
-TEST_CASE("every policy renders every pixel exactly once: one-pixel tiles on 301x157", "[invariant][scheduling][large]") {
+TEST_CASE("every policy renders every pixel exactly once: one-pixel tiles on 301x157",
+          "[invariant][scheduling][large]") {
 #if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
   // Under the sanitizers (the thread sanitizer about 20 times slower, address 5-10) a quarter of
   // the pixels: 11,929 one-pixel tasks a frame still keep every worker in the policies'
@@ -221,7 +220,8 @@ TEST_CASE("a renderer that throws stops the frame cleanly under every policy", "
         bad.set_band_delay_us(20);
         sched::Trace trace;
         test::CountingObserver obs;
-        CHECK_THROWS_WITH(ex.run(*policy, bad, tiles, trace, &obs), Contains("synthetic failure on call " + std::to_string(k)));
+        CHECK_THROWS_WITH(ex.run(*policy, bad, tiles, trace, &obs),
+                          Contains("synthetic failure on call " + std::to_string(k)));
         // every worker has stopped: nothing is inside the renderer, and nothing starts later
         CHECK(bad.active() == 0);
         const auto calls = bad.calls();

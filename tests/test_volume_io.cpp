@@ -13,10 +13,10 @@
 #include "support/support.hpp"
 
 using namespace parz::sweep;
+using Catch::Matchers::Contains;
 using parz::test::ScratchDir;
 using parz::test::write_bytes;
 using parz::test::write_text;
-using Catch::Matchers::Contains;
 
 namespace {
 
@@ -29,7 +29,11 @@ std::pair<double, double> scan_range(const std::vector<unsigned char>& b, VoxelT
     if (t == VoxelType::uint8) v = b[i];
     if (t == VoxelType::uint16) v = static_cast<std::uint16_t>(b[i] | (b[i + 1] << 8));
     if (t == VoxelType::int16) v = static_cast<std::int16_t>(static_cast<std::uint16_t>(b[i] | (b[i + 1] << 8)));
-    if (t == VoxelType::float32) { float f; std::memcpy(&f, &b[i], 4); v = f; }
+    if (t == VoxelType::float32) {
+      float f;
+      std::memcpy(&f, &b[i], 4);
+      v = f;
+    }
     lo = std::min(lo, v);
     hi = std::max(hi, v);
   }
@@ -83,7 +87,10 @@ TEST_CASE("every dataset in shared/data reads through its header and its raw nam
 TEST_CASE("raw files: name parsing, explicit layout and endianness", "[unit][io]") {
   ScratchDir dir("raw");
   std::vector<unsigned char> b;
-  for (int i = 0; i < 2 * 3 * 4; ++i) { b.push_back(static_cast<unsigned char>(i)); b.push_back(1); }
+  for (int i = 0; i < 2 * 3 * 4; ++i) {
+    b.push_back(static_cast<unsigned char>(i));
+    b.push_back(1);
+  }
   write_bytes(dir / "t_2x3x4_uint16.raw", b);
   const Volume v = read_raw(dir / "t_2x3x4_uint16.raw");
   CHECK(v.dims == std::array<std::int64_t, 3>{2, 3, 4});
@@ -109,13 +116,15 @@ TEST_CASE("NRRD: attached header, gzip, big endian, byte skip, space directions"
   for (int i = 0; i < 8; ++i) {
     const auto s = static_cast<std::int16_t>(-100 * i);
     const auto u = static_cast<std::uint16_t>(s);
-    le.push_back(u & 0xff); le.push_back(u >> 8);
-    be.push_back(u >> 8); be.push_back(u & 0xff);
+    le.push_back(u & 0xff);
+    le.push_back(u >> 8);
+    be.push_back(u >> 8);
+    be.push_back(u & 0xff);
   }
   const std::string head = "NRRD0004\n# a comment\ntype: short\ndimension: 3\nsizes: 2 2 2\n";
 
-  write_text(dir / "a.nrrd", head + "spacings: 1 1 2\nencoding: raw\nendian: big\nkey:=value\n\n" +
-                                 std::string(be.begin(), be.end()));
+  write_text(dir / "a.nrrd",
+             head + "spacings: 1 1 2\nencoding: raw\nendian: big\nkey:=value\n\n" + std::string(be.begin(), be.end()));
   const Volume a = read_nrrd(dir / "a.nrrd");
   CHECK(a.type == VoxelType::int16);
   CHECK(a.at(1, 1, 1) == -700);
@@ -124,8 +133,9 @@ TEST_CASE("NRRD: attached header, gzip, big endian, byte skip, space directions"
 
   const auto gz = parz::test::gzip(le);
   write_bytes(dir / "g.raw.gz", gz);
-  write_text(dir / "g.nhdr", head + "encoding: gzip\nendian: little\ndata file: g.raw.gz\n"
-                                    "space directions: (0.5,0,0) (0,0.5,0) (0,0,1.5)\n");
+  write_text(dir / "g.nhdr", head +
+                                 "encoding: gzip\nendian: little\ndata file: g.raw.gz\n"
+                                 "space directions: (0.5,0,0) (0,0.5,0) (0,0,1.5)\n");
   const Volume g = read_nrrd(dir / "g.nhdr");
   CHECK(g.at(0, 1, 0) == -200);
   CHECK(g.spacing == std::array<double, 3>{0.5, 0.5, 1.5});
@@ -145,7 +155,8 @@ TEST_CASE("bad volume input gives a clear error naming the file and the fault", 
   std::vector<unsigned char> b64(64, 7);
 
   SECTION("missing file") {
-    CHECK_THROWS_WITH(read_volume(p("none_4x4x4_uint8.raw")), Contains("none_4x4x4_uint8.raw") && Contains("file not found"));
+    CHECK_THROWS_WITH(read_volume(p("none_4x4x4_uint8.raw")),
+                      Contains("none_4x4x4_uint8.raw") && Contains("file not found"));
     CHECK_THROWS_WITH(read_volume(p("none.nhdr")), Contains("file not found"));
   }
   SECTION("truncated and trailing raw data") {
@@ -173,34 +184,42 @@ TEST_CASE("bad volume input gives a clear error naming the file and the fault", 
   SECTION("unknown type and encoding") {
     write_bytes(p("u_4x4x4_float64.raw"), b64);
     CHECK_THROWS_WITH(read_volume(p("u_4x4x4_float64.raw")), Contains("unknown voxel type 'float64'"));
-    write_text(p("ut.nhdr"), "NRRD0004\ntype: int\ndimension: 3\nsizes: 4 4 4\nencoding: raw\nendian: little\ndata file: x.raw\n");
-    CHECK_THROWS_WITH(read_volume(p("ut.nhdr")), Contains("line 2: type") && Contains("unknown or unsupported type 'int'"));
+    write_text(p("ut.nhdr"),
+               "NRRD0004\ntype: int\ndimension: 3\nsizes: 4 4 4\nencoding: raw\nendian: little\ndata file: x.raw\n");
+    CHECK_THROWS_WITH(read_volume(p("ut.nhdr")),
+                      Contains("line 2: type") && Contains("unknown or unsupported type 'int'"));
     write_text(p("ue.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: hex\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("ue.nhdr")), Contains("unsupported encoding 'hex'"));
   }
   SECTION("malformed headers") {
     write_text(p("mh.nhdr"), "NRRD0004\ntype: uint8\nsizes 4 4 4\n");
-    CHECK_THROWS_WITH(read_volume(p("mh.nhdr")), Contains("mh.nhdr") && Contains("line 3: malformed header line 'sizes 4 4 4'"));
+    CHECK_THROWS_WITH(read_volume(p("mh.nhdr")),
+                      Contains("mh.nhdr") && Contains("line 3: malformed header line 'sizes 4 4 4'"));
     write_text(p("magic.nhdr"), "P6\n4 4\n");
     CHECK_THROWS_WITH(read_volume(p("magic.nhdr")), Contains("not a NRRD file"));
     write_text(p("uf.nhdr"), "NRRD0004\ntype: uint8\ncolour: red\n");
     CHECK_THROWS_WITH(read_volume(p("uf.nhdr")), Contains("line 3: unknown NRRD field 'colour'"));
     write_text(p("d4.nhdr"), "NRRD0004\ntype: uint8\ndimension: 4\nsizes: 1 4 4 4\nencoding: raw\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("d4.nhdr")), Contains("only 3-D"));
-    write_text(p("sd.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n"
-                             "space directions: (0.7,0.7,0) (0,1,0) (0,0,1)\ndata file: x.raw\n");
+    write_text(p("sd.nhdr"),
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n"
+               "space directions: (0.7,0.7,0) (0,1,0) (0,0,1)\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("sd.nhdr")), Contains("not axis-aligned"));
     write_text(p("ne.nhdr"), "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("ne.nhdr")), Contains("missing field 'endian'"));
-    write_text(p("sp.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nencoding: raw\ndata file: x.raw\n");
+    write_text(p("sp.nhdr"),
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nencoding: raw\ndata file: x.raw\n");
     CHECK_THROWS_WITH(read_volume(p("sp.nhdr")), Contains("must lie in"));
   }
   SECTION("detached data problems") {
-    write_text(p("md.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: absent.raw\n");
+    write_text(p("md.nhdr"),
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: absent.raw\n");
     CHECK_THROWS_WITH(read_volume(p("md.nhdr")), Contains("absent.raw") && Contains("file not found"));
     write_bytes(p("short.raw"), std::vector<unsigned char>(63, 0));
-    write_text(p("tr.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: short.raw\n");
-    CHECK_THROWS_WITH(read_volume(p("tr.nhdr")), Contains("short.raw") && Contains("truncated data: expected 64 bytes, found 63"));
+    write_text(p("tr.nhdr"),
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: short.raw\n");
+    CHECK_THROWS_WITH(read_volume(p("tr.nhdr")),
+                      Contains("short.raw") && Contains("truncated data: expected 64 bytes, found 63"));
     auto gz = parz::test::gzip(b64);
     gz.resize(gz.size() / 2);
     write_bytes(p("cut.gz"), gz);
@@ -213,7 +232,8 @@ TEST_CASE("bad volume input gives a clear error naming the file and the fault", 
     write_text(p("gj.nhdr"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\ndata file: junk.gz\n");
     CHECK_THROWS_WITH(read_volume(p("gj.nhdr")), Contains("gzip"));
     write_text(p("att.nrrd"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\nshort");
-    CHECK_THROWS_WITH(read_volume(p("att.nrrd")), Contains("att.nrrd") && Contains("truncated data: expected 64 bytes, found 5"));
+    CHECK_THROWS_WITH(read_volume(p("att.nrrd")),
+                      Contains("att.nrrd") && Contains("truncated data: expected 64 bytes, found 5"));
   }
   SECTION("NaN and Inf in float data: rejected by default, counted when transparent") {
     std::vector<float> f(2 * 2 * 2, 1.5f);

@@ -30,8 +30,10 @@ std::vector<double> make_sat(const std::vector<double>& v, int w, int h) {
 /// Integral over [x0, x1) x [y0, y1) in grid units of the piecewise-constant grid behind `s`
 /// (fractional bounds: the table interpolated bilinearly, exact for constant cells).
 double sat_integral(const std::vector<double>& s, int w, int h, double x0, double y0, double x1, double y1) {
-  x0 = std::clamp(x0, 0.0, double(w)); x1 = std::clamp(x1, 0.0, double(w));
-  y0 = std::clamp(y0, 0.0, double(h)); y1 = std::clamp(y1, 0.0, double(h));
+  x0 = std::clamp(x0, 0.0, double(w));
+  x1 = std::clamp(x1, 0.0, double(w));
+  y0 = std::clamp(y0, 0.0, double(h));
+  y1 = std::clamp(y1, 0.0, double(h));
   if (x1 <= x0 || y1 <= y0) return 0;
   auto at = [&](double x, double y) {
     const int ix = std::min(static_cast<int>(x), w - 1), iy = std::min(static_cast<int>(y), h - 1);
@@ -47,8 +49,10 @@ double sat_integral(const std::vector<double>& s, int w, int h, double x0, doubl
 /// (the top edge takes the table's last column or row with weight 1), so the values are
 /// sat_integral()'s to the bit; a policy's per-frame estimates of its tiles go through here.
 double sat_integral(const std::vector<double>& s, int w, int h, int x0, int y0, int x1, int y1) {
-  x0 = std::clamp(x0, 0, w); x1 = std::clamp(x1, 0, w);
-  y0 = std::clamp(y0, 0, h); y1 = std::clamp(y1, 0, h);
+  x0 = std::clamp(x0, 0, w);
+  x1 = std::clamp(x1, 0, w);
+  y0 = std::clamp(y0, 0, h);
+  y1 = std::clamp(y1, 0, h);
   if (x1 <= x0 || y1 <= y0) return 0;
   auto S = [&](int a, int b) { return s[static_cast<std::size_t>(b) * (w + 1) + a]; };
   return S(x1, y1) - S(x0, y1) - S(x1, y0) + S(x0, y0);
@@ -85,7 +89,7 @@ std::vector<double> nnls(const std::vector<std::vector<double>>& X, const std::v
         A[a][m] += xa * y[r];
       }
     for (std::size_t a = 0; a < m; ++a) A[a][a] += 1e-12;  // ridge against exact collinearity
-    for (std::size_t c = 0; c < m; ++c) {  // Gaussian elimination, partial pivoting
+    for (std::size_t c = 0; c < m; ++c) {                  // Gaussian elimination, partial pivoting
       std::size_t piv = c;
       for (std::size_t r = c + 1; r < m; ++r)
         if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
@@ -153,7 +157,9 @@ static FitError fit_error(const std::vector<double>& y, const std::vector<double
   return f;
 }
 
-std::vector<Rect> Profile::grid(int size) const { return sched::make_tiles(width, height, sched::TileSpec::by_size(size, size)); }
+std::vector<Rect> Profile::grid(int size) const {
+  return sched::make_tiles(width, height, sched::TileSpec::by_size(size, size));
+}
 
 std::vector<Rect> Profile::blocks(const Rect& r) const {
   if (r.empty()) return {};
@@ -217,8 +223,8 @@ double Profile::block_s(const Rect& b) const {
   auto mix = [&](double SizeModel::*m) { return (1 - f) * a->*m + f * c->*m; };
   if (pts < 0.5) return empty_base_s(b) + mix(&SizeModel::empty_excess) * excess_of(b);
   return mix(&SizeModel::per_call) + mix(&SizeModel::per_point) * pts +
-         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) + mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) +
-         mix(&SizeModel::per_excess) * excess_of(b);
+         mix(&SizeModel::per_fragment) * sum_cells(sat_frag_, b) +
+         mix(&SizeModel::per_segment) * sum_cells(sat_seg_, b) + mix(&SizeModel::per_excess) * excess_of(b);
 }
 
 void Profile::build_tables() {
@@ -285,7 +291,9 @@ void Profile::build_share_tables() {
       for (int cx = 0; cx < cols_; ++cx) {
         const int x0 = cx * cell_, y0 = cy * cell_, x1 = std::min(width, x0 + cell_), y1 = std::min(height, y0 + cell_);
         const double t = std::max(0.0, fine.time_s[static_cast<std::size_t>(cy) * cols_ + cx] - cell_call_s);
-        auto row = [&](int y) { return std::max(0.0, row_time_s[static_cast<std::size_t>(y) * cols_ + cx] - cell_call_s); };
+        auto row = [&](int y) {
+          return std::max(0.0, row_time_s[static_cast<std::size_t>(y) * cols_ + cx] - cell_call_s);
+        };
         double sum = 0;
         for (int y = y0; y < y1; ++y) sum += row(y);
         for (int y = y0; y < y1; ++y) {
@@ -333,8 +341,7 @@ CandidateError Profile::probe_error(ModelKind k) const {
     if (pr.band_rows > 0)
       for (int y = pr.task.y0; y < pr.task.y1; y += pr.band_rows)
         pred += predict_band_s(pr.task, y, std::min(y + pr.band_rows, pr.task.y1));
-    else
-      pred = predict_s(pr.task);
+    else pred = predict_s(pr.task);
     rel[pr.band_rows].push_back(std::abs(pred - pr.time_s) / pr.time_s);
   }
   for (const auto& [rows, e] : rel) {
@@ -408,7 +415,8 @@ std::string Profile::model_warning() const {
     }
     out.back() = '.';
   }
-  if (!held_out.warning.empty()) out += (out.empty() ? "profile --validate: " : " profile --validate: ") + held_out.warning;
+  if (!held_out.warning.empty())
+    out += (out.empty() ? "profile --validate: " : " profile --validate: ") + held_out.warning;
   return out;
 }
 
@@ -421,13 +429,14 @@ void Profile::fit_model() {
       throw InputError("profile: calibration sizes must be >= 1 and increasing");
     const std::size_t n = grid(cal.size).size();
     if (cal.time_s.size() != n || cal.counters.size() != n)
-      throw InputError("profile: calibration grid " + std::to_string(cal.size) + " must hold " +
-                                  std::to_string(n) + " rects, has " + std::to_string(cal.time_s.size()));
+      throw InputError("profile: calibration grid " + std::to_string(cal.size) + " must hold " + std::to_string(n) +
+                       " rects, has " + std::to_string(cal.time_s.size()));
   }
   if (!density.empty() && density.size() != static_cast<std::size_t>(width) * height)
     throw InputError("profile: density must hold width*height values");
   if (!row_time_s.empty() &&
-      row_time_s.size() != static_cast<std::size_t>((width + calibration.front().size - 1) / calibration.front().size) * height)
+      row_time_s.size() !=
+          static_cast<std::size_t>((width + calibration.front().size - 1) / calibration.front().size) * height)
     throw InputError("profile: row_time_s must hold (the finest grid's columns) x height values");
   build_tables();
   // margin: the growth that best predicts every calibration rect's measured points (bounded
@@ -480,7 +489,8 @@ void Profile::fit_model() {
         yw[r] *= w;
       }
       const auto beta = nnls(Xw, yw);
-      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3], m.per_excess = beta[4];
+      m.per_call = beta[0], m.per_point = beta[1], m.per_fragment = beta[2], m.per_segment = beta[3],
+      m.per_excess = beta[4];
       std::vector<double> pred;
       for (const auto& row : X) {
         double p = 0;
@@ -602,7 +612,8 @@ sched::Counters Profile::predict_band_counters(const Rect& task, int y0, int y1)
   if (!shared_bands || y0 <= task.y0) return predict_counters(band);
   // points and faces: those the band's rows add to the shaft; the rest is additive per pixel
   sched::Counters k = predict_counters(band);
-  const sched::Counters upto = predict_counters(task.rows(task.y0, y1)), before = predict_counters(task.rows(task.y0, y0));
+  const sched::Counters upto = predict_counters(task.rows(task.y0, y1)),
+                        before = predict_counters(task.rows(task.y0, y0));
   k.points = upto.points > before.points ? upto.points - before.points : 0;
   k.faces = upto.faces > before.faces ? upto.faces - before.faces : 0;
   return k;
@@ -621,7 +632,8 @@ std::vector<double> Profile::estimate_points(std::span<const Rect> rects) const 
   std::vector<double> out;
   out.reserve(rects.size());
   for (const auto& r : rects)
-    out.push_back(r.empty() || sat_density_.empty() ? 0.0 : sat_integral(sat_density_, width, height, r.x0, r.y0, r.x1, r.y1));
+    out.push_back(
+        r.empty() || sat_density_.empty() ? 0.0 : sat_integral(sat_density_, width, height, r.x0, r.y0, r.x1, r.y1));
   return out;
 }
 

@@ -54,8 +54,8 @@ std::string ramp(double t) {
   return buf;
 }
 
-const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
-                          "#9c755f", "#bab0ac"};
+const char* kPalette[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f",
+                          "#edc948", "#b07aa1", "#ff9da7", "#9c755f", "#bab0ac"};
 
 /// "scene S, image WxH": what a study is of.
 std::string scene_and_image(const json& r) {
@@ -69,7 +69,8 @@ std::string scene_and_image(const json& r) {
 /// The group a run is compared within: its scene, image size, tiling and mode. Runs of
 /// different groups are never merged into one curve or table.
 std::string facet_of(const json& r) {
-  return scene_and_image(r) + ", tiles " + r.value("tiles", std::string("?")) + ", " + r.value("mode", std::string("real"));
+  return scene_and_image(r) + ", tiles " + r.value("tiles", std::string("?")) + ", " +
+         r.value("mode", std::string("real"));
 }
 
 double median_of(std::vector<double> v) {
@@ -83,7 +84,8 @@ double median_of(std::vector<double> v) {
 /// in bold, and a line per P saying who wins, by how much over the next, and what binds.
 /// Records without a common bound (older files) are ranked by makespan.
 std::string winners_html(const std::string& facet, const std::vector<const json*>& group) {
-  const bool bounded = std::all_of(group.begin(), group.end(), [](const json* r) { return r->contains("common_bound_s"); });
+  const bool bounded =
+      std::all_of(group.begin(), group.end(), [](const json* r) { return r->contains("common_bound_s"); });
   std::vector<std::string> labels;
   std::map<int, std::map<std::string, std::vector<double>>> cells;  // P -> label -> values
   std::map<int, std::map<std::string, std::string>> binds;
@@ -99,12 +101,14 @@ std::string winners_html(const std::string& facet, const std::vector<const json*
   for (const json* r : group) variants[r->value("policy", std::string("?"))].insert(label(*r));
   std::map<std::string, std::string> shown;
   for (const json* r : group)
-    shown[label(*r)] = variants[r->value("policy", std::string("?"))].size() == 1 ? r->value("policy", std::string("?")) : label(*r);
+    shown[label(*r)] =
+        variants[r->value("policy", std::string("?"))].size() == 1 ? r->value("policy", std::string("?")) : label(*r);
   std::ostringstream s;
   s << "<section class=\"facet\"><h3>" << esc(facet) << " (" << group.size() << " runs)</h3>";
-  s << "<p>" << (bounded ? "Each cell: the rank at that P, then makespan over the tiling's common bound (1 would be "
-                           "perfect; median over repeats, their range beside it); the best of each P in bold."
-                         : "These records carry no common bound (older files): each cell is the rank and the makespan in ms.")
+  s << "<p>"
+    << (bounded ? "Each cell: the rank at that P, then makespan over the tiling's common bound (1 would be "
+                  "perfect; median over repeats, their range beside it); the best of each P in bold."
+                : "These records carry no common bound (older files): each cell is the rank and the makespan in ms.")
     << "</p><table class=\"winners\"><tr><th>policy</th>";
   for (const auto& [p, by_label] : cells) s << "<th>P = " << p << "</th>";
   s << "</tr>";
@@ -139,9 +143,9 @@ std::string winners_html(const std::string& facet, const std::vector<const json*
     const std::string& win = order.front().second;
     s << "<li>at " << p << (p == 1 ? " worker " : " workers ") << esc(shown[win]);
     if (order.size() > 1)
-      s << " wins by " << fmt(order[1].first / std::max(order.front().first, 1e-300), 2) << "x over " << esc(shown[order[1].second]);
-    else
-      s << " is the only policy run";
+      s << " wins by " << fmt(order[1].first / std::max(order.front().first, 1e-300), 2) << "x over "
+        << esc(shown[order[1].second]);
+    else s << " is the only policy run";
     const std::string& b = binds[p][win];
     if (bounded && !b.empty()) s << "; the " << (b == "work/P" ? "work over P" : "indivisible unit") << " binds";
     s << "</li>";
@@ -158,7 +162,8 @@ std::string winners_html(const std::string& facet, const std::vector<const json*
 std::string study_html(const std::vector<json>& runs) {
   struct Study {
     std::map<std::string, std::pair<double, double>> tilings;  // tiling -> (work, indivisible)
-    std::map<int, std::map<std::string, std::map<std::string, std::vector<double>>>> makespans;  // P -> label -> tiling -> s
+    std::map<int, std::map<std::string, std::map<std::string, std::vector<double>>>>
+        makespans;  // P -> label -> tiling -> s
   };
   std::map<std::string, Study> studies;
   for (const auto& r : runs) {
@@ -171,8 +176,10 @@ std::string study_html(const std::vector<json>& runs) {
   std::ostringstream s;
   for (const auto& [name, st] : studies) {
     if (st.tilings.size() < 2) continue;
-    s << "<section class=\"facet\"><h3>" << esc(name) << ": across " << st.tilings.size() << " tilings</h3><p>Each cell: the "
-      << "policy's best makespan over the study's bound (the least common bound of its tilings at that P: no run of any "
+    s << "<section class=\"facet\"><h3>" << esc(name) << ": across " << st.tilings.size()
+      << " tilings</h3><p>Each cell: the "
+      << "policy's best makespan over the study's bound (the least common bound of its tilings at that P: no run of "
+         "any "
          "of them beats it), then the tiling it came from; the best of each P in bold.</p><table class=\"winners\"><tr>"
          "<th>policy</th>";
     std::set<std::string> labels;
@@ -206,8 +213,8 @@ std::string study_html(const std::vector<json>& runs) {
           continue;
         }
         const bool best = it->second.first == best_of_p[p];
-        s << "<td>" << (best ? "<b>" : "") << fmt(it->second.first) << (best ? "</b>" : "") << " <small>" << esc(it->second.second)
-          << "</small></td>";
+        s << "<td>" << (best ? "<b>" : "") << fmt(it->second.first) << (best ? "</b>" : "") << " <small>"
+          << esc(it->second.second) << "</small></td>";
       }
       s << "</tr>";
     }
@@ -229,14 +236,16 @@ std::string model_text(const json& r) {
     for (const auto& g : m["probes"])
       s += " " + g.value("group", std::string("?")) + " " + fmt(100 * num(g, "median_rel_err"), 1) + "%, " +
            fmt(100 * num(g, "p90_rel_err"), 1) + "%;";
-    if (m.contains("probe_score") && m["probe_score"].is_number() && m["probe_score"].get<double>() > 1) s += " past the goal;";
+    if (m.contains("probe_score") && m["probe_score"].is_number() && m["probe_score"].get<double>() > 1)
+      s += " past the goal;";
     s += " ";
   }
-  s += m.contains("synchronisation") && m["synchronisation"].is_object() ? "synchronisation charged; " : "synchronisation not charged; ";
+  s += m.contains("synchronisation") && m["synchronisation"].is_object() ? "synchronisation charged; "
+                                                                         : "synchronisation not charged; ";
   if (!m.contains("held_out") || !m["held_out"].is_object()) return s + "validated: not measured";
   const json& h = m["held_out"];
-  s += "held out " + fmt(100 * num(h, "worst_median_rel_err"), 1) + "%, " + fmt(100 * num(h, "worst_p90_rel_err"), 1) + "% (worst of " +
-       std::to_string(static_cast<long long>(num(h, "tilings"))) + " tilings)";
+  s += "held out " + fmt(100 * num(h, "worst_median_rel_err"), 1) + "%, " + fmt(100 * num(h, "worst_p90_rel_err"), 1) +
+       "% (worst of " + std::to_string(static_cast<long long>(num(h, "tilings"))) + " tilings)";
   if (!h.value("warning", "").empty()) s += ", past the goal";
   return s;
 }
@@ -269,8 +278,8 @@ std::string gantt_checked(const json& run) {
   const int lane = workers > 64 ? 3 : workers > 16 ? 8 : 18, left = 70, width = 760;
   const int height = lane * workers + 40;
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"gantt\" width=\"" << left + width + 10 << "\" height=\"" << height
-    << "\" role=\"img\"><title>Gantt chart: " << esc(label(run)) << ", " << workers << " workers</title>";
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"gantt\" width=\"" << left + width + 10 << "\" height=\""
+    << height << "\" role=\"img\"><title>Gantt chart: " << esc(label(run)) << ", " << workers << " workers</title>";
   s << "<rect x=\"" << left << "\" y=\"0\" width=\"" << width << "\" height=\"" << lane * workers
     << "\" fill=\"#eeeeee\"/>";  // idle shows as grey
   if (run.contains("tasks"))
@@ -280,7 +289,8 @@ std::string gantt_checked(const json& run) {
       const double x = left + width * a / span, bw = std::max(0.5, width * (b - a) / span);
       const auto& r = t["rect"];
       s << "<rect class=\"task\" x=\"" << fmt(x, 2) << "\" y=\"" << w * lane + 1 << "\" width=\"" << fmt(bw, 2)
-        << "\" height=\"" << std::max(1, lane - 2) << "\" fill=\"" << kPalette[(r[0].get<int>() / 7 + r[1].get<int>() / 5) % 10]
+        << "\" height=\"" << std::max(1, lane - 2) << "\" fill=\""
+        << kPalette[(r[0].get<int>() / 7 + r[1].get<int>() / 5) % 10]
         << "\" stroke=\"#333\" stroke-width=\"0.3\"><title>worker " << w << ", rect [" << r[0] << "," << r[1] << ","
         << r[2] << "," << r[3] << "), " << fmt(1e3 * (b - a)) << " ms</title></rect>";
     }
@@ -324,13 +334,16 @@ std::string heatmap_checked(const json& run, const std::string& png) {
   if (run.contains("tasks"))
     for (const auto& t : run["tasks"]) {
       const auto& r = t["rect"];
-      const double area = std::max(1.0, double(r[2].get<int>() - r[0].get<int>()) * (r[3].get<int>() - r[1].get<int>()));
+      const double area =
+          std::max(1.0, double(r[2].get<int>() - r[0].get<int>()) * (r[3].get<int>() - r[1].get<int>()));
       hi = std::max(hi, std::max(0.0, num(t, "end_s") - num(t, "start_s")) / area);  // a task without its end: 0
     }
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(w * scale + 20, 0) << "\" height=\""
-    << fmt(h * scale + 30, 0) << "\" role=\"img\"><title>tile cost heat map: " << esc(label(run)) << "</title>";
-  s << "<rect x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1) << "\" fill=\"#000\"/>";
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(w * scale + 20, 0)
+    << "\" height=\"" << fmt(h * scale + 30, 0) << "\" role=\"img\"><title>tile cost heat map: " << esc(label(run))
+    << "</title>";
+  s << "<rect x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1)
+    << "\" fill=\"#000\"/>";
   if (!png.empty())
     s << "<image x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1)
       << "\" href=\"data:image/png;base64," << base64(png) << "\"/>";
@@ -378,19 +391,19 @@ std::string curves_checked(const std::vector<const json*>& runs, const std::stri
     s << "<text x=\"" << fmt(X(p), 1) << "\" y=\"" << top + H + 14 << "\" font-size=\"10\" text-anchor=\"middle\">" << p
       << "</text>";
   for (int i = 0; i <= 4; ++i)
-    s << "<text x=\"" << left - 4 << "\" y=\"" << fmt(Y(vmax * i / 4) + 3, 1) << "\" font-size=\"10\" text-anchor=\"end\">"
-      << fmt(vmax * i / 4, metric == "efficiency" ? 2 : 0) << "</text>";
-  s << "<text x=\"" << left + W / 2 << "\" y=\"" << top + H + 30 << "\" font-size=\"11\" text-anchor=\"middle\">workers P (log scale); "
-    << esc(metric) << "</text>";
+    s << "<text x=\"" << left - 4 << "\" y=\"" << fmt(Y(vmax * i / 4) + 3, 1)
+      << "\" font-size=\"10\" text-anchor=\"end\">" << fmt(vmax * i / 4, metric == "efficiency" ? 2 : 0) << "</text>";
+  s << "<text x=\"" << left + W / 2 << "\" y=\"" << top + H + 30
+    << "\" font-size=\"11\" text-anchor=\"middle\">workers P (log scale); " << esc(metric) << "</text>";
   int i = 0;
   for (const auto& [name, pts] : series) {
     const char* col = kPalette[i % 10];
     std::ostringstream d;
     for (const auto& [p, v] : pts) d << (d.tellp() == 0 ? "M" : " L") << fmt(X(p), 1) << " " << fmt(Y(v), 1);
-    s << "<path class=\"series\" d=\"" << d.str() << "\" fill=\"none\" stroke=\"" << col << "\" stroke-width=\"2\"><title>"
-      << esc(name) << "</title></path>";
-    s << "<text x=\"" << left + W + 10 << "\" y=\"" << top + 12 + 14 * i << "\" font-size=\"11\" fill=\"" << col << "\">"
-      << esc(name.size() > 40 ? name.substr(0, 40) + "..." : name) << "</text>";
+    s << "<path class=\"series\" d=\"" << d.str() << "\" fill=\"none\" stroke=\"" << col
+      << "\" stroke-width=\"2\"><title>" << esc(name) << "</title></path>";
+    s << "<text x=\"" << left + W + 10 << "\" y=\"" << top + 12 + 14 * i << "\" font-size=\"11\" fill=\"" << col
+      << "\">" << esc(name.size() > 40 ? name.substr(0, 40) + "..." : name) << "</text>";
     ++i;
   }
   s << "</svg>";
@@ -436,8 +449,14 @@ json chrome_trace(const json& run) {
   for (int w : used) {
     if (w >= workers) continue;
     if (ranked && ranks_named.insert(pid(w)).second)
-      ev.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", pid(w)}, {"args", {{"name", "rank " + std::to_string(pid(w))}}}});
-    ev.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid(w)}, {"tid", tid(w)},
+      ev.push_back({{"name", "process_name"},
+                    {"ph", "M"},
+                    {"pid", pid(w)},
+                    {"args", {{"name", "rank " + std::to_string(pid(w))}}}});
+    ev.push_back({{"name", "thread_name"},
+                  {"ph", "M"},
+                  {"pid", pid(w)},
+                  {"tid", tid(w)},
                   {"args", {{"name", (ranked ? "thread " : "worker ") + std::to_string(tid(w))}}}});
   }
   if (run.contains("tasks"))
@@ -447,16 +466,28 @@ json chrome_trace(const json& run) {
       if (t.contains("counters")) args["counters"] = t["counters"];
       ev.push_back({{"name", "tile [" + std::to_string(r[0].get<int>()) + "," + std::to_string(r[1].get<int>()) + "," +
                                  std::to_string(r[2].get<int>()) + "," + std::to_string(r[3].get<int>()) + ")"},
-                    {"cat", "task"}, {"ph", "X"}, {"pid", pid(t.value("worker", 0))}, {"tid", tid(t.value("worker", 0))},
-                    {"ts", 1e6 * num(t, "start_s")}, {"dur", 1e6 * (num(t, "end_s") - num(t, "start_s"))}, {"args", args}});
+                    {"cat", "task"},
+                    {"ph", "X"},
+                    {"pid", pid(t.value("worker", 0))},
+                    {"tid", tid(t.value("worker", 0))},
+                    {"ts", 1e6 * num(t, "start_s")},
+                    {"dur", 1e6 * (num(t, "end_s") - num(t, "start_s"))},
+                    {"args", args}});
     }
   if (run.contains("events"))
     for (const auto& e : run["events"])
-      ev.push_back({{"name", e.value("kind", "event")}, {"cat", "decision"}, {"ph", "i"}, {"s", "t"},
-                    {"pid", pid(e.value("worker", 0))}, {"tid", tid(e.value("worker", 0))}, {"ts", 1e6 * num(e, "t_s")},
+      ev.push_back({{"name", e.value("kind", "event")},
+                    {"cat", "decision"},
+                    {"ph", "i"},
+                    {"s", "t"},
+                    {"pid", pid(e.value("worker", 0))},
+                    {"tid", tid(e.value("worker", 0))},
+                    {"ts", 1e6 * num(e, "t_s")},
                     {"args", {{"rect", e.contains("rect") ? e["rect"] : json()}, {"other", e.value("other", -1)}}}});
-  return {{"traceEvents", ev}, {"displayTimeUnit", "ms"},
-          {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};
+  return {
+      {"traceEvents", ev},
+      {"displayTimeUnit", "ms"},
+      {"otherData", {{"policy", label(run)}, {"mode", run.value("mode", "real")}, {"scene", run.value("scene", "")}}}};
 }
 
 RunSelector parse_run_selector(const std::string& text) {
@@ -497,25 +528,27 @@ bool run_selected(const std::vector<RunSelector>& selection, const json& run) {
 std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) check_run_record(runs[i], "run " + std::to_string(i));
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
+  h << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head><meta "
+       "charset=\"utf-8\"/><title>"
     << esc(o.title) << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1300px}"
     << "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
     << "th{background:#f3f3f3}td.l{text-align:left}h2{margin-top:28px}figure{margin:10px 0}</style></head><body>";
   h << "<h1>" << esc(o.title) << "</h1>";
   // the scene(s) and a reading guide
-  h << "<p>" << runs.size() << " runs. makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
-       "task), which moves with the policy's splitting and cannot rank policies; makespan/bound is over the common bound "
+  h << "<p>" << runs.size()
+    << " runs. makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
+       "task), which moves with the policy's splitting and cannot rank policies; makespan/bound is over the common "
+       "bound "
        "of the tiling: its whole tiles' work over P, or its costliest row, whichever is larger, the same for every "
        "policy (priced by the cost model for modelled runs, measured on one thread for real ones, where noise can put "
        "a run a little below 1); redundant work is the work done beyond the tiling's whole tiles. "
     << "efficiency is work / (P makespan); redundant points are the points swept beyond the least any run of the same "
-       "scene and image swept (the cost of splitting into more shafts). Simulated and emulated runs are priced by the cost "
+       "scene and image swept (the cost of splitting into more shafts). Simulated and emulated runs are priced by the "
+       "cost "
        "model (docs/simulator.md gives its measured error).</p>";
   // smallest points per (scene, image) as the single-render reference
   std::map<std::string, double> least;
-  auto key = [](const json& r) {
-    return r.value("scene", "") + "|" + (r.contains("image") ? r["image"].dump() : "");
-  };
+  auto key = [](const json& r) { return r.value("scene", "") + "|" + (r.contains("image") ? r["image"].dump() : ""); };
   for (const auto& r : runs) {
     const double pts = r.contains("counters") ? num(r["counters"], "points") : 0;
     auto [it, fresh] = least.try_emplace(key(r), pts);
@@ -531,15 +564,16 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     const bool held = m.contains("held_out") && m["held_out"].is_object();
     const bool probed = m.contains("probe_score") && m["probe_score"].is_number();
     if (!held && !probed) ++unvalidated;
-    else if ((held && !m["held_out"].value("warning", "").empty()) || (probed && m["probe_score"].get<double>() > 1)) ++missed;
+    else if ((held && !m["held_out"].value("warning", "").empty()) || (probed && m["probe_score"].get<double>() > 1))
+      ++missed;
     if (r.value("mode", "real") == "simulated" && !(m.contains("synchronisation") && m["synchronisation"].is_object()))
       ++unsynchronised;
   }
   if (modelled > 0)
     h << "<p class=\"trust\"><b>Model trust:</b> " << modelled << " runs are priced by a cost model. " << unvalidated
       << " of them come from a profile whose error on work it was not fitted on was not measured (a profile's "
-         "held-out probes, or <code>parzsweep profile --validate</code>, measure it), " << missed
-      << " from one that missed the goal (median 10%, p90 25%), and " << unsynchronised
+         "held-out probes, or <code>parzsweep profile --validate</code>, measure it), "
+      << missed << " from one that missed the goal (median 10%, p90 25%), and " << unsynchronised
       << " simulated ones charge none of the executor's start and wake-up costs (a profile from before they were "
          "measured); the last column gives each run's errors (docs/simulator.md).</p>";
   // the answer first: per group of comparable runs, who wins at each P, and the curves of that
@@ -559,11 +593,14 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   }
   if (const std::string study = study_html(runs); !study.empty())
     h << "<h2>Across tilings: the study's bound</h2>" << study;
-  h << "<h2>Per-policy table</h2><table class=\"runs\"><tr><th>scene</th><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
-    << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound binds</th>"
+  h << "<h2>Per-policy table</h2><table "
+       "class=\"runs\"><tr><th>scene</th><th>policy</th><th>mode</th><th>P</th><th>tiles</th>"
+    << "<th>makespan ms</th><th>LB ms</th><th>makespan/LB</th><th>common bound ms</th><th>makespan/bound</th><th>bound "
+       "binds</th>"
     << "<th>redundant work ms</th><th>efficiency</th><th>max/mean busy</th>"
     << "<th>relative imbalance</th><th>idle per worker ms</th><th>overhead ms</th><th>set-up ms</th><th>wrap-up ms</th>"
-    << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant points</th><th>fragments</th><th>runs: min..max ms</th>"
+    << "<th>splits</th><th>steals</th><th>shares</th><th>points</th><th>redundant "
+       "points</th><th>fragments</th><th>runs: min..max ms</th>"
     << "<th>model error: fit; held out (median, p90)</th></tr>";
   for (const auto& r : runs) {
     const double p = std::max(1.0, num(r, "threads", 1));
@@ -592,47 +629,50 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     if (r.contains("runs_makespan_s") && r["runs_makespan_s"].is_array() && !r["runs_makespan_s"].empty()) {
       double lo_ms = 1e300, hi_ms = 0;
       for (const auto& v : r["runs_makespan_s"])
-        if (v.is_number()) lo_ms = std::min(lo_ms, 1e3 * v.get<double>()), hi_ms = std::max(hi_ms, 1e3 * v.get<double>());
+        if (v.is_number())
+          lo_ms = std::min(lo_ms, 1e3 * v.get<double>()), hi_ms = std::max(hi_ms, 1e3 * v.get<double>());
       if (hi_ms >= lo_ms) range = std::to_string(r["runs_makespan_s"].size()) + ": " + fmt(lo_ms) + ".." + fmt(hi_ms);
     }
     h << "<tr><td class=\"l\">" << esc(r.value("scene", std::string("?"))) << "</td><td class=\"l\">" << esc(label(r))
-      << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>"
-      << static_cast<int>(p) << "</td><td>" << esc(r.value("tiles", "")) << "</td><td>" << fmt(1e3 * mk) << "</td><td>"
-      << fmt(1e3 * num(r, "lower_bound_s")) << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
+      << "</td><td class=\"l\">" << esc(r.value("mode", "real")) << "</td><td>" << static_cast<int>(p) << "</td><td>"
+      << esc(r.value("tiles", "")) << "</td><td>" << fmt(1e3 * mk) << "</td><td>" << fmt(1e3 * num(r, "lower_bound_s"))
+      << "</td><td>" << fmt(num(r, "makespan_over_lb")) << "</td><td>"
       << (r.contains("common_bound_s") ? fmt(1e3 * num(r, "common_bound_s")) : std::string("-")) << "</td><td>"
-      << (r.contains("common_bound_s") ? fmt(num(r, "makespan_over_common_bound")) : std::string("-")) << "</td><td class=\"l\">"
-      << esc(r.value("bound_binds", "-")) << "</td><td>"
+      << (r.contains("common_bound_s") ? fmt(num(r, "makespan_over_common_bound")) : std::string("-"))
+      << "</td><td class=\"l\">" << esc(r.value("bound_binds", "-")) << "</td><td>"
       << (r.contains("redundant_work_s") ? fmt(1e3 * num(r, "redundant_work_s")) : std::string("-")) << "</td><td>"
       << fmt(num(r, "efficiency")) << "</td><td>" << fmt(num(r, "imbalance_max_over_mean")) << "</td><td>"
       << fmt(num(r, "relative_imbalance")) << "</td><td>" << fmt(1e3 * idle / p) << "</td><td>" << fmt(1e3 * overhead)
-      << "</td><td>" << fmt(1e3 * setup) << "</td><td>" << fmt(1e3 * wrapup) << "</td><td>" << num(r, "splits") << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares")
-      << "</td><td>" << static_cast<long long>(pts) << "</td><td>"
-      << (lo > 0 ? fmt(100 * (pts - lo) / lo, 1) + "%" : "-") << "</td><td>"
-      << (r.contains("counters") ? static_cast<long long>(num(r["counters"], "fragments")) : 0) << "</td><td>"
-      << esc(range) << "</td><td class=\"l\">" << esc(model_text(r)) << "</td></tr>";
+      << "</td><td>" << fmt(1e3 * setup) << "</td><td>" << fmt(1e3 * wrapup) << "</td><td>" << num(r, "splits")
+      << "</td><td>" << num(r, "steals") << "</td><td>" << num(r, "shares") << "</td><td>"
+      << static_cast<long long>(pts) << "</td><td>" << (lo > 0 ? fmt(100 * (pts - lo) / lo, 1) + "%" : "-")
+      << "</td><td>" << (r.contains("counters") ? static_cast<long long>(num(r["counters"], "fragments")) : 0)
+      << "</td><td>" << esc(range) << "</td><td class=\"l\">" << esc(model_text(r)) << "</td></tr>";
   }
   h << "</table>";
   if (!runs.empty()) {
     // the heat map of the run with the most tasks drawn from real measurements, else the first
     const json* hm = &runs.front();
     for (const auto& r : runs)
-      if (r.value("mode", "real") == "real") { hm = &r; break; }
-    h << "<h2>Tile costs over the image</h2><p>" << esc(label(*hm)) << ", " << esc(hm->value("mode", "real")) << ", P = "
-      << num(*hm, "threads", 1) << "</p><figure>" << heatmap_checked(*hm, o.image_png) << "</figure>";
+      if (r.value("mode", "real") == "real") {
+        hm = &r;
+        break;
+      }
+    h << "<h2>Tile costs over the image</h2><p>" << esc(label(*hm)) << ", " << esc(hm->value("mode", "real"))
+      << ", P = " << num(*hm, "threads", 1) << "</p><figure>" << heatmap_checked(*hm, o.image_png) << "</figure>";
   }
   h << "<h2>Gantt charts</h2>";
   std::vector<const json*> chosen;  // the runs the selectors name, else the first ones
   for (const auto& r : runs)
     if (o.gantt.empty() || run_selected(o.gantt, r)) chosen.push_back(&r);
-  if (!o.gantt.empty())
-    h << "<p>" << chosen.size() << " of " << runs.size() << " runs match the chosen selection.</p>";
+  if (!o.gantt.empty()) h << "<p>" << chosen.size() << " of " << runs.size() << " runs match the chosen selection.</p>";
   std::size_t shown = 0;
   for (const json* rp : chosen) {
     const json& r = *rp;
     if (shown++ >= o.max_gantt) break;
-    h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1) << ", tiles "
-      << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s")) << " ms, makespan/LB "
-      << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_checked(r) << "</figure>";
+    h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1)
+      << ", tiles " << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s"))
+      << " ms, makespan/LB " << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_checked(r) << "</figure>";
   }
   if (chosen.size() > o.max_gantt)
     h << "<p>(" << chosen.size() - o.max_gantt << " more runs in the table only; --max-gantt draws more)</p>";

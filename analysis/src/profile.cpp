@@ -11,7 +11,6 @@
 #include <optional>
 #include <stdexcept>
 
-
 namespace parz::analysis {
 namespace {
 
@@ -119,7 +118,8 @@ void measure_probes(sched::TileRenderer& renderer, Profile& p, const ProfileOpti
   const auto rects = sched::make_tiles(p.width, p.height, sched::TileSpec::by_size(side, side));
   std::vector<double> whole(rects.size(), -1.0);
   for (int pass = 0; pass < o.repeat; ++pass)
-    for (const std::size_t i : pass_order(pass, rects)) keep_fastest(whole[i], time_render(renderer, rects[i], nullptr));
+    for (const std::size_t i : pass_order(pass, rects))
+      keep_fastest(whole[i], time_render(renderer, rects[i], nullptr));
   std::vector<std::size_t> order(rects.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return whole[a] > whole[b]; });
@@ -206,7 +206,8 @@ Profile measure_profile(sched::TileRenderer& renderer, int width, int height, co
       for (int cx = 0; cx < cols; ++cx) rows.push_back({cx * cell, y, std::min(width, cx * cell + cell), y + 1});
     p.row_time_s.assign(rows.size(), -1.0);
     for (int pass = 0; pass < o.repeat; ++pass)
-      for (const std::size_t i : pass_order(pass, rows)) keep_fastest(p.row_time_s[i], time_render(renderer, rows[i], nullptr));
+      for (const std::size_t i : pass_order(pass, rows))
+        keep_fastest(p.row_time_s[i], time_render(renderer, rows[i], nullptr));
   }
   // Do the renderer's bands share their task's set-up? Its costliest tiles of the largest grid
   // in 4-row bands through render_bands, against the same tiles whole and as band rects of
@@ -291,17 +292,17 @@ Profile profile_from_costs(int width, int height, std::span<const double> second
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (n > kMaxCostImagePixels)
     throw InputError(source + ": " + std::to_string(width) + "x" + std::to_string(height) + " is more than " +
-                                std::to_string(kMaxCostImagePixels) + " pixels (2048 x 2048)");
+                     std::to_string(kMaxCostImagePixels) + " pixels (2048 x 2048)");
   if (seconds.size() != n)
-    throw InputError(source + ": " + std::to_string(seconds.size()) + " values for " + std::to_string(width) +
-                                "x" + std::to_string(height) + " pixels");
+    throw InputError(source + ": " + std::to_string(seconds.size()) + " values for " + std::to_string(width) + "x" +
+                     std::to_string(height) + " pixels");
   if (!(per_task_s >= 0 && per_task_s <= 1)) throw InputError(source + ": the per-task cost must be in 0..1 s");
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!(std::isfinite(seconds[i]) && seconds[i] >= 0 && seconds[i] <= 1e3))
       throw InputError(source + ": pixel (" + std::to_string(i % static_cast<std::size_t>(width)) + ", " +
-                                  std::to_string(i / static_cast<std::size_t>(width)) +
-                                  ") is not a cost in 0..1000 s (NaN, infinite or negative?)");
+                       std::to_string(i / static_cast<std::size_t>(width)) +
+                       ") is not a cost in 0..1000 s (NaN, infinite or negative?)");
     total += seconds[i];
   }
   if (!(total > 0)) throw InputError(source + ": every pixel costs 0 s");
@@ -319,19 +320,22 @@ Profile profile_from_costs(int width, int height, std::span<const double> second
   return p;
 }
 
-std::vector<double> cost_image_from_trace(const sched::Trace& trace, int width, int height, std::span<const double> weights) {
+std::vector<double> cost_image_from_trace(const sched::Trace& trace, int width, int height,
+                                          std::span<const double> weights) {
   if (width < 1 || height < 1)
     throw UsageError("cost image: " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (!weights.empty() && weights.size() != n)
     throw UsageError("cost image: " + std::to_string(weights.size()) + " weights for " + std::to_string(n) + " pixels");
   auto weight = [&](int x, int y) {
-    const double w = weights[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+    const double w =
+        weights[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
     return std::isfinite(w) && w > 0 ? w : 0.0;
   };
   std::vector<double> out(n, 0.0);
   for (const auto& t : trace.tasks) {
-    const Rect r{std::max(t.rect.x0, 0), std::max(t.rect.y0, 0), std::min(t.rect.x1, width), std::min(t.rect.y1, height)};
+    const Rect r{std::max(t.rect.x0, 0), std::max(t.rect.y0, 0), std::min(t.rect.x1, width),
+                 std::min(t.rect.y1, height)};
     if (r.empty()) continue;
     const double seconds = std::max(0.0, t.end_s - t.start_s);
     double total = 0;
@@ -351,7 +355,8 @@ std::vector<ValidationCase> validation_cases(int width, int height) {
   using sched::TileSpec;
   std::vector<ValidationCase> out;
   for (int n : {4, 8, 16, 32})
-    out.push_back({std::to_string(n) + "x" + std::to_string(n), sched::make_tiles(width, height, TileSpec::by_count(n, n))});
+    out.push_back(
+        {std::to_string(n) + "x" + std::to_string(n), sched::make_tiles(width, height, TileSpec::by_count(n, n))});
   out.push_back({"64x64px", sched::make_tiles(width, height, TileSpec::by_size(64, 64))});
   const auto tiles = sched::make_tiles(width, height, TileSpec::by_count(8, 8));
   for (int rows : {1, 4, 16}) out.push_back({"8x8 bands of " + std::to_string(rows) + " rows", tiles, rows});
@@ -378,9 +383,9 @@ std::vector<ValidationResult> validate_profile(const Profile& profile, sched::Ti
       const Rect& r = vc.rects[i];
       double pred = 0;
       if (vc.band_rows > 0)
-        for (int y = r.y0; y < r.y1; y += vc.band_rows) pred += profile.predict_band_s(r, y, std::min(y + vc.band_rows, r.y1));
-      else
-        pred = profile.predict_s(r);
+        for (int y = r.y0; y < r.y1; y += vc.band_rows)
+          pred += profile.predict_band_s(r, y, std::min(y + vc.band_rows, r.y1));
+      else pred = profile.predict_s(r);
       res.predicted_s.push_back(pred);
       res.measured_total_s += res.measured_s[i];
       res.predicted_total_s += pred;
@@ -411,8 +416,11 @@ std::vector<ValidationResult> validate_profile(const Profile& profile, sched::Ti
 
 namespace {
 nlohmann::json fit_json(const FitError& f) {
-  return {{"samples", f.samples}, {"median_rel_err", f.median_rel}, {"p90_rel_err", f.p90_rel},
-          {"max_rel_err", f.max_rel}, {"r2", f.r2}};
+  return {{"samples", f.samples},
+          {"median_rel_err", f.median_rel},
+          {"p90_rel_err", f.p90_rel},
+          {"max_rel_err", f.max_rel},
+          {"r2", f.r2}};
 }
 }  // namespace
 
@@ -431,24 +439,38 @@ nlohmann::json Profile::to_json() const {
   j["band_call_s"] = band_call_s;
   j["band_repeats"] = json::array();
   for (const auto& r : band_repeats)
-    j["band_repeats"].push_back({{"rows", r.rows}, {"banded_s", r.banded_s}, {"bands", r.bands}, {"rows_repeated", r.rows_repeated}});
-  j["band_check"] = {{"tiles", band_check.tiles}, {"rows", band_check.rows}, {"bands", band_check.bands},
-                     {"whole_s", band_check.whole_s},
+    j["band_repeats"].push_back(
+        {{"rows", r.rows}, {"banded_s", r.banded_s}, {"bands", r.bands}, {"rows_repeated", r.rows_repeated}});
+  j["band_check"] = {{"tiles", band_check.tiles},       {"rows", band_check.rows},
+                     {"bands", band_check.bands},       {"whole_s", band_check.whole_s},
                      {"banded_s", band_check.banded_s}, {"separate_s", band_check.separate_s}};
-  json fitted = {{"kind", model_name(kind)}, {"cell_call_s", cell_call_s}, {"margin_px", margin}, {"fit", fit_json(fit)},
-                 {"candidates", json::array()}, {"sizes", json::array()}};
+  json fitted = {{"kind", model_name(kind)}, {"cell_call_s", cell_call_s},  {"margin_px", margin},
+                 {"fit", fit_json(fit)},     {"candidates", json::array()}, {"sizes", json::array()}};
   for (const auto& c : candidates) {
     json groups = json::array();
     for (const auto& g : c.groups)
-      groups.push_back({{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
-    fitted["candidates"].push_back({{"kind", model_name(c.kind)}, {"margin_px", c.margin}, {"score", c.score},
-                                    {"chosen", c.kind == kind}, {"probes", groups}});
+      groups.push_back(
+          {{"group", g.name}, {"tasks", g.tasks}, {"median_rel_err", g.median_rel}, {"p90_rel_err", g.p90_rel}});
+    fitted["candidates"].push_back({{"kind", model_name(c.kind)},
+                                    {"margin_px", c.margin},
+                                    {"score", c.score},
+                                    {"chosen", c.kind == kind},
+                                    {"probes", groups}});
   }
   for (const auto& m : models)
-    fitted["sizes"].push_back({{"size", m.size}, {"per_call_s", m.per_call}, {"per_point_s", m.per_point},
-                               {"per_fragment_s", m.per_fragment}, {"per_segment_s", m.per_segment}, {"per_excess", m.per_excess},
-                               {"empty_block_s", m.empty}, {"empty_excess", m.empty_excess}, {"fit", fit_json(m.fit)}});
-  fitted["empty"] = {{"call_s", empty_call}, {"per_pixel_s", empty_per_pixel}, {"per_row_s", empty_per_row}, {"fit", fit_json(empty_fit)}};
+    fitted["sizes"].push_back({{"size", m.size},
+                               {"per_call_s", m.per_call},
+                               {"per_point_s", m.per_point},
+                               {"per_fragment_s", m.per_fragment},
+                               {"per_segment_s", m.per_segment},
+                               {"per_excess", m.per_excess},
+                               {"empty_block_s", m.empty},
+                               {"empty_excess", m.empty_excess},
+                               {"fit", fit_json(m.fit)}});
+  fitted["empty"] = {{"call_s", empty_call},
+                     {"per_pixel_s", empty_per_pixel},
+                     {"per_row_s", empty_per_row},
+                     {"fit", fit_json(empty_fit)}};
   j["model"] = std::move(fitted);
   json grids = json::array();
   for (const auto& cal : calibration) {
@@ -497,7 +519,7 @@ int integer(const nlohmann::json& j, const char* key, const std::string& where, 
   const double d = num(j, key, where);
   if (d != std::floor(d) || d < lo || d > hi)
     throw InputError("profile: '" + where + key + "' must be an integer in " + std::to_string(lo) + ".." +
-                                std::to_string(hi));
+                     std::to_string(hi));
   return static_cast<int>(d);
 }
 double seconds(const nlohmann::json& j, const char* key, const std::string& where, double hi = 1e6) {
@@ -576,12 +598,15 @@ Profile Profile::from_json(const nlohmann::json& j, const std::string& source) t
     }
   } else if (j.contains("band_rows_repeated")) {  // profiles before band_repeats: one height, band_check's
     const int rows = j.contains("band_check") ? integer(j["band_check"], "rows", "band_check.", 0, 1 << 16) : 4;
-    p.band_repeats.push_back({std::max(rows, 1), 0, 0, repeated(num(j, "band_rows_repeated", ""), "band_rows_repeated")});
+    p.band_repeats.push_back(
+        {std::max(rows, 1), 0, 0, repeated(num(j, "band_rows_repeated", ""), "band_rows_repeated")});
   }
   if (j.contains("band_check")) {
     const auto& bc = j["band_check"];
-    p.band_check = {seconds(bc, "whole_s", "band_check."), seconds(bc, "banded_s", "band_check."),
-                    seconds(bc, "separate_s", "band_check."), integer(bc, "tiles", "band_check.", 0, 1 << 30),
+    p.band_check = {seconds(bc, "whole_s", "band_check."),
+                    seconds(bc, "banded_s", "band_check."),
+                    seconds(bc, "separate_s", "band_check."),
+                    integer(bc, "tiles", "band_check.", 0, 1 << 30),
                     integer(bc, "rows", "band_check.", 0, 1 << 16),
                     bc.contains("bands") ? integer(bc, "bands", "band_check.", 0, 1 << 30) : 0};
   }
@@ -611,8 +636,9 @@ Profile Profile::from_json(const nlohmann::json& j, const std::string& source) t
     throw InputError("profile: 'density' must be empty or hold width*height numbers");
   if (!d.empty()) p.density = numbers(j, "density", "", d.size());
   if (j.contains("row_time_s")) {
-    const std::size_t n = static_cast<std::size_t>((p.width + p.calibration.front().size - 1) / p.calibration.front().size) *
-                          static_cast<std::size_t>(p.height);
+    const std::size_t n =
+        static_cast<std::size_t>((p.width + p.calibration.front().size - 1) / p.calibration.front().size) *
+        static_cast<std::size_t>(p.height);
     p.row_time_s = numbers(j, "row_time_s", "", n, 1e6);
   }
   if (j.contains("probes")) {  // absent in profiles from before them: the model is not chosen
@@ -629,7 +655,7 @@ Profile Profile::from_json(const nlohmann::json& j, const std::string& source) t
         if (!r.is_array() || r.size() != 4 || !r[k].is_number_integer() || r[k].get<std::int64_t>() < 0 ||
             r[k].get<std::int64_t>() > hi)
           throw InputError("profile: 'probes.rects[" + std::to_string(i) +
-                                      "]' must be [x0, y0, x1, y1], integers inside the image");
+                           "]' must be [x0, y0, x1, y1], integers inside the image");
         return static_cast<int>(r[k].get<std::int64_t>());
       };
       const Rect rect{coord(0, p.width), coord(1, p.height), coord(2, p.width), coord(3, p.height)};

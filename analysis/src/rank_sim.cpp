@@ -96,7 +96,8 @@ RankSimResult simulate_ranks(const std::function<std::unique_ptr<sched::Policy>(
       const auto [t, r] = free.top();
       free.pop();
       std::vector<std::size_t> batch;
-      for (; next < plan.pool.size() && batch.size() < plan.batch * static_cast<std::size_t>(threads); ++next) batch.push_back(plan.pool[next]);
+      for (; next < plan.pool.size() && batch.size() < plan.batch * static_cast<std::size_t>(threads); ++next)
+        batch.push_back(plan.pool[next]);
       if (r != 0 && remote) {  // round trip: the request, then the batch (empty: no more)
         out.rank_end_s[r] = t + send(r, request_bytes());
         out.rank_end_s[r] += latency.time(batch_bytes(batch.size()));

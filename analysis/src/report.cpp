@@ -3,7 +3,10 @@
 namespace parz::analysis {
 
 nlohmann::json counters_json(const sched::Counters& c) {
-  return {{"points", c.points}, {"faces", c.faces}, {"fragments", c.fragments}, {"segments", c.segments},
+  return {{"points", c.points},
+          {"faces", c.faces},
+          {"fragments", c.fragments},
+          {"segments", c.segments},
           {"early_terminated", c.early_terminated}};
 }
 
@@ -25,7 +28,8 @@ nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, doub
   j["shares"] = m.shares;
   j["counters"] = counters_json(m.counters);
   j["workers"] = nlohmann::json::array();
-  for (const auto& w : m.workers) j["workers"].push_back({{"busy_s", w.busy_s}, {"idle_s", w.idle_s}, {"tasks", w.tasks}});
+  for (const auto& w : m.workers)
+    j["workers"].push_back({{"busy_s", w.busy_s}, {"idle_s", w.idle_s}, {"tasks", w.tasks}});
   j["tasks"] = nlohmann::json::array();
   for (const auto& t : trace.tasks) {
     if (t.rect.empty()) continue;  // a task stopped before its first band rendered nothing
@@ -37,8 +41,11 @@ nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, doub
   }
   j["events"] = nlohmann::json::array();
   for (const auto& e : trace.events)
-    j["events"].push_back({{"kind", std::string(sched::to_string(e.kind))}, {"worker", e.worker}, {"other", e.other},
-                           {"rect", {e.rect.x0, e.rect.y0, e.rect.x1, e.rect.y1}}, {"t_s", e.t_s - trace.work_begin_s}});
+    j["events"].push_back({{"kind", std::string(sched::to_string(e.kind))},
+                           {"worker", e.worker},
+                           {"other", e.other},
+                           {"rect", {e.rect.x0, e.rect.y0, e.rect.x1, e.rect.y1}},
+                           {"t_s", e.t_s - trace.work_begin_s}});
   return j;
 }
 

@@ -130,7 +130,8 @@ void check_run_record(const json& run, const std::string& source) {
         for (const char* f : {"median_rel_err", "p90_rel_err"}) c.optional_number(ps[i], k + ".", f, 0);
       }
     }
-    if (m.contains("synchronisation") && !m["synchronisation"].is_null()) c.object(m["synchronisation"], "model.synchronisation");
+    if (m.contains("synchronisation") && !m["synchronisation"].is_null())
+      c.object(m["synchronisation"], "model.synchronisation");
   }
   if (run.contains("workers")) {
     const json& ws = c.array(run["workers"], "workers");
@@ -167,7 +168,8 @@ void check_run_record(const json& run, const std::string& source) {
   }
   if (run.contains("runs_makespan_s")) {
     const json& r = c.array(run["runs_makespan_s"], "runs_makespan_s");
-    for (std::size_t i = 0; i < r.size(); ++i) c.number(r[i], "runs_makespan_s[" + std::to_string(i) + "]", 0, kMaxSeconds);
+    for (std::size_t i = 0; i < r.size(); ++i)
+      c.number(r[i], "runs_makespan_s[" + std::to_string(i) + "]", 0, kMaxSeconds);
   }
 }
 

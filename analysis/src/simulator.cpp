@@ -108,7 +108,7 @@ struct SimWorker {
   double t = 0;  // virtual time
   std::binary_semaphore go{0};
   std::deque<std::function<void(int)>> spawned;  // own newest at the back, stolen from the front
-  std::function<bool()> wake_if;  // while blocked: the condition that makes waking it worth a switch
+  std::function<bool()> wake_if;                 // while blocked: the condition that makes waking it worth a switch
   bool blocked = false, in_loop = true, done = false;
   bool in_wait = false;  // blocked in FrameContext::wait (a policy's), not idle in the spawn pool
 };
@@ -119,7 +119,11 @@ class SimContext final : public sched::FrameContext {
  public:
   SimContext(const Profile& profile, std::span<const Rect> tiles, int threads, const SimOptions& o,
              sched::Observer* observer)
-      : profile_(profile), tiles_(tiles), opt_(o), log_(threads, observer), rng_(mix64(o.seed)),
+      : profile_(profile),
+        tiles_(tiles),
+        opt_(o),
+        log_(threads, observer),
+        rng_(mix64(o.seed)),
         jitter_rng_(mix64(o.seed ^ 0x6a09e667f3bcc909ull)) {
     if (!(o.jitter >= 0 && o.jitter < 1))
       throw UsageError("simulate: jitter must be in [0, 1), got " + std::to_string(o.jitter));
@@ -257,7 +261,7 @@ class SimContext final : public sched::FrameContext {
     if (!t_current) throw InternalError("simulator: a FrameContext call outside the workers");
     if (worker >= 0 && worker != t_current->id)
       throw InternalError("simulator: worker " + std::to_string(t_current->id) + " called with worker id " +
-                             std::to_string(worker));
+                          std::to_string(worker));
     return *t_current;
   }
 
@@ -352,8 +356,9 @@ class SimContext final : public sched::FrameContext {
       bool all_idle_thieves = true;
       for (SimWorker* w : blocked_) all_idle_thieves = all_idle_thieves && !w->in_loop;
       if (!(all_idle_thieves && outstanding_ == 0 && loops_left_ == 0))
-        fail("simulator: the policy deadlocked: every worker is blocked in FrameContext::wait with no runnable "
-             "worker left");
+        fail(
+            "simulator: the policy deadlocked: every worker is blocked in FrameContext::wait with no runnable "
+            "worker left");
       for (SimWorker* w : blocked_) w->wake_if = nullptr;  // cancelled or finished: everyone wakes
       notify_all();
     }
@@ -396,8 +401,8 @@ class SimContext final : public sched::FrameContext {
   std::vector<double> costs_;
   std::string error_;
   double end_s_ = 0;
-  std::chrono::steady_clock::time_point created_;  // the end of construction, just before Policy::run
-  double setup_host_s_ = 0;                        // host time from created_ to run_workers
+  std::chrono::steady_clock::time_point created_;       // the end of construction, just before Policy::run
+  double setup_host_s_ = 0;                             // host time from created_ to run_workers
   std::chrono::steady_clock::time_point workers_done_;  // run_workers returned (finish() follows Policy::run)
   std::binary_semaphore driver_{0};
 };
@@ -407,8 +412,8 @@ class SimContext final : public sched::FrameContext {
 sched::Trace simulate(sched::Policy& policy, const Profile& profile, std::span<const Rect> tiles, int threads,
                       const SimOptions& options, sched::Observer* observer) {
   if (threads < 1 || threads > sched::Executor::kMaxThreads)
-    throw UsageError("simulate: threads must be in 1.." + std::to_string(sched::Executor::kMaxThreads) +
-                                ", got " + std::to_string(threads));
+    throw UsageError("simulate: threads must be in 1.." + std::to_string(sched::Executor::kMaxThreads) + ", got " +
+                     std::to_string(threads));
   if (observer) observer->on_frame_begin(threads, tiles.size());
   SimContext ctx(profile, tiles, threads, options, observer);
   policy.run(ctx);
@@ -482,7 +487,7 @@ sched::Trace emulate(sched::Policy& policy, const Profile& profile, std::span<co
                      double scale, const std::atomic<bool>* cancel) {
   if (threads < 1 || threads > kMaxEmulatedThreads)
     throw UsageError("emulation runs real threads: 1.." + std::to_string(kMaxEmulatedThreads) + ", got " +
-                                std::to_string(threads));
+                     std::to_string(threads));
   EmulatedRenderer renderer(profile, scale, cancel);
   sched::Executor ex(threads);
   ex.set_clock_scale(scale);

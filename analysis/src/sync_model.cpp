@@ -119,7 +119,8 @@ SyncCosts SyncModel::costs(int threads) const {
   const double f = std::log2(double(threads) / a.threads) / std::log2(double(b.threads) / a.threads);
   auto mix = [&](double x, double y) { return (1 - f) * x + f * y; };
   SyncCosts c{threads, {}, mix(a.wake_s, b.wake_s), mix(a.wake_step_s, b.wake_step_s)};
-  for (std::size_t i = 0; i < a.start_s.size() && i < b.start_s.size(); ++i) c.start_s.push_back(mix(a.start_s[i], b.start_s[i]));
+  for (std::size_t i = 0; i < a.start_s.size() && i < b.start_s.size(); ++i)
+    c.start_s.push_back(mix(a.start_s[i], b.start_s[i]));
   return c;
 }
 
@@ -217,12 +218,12 @@ SyncModel SyncModel::from_json(const nlohmann::json& j) {
     const auto& s = a[i].contains("start_s") ? a[i]["start_s"] : nlohmann::json();
     if (!s.is_array() || s.size() != static_cast<std::size_t>(SyncCosts::kStartPoints))
       throw InputError("profile: '" + where + "start_s' must be an array of " +
-                                  std::to_string(SyncCosts::kStartPoints) + " numbers");
+                       std::to_string(SyncCosts::kStartPoints) + " numbers");
     for (std::size_t k = 0; k < s.size(); ++k) {
       if (!s[k].is_number() || !(s[k].get<double>() >= (c.start_s.empty() ? 0.0 : c.start_s.back())) ||
           !(s[k].get<double>() <= 1))
         throw InputError("profile: '" + where + "start_s[" + std::to_string(k) +
-                                    "]' must be a number in 0..1 s, not below the one before");
+                         "]' must be a number in 0..1 s, not below the one before");
       c.start_s.push_back(s[k].get<double>());
     }
     m.at.push_back(std::move(c));

@@ -12,7 +12,8 @@ void check_failed(const char* expr, const char* file, int line, const std::strin
 }
 
 ErrorClass classify_error(const std::exception& e) {
-  if (dynamic_cast<const InputError*>(&e) || dynamic_cast<const std::bad_alloc*>(&e)) return {ErrorKind::input, "error"};
+  if (dynamic_cast<const InputError*>(&e) || dynamic_cast<const std::bad_alloc*>(&e))
+    return {ErrorKind::input, "error"};
   if (dynamic_cast<const UsageError*>(&e)) return {ErrorKind::usage, "error"};
   if (dynamic_cast<const OutputError*>(&e) || dynamic_cast<const std::filesystem::filesystem_error*>(&e))
     return {ErrorKind::output, "error"};

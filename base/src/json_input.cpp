@@ -21,7 +21,9 @@ std::string short_dump(const json& v, std::size_t max) {
   return short_text(v.dump(-1, ' ', false, json::error_handler_t::replace), max);
 }
 
-std::string dump_for_file(const json& v, int indent) { return v.dump(indent, ' ', false, json::error_handler_t::replace); }
+std::string dump_for_file(const json& v, int indent) {
+  return v.dump(indent, ' ', false, json::error_handler_t::replace);
+}
 
 namespace {
 
@@ -72,9 +74,7 @@ json parse_json(std::string_view text, const std::string& source) {
         stack.pop_back();
         element_done();
         break;
-      case json::parse_event_t::value:
-        element_done();
-        break;
+      case json::parse_event_t::value: element_done(); break;
     }
     return true;
   };
@@ -108,7 +108,9 @@ std::string read_regular_file(const fs::path& path, const std::string& kind, std
   if (S_ISDIR(st.st_mode)) throw InputError(name + ": is a directory, not a " + kind);
   if (!S_ISREG(st.st_mode))
     throw InputError(name + ": not a regular file (" +
-                     std::string(S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "a device" : "a socket or other special file") +
+                     std::string(S_ISFIFO(st.st_mode)                         ? "a FIFO"
+                                 : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "a device"
+                                                                              : "a socket or other special file") +
                      "); a " + kind + " must be a regular file");
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > max_bytes)

@@ -78,8 +78,8 @@ void install_cleanup_handlers() {
 StagedFile::StagedFile(fs::path path) : path_(std::move(path)) {
   static std::atomic<unsigned> counter{0};
   const fs::path dir = path_.parent_path();
-  tmp_ = (dir / ("." + path_.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" +
-                 std::to_string(counter++) + path_.extension().string()))
+  tmp_ = (dir / ("." + path_.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" + std::to_string(counter++) +
+                 path_.extension().string()))
              .string();
   slot_ = register_temporary(tmp_.c_str());
   fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
@@ -92,8 +92,7 @@ StagedFile::StagedFile(fs::path path) : path_(std::move(path)) {
   }
 }
 
-StagedFile::StagedFile(StagedFile&& o) noexcept
-    : path_(std::move(o.path_)), fd_(o.fd_), committed_(o.committed_) {
+StagedFile::StagedFile(StagedFile&& o) noexcept : path_(std::move(o.path_)), fd_(o.fd_), committed_(o.committed_) {
   // The table holds a pointer into the string: re-register the moved-to copy.
   const bool had = o.slot_ >= 0;
   unregister(o.slot_);
@@ -131,15 +130,15 @@ void StagedFile::close() {
   if (fd_ < 0) return;
   const int fd = fd_;
   fd_ = -1;
-  if (::close(fd) != 0) throw OutputError(short_text(path_.string(), 400) + ": write failed on close: " + reason(errno));
+  if (::close(fd) != 0)
+    throw OutputError(short_text(path_.string(), 400) + ": write failed on close: " + reason(errno));
 }
 
 void StagedFile::commit() {
   close();
   if (committed_) return;
   std::error_code ec;
-  if (fs::is_directory(path_, ec))
-    throw OutputError(short_text(path_.string(), 400) + ": is a directory");
+  if (fs::is_directory(path_, ec)) throw OutputError(short_text(path_.string(), 400) + ": is a directory");
   if (::rename(tmp_.c_str(), path_.c_str()) != 0)
     throw OutputError(short_text(path_.string(), 400) + ": cannot move into place: " + reason(errno));
   committed_ = true;

@@ -16,7 +16,8 @@ std::vector<double> costs_of(std::span<const sched::Rect> tiles, std::span<const
 }
 
 /// static: contiguous blocks of the tile list, as equal in count as they can be.
-RankPlan plan_static(std::span<const sched::Rect> tiles, std::span<const double>, int ranks, const sched::ParamValues&) {
+RankPlan plan_static(std::span<const sched::Rect> tiles, std::span<const double>, int ranks,
+                     const sched::ParamValues&) {
   RankPlan p;
   p.initial.resize(static_cast<std::size_t>(ranks));
   const std::size_t n = tiles.size(), r = static_cast<std::size_t>(ranks);
@@ -26,7 +27,8 @@ RankPlan plan_static(std::span<const sched::Rect> tiles, std::span<const double>
 }
 
 /// dynamic: every tile in the pool, served in list order, `batch` at a time.
-RankPlan plan_dynamic(std::span<const sched::Rect> tiles, std::span<const double>, int ranks, const sched::ParamValues& v) {
+RankPlan plan_dynamic(std::span<const sched::Rect> tiles, std::span<const double>, int ranks,
+                      const sched::ParamValues& v) {
   RankPlan p;
   p.initial.resize(static_cast<std::size_t>(ranks));
   p.pool.resize(tiles.size());
@@ -39,7 +41,8 @@ RankPlan plan_dynamic(std::span<const sched::Rect> tiles, std::span<const double
 /// estimated work placed by LPT (each to the rank with the least so far), the rest, the
 /// smallest tiles, served from the pool largest first, one tile per thread, to whichever rank
 /// finishes first: the estimates place the bulk, and the pool absorbs their error.
-RankPlan plan_cost(std::span<const sched::Rect> tiles, std::span<const double> est, int ranks, const sched::ParamValues& v) {
+RankPlan plan_cost(std::span<const sched::Rect> tiles, std::span<const double> est, int ranks,
+                   const sched::ParamValues& v) {
   const auto cost = costs_of(tiles, est);
   std::vector<std::size_t> order(tiles.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
@@ -123,13 +126,17 @@ std::string StrategyRegistry::help() const {
 const StrategyRegistry& builtin_strategies() {
   static const StrategyRegistry reg = [] {
     StrategyRegistry r;
-    r.add({"static", "contiguous blocks of the tile list, one per rank, as equal in count as they can be", {},
-           "the static image-space partition of sort-first renderers (e.g. IceT's tile assignment)", plan_static});
+    r.add({"static",
+           "contiguous blocks of the tile list, one per rank, as equal in count as they can be",
+           {},
+           "the static image-space partition of sort-first renderers (e.g. IceT's tile assignment)",
+           plan_static});
     r.add({"dynamic",
            "rank 0 serves batches of tiles in list order to whichever rank asks (the thesis's FIFO, over ranks)",
            {{"batch", sched::ParamType::integer, 4, 1, 1000000,
              "tiles per request per thread of the asking rank (a rank of T threads takes batch x T)"}},
-           "the thesis's first-come-first-served tiles (PARZSweep), one level up", plan_dynamic});
+           "the thesis's first-come-first-served tiles (PARZSweep), one level up",
+           plan_dynamic});
     r.add({"cost-lpt",
            "tiles placed largest-first on the least loaded rank by the renderer's cost estimates (LPT), the "
            "smallest `reserve` of the estimated work kept back and served, one tile per thread of the asking rank, "

@@ -44,8 +44,8 @@ sched::PolicyInfo last_first_info() {
   info.locking = "one std::mutex held only to pop the stack";
   info.origin = "docs/extending.md";
   info.make = [](const sched::ParamValues&) { return std::make_unique<LastFirstPolicy>(); };
-  info.traits = {.bands = false, .splits = false, .deterministic = false, .keeps_state = false, .spawns = false,
-                 .stress = {}};
+  info.traits = {
+      .bands = false, .splits = false, .deterministic = false, .keeps_state = false, .spawns = false, .stress = {}};
   return info;
 }
 

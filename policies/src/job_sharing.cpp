@@ -16,7 +16,7 @@ namespace {
 using sched::Rect;
 
 struct alignas(64) Region {
-  std::mutex mu;  // guards everything below
+  std::mutex mu;             // guards everything below
   std::deque<Rect> pending;  // not yet started, in order
   Rect current;
   int next = 0, end = 0;  // unclaimed rows [next, end) of current
@@ -53,8 +53,8 @@ class JobSharingPolicy final : public sched::Policy {
         for (std::size_t v = 0; v < p; ++v) {
           if (static_cast<int>(v) == w) continue;
           std::lock_guard l(regions[v].mu);
-          const bool can = !regions[v].pending.empty() ||
-                           (regions[v].active && regions[v].end - regions[v].next >= 2 * min_rows_);
+          const bool can =
+              !regions[v].pending.empty() || (regions[v].active && regions[v].end - regions[v].next >= 2 * min_rows_);
           if (!can) continue;
           if (const std::int64_t left = regions[v].remaining(); left > most) {
             most = left;
@@ -125,22 +125,22 @@ class JobSharingPolicy final : public sched::Policy {
 }  // namespace
 
 sched::PolicyInfo detail::job_sharing_info() {
-  return {"job-sharing",
-          "contiguous region per worker; an idle worker takes the lower half of the most loaded "
-          "worker's remaining work without stopping it",
-          {{"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows the owner claims per band"},
-           {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16,
-            "smallest number of rows a split leaves on either side"}},
-          "min_rows rows of one tile (tiles are shared whole while unstarted)",
-          "no: initial regions are fixed, shares depend on timing (recorded as share events)",
-          "one mutex per worker region (owner claims bands under it); sharers are serialised by a "
-          "share mutex taken before any region mutex, and hold one region mutex at a time",
-          "Whitman (1992, 1994), dynamic job sharing for ray tracing",
-          [](const sched::ParamValues& p) {
-            return std::make_unique<JobSharingPolicy>(static_cast<int>(p.integer("band_rows")),
-                                                      static_cast<int>(p.integer("min_rows")));
-          },
-          {.bands = true, .splits = true, .stress = {"band_rows=1,min_rows=1"}}};
+  return {
+      "job-sharing",
+      "contiguous region per worker; an idle worker takes the lower half of the most loaded "
+      "worker's remaining work without stopping it",
+      {{"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows the owner claims per band"},
+       {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest number of rows a split leaves on either side"}},
+      "min_rows rows of one tile (tiles are shared whole while unstarted)",
+      "no: initial regions are fixed, shares depend on timing (recorded as share events)",
+      "one mutex per worker region (owner claims bands under it); sharers are serialised by a "
+      "share mutex taken before any region mutex, and hold one region mutex at a time",
+      "Whitman (1992, 1994), dynamic job sharing for ray tracing",
+      [](const sched::ParamValues& p) {
+        return std::make_unique<JobSharingPolicy>(static_cast<int>(p.integer("band_rows")),
+                                                  static_cast<int>(p.integer("min_rows")));
+      },
+      {.bands = true, .splits = true, .stress = {"band_rows=1,min_rows=1"}}};
 }
 
 }  // namespace parz::policies

@@ -53,8 +53,8 @@ class PreviousFramePolicy final : public sched::Policy {
 
   void run(sched::FrameContext& ctx) override {
     const auto tiles = ctx.tiles();
-    const bool have_history = last_ >= 0 && last_tiles_.size() == tiles.size() &&
-                              std::equal(tiles.begin(), tiles.end(), last_tiles_.begin());
+    const bool have_history =
+        last_ >= 0 && last_tiles_.size() == tiles.size() && std::equal(tiles.begin(), tiles.end(), last_tiles_.begin());
     // the last frame's measured pieces, tile by tile in row order: tile i's are
     // history[first[i] .. first[i + 1]) (one flat array, gathered here rather than after that
     // frame, so that its cost is counted as this frame's set-up)
@@ -130,8 +130,8 @@ class PreviousFramePolicy final : public sched::Policy {
     struct Piece {
       sched::Rect rect;
       std::size_t tile;
-      double cost;      // measured (or estimated) cost of its rows
-      double planned;   // cost plus the set-up it repeats: what the plan lays out
+      double cost;     // measured (or estimated) cost of its rows
+      double planned;  // cost plus the set-up it repeats: what the plan lays out
     };
     // Uncut, a tile is one piece priced at its rows' cost; in plan order (costliest first, the
     // lower tile first on a tie), sorted once: a cap changes only the tiles it cuts.
@@ -329,26 +329,27 @@ class PreviousFramePolicy final : public sched::Policy {
 }  // namespace
 
 sched::PolicyInfo detail::previous_frame_info() {
-  return {"previous-frame",
-          "tiles priced by the previous frame's measured times (the first frame by the renderer's estimates), "
-          "corrected by this frame's estimates where the camera moved, cut into row pieces up front as finely as "
-          "an LPT plan of the pieces says pays off, taken longest first",
-          {{"max_share", sched::ParamType::real, 0.0625, 0.001, 1e6,
-            "finest cut the plan considers: a piece's cost down to this fraction of a worker's mean share"},
-           {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest piece height in rows"},
-           {"overhead_rows", sched::ParamType::real, 2.0, 0.0, 1e6,
-            "set-up a cut piece repeats, in rows' worth of its tile's mean row cost (the plan's price of a cut)"},
-           {"tile_trust", sched::ParamType::real, 0.5, 0.0, 1.0,
-            "weight of a tile's own measured/estimated ratio against the frame-wide one (geometric)"}},
-          "a row piece of a tile (at least min_rows rows); a tile is cut only before the frame starts",
-          "no: the order is fixed by the costs, the worker that takes each piece is not",
-          "lock-free: one atomic index into the sorted pieces; per-worker timing slots, gathered by the next frame's plan",
-          "this project's (frame-to-frame coherence; LPT order as in priority-points); the thesis's future work",
-          [](const sched::ParamValues& p) {
-            return std::make_unique<PreviousFramePolicy>(p.real("max_share"), static_cast<int>(p.integer("min_rows")),
-                                                         p.real("overhead_rows"), p.real("tile_trust"));
-          },
-          {.keeps_state = true, .stress = {}}};
+  return {
+      "previous-frame",
+      "tiles priced by the previous frame's measured times (the first frame by the renderer's estimates), "
+      "corrected by this frame's estimates where the camera moved, cut into row pieces up front as finely as "
+      "an LPT plan of the pieces says pays off, taken longest first",
+      {{"max_share", sched::ParamType::real, 0.0625, 0.001, 1e6,
+        "finest cut the plan considers: a piece's cost down to this fraction of a worker's mean share"},
+       {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest piece height in rows"},
+       {"overhead_rows", sched::ParamType::real, 2.0, 0.0, 1e6,
+        "set-up a cut piece repeats, in rows' worth of its tile's mean row cost (the plan's price of a cut)"},
+       {"tile_trust", sched::ParamType::real, 0.5, 0.0, 1.0,
+        "weight of a tile's own measured/estimated ratio against the frame-wide one (geometric)"}},
+      "a row piece of a tile (at least min_rows rows); a tile is cut only before the frame starts",
+      "no: the order is fixed by the costs, the worker that takes each piece is not",
+      "lock-free: one atomic index into the sorted pieces; per-worker timing slots, gathered by the next frame's plan",
+      "this project's (frame-to-frame coherence; LPT order as in priority-points); the thesis's future work",
+      [](const sched::ParamValues& p) {
+        return std::make_unique<PreviousFramePolicy>(p.real("max_share"), static_cast<int>(p.integer("min_rows")),
+                                                     p.real("overhead_rows"), p.real("tile_trust"));
+      },
+      {.keeps_state = true, .stress = {}}};
 }
 
 }  // namespace parz::policies

@@ -44,7 +44,7 @@ class TimestampResplitPolicy final : public sched::Policy {
     std::mutex mu;  // guards queue, in_flight and waiting; waits go through ctx.wait
     std::deque<Rect> queue(ctx.tiles().begin(), ctx.tiles().end());
     int in_flight = 0;
-    int waiting = 0;  // workers blocked in ctx.wait: notify only when someone listens
+    int waiting = 0;           // workers blocked in ctx.wait: notify only when someone listens
     std::atomic<int> idle{0};  // = waiting, readable without the lock by the band rule
     ctx.run_workers([&](int w) {
       while (true) {
@@ -96,25 +96,29 @@ class TimestampResplitPolicy final : public sched::Policy {
 }  // namespace
 
 sched::PolicyInfo detail::timestamp_resplit_info() {
-  return {"timestamp-resplit",
-          "shared queue; a task past its time stamp stops at a band boundary and its remainder is "
-          "split (in `ways` pieces, or one per idle worker plus one) and requeued",
-          {{"quantum_ms", sched::ParamType::real, 2, 0.001, 1e6, "time stamp: a task may run this long before it is split"},
-           {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
-           {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"},
-           {"ways", sched::ParamType::integer, 0, 0, 1024,
-            "pieces per split: 2 = halves (Corrie & Mackerras), 0 = split only while workers are idle, one piece per idle worker plus one; 1 = requeue the rest whole"}},
-          "min_rows rows of one tile",
-          "no: splits depend on timing (recorded as split events)",
-          "one mutex around the queue and the in-flight count, never held while rendering; idle workers block in FrameContext::wait",
-          "Corrie & Mackerras (1993), parallel volume rendering on the Fujitsu AP1000",
-          [](const sched::ParamValues& p) {
-            return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),
-                                                            static_cast<int>(p.integer("band_rows")),
-                                                            static_cast<int>(p.integer("ways")));
-          },
-          {.bands = true, .splits = true,
-           .stress = {"quantum_ms=0.001,min_rows=1,band_rows=1", "quantum_ms=0.001,min_rows=1,band_rows=1,ways=2"}}};
+  return {
+      "timestamp-resplit",
+      "shared queue; a task past its time stamp stops at a band boundary and its remainder is "
+      "split (in `ways` pieces, or one per idle worker plus one) and requeued",
+      {{"quantum_ms", sched::ParamType::real, 2, 0.001, 1e6, "time stamp: a task may run this long before it is split"},
+       {"min_rows", sched::ParamType::integer, 4, 1, 1 << 16, "smallest half a split may leave"},
+       {"band_rows", sched::ParamType::integer, 4, 1, 1 << 16, "rows rendered between time-stamp checks"},
+       {"ways", sched::ParamType::integer, 0, 0, 1024,
+        "pieces per split: 2 = halves (Corrie & Mackerras), 0 = split only while workers are idle, one piece per idle "
+        "worker plus one; 1 = requeue the rest whole"}},
+      "min_rows rows of one tile",
+      "no: splits depend on timing (recorded as split events)",
+      "one mutex around the queue and the in-flight count, never held while rendering; idle workers block in "
+      "FrameContext::wait",
+      "Corrie & Mackerras (1993), parallel volume rendering on the Fujitsu AP1000",
+      [](const sched::ParamValues& p) {
+        return std::make_unique<TimestampResplitPolicy>(p.real("quantum_ms"), static_cast<int>(p.integer("min_rows")),
+                                                        static_cast<int>(p.integer("band_rows")),
+                                                        static_cast<int>(p.integer("ways")));
+      },
+      {.bands = true,
+       .splits = true,
+       .stress = {"quantum_ms=0.001,min_rows=1,band_rows=1", "quantum_ms=0.001,min_rows=1,band_rows=1,ways=2"}}};
 }
 
 }  // namespace parz::policies

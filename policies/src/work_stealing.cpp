@@ -28,7 +28,7 @@ class WorkStealingPolicy final : public sched::Policy {
     // run_workers gives each worker the same entry; worker 0 seeds the task tree, the others
     // return at once and steal from the spawn pool until the frame's spawned tasks are done.
     std::function<void(std::size_t, std::size_t, int, int)> range = [&](std::size_t lo, std::size_t hi, int spawner,
-                                                                         int me) {
+                                                                        int me) {
       if (spawner >= 0 && me != spawner) ctx.record_steal(me, spawner, bounds(lo, hi));
       while (hi - lo > grain_) {
         const std::size_t mid = lo + (hi - lo) / 2;

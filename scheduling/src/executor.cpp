@@ -27,7 +27,11 @@ class ExecutorContext final : public FrameContext {
  public:
   ExecutorContext(int threads, std::span<const Rect> tiles, TileRenderer& renderer, Observer* observer,
                   double clock_scale)
-      : threads_(threads), tiles_(tiles), renderer_(renderer), log_(threads, observer), t0_(Clock::now()),
+      : threads_(threads),
+        tiles_(tiles),
+        renderer_(renderer),
+        log_(threads, observer),
+        t0_(Clock::now()),
         inv_scale_(1 / clock_scale) {}
 
   int threads() const override { return threads_; }
@@ -210,8 +214,7 @@ TaskResult ExecutorContext::run_task(int worker, const Rect& rect, const BandRul
 }  // namespace
 
 struct Executor::Impl {
-  explicit Impl(int n)
-      : control(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(n)), arena(n) {}
+  explicit Impl(int n) : control(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(n)), arena(n) {}
   tbb::global_control control;  // first: lets the arena have n threads even beyond the cores
   tbb::task_arena arena;
 };

@@ -54,8 +54,7 @@ void FrameLog::event(const Event& e) {
   if (observer_) observer_->on_event(e);
 }
 
-void FrameLog::finish(Trace& trace, const std::string& policy, double frame_s, double work_begin_s,
-                      double work_end_s) {
+void FrameLog::finish(Trace& trace, const std::string& policy, double frame_s, double work_begin_s, double work_end_s) {
   trace.policy = policy;
   trace.threads = threads_;
   trace.frame_s = frame_s;

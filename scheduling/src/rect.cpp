@@ -27,7 +27,6 @@ TileSpec TileSpec::by_size(int width, int height) {
   return {Kind::size, width, height};
 }
 
-
 TileSpec TileSpec::parse(std::string_view text, Kind kind) {
   const auto x = text.find('x');
   auto num = [&](std::string_view part, int& out) {
@@ -43,7 +42,8 @@ TileSpec TileSpec::parse(std::string_view text, Kind kind) {
 TileSpec TileSpec::from_text(std::string_view text) {
   try {
     if (text.rfind("tile:", 0) == 0) return parse(text.substr(5), Kind::size);
-    if (text.size() > 2 && text.substr(text.size() - 2) == "px") return parse(text.substr(0, text.size() - 2), Kind::size);
+    if (text.size() > 2 && text.substr(text.size() - 2) == "px")
+      return parse(text.substr(0, text.size() - 2), Kind::size);
     return parse(text, Kind::count);
   } catch (const UsageError& e) {
     throw UsageError(std::string(e.what()) +
@@ -58,8 +58,9 @@ std::string TileSpec::str() const {
 std::vector<Rect> make_fitting_tiles(int width, int height, const TileSpec& spec) {
   if (spec.kind == TileSpec::Kind::count && width > 0 && height > 0 && (spec.a > width || spec.b > height))
     throw TileGridError("tile grid " + spec.str() + " on a " + std::to_string(width) + "x" + std::to_string(height) +
-                        " image: more tile " + (spec.a > width ? "columns than pixels across" : "rows than pixels down") +
-                        " (at most " + std::to_string(width) + "x" + std::to_string(height) + ")");
+                        " image: more tile " +
+                        (spec.a > width ? "columns than pixels across" : "rows than pixels down") + " (at most " +
+                        std::to_string(width) + "x" + std::to_string(height) + ")");
   return make_tiles(width, height, spec);
 }
 

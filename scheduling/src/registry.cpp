@@ -61,7 +61,8 @@ std::string cut(std::string_view s) { return short_text(s, 60); }
 std::string ParamSpec::describe() const {
   // an integer's range as integers ("1..1048576", not "1..1.04858e+06")
   auto bound = [&](double v) { return type == ParamType::integer ? std::to_string(std::llround(v)) : fmt(v); };
-  return name + "=" + bound(default_value) + " (" + type_name(type) + ", " + bound(min) + ".." + bound(max) + "): " + help;
+  return name + "=" + bound(default_value) + " (" + type_name(type) + ", " + bound(min) + ".." + bound(max) +
+         "): " + help;
 }
 
 double ParamValues::real(const std::string& key) const {
@@ -139,13 +140,12 @@ ParamValues parse_param_values(std::string_view kind, const std::string& name, c
     } else {
       v = is_decimal(value) ? std::strtod(value.c_str(), nullptr) : std::nan("");
       if (!std::isfinite(v))
-        throw PolicyError(who + ": " + key + "='" + cut(value) +
-                          "' is not a decimal number (e.g. 4, 0.5, 1e-3)");
+        throw PolicyError(who + ": " + key + "='" + cut(value) + "' is not a decimal number (e.g. 4, 0.5, 1e-3)");
       if (spec->type == ParamType::integer && v != std::floor(v))
         throw PolicyError(who + ": " + key + "='" + cut(value) + "' must be an integer");
       if (v < spec->min || v > spec->max)
-        throw PolicyError(who + ": " + key + "=" + cut(value) + " is out of range " + fmt(spec->min) +
-                          ".." + fmt(spec->max));
+        throw PolicyError(who + ": " + key + "=" + cut(value) + " is out of range " + fmt(spec->min) + ".." +
+                          fmt(spec->max));
     }
     out.set(key, v);
   }
@@ -195,8 +195,8 @@ std::string Registry::markdown() const {
     std::string params;
     for (const auto& p : e.params) params += (params.empty() ? "" : "; ") + ("`" + p.describe() + "`");
     const auto& t = e.traits;
-    o << "| `" << e.name << "`" << (e.name == default_policy ? " (default)" : "") << " | " << cell(e.description) << " | "
-      << (params.empty() ? "none" : cell(params)) << " | " << yes(t.bands) << " | " << yes(t.splits) << " | "
+    o << "| `" << e.name << "`" << (e.name == default_policy ? " (default)" : "") << " | " << cell(e.description)
+      << " | " << (params.empty() ? "none" : cell(params)) << " | " << yes(t.bands) << " | " << yes(t.splits) << " | "
       << yes(t.deterministic) << " | " << yes(t.keeps_state) << " | " << yes(t.spawns) << " | " << cell(e.granularity)
       << " | " << cell(e.determinism) << " | " << cell(e.locking) << " | " << cell(e.origin) << " |\n";
   }

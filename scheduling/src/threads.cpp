@@ -51,14 +51,14 @@ pthread_t start_thread(std::function<void()> body, std::size_t stack_bytes, cons
   if (rc != 0) {
     delete arg;
     throw ThreadLimitError(who + ": cannot start " + std::to_string(count) + " threads: the system refused thread " +
-                           std::to_string(index + 1) + " (" + std::strerror(rc) + "); limits: " +
-                           thread_limits_text(stack) + ". Ask for fewer threads or raise the limit");
+                           std::to_string(index + 1) + " (" + std::strerror(rc) +
+                           "); limits: " + thread_limits_text(stack) + ". Ask for fewer threads or raise the limit");
   }
   return t;
 }
 
 void require_threads(int count, std::size_t stack_bytes, const std::string& who) {
-  static std::mutex mu;  // one probe at a time, so that two do not count each other's threads
+  static std::mutex mu;                       // one probe at a time, so that two do not count each other's threads
   static std::map<std::size_t, int> checked;  // stack size -> most threads seen running at once
   std::lock_guard lock(mu);
   if (count <= checked[stack_bytes]) return;

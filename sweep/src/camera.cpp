@@ -34,7 +34,8 @@ void basis(const Vec3& eye, const Vec3& focal, const Vec3& up, Vec3& right, Vec3
   const Vec3 r = cross(up, n);
   const double len = std::sqrt(dot(r, r));
   if (!(len > 1e-12))
-    throw InputError("camera.elevation: the view direction is parallel to view-up (an elevation of +/-90 degrees); use 89.9");
+    throw InputError(
+        "camera.elevation: the view direction is parallel to view-up (an elevation of +/-90 degrees); use 89.9");
   right = mul(r, 1.0 / len);
   up_out = cross(n, right);
 }
@@ -75,7 +76,7 @@ Camera::Camera(const CameraSpec& spec, const Vec3& lo, const Vec3& hi, int width
   basis(pos, focal_, up, right, ortho_up);
   pos = add(focal_, rotate(sub(pos, focal_), mul(right, -1.0), spec.elevation));
   basis(pos, focal_, up, right, ortho_up);  // Elevation keeps the old view-up ...
-  up = ortho_up;                             // ... and OrthogonalizeViewUp replaces it
+  up = ortho_up;                            // ... and OrthogonalizeViewUp replaces it
   dop_ = normalize(sub(focal_, pos));
   up = rotate(up, dop_, spec.roll);
   basis(pos, focal_, up, right_, up_);

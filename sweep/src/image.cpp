@@ -41,7 +41,9 @@ std::vector<std::string> plugin_candidates() {
     std::error_code ec;
     const fs::path d = fs::canonical(binary, ec).parent_path();
     if (ec) return;
-    add((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).lexically_normal().string());  // BIN/parzsweep
+    add((d / ".." / PARZ_IMAGE_PLUGIN_LIBDIR / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME)
+            .lexically_normal()
+            .string());  // BIN/parzsweep
     // the Python module, installed as LIBDIR/python3/dist-packages/parzsweep/_parzsweep*.so
     add((d / ".." / ".." / ".." / "parzsweep" / PARZ_IMAGE_PLUGIN_NAME).lexically_normal().string());
   };
@@ -179,8 +181,13 @@ Image read_image(const fs::path& path) {
   for (std::size_t p = 0; p < static_cast<std::size_t>(buf.width) * buf.height; ++p) {
     const float* s = &buf.pixels[p * nc];
     float* d = &img.rgba[p * 4];
-    if (nc >= 3) { d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; }
-    else { d[0] = d[1] = d[2] = s[0]; }
+    if (nc >= 3) {
+      d[0] = s[0];
+      d[1] = s[1];
+      d[2] = s[2];
+    } else {
+      d[0] = d[1] = d[2] = s[0];
+    }
     d[3] = nc == 4 ? s[3] : (nc == 2 ? s[1] : 1.0f);
   }
   return img;
@@ -195,8 +202,7 @@ ImageDiff compare(const Image& a, const Image& b) {
     d.differing_pixels = static_cast<std::size_t>(std::max(a.width * a.height, b.width * b.height));
     return d;
   }
-  d.bitwise_equal = a.rgba.size() == 0 ||
-                    std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+  d.bitwise_equal = a.rgba.size() == 0 || std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
   double se = 0;
   for (std::size_t p = 0; p < a.rgba.size() / 4; ++p) {
     bool differs = false;

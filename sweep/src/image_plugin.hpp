@@ -10,17 +10,17 @@
 namespace parz::sweep::detail {
 
 struct EncodeRequest {
-  const char* format = "";        ///< OpenImageIO's format name: "png", "exr"
-  const char* path = "";          ///< for OpenImageIO's messages only: the bytes go to `bytes`
-  const void* pixels = nullptr;   ///< width * height * channels values, row 0 at the top
-  bool uint8 = false;             ///< unsigned char values; else float
+  const char* format = "";       ///< OpenImageIO's format name: "png", "exr"
+  const char* path = "";         ///< for OpenImageIO's messages only: the bytes go to `bytes`
+  const void* pixels = nullptr;  ///< width * height * channels values, row 0 at the top
+  bool uint8 = false;            ///< unsigned char values; else float
   int width = 0, height = 0, channels = 0;
-  bool zip = false;               ///< EXR zip compression
+  bool zip = false;  ///< EXR zip compression
 };
 
 struct DecodedImage {
   int width = 0, height = 0, channels = 0;
-  std::vector<float> pixels;      ///< width * height * channels, as stored (no premultiplication)
+  std::vector<float> pixels;  ///< width * height * channels, as stored (no premultiplication)
 };
 
 using EncodeFn = bool (*)(const EncodeRequest& request, std::vector<unsigned char>& bytes, std::string& err);

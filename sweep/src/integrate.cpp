@@ -147,8 +147,8 @@ double psi_closed_form(double a, double b) {
 }
 
 template <std::size_t N>
-SegmentColour<N> detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D, std::size_t i_f,
-                                                 std::size_t i_b) {
+SegmentColour<N> detail::integrate_segment_split(const TransferFunction& tf, double s_f, double s_b, double D,
+                                                 std::size_t i_f, std::size_t i_b) {
   // The split points strictly inside (s_f, s_b), in front-to-back order, are the control
   // scalars from interval(lo) on, up to (not at) hi.
   SegmentColour<N> out;
@@ -189,10 +189,10 @@ SegmentColour<N> detail::integrate_segment_split(const TransferFunction& tf, dou
   return out;
 }
 
-template SegmentColour<1> detail::integrate_segment_split<1>(const TransferFunction&, double, double, double, std::size_t,
-                                                              std::size_t);
-template SegmentColour<3> detail::integrate_segment_split<3>(const TransferFunction&, double, double, double, std::size_t,
-                                                              std::size_t);
+template SegmentColour<1> detail::integrate_segment_split<1>(const TransferFunction&, double, double, double,
+                                                             std::size_t, std::size_t);
+template SegmentColour<3> detail::integrate_segment_split<3>(const TransferFunction&, double, double, double,
+                                                             std::size_t, std::size_t);
 
 SegmentColor integrate_segment(const TransferFunction& tf, double s_f, double s_b, double D) {
   return detail::integrate_segment_inline(tf, s_f, s_b, D);

@@ -17,9 +17,7 @@
 namespace parz::sweep::io {
 namespace fs = std::filesystem;
 
-void fail(const std::string& what, const std::string& msg) {
-  throw InputError(what + ": " + msg);
-}
+void fail(const std::string& what, const std::string& msg) { throw InputError(what + ": " + msg); }
 
 std::string gfmt(double v) {
   char buf[32];
@@ -58,16 +56,16 @@ double parse_double(const std::string& what, const std::string& field, const std
   return v;
 }
 
-std::vector<unsigned char> read_file_range(const std::string& what, const fs::path& path,
-                                           std::uint64_t offset, std::uint64_t count) {
+std::vector<unsigned char> read_file_range(const std::string& what, const fs::path& path, std::uint64_t offset,
+                                           std::uint64_t count) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(what, "cannot open '" + path.string() + "'");
   in.seekg(static_cast<std::streamoff>(offset));
   std::vector<unsigned char> buf(count);
   in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(count));
   if (static_cast<std::uint64_t>(in.gcount()) != count)
-    fail(what, "read error: expected " + std::to_string(count) + " bytes at offset " +
-                   std::to_string(offset) + ", got " + std::to_string(in.gcount()));
+    fail(what, "read error: expected " + std::to_string(count) + " bytes at offset " + std::to_string(offset) +
+                   ", got " + std::to_string(in.gcount()));
   return buf;
 }
 
@@ -84,11 +82,10 @@ std::uint64_t file_size_or_fail(const std::string& what, const fs::path& path) {
 
 void check_exact_size(const std::string& what, std::uint64_t expected, std::uint64_t found) {
   if (found < expected)
-    fail(what, "truncated data: expected " + std::to_string(expected) + " bytes, found " +
-                   std::to_string(found));
+    fail(what, "truncated data: expected " + std::to_string(expected) + " bytes, found " + std::to_string(found));
   if (found > expected)
-    fail(what, "trailing bytes: expected " + std::to_string(expected) + " bytes, found " +
-                   std::to_string(found) + " (" + std::to_string(found - expected) + " extra)");
+    fail(what, "trailing bytes: expected " + std::to_string(expected) + " bytes, found " + std::to_string(found) +
+                   " (" + std::to_string(found - expected) + " extra)");
 }
 
 /// Inflate a gzip (or zlib) stream to exactly `expected` bytes. The output grows as data
@@ -127,7 +124,10 @@ std::vector<unsigned char> gunzip_exact(const std::string& what, const std::vect
     if (rc == Z_STREAM_END) {
       ++members;
       const std::uint64_t left = zs.avail_in + (in.size() - consumed);
-      if (left == 0) { ended = true; break; }
+      if (left == 0) {
+        ended = true;
+        break;
+      }
       const std::uint64_t at = in.size() - left;
       // Another gzip member may follow (concatenated gzip files are valid); anything else is junk.
       if (left < 2 || in[at] != 0x1f || in[at + 1] != 0x8b) {

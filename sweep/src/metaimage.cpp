@@ -31,7 +31,8 @@ Volume read_metaimage(const fs::path& path, const LoadOptions& options) {
   while (std::getline(in, line)) {
     consumed += line.size() + (in.eof() ? 0 : 1);
     ++lineno;
-    if (consumed > (1u << 20)) fail(what, "header longer than 1 MiB without ElementDataFile; is this a MetaImage file?");
+    if (consumed > (1u << 20))
+      fail(what, "header longer than 1 MiB without ElementDataFile; is this a MetaImage file?");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (trim(line).empty()) continue;
     const auto eq = line.find('=');
@@ -66,7 +67,8 @@ Volume read_metaimage(const fs::path& path, const LoadOptions& options) {
   if (parse_int(what, at("NDims"), *get("NDims")) != 3)
     fail(what, at("NDims") + ": is " + short_text(*get("NDims")) + "; only 3-D images are supported");
   if (const auto* c = get("ElementNumberOfChannels"); c && parse_int(what, at("ElementNumberOfChannels"), *c) != 1)
-    fail(what, at("ElementNumberOfChannels") + ": " + short_text(*c) + "; only scalar (1-channel) images are supported");
+    fail(what,
+         at("ElementNumberOfChannels") + ": " + short_text(*c) + "; only scalar (1-channel) images are supported");
   if (!get("DimSize")) fail(what, "missing DimSize");
   const auto dim_toks = split_ws(*get("DimSize"));
   if (dim_toks.size() != 3) fail(what, at("DimSize") + ": expected 3 sizes, found " + std::to_string(dim_toks.size()));
@@ -88,15 +90,17 @@ Volume read_metaimage(const fs::path& path, const LoadOptions& options) {
     if (const auto* m = get(k)) {
       const auto t = split_ws(*m);
       bool identity = t.size() == 9;
-      for (std::size_t i = 0; identity && i < 9; ++i) identity = parse_double(what, at(k), t[i]) == (i % 4 == 0 ? 1.0 : 0.0);
+      for (std::size_t i = 0; identity && i < 9; ++i)
+        identity = parse_double(what, at(k), t[i]) == (i % 4 == 0 ? 1.0 : 0.0);
       if (!identity)
         fail(what, at(k) + ": '" + short_text(*m) + "' is not the identity; only axis-aligned images are supported");
     }
 
   if (!get("ElementType")) fail(what, "missing ElementType");
-  static const std::map<std::string, VoxelType> types = {
-      {"MET_UCHAR", VoxelType::uint8}, {"MET_USHORT", VoxelType::uint16}, {"MET_SHORT", VoxelType::int16},
-      {"MET_FLOAT", VoxelType::float32}};
+  static const std::map<std::string, VoxelType> types = {{"MET_UCHAR", VoxelType::uint8},
+                                                         {"MET_USHORT", VoxelType::uint16},
+                                                         {"MET_SHORT", VoxelType::int16},
+                                                         {"MET_FLOAT", VoxelType::float32}};
   const auto type_it = types.find(*get("ElementType"));
   if (type_it == types.end())
     fail(what, at("ElementType") + ": '" + short_text(*get("ElementType")) +
@@ -144,11 +148,13 @@ Volume read_metaimage(const fs::path& path, const LoadOptions& options) {
     }
     const auto packed = read_file_range(data_what, data_path, offset, avail);
     const auto bytes = gunzip_exact(data_what, packed, expected);
-    return decode_samples(what, bytes.data(), bytes.size(), dims, type, msb ? Endian::big : Endian::little, spacing, options);
+    return decode_samples(what, bytes.data(), bytes.size(), dims, type, msb ? Endian::big : Endian::little, spacing,
+                          options);
   }
   check_exact_size(data_what, expected, avail);
   const auto bytes = read_file_range(data_what, data_path, offset, expected);
-  return decode_samples(what, bytes.data(), bytes.size(), dims, type, msb ? Endian::big : Endian::little, spacing, options);
+  return decode_samples(what, bytes.data(), bytes.size(), dims, type, msb ? Endian::big : Endian::little, spacing,
+                        options);
 }
 
 }  // namespace parz::sweep

@@ -46,7 +46,8 @@ void check_header(const std::string& what, const fs::path& path) {
   std::memcpy(&sz, h, 4);
   const std::int32_t swapped = static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sz)));
   const bool v1 = sz == 348 || swapped == 348, v2 = sz == 540 || swapped == 540;
-  if (!v1 && !v2) fail(what, "not a NIfTI file: the header size field is " + std::to_string(sz) + " (NIfTI-1 has 348, NIfTI-2 540)");
+  if (!v1 && !v2)
+    fail(what, "not a NIfTI file: the header size field is " + std::to_string(sz) + " (NIfTI-1 has 348, NIfTI-2 540)");
   if (got < (v1 ? 348 : 540)) fail(what, "truncated NIfTI header: " + std::to_string(got) + " bytes");
   const char* magic = reinterpret_cast<const char*>(v1 ? h + 344 : h + 4);
   const bool ok = v1 ? (std::memcmp(magic, "n+1", 4) == 0 || std::memcmp(magic, "ni1", 4) == 0)
@@ -70,18 +71,22 @@ void check_header(const std::string& what, const fs::path& path) {
   if (ndim < 1 || ndim > 7) fail(what, "dim[0] is " + std::to_string(ndim) + "; NIfTI allows 1..7 dimensions");
   for (int d = 1; d <= ndim; ++d) {
     const std::int64_t n = v1 ? i16(dim_off + 2 * d) : i64(dim_off + 8 * d);
-    if (n < 1) fail(what, "dim[" + std::to_string(d) + "] is " + std::to_string(n) + "; every used dimension must be >= 1");
+    if (n < 1)
+      fail(what, "dim[" + std::to_string(d) + "] is " + std::to_string(n) + "; every used dimension must be >= 1");
   }
   const int datatype = i16(type_off), bitpix = i16(bitpix_off);
-  const int want_bits = datatype == DT_UINT8 ? 8 : datatype == DT_UINT16 || datatype == DT_INT16 ? 16 : datatype == DT_FLOAT32 ? 32 : 0;
+  const int want_bits = datatype == DT_UINT8                            ? 8
+                        : datatype == DT_UINT16 || datatype == DT_INT16 ? 16
+                        : datatype == DT_FLOAT32                        ? 32
+                                                                        : 0;
   if (want_bits == 0) {
     const char* name = nifti_datatype_is_valid(datatype, 1) ? nifti_datatype_string(datatype) : nullptr;
     fail(what, "datatype " + (name ? std::string(name) : std::to_string(datatype)) +
                    " is not supported (valid: UINT8, UINT16, INT16, FLOAT32)");
   }
   if (bitpix != want_bits)
-    fail(what, "bitpix " + std::to_string(bitpix) + " does not match datatype " + nifti_datatype_string(datatype) + " (" +
-                   std::to_string(want_bits) + " bits)");
+    fail(what, "bitpix " + std::to_string(bitpix) + " does not match datatype " + nifti_datatype_string(datatype) +
+                   " (" + std::to_string(want_bits) + " bits)");
 }
 
 /// The data file holds exactly `offset + bytes` (inflated when gzip'd): trailing bytes are
@@ -95,15 +100,16 @@ void check_data_length(const std::string& what, const char* data_file, std::int6
     gzFile f = gzopen(data_file, "rb");
     if (!f) fail(what, "cannot open data file '" + short_text(name) + "'");
     std::vector<char> buf(std::size_t{1} << 20);
-    for (int n; (n = gzread(f, buf.data(), static_cast<unsigned>(buf.size()))) > 0;) found += static_cast<std::uint64_t>(n);
+    for (int n; (n = gzread(f, buf.data(), static_cast<unsigned>(buf.size()))) > 0;)
+      found += static_cast<std::uint64_t>(n);
     gzclose(f);
   } else {
     found = file_size_or_fail(what, data_file);
   }
   if (found > expected)
     fail(what, "trailing bytes: the header's vox_offset " + std::to_string(offset) + " and " + std::to_string(bytes) +
-                   " bytes of samples end at byte " + std::to_string(expected) + ", the data has " + std::to_string(found) +
-                   " (" + std::to_string(found - expected) + " extra)");
+                   " bytes of samples end at byte " + std::to_string(expected) + ", the data has " +
+                   std::to_string(found) + " (" + std::to_string(found - expected) + " extra)");
 }
 
 /// libnifti writes some messages to stderr whatever its debug level: while it runs, stderr
@@ -171,18 +177,20 @@ Volume read_nifti(const fs::path& path, const LoadOptions& options) {
   for (int a = 0; a < 3; ++a)
     if (spacing[a] == 0) spacing[a] = 1;  // pixdim 0: "unknown", as ITK and nibabel read it
   const std::int64_t n = checked_sample_count(what + ": dim", dims, options, voxel_bytes(type));
-  if (nim->nvox != n) fail(what, "dim: libnifti counts " + std::to_string(nim->nvox) + " voxels, the grid " + std::to_string(n));
+  if (nim->nvox != n)
+    fail(what, "dim: libnifti counts " + std::to_string(nim->nvox) + " voxels, the grid " + std::to_string(n));
   int loaded = -1;
   const std::string load_said = quietly([&] { loaded = nifti_image_load(nim.get()); });
   if (loaded != 0 || !nim->data)
-    fail(what, "data truncated or unreadable (expected " + std::to_string(n * static_cast<std::int64_t>(voxel_bytes(type))) +
-                   " bytes)" + (load_said.empty() ? std::string() : ": libnifti: " + short_text(load_said, 200)));
+    fail(what, "data truncated or unreadable (expected " +
+                   std::to_string(n * static_cast<std::int64_t>(voxel_bytes(type))) + " bytes)" +
+                   (load_said.empty() ? std::string() : ": libnifti: " + short_text(load_said, 200)));
   // libnifti has swapped the data to this host's (little-endian) order
   Volume v = decode_samples(what, static_cast<const unsigned char*>(nim->data),
                             static_cast<std::size_t>(nim->nvox) * static_cast<std::size_t>(nim->nbyper), dims, type,
                             Endian::little, spacing, options);
   check_data_length(what, nim->iname, nim->iname_offset,
-                     static_cast<std::uint64_t>(nim->nvox) * static_cast<std::uint64_t>(nim->nbyper));
+                    static_cast<std::uint64_t>(nim->nvox) * static_cast<std::uint64_t>(nim->nbyper));
   const double slope = nim->scl_slope, inter = nim->scl_inter;
   if (std::isfinite(slope) && slope != 0 && (slope != 1 || inter != 0)) {  // NIfTI: slope 0 means unscaled
     if (!std::isfinite(inter)) fail(what, "scl_inter is " + gfmt(inter) + "; it must be finite");
@@ -193,7 +201,8 @@ Volume read_nifti(const fs::path& path, const LoadOptions& options) {
     if (v.non_finite_count > 0 && options.non_finite == NonFinitePolicy::reject)
       fail(what, "scl_slope " + gfmt(slope) + " and scl_inter " + gfmt(inter) + " make " +
                      std::to_string(v.non_finite_count) + " samples non-finite (first at index " +
-                     std::to_string(v.first_non_finite) + "): float32 holds at most 3.4e38; reject is the default, "
+                     std::to_string(v.first_non_finite) +
+                     "): float32 holds at most 3.4e38; reject is the default, "
                      "choose transparent to render them as empty");
   }
   return v;

@@ -30,9 +30,21 @@ std::string encode(const Volume& v) {
     const float s = v.samples[i];
     char* p = out.data() + i * vb;
     switch (v.type) {  // samples were decoded from this type, so the casts are exact
-      case VoxelType::uint8: { const auto u = static_cast<std::uint8_t>(s); std::memcpy(p, &u, 1); break; }
-      case VoxelType::uint16: { const auto u = static_cast<std::uint16_t>(s); std::memcpy(p, &u, 2); break; }
-      case VoxelType::int16: { const auto u = static_cast<std::int16_t>(s); std::memcpy(p, &u, 2); break; }
+      case VoxelType::uint8: {
+        const auto u = static_cast<std::uint8_t>(s);
+        std::memcpy(p, &u, 1);
+        break;
+      }
+      case VoxelType::uint16: {
+        const auto u = static_cast<std::uint16_t>(s);
+        std::memcpy(p, &u, 2);
+        break;
+      }
+      case VoxelType::int16: {
+        const auto u = static_cast<std::int16_t>(s);
+        std::memcpy(p, &u, 2);
+        break;
+      }
       case VoxelType::float32: std::memcpy(p, &s, 4); break;
     }
   }
@@ -43,7 +55,8 @@ std::string encode(const Volume& v) {
 void write_nrrd(const Volume& v, const fs::path& path) {
   const std::string ext = path.extension().string();
   if (ext != ".nhdr" && ext != ".nrrd")
-    throw OutputError(path.string() + ": unsupported extension '" + ext + "' (valid: .nhdr with a .raw beside it, .nrrd)");
+    throw OutputError(path.string() + ": unsupported extension '" + ext +
+                      "' (valid: .nhdr with a .raw beside it, .nrrd)");
   const bool detached = ext == ".nhdr";
   fs::path raw = path;
   raw.replace_extension(".raw");
@@ -52,8 +65,8 @@ void write_nrrd(const Volume& v, const fs::path& path) {
     if (c == '\n' || c == '\r') c = ' ';
   std::string header = "NRRD0004\n# written by parzsweep convert from " + origin + "\ntype: " + nrrd_type(v.type) +
                        "\ndimension: 3\nsizes: " + std::to_string(v.dims[0]) + " " + std::to_string(v.dims[1]) + " " +
-                       std::to_string(v.dims[2]) + "\nspacings: " + io::gfmt(v.spacing[0]) + " " + io::gfmt(v.spacing[1]) +
-                       " " + io::gfmt(v.spacing[2]) + "\nencoding: raw\n";
+                       std::to_string(v.dims[2]) + "\nspacings: " + io::gfmt(v.spacing[0]) + " " +
+                       io::gfmt(v.spacing[1]) + " " + io::gfmt(v.spacing[2]) + "\nencoding: raw\n";
   if (voxel_bytes(v.type) > 1) header += "endian: little\n";
   if (detached) header += "data file: " + raw.filename().string() + "\n";
   header += "\n";

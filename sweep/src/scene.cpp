@@ -64,7 +64,8 @@ struct Ctx {
     return obj[key].get<std::string>();
   }
   std::vector<double> numbers(const json& v, const std::string& path, std::size_t n) const {
-    if (!v.is_array() || v.size() != n) fail(path, "expected an array of " + std::to_string(n) + " numbers, got " + short_dump(v));
+    if (!v.is_array() || v.size() != n)
+      fail(path, "expected an array of " + std::to_string(n) + " numbers, got " + short_dump(v));
     std::vector<double> out;
     for (std::size_t i = 0; i < n; ++i) {
       if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
@@ -141,7 +142,8 @@ void parse_raw_layout(const Ctx& c, const json& v, VolumeSpec& spec) {
   const std::string e = c.string(v, "volume", "endian", "little");
   if (e != "little" && e != "big") c.fail("volume.endian", "'" + short_text(e) + "' (valid: little, big)");
   spec.layout.endian = e == "big" ? Endian::big : Endian::little;
-  spec.layout.byte_offset = static_cast<std::uint64_t>(c.integer(v, "volume", "byte_offset", 0, 0, std::int64_t{1} << 50));
+  spec.layout.byte_offset =
+      static_cast<std::uint64_t>(c.integer(v, "volume", "byte_offset", 0, 0, std::int64_t{1} << 50));
 }
 
 }  // namespace
@@ -169,7 +171,8 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     if (p.find('\0') != std::string::npos) c.fail("volume.path", "contains a NUL byte");
     s.volume.path = fs::path(p).is_absolute() ? fs::path(p) : base_dir / p;
     const std::string nf = c.string(v, "volume", "non_finite", "reject");
-    if (nf != "reject" && nf != "transparent") c.fail("volume.non_finite", "'" + short_text(nf) + "' (valid: reject, transparent)");
+    if (nf != "reject" && nf != "transparent")
+      c.fail("volume.non_finite", "'" + short_text(nf) + "' (valid: reject, transparent)");
     s.volume.non_finite = nf == "transparent" ? NonFinitePolicy::transparent : NonFinitePolicy::reject;
     parse_raw_layout(c, v, s.volume);
   } else {
@@ -216,8 +219,8 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     s.volume.has_spacing = true;
   }
 
-  s.transfer_function = j.contains("transfer_function") ? j["transfer_function"]
-                                                        : json{{"preset", "threshold"}, {"threshold", nullptr}};
+  s.transfer_function =
+      j.contains("transfer_function") ? j["transfer_function"] : json{{"preset", "threshold"}, {"threshold", nullptr}};
   if (j.contains("transfer_function")) parse_tf(c, s.transfer_function);
 
   if (j.contains("camera")) {
@@ -252,7 +255,8 @@ Scene parse_scene(const json& j, const fs::path& base_dir, const std::string& so
     s.height = static_cast<int>(c.integer(j["image"], "image", "height", 512, 1, kMaxImageSide));
   }
   if (j.contains("render")) {
-    c.keys(j["render"], "render", {"early_termination", "termination_fill", "skip_empty", "traversal", "segment_samples"});
+    c.keys(j["render"], "render",
+           {"early_termination", "termination_fill", "skip_empty", "traversal", "segment_samples"});
     s.render.early_termination = c.number(j["render"], "render", "early_termination", 1e-4);
     if (s.render.early_termination < 0 || s.render.early_termination >= 1)
       c.fail("render.early_termination", "must be in [0, 1)");
@@ -282,7 +286,8 @@ void apply_override(json& j, const std::string& assignment, const std::string& l
   while (true) {
     const auto dot = key.find('.', pos);
     const std::string part = key.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos);
-    if (part.empty()) throw InputError(label + " " + short_text(assignment) + ": empty key in '" + short_text(key) + "'");
+    if (part.empty())
+      throw InputError(label + " " + short_text(assignment) + ": empty key in '" + short_text(key) + "'");
     if (!node->is_object())
       throw InputError(label + " " + short_text(assignment) + ": '" + short_text(key.substr(0, pos ? pos - 1 : 0)) +
                        "' is not an object");
@@ -318,7 +323,8 @@ Volume load_volume(const Scene& s) {
         blobs.clear();
         for (const auto& b : p["blobs"])
           blobs.push_back({{b["centre"][0].get<double>(), b["centre"][1].get<double>(), b["centre"][2].get<double>()},
-                           b.value("sigma", 0.1), b.value("amplitude", 1.0)});
+                           b.value("sigma", 0.1),
+                           b.value("amplitude", 1.0)});
       }
       v = gaussian_blobs(spec.size, blobs);
     }
@@ -351,7 +357,12 @@ json default_scene_json() {
               {"transfer_function", {{"preset", "threshold"}, {"threshold", 0.08}, {"max_opacity", 0.35}}},
               {"camera", {{"projection", "orthographic"}, {"azimuth", 30}, {"elevation", 20}}},
               {"image", {{"width", 384}, {"height", 384}}},
-              {"render", {{"early_termination", 1e-4}, {"termination_fill", false}, {"skip_empty", true}, {"traversal", "sweep"}, {"segment_samples", 1}}}};
+              {"render",
+               {{"early_termination", 1e-4},
+                {"termination_fill", false},
+                {"skip_empty", true},
+                {"traversal", "sweep"},
+                {"segment_samples", 1}}}};
 }
 
 }  // namespace parz::sweep

@@ -16,9 +16,11 @@ namespace {
 
 }  // namespace
 
-TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity, double unit_distance)
+TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity,
+                                   double unit_distance)
     : color_(std::move(color)), opacity_(std::move(opacity)), unit_(unit_distance) {
-  if (!(std::isfinite(unit_) && unit_ > 0)) bad("unit_distance", "must be positive and finite, got " + std::to_string(unit_));
+  if (!(std::isfinite(unit_) && unit_ > 0))
+    bad("unit_distance", "must be positive and finite, got " + std::to_string(unit_));
   if (color_.empty()) bad("color", "needs at least one control point [s, r, g, b]");
   if (opacity_.empty()) bad("opacity", "needs at least one control point [s, alpha]");
   for (std::size_t i = 0; i < color_.size(); ++i) {
@@ -29,7 +31,8 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
   }
   for (std::size_t i = 0; i < opacity_.size(); ++i) {
     const auto& o = opacity_[i];
-    if (!std::isfinite(o.s) || !std::isfinite(o.alpha)) bad("opacity[" + std::to_string(i) + "]", "values must be finite");
+    if (!std::isfinite(o.s) || !std::isfinite(o.alpha))
+      bad("opacity[" + std::to_string(i) + "]", "values must be finite");
     if (o.alpha < 0 || o.alpha > 1)
       bad("opacity[" + std::to_string(i) + "]", "alpha " + std::to_string(o.alpha) + " outside [0, 1]");
   }
@@ -39,7 +42,8 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
   for (std::size_t i = 1; i < color_.size(); ++i)
     if (color_[i].s == color_[i - 1].s) bad("color", "two control points at s = " + std::to_string(color_[i].s));
   for (std::size_t i = 1; i < opacity_.size(); ++i)
-    if (opacity_[i].s == opacity_[i - 1].s) bad("opacity", "two control points at s = " + std::to_string(opacity_[i].s));
+    if (opacity_[i].s == opacity_[i - 1].s)
+      bad("opacity", "two control points at s = " + std::to_string(opacity_[i].s));
   for (const auto& o : opacity_) {
     tau_s_.push_back(o.s);
     tau_v_.push_back(-std::log1p(-std::min(o.alpha, kMaxAlpha)) / unit_);
@@ -90,10 +94,14 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
   for (std::size_t i = 0; i <= splits_.size(); ++i) {
     const double lo = i == 0 ? -inf : splits_[i - 1];
     Span sp;
-    sp.tau = piece(i, lo, tau_s_.size(), [&](std::size_t j) { return tau_s_[j]; },
-                   [&](std::size_t j) { return std::array<double, 1>{tau_v_[j]}; });
-    sp.rgb = piece(i, lo, color_.size(), [&](std::size_t j) { return color_[j].s; },
-                   [&](std::size_t j) { return std::array<double, 3>{color_[j].r, color_[j].g, color_[j].b}; });
+    sp.tau = piece(
+        i, lo, tau_s_.size(), [&](std::size_t j) { return tau_s_[j]; },
+        [&](std::size_t j) { return std::array<double, 1>{tau_v_[j]}; });
+    sp.rgb = piece(
+        i, lo, color_.size(), [&](std::size_t j) { return color_[j].s; },
+        [&](std::size_t j) {
+          return std::array<double, 3>{color_[j].r, color_[j].g, color_[j].b};
+        });
     spans_.push_back(sp);
   }
   for (const double s : splits_) {
@@ -105,7 +113,8 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
 TransferFunction TransferFunction::threshold(double threshold, double max_opacity, double data_min, double data_max,
                                              double unit_distance) {
   if (!std::isfinite(threshold)) bad("threshold", "must be finite");
-  if (!(max_opacity >= 0 && max_opacity <= 1)) bad("max_opacity", "must be in [0, 1], got " + std::to_string(max_opacity));
+  if (!(max_opacity >= 0 && max_opacity <= 1))
+    bad("max_opacity", "must be in [0, 1], got " + std::to_string(max_opacity));
   const double lo = data_min, hi = data_max > data_min ? data_max : data_min + 1;
   std::vector<ColorPoint> c = {{lo, 0, 0, 0}, {hi, 1, 1, 1}};
   std::vector<OpacityPoint> o;
@@ -126,7 +135,8 @@ std::array<double, 3> TransferFunction::rgb(double s) const { return rgb_in(inte
 bool TransferFunction::any_opacity(double lo, double hi) const {
   if (lo > hi) std::swap(lo, hi);
   // the last zero interval starting at or before lo is the only one that can contain [lo, hi]
-  auto it = std::upper_bound(zero_.begin(), zero_.end(), lo, [](double v, const std::array<double, 2>& iv) { return v < iv[0]; });
+  auto it = std::upper_bound(zero_.begin(), zero_.end(), lo,
+                             [](double v, const std::array<double, 2>& iv) { return v < iv[0]; });
   if (it == zero_.begin()) return true;
   --it;
   return !(lo >= (*it)[0] && hi <= (*it)[1]);

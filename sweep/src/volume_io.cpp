@@ -81,7 +81,10 @@ std::vector<std::array<std::string, 3>> parse_vectors(std::string_view s, bool& 
   while (true) {
     skip_ws();
     if (i == s.size()) break;
-    if (s[i] != '(') { ok = false; return out; }
+    if (s[i] != '(') {
+      ok = false;
+      return out;
+    }
     ++i;
     std::array<std::string, 3> v;
     for (int c = 0; c < 3; ++c) {
@@ -91,7 +94,10 @@ std::vector<std::array<std::string, 3>> parse_vectors(std::string_view s, bool& 
       v[c] = std::string(s.substr(b, i - b));
       skip_ws();
       const char want = c < 2 ? ',' : ')';
-      if (v[c].empty() || i == s.size() || s[i] != want) { ok = false; return out; }
+      if (v[c].empty() || i == s.size() || s[i] != want) {
+        ok = false;
+        return out;
+      }
       ++i;
     }
     out.push_back(std::move(v));
@@ -103,22 +109,22 @@ std::vector<std::array<std::string, 3>> parse_vectors(std::string_view s, bool& 
 
 std::optional<VoxelType> parse_voxel_type(std::string_view name) {
   static const std::map<std::string, VoxelType, std::less<>> names = {
-      {"uint8", VoxelType::uint8},          {"uchar", VoxelType::uint8},
-      {"unsigned char", VoxelType::uint8},  {"uint8_t", VoxelType::uint8},
-      {"uint16", VoxelType::uint16},        {"ushort", VoxelType::uint16},
+      {"uint8", VoxelType::uint8},           {"uchar", VoxelType::uint8},
+      {"unsigned char", VoxelType::uint8},   {"uint8_t", VoxelType::uint8},
+      {"uint16", VoxelType::uint16},         {"ushort", VoxelType::uint16},
       {"unsigned short", VoxelType::uint16}, {"unsigned short int", VoxelType::uint16},
-      {"uint16_t", VoxelType::uint16},      {"int16", VoxelType::int16},
-      {"short", VoxelType::int16},          {"short int", VoxelType::int16},
-      {"signed short", VoxelType::int16},   {"signed short int", VoxelType::int16},
-      {"int16_t", VoxelType::int16},        {"float32", VoxelType::float32},
+      {"uint16_t", VoxelType::uint16},       {"int16", VoxelType::int16},
+      {"short", VoxelType::int16},           {"short int", VoxelType::int16},
+      {"signed short", VoxelType::int16},    {"signed short int", VoxelType::int16},
+      {"int16_t", VoxelType::int16},         {"float32", VoxelType::float32},
       {"float", VoxelType::float32}};
   const auto it = names.find(name);
   if (it == names.end()) return std::nullopt;
   return it->second;
 }
 
-std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims,
-                                  const LoadOptions& options, std::size_t file_voxel_bytes) {
+std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims, const LoadOptions& options,
+                                  std::size_t file_voxel_bytes) {
   for (int a = 0; a < 3; ++a)
     if (dims[a] <= 0)
       fail(what, "dimension " + std::to_string(a) + " is " + std::to_string(dims[a]) +
@@ -127,23 +133,23 @@ std::int64_t checked_sample_count(const std::string& what, std::array<std::int64
   std::int64_t bytes = 0;
   if (__builtin_mul_overflow(dims[0], dims[1], &n) || __builtin_mul_overflow(n, dims[2], &n) ||
       __builtin_mul_overflow(n, std::int64_t{sizeof(float)}, &bytes))
-    fail(what, "dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
-                   std::to_string(dims[2]) + " overflow a 64-bit sample count");
+    fail(what, "dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                   " overflow a 64-bit sample count");
   if (static_cast<std::uint64_t>(bytes) > options.max_bytes)
-    fail(what, "dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
-                   std::to_string(dims[2]) + " need " + std::to_string(bytes) +
-                   " bytes, more than the memory limit of " + std::to_string(options.max_bytes) +
-                   " bytes");
+    fail(what, "dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                   " need " + std::to_string(bytes) + " bytes, more than the memory limit of " +
+                   std::to_string(options.max_bytes) + " bytes");
   // The file's bytes and the float samples are held at once while decoding.
-  require_memory(static_cast<std::uint64_t>(bytes) + static_cast<std::uint64_t>(n) * file_voxel_bytes,
-                 what + ": dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]),
-                 "the samples");
+  require_memory(
+      static_cast<std::uint64_t>(bytes) + static_cast<std::uint64_t>(n) * file_voxel_bytes,
+      what + ": dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]),
+      "the samples");
   return n;
 }
 
 Volume decode_samples(const std::string& what, const unsigned char* data, std::size_t size,
-                      std::array<std::int64_t, 3> dims, VoxelType type, Endian endian,
-                      std::array<double, 3> spacing, const LoadOptions& options) {
+                      std::array<std::int64_t, 3> dims, VoxelType type, Endian endian, std::array<double, 3> spacing,
+                      const LoadOptions& options) {
   const std::int64_t n = checked_sample_count(what, dims, options);
   for (int a = 0; a < 3; ++a)
     if (!(spacing[a] >= kMinSpacing && spacing[a] <= kMaxSpacing))
@@ -169,8 +175,18 @@ Volume decode_samples(const std::string& what, const unsigned char* data, std::s
     float s = 0;
     switch (type) {
       case VoxelType::uint8: s = b[0]; break;
-      case VoxelType::uint16: { std::uint16_t u; std::memcpy(&u, b.data(), 2); s = u; break; }
-      case VoxelType::int16: { std::int16_t u; std::memcpy(&u, b.data(), 2); s = u; break; }
+      case VoxelType::uint16: {
+        std::uint16_t u;
+        std::memcpy(&u, b.data(), 2);
+        s = u;
+        break;
+      }
+      case VoxelType::int16: {
+        std::int16_t u;
+        std::memcpy(&u, b.data(), 2);
+        s = u;
+        break;
+      }
       case VoxelType::float32: std::memcpy(&s, b.data(), 4); break;
     }
     v.samples[i] = s;
@@ -180,8 +196,8 @@ Volume decode_samples(const std::string& what, const unsigned char* data, std::s
     const std::int64_t f = v.first_non_finite;
     const std::int64_t i = f % dims[0], j = (f / dims[0]) % dims[1], k = f / (dims[0] * dims[1]);
     fail(what, std::to_string(v.non_finite_count) + " non-finite samples (NaN/Inf), first at index " +
-                   std::to_string(f) + " (i,j,k = " + std::to_string(i) + "," + std::to_string(j) +
-                   "," + std::to_string(k) + "); reject is the default, choose transparent to render them as empty");
+                   std::to_string(f) + " (i,j,k = " + std::to_string(i) + "," + std::to_string(j) + "," +
+                   std::to_string(k) + "); reject is the default, choose transparent to render them as empty");
   }
   return v;
 }
@@ -197,14 +213,17 @@ Volume read_raw(const fs::path& path, const RawLayout& layout, const LoadOptions
   } else if (named) {
     for (int a = 0; a < 3; ++a) dims[a] = parse_int(what, "dimension in file name", named->dims[a]);
   } else {
-    fail(what, "a raw file's name must read name_XxYxZ_type.raw (e.g. head_256x256x113_uint16.raw); "
-               "rename it, give volume.dims and volume.type in the scene, or write a .nhdr header");
+    fail(what,
+         "a raw file's name must read name_XxYxZ_type.raw (e.g. head_256x256x113_uint16.raw); "
+         "rename it, give volume.dims and volume.type in the scene, or write a .nhdr header");
   }
   if (layout.type) {
     type = *layout.type;
   } else if (named) {
     const auto t = parse_voxel_type(named->type);
-    if (!t) fail(what, "unknown voxel type '" + short_text(named->type) + "' in file name (valid: uint8, uint16, int16, float32)");
+    if (!t)
+      fail(what,
+           "unknown voxel type '" + short_text(named->type) + "' in file name (valid: uint8, uint16, int16, float32)");
     type = *t;
   } else {
     fail(what, "no voxel type: the file name has none; give volume.type in the scene (uint8, uint16, int16, float32)");
@@ -240,28 +259,57 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     fail(what, "not a NRRD file: the first line must be the magic NRRD0001..NRRD0005");
 
   std::map<std::string, std::pair<std::string, int>> fields;  // field -> (value, line number)
-  static const std::map<std::string, std::string> canonical = {
-      {"type", "type"}, {"dimension", "dimension"}, {"sizes", "sizes"}, {"spacings", "spacings"},
-      {"space directions", "space directions"}, {"space origin", "space origin"}, {"space", "space"},
-      {"space dimension", "space dimension"}, {"encoding", "encoding"}, {"endian", "endian"},
-      {"data file", "data file"}, {"datafile", "data file"}, {"byte skip", "byte skip"},
-      {"byteskip", "byte skip"}, {"line skip", "line skip"}, {"lineskip", "line skip"},
-      {"content", "content"}, {"kinds", "kinds"}, {"centers", "centers"}, {"centerings", "centers"},
-      {"units", "units"}, {"space units", "space units"}, {"labels", "labels"}, {"min", "min"},
-      {"max", "max"}, {"old min", "old min"}, {"oldmin", "old min"}, {"old max", "old max"},
-      {"oldmax", "old max"}, {"measurement frame", "measurement frame"}, {"thicknesses", "thicknesses"},
-      {"axis mins", "axis mins"}, {"axismins", "axis mins"}, {"axis maxs", "axis maxs"},
-      {"axismaxs", "axis maxs"}, {"sample units", "sample units"}, {"sampleunits", "sample units"}};
+  static const std::map<std::string, std::string> canonical = {{"type", "type"},
+                                                               {"dimension", "dimension"},
+                                                               {"sizes", "sizes"},
+                                                               {"spacings", "spacings"},
+                                                               {"space directions", "space directions"},
+                                                               {"space origin", "space origin"},
+                                                               {"space", "space"},
+                                                               {"space dimension", "space dimension"},
+                                                               {"encoding", "encoding"},
+                                                               {"endian", "endian"},
+                                                               {"data file", "data file"},
+                                                               {"datafile", "data file"},
+                                                               {"byte skip", "byte skip"},
+                                                               {"byteskip", "byte skip"},
+                                                               {"line skip", "line skip"},
+                                                               {"lineskip", "line skip"},
+                                                               {"content", "content"},
+                                                               {"kinds", "kinds"},
+                                                               {"centers", "centers"},
+                                                               {"centerings", "centers"},
+                                                               {"units", "units"},
+                                                               {"space units", "space units"},
+                                                               {"labels", "labels"},
+                                                               {"min", "min"},
+                                                               {"max", "max"},
+                                                               {"old min", "old min"},
+                                                               {"oldmin", "old min"},
+                                                               {"old max", "old max"},
+                                                               {"oldmax", "old max"},
+                                                               {"measurement frame", "measurement frame"},
+                                                               {"thicknesses", "thicknesses"},
+                                                               {"axis mins", "axis mins"},
+                                                               {"axismins", "axis mins"},
+                                                               {"axis maxs", "axis maxs"},
+                                                               {"axismaxs", "axis maxs"},
+                                                               {"sample units", "sample units"},
+                                                               {"sampleunits", "sample units"}};
   int lineno = 1;
   bool blank_seen = false;
   while (next_line(line)) {
     ++lineno;
-    if (line.empty()) { blank_seen = true; break; }
+    if (line.empty()) {
+      blank_seen = true;
+      break;
+    }
     if (line[0] == '#') continue;
     if (line.find(":=") != std::string::npos) continue;  // key/value pair: free-form, ignored
     const auto colon = line.find(": ");
     if (colon == std::string::npos)
-      fail(what, "line " + std::to_string(lineno) + ": malformed header line '" + short_text(line) + "' (expected 'field: value')");
+      fail(what, "line " + std::to_string(lineno) + ": malformed header line '" + short_text(line) +
+                     "' (expected 'field: value')");
     const std::string key = line.substr(0, colon);
     const auto c = canonical.find(key);
     if (c == canonical.end())
@@ -274,8 +322,9 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     if (c->second == "data file") {
       const std::string& df = fields[c->second].first;
       if (df == "LIST" || df.rfind("LIST ", 0) == 0)
-        fail(what, "line " + std::to_string(lineno) +
-                       ": 'data file: LIST' (one slice file per line) is not supported; join the slices into one raw file");
+        fail(what,
+             "line " + std::to_string(lineno) +
+                 ": 'data file: LIST' (one slice file per line) is not supported; join the slices into one raw file");
     }
   }
   const std::uint64_t header_end = consumed;
@@ -315,7 +364,8 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     bool ok = true;
     std::vector<std::array<double, 3>> dirs;
     for (const auto& v : parse_vectors(*s, ok))
-      dirs.push_back({parse_double(what, at("space directions"), v[0]), parse_double(what, at("space directions"), v[1]),
+      dirs.push_back({parse_double(what, at("space directions"), v[0]),
+                      parse_double(what, at("space directions"), v[1]),
                       parse_double(what, at("space directions"), v[2])});
     if (!ok) dirs.clear();
     if (dirs.size() != 3)
@@ -373,7 +423,8 @@ Volume read_nrrd(const fs::path& path, const LoadOptions& options) {
     d.seekg(static_cast<std::streamoff>(data_offset));
     std::string skipped;
     for (std::int64_t l = 0; l < line_skip; ++l) {
-      if (!std::getline(d, skipped)) fail(data_what, "line skip " + std::to_string(line_skip) + " runs past the end of the file");
+      if (!std::getline(d, skipped))
+        fail(data_what, "line skip " + std::to_string(line_skip) + " runs past the end of the file");
       data_offset += skipped.size() + 1;
     }
   }
@@ -403,7 +454,8 @@ Volume read_volume(const fs::path& path, const LoadOptions& options) {
   if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path, options);
   if (ext == ".mhd" || ext == ".mha") return read_metaimage(path, options);
   if (ext == ".vti") return read_vti(path, options);
-  if (ext == ".nii" || ext == ".hdr" || (ext == ".gz" && path.stem().extension() == ".nii")) return read_nifti(path, options);
+  if (ext == ".nii" || ext == ".hdr" || (ext == ".gz" && path.stem().extension() == ".nii"))
+    return read_nifti(path, options);
   return read_raw(path, {}, options);
 }
 

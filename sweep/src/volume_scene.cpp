@@ -39,7 +39,8 @@ double otsu_threshold(const Volume& v, int bins) {
   }
   auto centre = [&](int b) { return integral ? lo + b : lo + (b + 0.5) * width; };
   double total = 0, sum = 0;
-  for (int b = 0; b < n; ++b) total += count[static_cast<std::size_t>(b)], sum += count[static_cast<std::size_t>(b)] * centre(b);
+  for (int b = 0; b < n; ++b)
+    total += count[static_cast<std::size_t>(b)], sum += count[static_cast<std::size_t>(b)] * centre(b);
   // the split after bin b maximising the between-class variance w0 w1 (m0 - m1)^2
   // (empty bins between two classes give a run of equal maxima: take the middle of the run)
   std::vector<double> between(static_cast<std::size_t>(n), -1.0);
@@ -73,7 +74,8 @@ json scene_for_volume(const fs::path& path, const Volume& v) {
   // whole numbers for integer data (what a person would write), else 6 significant digits
   char text[32];
   std::snprintf(text, sizeof text, "%.4g", t);
-  const json shown = v.type != VoxelType::float32 ? json(static_cast<long long>(std::llround(t))) : json(std::strtod(text, nullptr));
+  const json shown =
+      v.type != VoxelType::float32 ? json(static_cast<long long>(std::llround(t))) : json(std::strtod(text, nullptr));
   return json{{"volume", {{"path", fs::absolute(path).lexically_normal().string()}}},
               {"transfer_function", {{"preset", "threshold"}, {"threshold", shown}, {"max_opacity", 0.5}}},
               {"camera", {{"projection", "orthographic"}, {"azimuth", 30}, {"elevation", 20}}},

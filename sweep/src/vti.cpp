@@ -38,7 +38,8 @@ std::vector<unsigned char> base64_decode(const std::string& what, std::string_vi
   int k = 0;
   for (char c : s) {
     if (c == ' ' || c == '\n' || c == '\r' || c == '\t') continue;
-    if (c != '=' && val(c) < 0) fail(what, std::string("invalid base64 character '") + short_text(std::string(1, c)) + "'");
+    if (c != '=' && val(c) < 0)
+      fail(what, std::string("invalid base64 character '") + short_text(std::string(1, c)) + "'");
     q[k++] = c;
     if (k < 4) continue;
     k = 0;
@@ -77,19 +78,21 @@ struct Reader {
     if (!compressed) {
       if (size < h) fail(what, "binary array shorter than its header");
       const std::uint64_t n = read_uint(data);
-      if (n != expected) fail(what, "the array holds " + std::to_string(n) + " bytes; the extent needs " + std::to_string(expected));
+      if (n != expected)
+        fail(what, "the array holds " + std::to_string(n) + " bytes; the extent needs " + std::to_string(expected));
       if (size - h < n) check_exact_size(what, n, size - h);
       used = h + n;
       return std::vector<unsigned char>(data + h, data + h + n);
     }
     if (size < 3 * h) fail(what, "compressed array shorter than its header");
     const std::uint64_t blocks = read_uint(data), block = read_uint(data + h), last = read_uint(data + 2 * h);
-    if (blocks > (size - 3 * h) / h) fail(what, "compressed array header declares " + std::to_string(blocks) + " blocks");
+    if (blocks > (size - 3 * h) / h)
+      fail(what, "compressed array header declares " + std::to_string(blocks) + " blocks");
     // Each size bounded by what the extent needs before any product: a header whose sizes
     // wrap past 2^64 would otherwise pass and let one block inflate without limit.
     if (blocks > 0 && (block == 0 || last > block))
-      fail(what, "compressed array header: block size " + std::to_string(block) + ", last block " + std::to_string(last) +
-                     " (a block holds at least a byte, the last at most a block)");
+      fail(what, "compressed array header: block size " + std::to_string(block) + ", last block " +
+                     std::to_string(last) + " (a block holds at least a byte, the last at most a block)");
     if (blocks > 1 && (block > expected || blocks - 1 > expected / block))
       fail(what, "compressed array header: " + std::to_string(blocks) + " blocks of " + std::to_string(block) +
                      " bytes exceed the " + std::to_string(expected) + " bytes the extent needs");
@@ -136,11 +139,13 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
   }
   pugi::xml_document doc;
   const auto parsed = doc.load_buffer(xml.data(), xml.size());
-  if (!parsed) fail(what, std::string("malformed XML at byte ") + std::to_string(parsed.offset) + ": " + parsed.description());
+  if (!parsed)
+    fail(what, std::string("malformed XML at byte ") + std::to_string(parsed.offset) + ": " + parsed.description());
   const auto file = doc.child("VTKFile");
   if (!file) fail(what, "no VTKFile element: not a VTK XML file");
   if (std::string(file.attribute("type").as_string()) != "ImageData")
-    fail(what, "VTKFile type '" + short_text(file.attribute("type").as_string()) + "'; only ImageData (.vti) is supported");
+    fail(what,
+         "VTKFile type '" + short_text(file.attribute("type").as_string()) + "'; only ImageData (.vti) is supported");
   Reader r;
   r.what = what;
   const std::string order = file.attribute("byte_order").as_string("LittleEndian");
@@ -148,7 +153,8 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
     fail(what, "byte_order '" + short_text(order) + "' (valid: LittleEndian, BigEndian)");
   r.big = order == "BigEndian";
   const std::string header_type = file.attribute("header_type").as_string("UInt32");
-  if (header_type != "UInt32" && header_type != "UInt64") fail(what, "header_type '" + short_text(header_type) + "' (valid: UInt32, UInt64)");
+  if (header_type != "UInt32" && header_type != "UInt64")
+    fail(what, "header_type '" + short_text(header_type) + "' (valid: UInt32, UInt64)");
   r.uint64_headers = header_type == "UInt64";
   if (const auto c = file.attribute("compressor")) {
     if (std::string(c.as_string()) != "vtkZLibDataCompressor")
@@ -203,14 +209,20 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
       array = a;
       break;
     }
-  if (!array) fail(what, "no DataArray" + (scalars.empty() ? std::string() : " named '" + short_text(scalars) + "'") + " in PointData");
+  if (!array)
+    fail(what,
+         "no DataArray" + (scalars.empty() ? std::string() : " named '" + short_text(scalars) + "'") + " in PointData");
   const std::string aname = std::string("DataArray '") + short_text(array.attribute("Name").as_string()) + "'";
-  if (array.attribute("NumberOfComponents").as_int(1) != 1) fail(what, aname + ": only 1-component (scalar) arrays are supported");
-  static const std::map<std::string, VoxelType> types = {
-      {"UInt8", VoxelType::uint8}, {"UInt16", VoxelType::uint16}, {"Int16", VoxelType::int16}, {"Float32", VoxelType::float32}};
+  if (array.attribute("NumberOfComponents").as_int(1) != 1)
+    fail(what, aname + ": only 1-component (scalar) arrays are supported");
+  static const std::map<std::string, VoxelType> types = {{"UInt8", VoxelType::uint8},
+                                                         {"UInt16", VoxelType::uint16},
+                                                         {"Int16", VoxelType::int16},
+                                                         {"Float32", VoxelType::float32}};
   const auto t = types.find(array.attribute("type").as_string());
   if (t == types.end())
-    fail(what, aname + ": type '" + short_text(array.attribute("type").as_string()) + "' is not supported (valid: UInt8, UInt16, Int16, Float32)");
+    fail(what, aname + ": type '" + short_text(array.attribute("type").as_string()) +
+                   "' is not supported (valid: UInt8, UInt16, Int16, Float32)");
   const VoxelType type = t->second;
   const std::int64_t n = checked_sample_count(what + ": WholeExtent", dims, options, 2 * voxel_bytes(type));
   const std::uint64_t expected = static_cast<std::uint64_t>(n) * voxel_bytes(type);
@@ -234,8 +246,8 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
     const auto raw = base64_decode(awhat, array.child_value());
     bytes = r.unpack(raw.data(), raw.size(), expected, used);
     if (used != raw.size())
-      fail(awhat, std::to_string(raw.size() - used) + " bytes of inline data after the array's " + std::to_string(used) +
-                      " (trailing data)");
+      fail(awhat, std::to_string(raw.size() - used) + " bytes of inline data after the array's " +
+                      std::to_string(used) + " (trailing data)");
   } else if (format == "appended") {
     if (appended_at == std::string::npos) fail(awhat, "format appended but the file has no AppendedData");
     const auto ad = file.child("AppendedData");
@@ -244,12 +256,14 @@ Volume read_vti(const fs::path& path, const LoadOptions& options) {
     const std::int64_t off = parse_int(awhat, "offset", trim(array.attribute("offset").as_string()));
     if (off < 0) fail(awhat, "offset " + std::to_string(off) + " is negative");
     if (enc == "raw") {
-      if (appended_at + static_cast<std::uint64_t>(off) > text.size()) fail(awhat, "offset runs past the end of the file");
+      if (appended_at + static_cast<std::uint64_t>(off) > text.size())
+        fail(awhat, "offset runs past the end of the file");
       const auto* p = reinterpret_cast<const unsigned char*>(text.data()) + appended_at + off;
       bytes = r.unpack(p, text.size() - appended_at - static_cast<std::size_t>(off), expected, used);
     } else if (enc == "base64") {
       const auto end = text.find('<', appended_at);
-      const std::string_view b64 = std::string_view(text).substr(appended_at, end == std::string::npos ? std::string::npos : end - appended_at);
+      const std::string_view b64 =
+          std::string_view(text).substr(appended_at, end == std::string::npos ? std::string::npos : end - appended_at);
       if (static_cast<std::uint64_t>(off) > b64.size()) fail(awhat, "offset runs past the appended data");
       const auto raw = base64_decode(awhat, b64.substr(static_cast<std::size_t>(off)));
       bytes = r.unpack(raw.data(), raw.size(), expected, used);

@@ -32,8 +32,7 @@ int read_volume_file(const std::uint8_t* data, std::size_t size, const char* ext
   options.max_bytes = std::uint64_t{64} << 20;  // inputs declare any size: keep memory bounded
   try {
     reader(input_file(data, size, ext), options);
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }
 

@@ -18,7 +18,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto c = parz::app::read_npy("/proc/self/fd/" + std::to_string(fd));
     // what it read is a whole image: the writer's bytes read back to the same pixels
     if (c.seconds.size() != static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height)) __builtin_trap();
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }

@@ -19,7 +19,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.non_finite = size % 2 ? parz::sweep::NonFinitePolicy::transparent : parz::sweep::NonFinitePolicy::reject;
   try {
     parz::sweep::read_nrrd("/proc/self/fd/" + std::to_string(fd), options);
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }

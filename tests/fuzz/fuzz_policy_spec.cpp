@@ -11,7 +11,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     auto policy = parz::policies::builtin_registry().create(spec);
     (void)policy->params();
-  } catch (const parz::sched::PolicyError&) {
-  }
+  } catch (const parz::sched::PolicyError&) {}
   return 0;
 }

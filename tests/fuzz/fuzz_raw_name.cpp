@@ -15,7 +15,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_bytes = std::uint64_t{64} << 20;
   try {
     parz::sweep::read_raw("/nonexistent-parz-fuzz/" + name, {}, options);
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }

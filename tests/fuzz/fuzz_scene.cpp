@@ -14,13 +14,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto j = parz::parse_json(text, "fuzz.json");
     parz::sweep::parse_scene(j, "/nonexistent-parz-fuzz", "fuzz.json");
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   try {
     auto j = parz::sweep::default_scene_json();
     parz::sweep::apply_override(j, text);
     parz::sweep::parse_scene(j, "/nonexistent-parz-fuzz", "<built-in>");
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }

@@ -17,7 +17,8 @@
 namespace {
 const std::filesystem::path& scene_dir() {
   static const std::filesystem::path dir = [] {
-    const std::filesystem::path d = std::filesystem::temp_directory_path() / ("parz-fuzz-sweep-" + std::to_string(::getpid()));
+    const std::filesystem::path d =
+        std::filesystem::temp_directory_path() / ("parz-fuzz-sweep-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     std::ofstream(d / "scene.json") << "{}\n";
     return d;
@@ -31,12 +32,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto j = parz::parse_json(text, "spec.json");
     (void)parz::app::parse_sweep_spec(j, scene_dir());
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   try {
     std::size_t end = 0;
     (void)parz::app::parse_results(text, "results.jsonl", end);
-  } catch (const parz::InputError&) {
-  }
+  } catch (const parz::InputError&) {}
   return 0;
 }

@@ -21,8 +21,8 @@ struct Prepared {
 struct KernelSetup {
   sweep::Scene scene;
   std::shared_ptr<const Prepared> prepared;
-  const sweep::Volume* volume = nullptr;        // prepared's
-  const sweep::Classification* cls = nullptr;   // prepared's
+  const sweep::Volume* volume = nullptr;       // prepared's
+  const sweep::Classification* cls = nullptr;  // prepared's
   std::unique_ptr<sweep::Camera> camera;
   std::unique_ptr<sweep::Frame> frame;
   int width() const { return scene.width; }

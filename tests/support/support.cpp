@@ -68,9 +68,23 @@ std::string sha256_hex(const unsigned char* data, std::size_t size) {
       const std::uint32_t S0 = rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22);
       const std::uint32_t maj = (a & b) ^ (a & c) ^ (b & c);
       const std::uint32_t t2 = S0 + maj;
-      hh = g; g = f; f = e; e = d + t1; d = c; c = b; b = a; a = t1 + t2;
+      hh = g;
+      g = f;
+      f = e;
+      e = d + t1;
+      d = c;
+      c = b;
+      b = a;
+      a = t1 + t2;
     }
-    h[0] += a; h[1] += b; h[2] += c; h[3] += d; h[4] += e; h[5] += f; h[6] += g; h[7] += hh;
+    h[0] += a;
+    h[1] += b;
+    h[2] += c;
+    h[3] += d;
+    h[4] += e;
+    h[5] += f;
+    h[6] += g;
+    h[7] += hh;
   }
   char out[65];
   for (int i = 0; i < 8; ++i) std::snprintf(out + 8 * i, 9, "%08x", h[i]);
@@ -79,8 +93,7 @@ std::string sha256_hex(const unsigned char* data, std::size_t size) {
 
 ScratchDir::ScratchDir(const std::string& tag) {
   static std::atomic<int> n{0};
-  path_ = fs::temp_directory_path() /
-          ("parz_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+  path_ = fs::temp_directory_path() / ("parz_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
   fs::remove_all(path_);
   fs::create_directories(path_);
 }
@@ -100,7 +113,8 @@ void write_text(const fs::path& p, const std::string& text) {
 
 std::vector<unsigned char> gzip(const std::vector<unsigned char>& bytes) {
   z_stream zs{};
-  if (deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) throw std::runtime_error("deflateInit2");
+  if (deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw std::runtime_error("deflateInit2");
   std::vector<unsigned char> out(deflateBound(&zs, bytes.size()) + 64);
   zs.next_in = const_cast<Bytef*>(bytes.data());
   zs.avail_in = static_cast<uInt>(bytes.size());
@@ -122,8 +136,7 @@ std::string read_text(const std::filesystem::path& p) {
 Run run_program(const std::string& exe, const std::string& args, const std::filesystem::path& dir,
                 const std::string& prefix) {
   const auto o = dir / ".stdout.txt", e = dir / ".stderr.txt";
-  const std::string cmd = prefix + " '" + exe + "' " + args + " >'" + o.string() +
-                          "' 2>'" + e.string() + "'";
+  const std::string cmd = prefix + " '" + exe + "' " + args + " >'" + o.string() + "' 2>'" + e.string() + "'";
   const int status = std::system(cmd.c_str());
   Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(o), read_text(e)};
   std::filesystem::remove(o);

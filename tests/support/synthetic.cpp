@@ -36,7 +36,9 @@ std::uint64_t rect_key(std::uint64_t seed, const sched::Rect& r) {
 }  // namespace
 
 SyntheticRenderer::SyntheticRenderer(int width, int height, CostShape shape, std::uint64_t seed, sched::Rect hot)
-    : w_(width), h_(height), seed_(seed),
+    : w_(width),
+      h_(height),
+      seed_(seed),
       cost_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 1),
       visits_(new std::atomic<int>[static_cast<std::size_t>(width) * static_cast<std::size_t>(height)]) {
   reset_visits();
@@ -64,9 +66,13 @@ double SyntheticRenderer::total_cost() const {
 sched::Counters SyntheticRenderer::render(const sched::Rect& rect) {
   const std::uint64_t call = calls_.fetch_add(1) + 1;
   active_.fetch_add(1);
-  struct Leave { std::atomic<int>& a; ~Leave() { a.fetch_sub(1); } } leave{active_};
+  struct Leave {
+    std::atomic<int>& a;
+    ~Leave() { a.fetch_sub(1); }
+  } leave{active_};
   if (throw_on_ != 0 && call == throw_on_)
-    throw std::runtime_error("synthetic failure on call " + std::to_string(call) + " at rect " + sched::to_string(rect));
+    throw std::runtime_error("synthetic failure on call " + std::to_string(call) + " at rect " +
+                             sched::to_string(rect));
   if (rect.x0 < 0 || rect.y0 < 0 || rect.x1 > w_ || rect.y1 > h_)
     throw std::logic_error("rect " + sched::to_string(rect) + " outside the image");
   std::uint64_t units = 0;
@@ -77,9 +83,9 @@ sched::Counters SyntheticRenderer::render(const sched::Rect& rect) {
       units += cost_[i];
     }
   if (sleep_ns_ > 0)
-    std::this_thread::sleep_for(std::chrono::nanoseconds(static_cast<std::int64_t>(sleep_ns_ * static_cast<double>(units))));
-  else
-    spin(units);
+    std::this_thread::sleep_for(
+        std::chrono::nanoseconds(static_cast<std::int64_t>(sleep_ns_ * static_cast<double>(units))));
+  else spin(units);
   if (delay_us_ > 0) {
     const auto us = static_cast<int>(rect_key(seed_, rect) % static_cast<std::uint64_t>(delay_us_ + 1));
     const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(us);

@@ -26,7 +26,12 @@ class CountingObserver final : public sched::Observer {
   void on_frame_end(const sched::Trace&) override { ++frames_ended_; }
   /// "" when every started task ended exactly once and the frame ended once.
   std::string check() const;
-  void reset() { started_.clear(); ended_.clear(); duplicate_ = false; frames_ended_ = 0; }
+  void reset() {
+    started_.clear();
+    ended_.clear();
+    duplicate_ = false;
+    frames_ended_ = 0;
+  }
 
  private:
   mutable std::mutex mu_;

@@ -149,7 +149,8 @@ void list_band(const Frame::Impl& f, BlockShaft& b, int y0, int y1, int gy0) {
   // byte, byte i at bit 56 + i: every product of a bit and the constant lands on a bit of its
   // own, so none carries.
   constexpr std::uint64_t kOnes = 0x0101010101010101, kHigh = 0x8080808080808080, kGather = 0x0102040810204080;
-  const std::uint64_t before = kOnes * static_cast<std::uint64_t>(0x80 + r1 - 1), after = kOnes * static_cast<std::uint64_t>(r0);
+  const std::uint64_t before = kOnes * static_cast<std::uint64_t>(0x80 + r1 - 1),
+                      after = kOnes * static_cast<std::uint64_t>(r0);
   for (std::size_t base = 0; base < b.size; base += 64) {
     std::uint64_t w = 0;
     for (int q = 0; q < 8; ++q) {
@@ -183,7 +184,8 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
   check_rect(task, image, *cam_);
   SweepCounters k;
   const int w = task.width(), h = task.height();
-  const int nx = std::max(1, (w + kBlockPixels - 1) / kBlockPixels), ny = std::max(1, (h + kBlockPixels - 1) / kBlockPixels);
+  const int nx = std::max(1, (w + kBlockPixels - 1) / kBlockPixels),
+            ny = std::max(1, (h + kBlockPixels - 1) / kBlockPixels);
   auto col = [&](int i) { return task.x0 + static_cast<int>(static_cast<std::int64_t>(w) * i / nx); };
   auto row = [&](int j) { return task.y0 + static_cast<int>(static_cast<std::int64_t>(h) * j / ny); };
   BandWorkspace& bw = band_workspace();
@@ -222,7 +224,8 @@ SweepCounters Frame::render_bands(const PixelRect& task, Image& image, const Ban
         if (const int pf0 = std::max(y, bs.asked_y1), pf1 = std::min(y1, y + kPrefetchRows); pf0 < pf1)
           impl_->prefetch_pixels({col(s), pf0, col(s + 1), pf1}, image);
         list_band(*impl_, bs, y, y1, gy0);
-        impl_->project({col(s), y, col(s + 1), y1}, std::span<const Vert>(bs.band.data(), bs.band_size), image, nullptr, k, gy1);
+        impl_->project({col(s), y, col(s + 1), y1}, std::span<const Vert>(bs.band.data(), bs.band_size), image, nullptr,
+                       k, gy1);
         bs.asked_y1 = std::min(gy1, y1 + kPrefetchRows);
       }
       y = y1;

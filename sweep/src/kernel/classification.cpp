@@ -20,7 +20,7 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
     for (std::int64_t j = 0; j < nc_[1]; ++j)
       for (std::int64_t i = 0; i < nc_[0]; ++i) {
         const std::int64_t b = i + nx * j + nxy * k;
-        const float c[8] = {s[b], s[b + 1], s[b + nx], s[b + nx + 1],
+        const float c[8] = {s[b],       s[b + 1],       s[b + nx],       s[b + nx + 1],
                             s[b + nxy], s[b + nxy + 1], s[b + nxy + nx], s[b + nxy + nx + 1]};
         float lo = c[0], hi = c[0];
         bool finite = true;
@@ -39,7 +39,9 @@ Classification::Classification(const Volume& volume, const TransferFunction& tf)
   // block_[x+1, y+1, z+1] = OR of the cells (x..x+1, y..y+1, z..z+1): dilate along each axis
   const std::int64_t bx = nc_[0] + 1, by = nc_[1] + 1, bz = nc_[2] + 1;
   block_.assign(static_cast<std::size_t>(bx * by * bz), 0);
-  auto bidx = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return static_cast<std::size_t>(x + bx * (y + by * z)); };
+  auto bidx = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return static_cast<std::size_t>(x + bx * (y + by * z));
+  };
   for (std::int64_t k = 0; k < nc_[2]; ++k)
     for (std::int64_t j = 0; j < nc_[1]; ++j)
       for (std::int64_t i = 0; i < nc_[0]; ++i)
@@ -89,15 +91,16 @@ const std::vector<std::uint8_t>& Classification::empty_distance() const {
           const std::uint8_t* r3 = row(y + 1, z + s);
           for (std::int64_t i = 0; i < bx; ++i) {
             std::uint8_t m = 255;
-            for (std::int64_t dx = -1; dx <= 1; ++dx)
-              m = std::min({m, r0[i + dx], r1[i + dx], r2[i + dx], r3[i + dx]});
+            for (std::int64_t dx = -1; dx <= 1; ++dx) m = std::min({m, r0[i + dx], r1[i + dx], r2[i + dx], r3[i + dx]});
             near[static_cast<std::size_t>(i)] = plus1(m);
           }
           std::uint8_t* self = row(y, z);
           if (pass == 0)
-            for (std::int64_t i = 0; i < bx; ++i) self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i - 1])});
+            for (std::int64_t i = 0; i < bx; ++i)
+              self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i - 1])});
           else
-            for (std::int64_t i = bx - 1; i >= 0; --i) self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i + 1])});
+            for (std::int64_t i = bx - 1; i >= 0; --i)
+              self[i] = std::min({self[i], near[static_cast<std::size_t>(i)], plus1(self[i + 1])});
         }
     }
     auto& d = lazy_->distance;

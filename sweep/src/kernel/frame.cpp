@@ -10,7 +10,10 @@
 namespace parz::sweep {
 
 SweepCounters& SweepCounters::operator+=(const SweepCounters& o) {
-  points += o.points; faces += o.faces; fragments += o.fragments; segments += o.segments;
+  points += o.points;
+  faces += o.faces;
+  fragments += o.fragments;
+  segments += o.segments;
   early_terminated += o.early_terminated;
   peak_pending = std::max(peak_pending, o.peak_pending);
   pending_capacity = std::max(pending_capacity, o.pending_capacity);
@@ -29,11 +32,11 @@ Frame::Frame(const Classification& cls, const Camera& camera, const RenderSettin
 }
 Frame::~Frame() { delete impl_; }
 
-
 SweepCounters Frame::render(const PixelRect& rect, Image& image, std::vector<double>* exact) const {
   check_rect(rect, image, *cam_);
-  PARZ_CHECK(!exact || exact->size() == static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4,
-             "exact buffer must hold width*height*4 doubles");
+  PARZ_CHECK(
+      !exact || exact->size() == static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4,
+      "exact buffer must hold width*height*4 doubles");
   if (rect.empty()) return {};
   if (settings_.traversal == Traversal::rays) return impl_->rays(rect, image, exact);  // per pixel: no blocks
   // A large rect is swept in blocks of at most kBlock x kBlock pixels: one block's pixel state
@@ -81,11 +84,10 @@ void Frame::Impl::build_points_table() const {
     const std::size_t slots = stride * (static_cast<std::size_t>(h) + 1);
     points_sat.assign(slots, 0.0);
     if (!cls.has_cells()) return;
-    const auto vertices = static_cast<std::uint64_t>(n[0]) * static_cast<std::uint64_t>(n[1]) * static_cast<std::uint64_t>(n[2]);
-    if (vertices < (std::uint64_t{1} << 32))
-      count_points<std::uint32_t>();
-    else
-      count_points<std::uint64_t>();
+    const auto vertices =
+        static_cast<std::uint64_t>(n[0]) * static_cast<std::uint64_t>(n[1]) * static_cast<std::uint64_t>(n[2]);
+    if (vertices < (std::uint64_t{1} << 32)) count_points<std::uint32_t>();
+    else count_points<std::uint64_t>();
   });
 }
 
@@ -117,7 +119,8 @@ void Frame::Impl::count_points() const {
   for (std::int64_t bk = 0; bk < nb[2]; ++bk)
     for (std::int64_t bj = 0; bj < nb[1]; ++bj)
       for (std::int64_t bi = 0; bi < nb[0]; ++bi)
-        if (cls.brick_active(static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk)))) brick_row[static_cast<std::size_t>(bj + nb[1] * bk)] = 1;
+        if (cls.brick_active(static_cast<std::size_t>(bi + nb[0] * (bj + nb[1] * bk))))
+          brick_row[static_cast<std::size_t>(bj + nb[1] * bk)] = 1;
   auto row_near_live = [&](std::int64_t j, std::int64_t k) {  // a vertex's cells are j-1..j, k-1..k
     for (std::int64_t cz = std::max<std::int64_t>(k - 1, 0); cz <= std::min(k, nc[2] - 1); ++cz)
       for (std::int64_t cy = std::max<std::int64_t>(j - 1, 0); cy <= std::min(j, nc[1] - 1); ++cy)
@@ -166,7 +169,8 @@ void Frame::Impl::count_points() const {
   for (std::size_t y = 1; y <= static_cast<std::size_t>(h); ++y)
     for (std::size_t x = 1; x < stride; ++x) {
       const std::size_t i = y * stride + x;
-      points_sat[i] = static_cast<double>(c[i]) + (points_sat[i - 1] + points_sat[i - stride] - points_sat[i - stride - 1]);
+      points_sat[i] =
+          static_cast<double>(c[i]) + (points_sat[i - 1] + points_sat[i - stride] - points_sat[i - stride - 1]);
     }
 }
 

@@ -31,12 +31,12 @@ namespace parz::sweep {
 namespace kernel_detail {
 
 constexpr std::int64_t kBrick = Classification::kBrick;
-constexpr int kBin = 32;             // screen bin side in pixels
+constexpr int kBin = 32;  // screen bin side in pixels
 constexpr int kBlock = Frame::kBlockPixels;
 constexpr int kPrefetchRows = 4;    // rows of output lines asked for ahead of their writes (prefetch_pixels)
-constexpr double kFacePad = 1e-3;    // pixels: conservative face footprints
-constexpr double kShaftPad = 2e-3;   // pixels: cells' footprints must contain their faces'
-constexpr int kCoordBits = 20;       // per axis in a packed vertex key
+constexpr double kFacePad = 1e-3;   // pixels: conservative face footprints
+constexpr double kShaftPad = 2e-3;  // pixels: cells' footprints must contain their faces'
+constexpr int kCoordBits = 20;      // per axis in a packed vertex key
 constexpr std::int64_t kCoordMask = (std::int64_t{1} << kCoordBits) - 1;
 static_assert(kCoordMask == Frame::kMaxAxisSamples);
 
@@ -53,18 +53,18 @@ inline void unpack_vertex(std::uint64_t key, std::int64_t* g) {
 }
 
 struct Frag {
-  double z;  // view depth (clamped into [owner depth, face max depth])
-  double s;  // scalar
+  double z;           // view depth (clamped into [owner depth, face max depth])
+  double s;           // scalar
   std::uint64_t key;  // axis << 62 | face id: the tie-breaks of the strict total order
 };
 inline bool before(const Frag& a, const Frag& b) { return a.z < b.z || (a.z == b.z && a.key < b.key); }
 
 struct FaceGeom {
-  int a, b, c;                 // normal axis and the two in-plane axes
-  std::int64_t ia, jb, jc;     // plane index along a; cell indices along b and c
-  double v00, v10, v01, v11;   // samples at (jb,jc), (jb+1,jc), (jb,jc+1), (jb+1,jc+1)
-  double dlo, dhi;             // clamp range of fragment depths
-  bool close_b, close_c;       // the non-owner edge is the volume's boundary: closed there too
+  int a, b, c;                // normal axis and the two in-plane axes
+  std::int64_t ia, jb, jc;    // plane index along a; cell indices along b and c
+  double v00, v10, v01, v11;  // samples at (jb,jc), (jb+1,jc), (jb,jc+1), (jb+1,jc+1)
+  double dlo, dhi;            // clamp range of fragment depths
+  bool close_b, close_c;      // the non-owner edge is the volume's boundary: closed there too
   std::uint64_t key;
 };
 
@@ -102,7 +102,7 @@ struct Workspace {
   std::vector<std::uint64_t> mark;        // the shaft walk's visited vertices, a bit each (shaft.cpp)
   std::vector<std::uint32_t> owner_slot;  // their words, by owning brick
   std::vector<std::uint32_t> cand, bricks;
-  std::vector<std::uint64_t> done_bits;   // the sweep's done pixels (touched == 2): a word a row, a bit a pixel
+  std::vector<std::uint64_t> done_bits;  // the sweep's done pixels (touched == 2): a word a row, a bit a pixel
   // Fragment slots per pixel; grows when a pixel needs more, and stays. A pixel composites
   // when its slots are full, so K sets how often it stops to (16: docs/results.md, fragment
   // slots). The slots a pixel does not fill are never touched.
@@ -116,12 +116,12 @@ inline Workspace& workspace() {
 /// One axis's grid planes along a ray (rays.cpp): the next plane to look at and the last.
 struct PlaneWalk {
   std::int64_t ia = 0, last = 0, step = 0;  // step 0: the ray never crosses this axis's planes
-  double inv_rho = 0;                        // planes per in-plane cell crossed (chessboard)
+  double inv_rho = 0;                       // planes per in-plane cell crossed (chessboard)
   // A cheap estimate of a plane's in-plane crossing, x ~ g ia + h along b and c, within tol of
   // hit()'s value (rays.cpp): where it is farther than tol from a cell edge, it names the same
   // cell, and a crossing that projects no face needs neither hit()'s division nor its value.
   double gb = 0, hb = 0, gc = 0, hc = 0, tol_b = 0, tol_c = 0;
-  bool has = false;                          // `next` holds this axis's next fragment
+  bool has = false;  // `next` holds this axis's next fragment
   Frag next{0, 0, 0};
 };
 
@@ -190,7 +190,11 @@ struct Frame::Impl {
   double aff0[2] = {0, 0}, aff[3][2] = {};  // orthographic: screen position is affine in (i, j, k)
 
   Impl(const Classification& c, const Camera& camera, const RenderSettings& s)
-      : vol(c.volume()), tf(c.transfer_function()), cls(c), cam(camera), set(s),
+      : vol(c.volume()),
+        tf(c.transfer_function()),
+        cls(c),
+        cam(camera),
+        set(s),
         grey(tf.grey() && s.segment_samples <= 1) {
     for (int a = 0; a < 3; ++a) {
       n[a] = vol.dims[a];
@@ -222,7 +226,8 @@ struct Frame::Impl {
       }
       for (int a = 0; a < 3; ++a) {
         row_terms[a].resize(static_cast<std::size_t>(n[a]));
-        for (std::int64_t i = 0; i < n[a]; ++i) row_terms[a][static_cast<std::size_t>(i)] = static_cast<double>(i) * aff[a][1];
+        for (std::int64_t i = 0; i < n[a]; ++i)
+          row_terms[a][static_cast<std::size_t>(i)] = static_cast<double>(i) * aff[a][1];
       }
       const auto p0 = project(0, 0, 0);
       cell_offsets = {0, 0, 0, 0};
@@ -236,8 +241,10 @@ struct Frame::Impl {
       star_offsets = cell_offsets;
       for (int q = 1; q < 8; ++q) {  // the cell whose min corner is the vertex minus q's bits
         const auto p = project(-(q & 1), -((q >> 1) & 1), -((q >> 2) & 1));
-        star_offsets = {std::min(star_offsets.x0, p[0] - p0[0] + cell_offsets.x0), std::max(star_offsets.x1, p[0] - p0[0] + cell_offsets.x1),
-                        std::min(star_offsets.y0, p[1] - p0[1] + cell_offsets.y0), std::max(star_offsets.y1, p[1] - p0[1] + cell_offsets.y1)};
+        star_offsets = {std::min(star_offsets.x0, p[0] - p0[0] + cell_offsets.x0),
+                        std::max(star_offsets.x1, p[0] - p0[0] + cell_offsets.x1),
+                        std::min(star_offsets.y0, p[1] - p0[1] + cell_offsets.y0),
+                        std::max(star_offsets.y1, p[1] - p0[1] + cell_offsets.y1)};
       }
       // a face extends from its owner one step forward along b and c
       for (int a = 0; a < 3; ++a) {
@@ -251,7 +258,8 @@ struct Frame::Impl {
         }
         // the pixel-centre test of sweep.cpp and row_span, with the padding and the half pixel
         // folded in (rounding of about 1e-13 px, far inside kFacePad)
-        centre_offsets[a] = {o.x0 - kFacePad - 0.5, o.x1 + kFacePad - 0.5, o.y0 - kFacePad - 0.5, o.y1 + kFacePad - 0.5};
+        centre_offsets[a] = {o.x0 - kFacePad - 0.5, o.x1 + kFacePad - 0.5, o.y0 - kFacePad - 0.5,
+                             o.y1 + kFacePad - 0.5};
       }
       for (int a = 0; a < 3; ++a) crossing_estimate(a);
       for (int m = 0; m < 8; ++m) {
@@ -337,7 +345,8 @@ struct Frame::Impl {
       int x0, x1, y0, y1;
       bin_range(bx, x0, x1, y0, y1);
       for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) bins[static_cast<std::size_t>(y) * bins_x + x].push_back(static_cast<std::uint32_t>(id));
+        for (int x = x0; x <= x1; ++x)
+          bins[static_cast<std::size_t>(y) * bins_x + x].push_back(static_cast<std::uint32_t>(id));
     }
   }
 
@@ -376,11 +385,13 @@ struct Frame::Impl {
       e.gx = W > 1 ? (px[j] - p00[j]) / (W - 1) : 0.0;
       e.gy = H > 1 ? (py[j] - p00[j]) / (H - 1) : 0.0;
       e.gi = last > 0 ? (pi[j] - p00[j]) / static_cast<double>(last) : 0.0;
-      const double m = ((static_cast<double>(n[a]) * sp[a] + omax[a]) / std::abs(d[a]) * std::abs(d[b]) + omax[b]) * inv_sp[b];
-      const double terms = std::abs(e.c) + std::abs(e.gx) * W + std::abs(e.gy) * H + std::abs(e.gi) * static_cast<double>(n[a]) +
-                           static_cast<double>(nc[b]) + 1;
+      const double m =
+          ((static_cast<double>(n[a]) * sp[a] + omax[a]) / std::abs(d[a]) * std::abs(d[b]) + omax[b]) * inv_sp[b];
+      const double terms = std::abs(e.c) + std::abs(e.gx) * W + std::abs(e.gy) * H +
+                           std::abs(e.gi) * static_cast<double>(n[a]) + static_cast<double>(nc[b]) + 1;
       const double tol = 1e-9 * (m + terms);
-      if (!std::isfinite(e.c) || !std::isfinite(e.gx) || !std::isfinite(e.gy) || !std::isfinite(e.gi) || !std::isfinite(tol))
+      if (!std::isfinite(e.c) || !std::isfinite(e.gx) || !std::isfinite(e.gy) || !std::isfinite(e.gi) ||
+          !std::isfinite(tol))
         continue;  // this axis's estimate stays unused: it never rejects
       e.lo = -tol;
       e.hi = 1 + tol;
@@ -410,7 +421,9 @@ struct Frame::Impl {
     return {aff0[0] + fi * aff[0][0] + fj * aff[1][0] + fk * aff[2][0],
             aff0[1] + fi * aff[0][1] + fj * aff[1][1] + fk * aff[2][1]};
   }
-  double value(const std::int64_t* v) const { return vol.samples[static_cast<std::size_t>(v[0] + n[0] * (v[1] + n[1] * v[2]))]; }
+  double value(const std::int64_t* v) const {
+    return vol.samples[static_cast<std::size_t>(v[0] + n[0] * (v[1] + n[1] * v[2]))];
+  }
 
   bool cell_live(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return set.skip_empty ? cls.active(i, j, k) : true;
@@ -510,9 +523,11 @@ struct Frame::Impl {
     const double ub = xb - static_cast<double>(f.jb);
     const double uc = xc - static_cast<double>(f.jc);
     // closed on the owner's side, open on the other, except at the volume's boundary
-    if (fwd[B] > 0 ? !(ub >= 0 && (ub < 1 || (f.close_b && ub == 1))) : !(ub <= 1 && (ub > 0 || (f.close_b && ub == 0))))
+    if (fwd[B] > 0 ? !(ub >= 0 && (ub < 1 || (f.close_b && ub == 1)))
+                   : !(ub <= 1 && (ub > 0 || (f.close_b && ub == 0))))
       return false;
-    if (fwd[C] > 0 ? !(uc >= 0 && (uc < 1 || (f.close_c && uc == 1))) : !(uc <= 1 && (uc > 0 || (f.close_c && uc == 0))))
+    if (fwd[C] > 0 ? !(uc >= 0 && (uc < 1 || (f.close_c && uc == 1)))
+                   : !(uc <= 1 && (uc > 0 || (f.close_c && uc == 0))))
       return false;
     out.s = (1 - ub) * (1 - uc) * f.v00 + ub * (1 - uc) * f.v10 + (1 - ub) * uc * f.v01 + ub * uc * f.v11;
     out.z = std::clamp(t, f.dlo, f.dhi);
@@ -675,7 +690,8 @@ struct Frame::Impl {
   /// when the footprint holds no pixel centre of the rect (and for a NaN footprint). Pixel x
   /// has its centre at x + 0.5.
   static bool pixel_range(const Box2& bx, double pad, const Pixels& px, int& xa, int& xb, int& ya, int& yb) {
-    return centre_range({bx.x0 - pad - 0.5, bx.x1 + pad - 0.5, bx.y0 - pad - 0.5, bx.y1 + pad - 0.5}, px, xa, xb, ya, yb);
+    return centre_range({bx.x0 - pad - 0.5, bx.x1 + pad - 0.5, bx.y0 - pad - 0.5, bx.y1 + pad - 0.5}, px, xa, xb, ya,
+                        yb);
   }
   /// The same for a box already padded and moved by half a pixel: the pixels x with
   /// c.x0 <= x <= c.x1 (and likewise y) inside the rect.
@@ -728,8 +744,9 @@ struct Frame::Impl {
   double ortho_row(std::int64_t key) const {
     std::int64_t vi[3];
     unpack_vertex(static_cast<std::uint64_t>(key) >> 3, vi);
-    const double y = ((aff0[1] + row_terms[0][static_cast<std::size_t>(vi[0])]) + row_terms[1][static_cast<std::size_t>(vi[1])]) +
-                     row_terms[2][static_cast<std::size_t>(vi[2])];
+    const double y =
+        ((aff0[1] + row_terms[0][static_cast<std::size_t>(vi[0])]) + row_terms[1][static_cast<std::size_t>(vi[1])]) +
+        row_terms[2][static_cast<std::size_t>(vi[2])];
 #ifndef NDEBUG  // the sanitizer builds check the bits against project()'s
     const double py = project(vi[0], vi[1], vi[2])[1];
     assert(y == py || (y != y && py != py));

@@ -12,9 +12,7 @@ SweepCounters Frame::Impl::oracle(const PixelRect& rect, Image& img) const {
   struct FaceRef {
     int a;
     std::int64_t ia, jb, jc;
-    bool operator<(const FaceRef& o) const {
-      return std::tie(a, ia, jb, jc) < std::tie(o.a, o.ia, o.jb, o.jc);
-    }
+    bool operator<(const FaceRef& o) const { return std::tie(a, ia, jb, jc) < std::tie(o.a, o.ia, o.jb, o.jc); }
     bool operator==(const FaceRef& o) const { return a == o.a && ia == o.ia && jb == o.jb && jc == o.jc; }
   };
   std::vector<FaceRef> faces;

@@ -33,7 +33,7 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
   for (; step != 0 && (step > 0 ? ia <= last : ia >= last); ia += step) {
     const double fia = static_cast<double>(ia);
     double t = 0, xb = 0, xc = 0;
-    bool exact = false;  // t, xb, xc hold hit()'s values
+    bool exact = false;    // t, xb, xc hold hit()'s values
     auto crossing = [&] {  // the crossing, in the arithmetic of hit()
       t = (fia * spA - oA) / dA;
       xb = (oB + t * dB) * isB;
@@ -73,7 +73,7 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
       // covers the crossings' rounding).
       constexpr auto kBlock = static_cast<std::uint64_t>(Classification::kDistanceBlock);
       const std::int64_t ca = std::min<std::int64_t>(ia, ncA - 1);  // ia >= 0 here
-      std::int64_t blk[3];  // non-negative: the divisions are shifts
+      std::int64_t blk[3];                                          // non-negative: the divisions are shifts
       blk[A] = static_cast<std::int64_t>(static_cast<std::uint64_t>(ca) / kBlock);
       blk[B] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jb) / kBlock);
       blk[C] = static_cast<std::int64_t>(static_cast<std::uint64_t>(jc) / kBlock);
@@ -110,7 +110,8 @@ bool Frame::Impl::next_crossing(const Ray& r, PlaneWalk& w, Frag& out, SweepCoun
 }
 
 bool Frame::Impl::next_crossing(int a, const Ray& r, PlaneWalk& w, Frag& out, SweepCounters& k) const {
-  return a == 0 ? next_crossing<0>(r, w, out, k) : (a == 1 ? next_crossing<1>(r, w, out, k) : next_crossing<2>(r, w, out, k));
+  return a == 0 ? next_crossing<0>(r, w, out, k)
+                : (a == 1 ? next_crossing<1>(r, w, out, k) : next_crossing<2>(r, w, out, k));
 }
 
 void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, PixelState& st, SweepCounters& k) const {
@@ -142,7 +143,8 @@ void Frame::Impl::trace(const Ray& r, const std::pair<double, double>& depths, P
     w[a].last = static_cast<std::int64_t>(r.d[a] > 0 ? hi : lo);
     // planes of this axis per in-plane cell crossed (chessboard; +inf along the axis)
     const int b = (a + 1) % 3, c = (a + 2) % 3;
-    w[a].inv_rho = (std::abs(r.d[a]) * inv_sp[a]) / std::max(std::abs(r.d[b]) * inv_sp[b], std::abs(r.d[c]) * inv_sp[c]);
+    w[a].inv_rho =
+        (std::abs(r.d[a]) * inv_sp[a]) / std::max(std::abs(r.d[b]) * inv_sp[b], std::abs(r.d[c]) * inv_sp[c]);
     // next_crossing()'s estimate x ~ g ia + h of hit()'s x = (o_b + t d_b) / sp_b, t = (ia sp_a
     // - o_a) / d_a. Each is a few roundings (unit u = 2^-53) of terms no larger than
     // M = ((|ia| sp_a + |o_a|) / |d_a| |d_b| + |o_b|) / sp_b over the walk's planes: hit()'s value

@@ -47,7 +47,8 @@ void sweep_order(std::vector<std::pair<double, std::int64_t>>& v, Workspace& ws)
   for (std::size_t i = 0; i < nb; ++i) {
     const std::size_t end = ws.bucket[i];
     if (end - start > kInsertionMax) {
-      std::sort(ws.sorted.begin() + static_cast<std::ptrdiff_t>(start), ws.sorted.begin() + static_cast<std::ptrdiff_t>(end));
+      std::sort(ws.sorted.begin() + static_cast<std::ptrdiff_t>(start),
+                ws.sorted.begin() + static_cast<std::ptrdiff_t>(end));
     } else {
       // a bucket holds 2 on average: insertion in place, with no call (std::sort's set-up
       // for a few elements cost more than the sorting)
@@ -133,7 +134,8 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
     auto visit = [&](std::int64_t gx, std::int64_t gy, std::int64_t gz) {
       const auto q = static_cast<unsigned>(((gx >> kBrickShift) - walked[0]) | ((gy >> kBrickShift) - walked[1]) << 1 |
                                            ((gz >> kBrickShift) - walked[2]) << 2);
-      const auto bit = static_cast<unsigned>((gx & (kBrick - 1)) + kBrick * ((gy & (kBrick - 1)) + kBrick * (gz & (kBrick - 1))));
+      const auto bit =
+          static_cast<unsigned>((gx & (kBrick - 1)) + kBrick * ((gy & (kBrick - 1)) + kBrick * (gz & (kBrick - 1))));
       auto& w = ws.mark[static_cast<std::size_t>(own[q]) * kSlotWords + (bit >> 6)];
       const std::uint64_t m = std::uint64_t{1} << (bit & 63);
       if (w & m) return;
@@ -147,11 +149,13 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
       // the vertex has a cell forward along both of its in-plane axes.
       bool ahead[3];
       for (int a = 0; a < 3; ++a) ahead[a] = fwd[a] > 0 ? g[a] < nc[a] : g[a] > 0;
-      const std::int64_t mask = (ahead[1] && ahead[2] ? 1 : 0) | (ahead[2] && ahead[0] ? 2 : 0) | (ahead[0] && ahead[1] ? 4 : 0);
+      const std::int64_t mask =
+          (ahead[1] && ahead[2] ? 1 : 0) | (ahead[2] && ahead[0] ? 2 : 0) | (ahead[0] && ahead[1] ? 4 : 0);
 #ifndef NDEBUG  // the sanitizer builds check the shortcut against the full rule
       for (int a = 0; a < 3; ++a) {
         const int b = (a + 1) % 3, c = (a + 2) % 3;
-        assert(face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1) == ((mask >> a) & 1));
+        assert(face_projected(a, g[a], fwd[b] > 0 ? g[b] : g[b] - 1, fwd[c] > 0 ? g[c] : g[c] - 1) ==
+               ((mask >> a) & 1));
       }
 #endif
       if (!mask) return;  // swept, but it owns nothing to project
@@ -273,7 +277,6 @@ void Frame::Impl::build_shaft(const PixelRect& rect, std::vector<Vert>& verts, S
   // 2. the sweep order: non-decreasing depth, ties by linear index (design §3.4; the packed
   //    key orders like the linear index)
   sweep_order(verts, ws);
-
 }
 
 }  // namespace parz::sweep

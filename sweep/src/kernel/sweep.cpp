@@ -38,7 +38,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // the last vertex, rather than at every fragment
     std::uint64_t pending_now = 0;
     std::size_t done_px = 0;  // pixels done so far (touched == 2)
-#ifndef NDEBUG  // the sanitizer builds take the peak at every fragment too, and compare
+#ifndef NDEBUG
+    // the sanitizer builds take the peak at every fragment too, and compare
     std::uint64_t peak_each = k.peak_pending;
 #endif
     auto grow = [&] {  // re-lay out in place, last pixel first (its new slots lie beyond its old ones)
@@ -57,7 +58,7 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
     // pixel's slots are full, so that it runs a few fragments at a time; the order it goes in
     // is the same. True when the pixel terminated. Out of line: it is rare, and kept out of
     // the face loop's code.
-    auto make_room = [&](std::size_t p, PixelState& st, double d_owner) __attribute__((noinline)) {
+    auto make_room = [&](std::size_t p, PixelState & st, double d_owner) __attribute__((noinline)) {
       k.peak_pending = std::max(k.peak_pending, pending_now);
       Frag* q = ws.pend.data() + p * K;
       std::uint32_t used = 0;
@@ -112,7 +113,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
         for (int x = xa; x <= xb; ++x) {
           const std::size_t p = static_cast<std::size_t>(row + x);
           // touched: 0 untouched, 1 live, 2 done (early-terminated): done pixels cost one byte
-          if (ws.touched[p] == 2) [[unlikely]] continue;
+          if (ws.touched[p] == 2) [[unlikely]]
+            continue;
           if (!counted) {
             counted = true;
             ++k.faces;
@@ -201,9 +203,11 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
               if (!(key >> a & 1)) continue;
               const Box2& o = centre[a];
               int fa, fb, ga, gb;
-              if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, fa, fb, ga, gb)) continue;
+              if (!centre_range({pv[0] + o.x0, pv[0] + o.x1, pv[1] + o.y0, pv[1] + o.y1}, rpx, fa, fb, ga, gb))
+                continue;
               for (int y = ga; y <= gb; ++y)
-                for (int x = fa; x <= fb; ++x) assert(ws.touched[static_cast<std::size_t>((y - ry0) * w + (x - rx0))] == 2);
+                for (int x = fa; x <= fb; ++x)
+                  assert(ws.touched[static_cast<std::size_t>((y - ry0) * w + (x - rx0))] == 2);
             }
 #endif
             continue;
@@ -256,7 +260,8 @@ void Frame::Impl::project(const PixelRect& rect, std::span<const Vert> verts, Im
 SweepCounters Frame::Impl::sweep(const PixelRect& rect, Image& img, std::vector<double>* exact) const {
   SweepCounters k;
   Workspace& ws = workspace();
-  prefetch_pixels({rect.x0, rect.y0, rect.x1, std::min(rect.y1, rect.y0 + kPrefetchRows)}, img);  // while the shaft is walked
+  // the first rows' output lines asked for while the shaft is walked
+  prefetch_pixels({rect.x0, rect.y0, rect.x1, std::min(rect.y1, rect.y0 + kPrefetchRows)}, img);
   build_shaft(rect, ws.verts, k);
   project(rect, ws.verts, img, exact, k, rect.y1);
   return k;

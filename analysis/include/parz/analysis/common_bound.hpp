@@ -24,8 +24,8 @@ struct CommonBound {
   double tiling_work_s = 0;  ///< the whole tiles' single-thread seconds, summed
   double indivisible_s = 0;  ///< the costliest unit no policy can split (one row of a tile)
   int threads = 1;
-  double bound_s() const;            ///< max(tiling_work_s / threads, indivisible_s)
-  const char* binds() const;         ///< "work/P" or "indivisible unit"
+  double bound_s() const;     ///< max(tiling_work_s / threads, indivisible_s)
+  const char* binds() const;  ///< "work/P" or "indivisible unit"
 };
 
 /// The bound of `tiles` at `threads` workers, priced by `profile` as the simulator charges a

@@ -116,7 +116,7 @@ struct SizeModel {
   int size = 0;  ///< calibration tile side in pixels
   double per_call = 0, per_point = 0, per_fragment = 0, per_segment = 0;
   double per_excess = 0;  ///< seconds per second of excess(b) (see above)
-  double empty = 0;  ///< the median time of the grid's rects with no point (reported only)
+  double empty = 0;       ///< the median time of the grid's rects with no point (reported only)
   /// Seconds a block of this size without a point pays per second of excess(b) (see above).
   double empty_excess = 0;
   FitError fit;  ///< on that grid's rects with points
@@ -146,7 +146,7 @@ class Profile {
   /// 1 row), fastest of the passes, row-major by pixel row then cell column (cols x height);
   /// they share a cell's time among its rows (the additive model). Empty otherwise.
   std::vector<double> row_time_s;
-  double task_overhead_s = 0;   ///< framework time per task outside the renderer (executor, policy)
+  double task_overhead_s = 0;  ///< framework time per task outside the renderer (executor, policy)
   /// The executor's start and wake-up costs on the machine measured on (sync_model.hpp); the
   /// simulator charges them. Not measured (older profiles): nothing charged.
   SyncModel sync;
@@ -178,7 +178,7 @@ class Profile {
   double band_call_s = 0;
   /// band_repeats interpolated in log2 of the band's height (the ends held beyond them); 0 without.
   double band_rows_repeated(int rows) const;
-  double measure_s = 0;         ///< wall time the measurement took
+  double measure_s = 0;  ///< wall time the measurement took
   /// The model's error on tilings it was not fitted on, as `profile --validate` measured it
   /// (read from the profile file's "validation"; not measured: `measured` false).
   struct HeldOut {
@@ -208,8 +208,8 @@ class Profile {
   std::vector<SizeModel> models;  ///< one per calibration grid
   /// Blocks without a point: seconds per block and per pixel (see above).
   double empty_call = 0, empty_per_pixel = 0, empty_per_row = 0;
-  FitError empty_fit;             ///< that model on the calibration rects without a point
-  FitError fit;                   ///< the whole model on every calibration rect
+  FitError empty_fit;  ///< that model on the calibration rects without a point
+  FitError fit;        ///< the whole model on every calibration rect
 
   /// The rects of a calibration grid of side `size`.
   std::vector<sched::Rect> grid(int size) const;

@@ -24,8 +24,8 @@ bool run_selected(const std::vector<RunSelector>& selection, const nlohmann::jso
 
 struct ReportOptions {
   std::string title = "parzsweep load-balance report";
-  std::string image_png;  ///< bytes of a PNG of the frame, drawn under the heat map (optional)
-  std::size_t max_gantt = 24;  ///< Gantt charts for at most this many runs (the rest: table only)
+  std::string image_png;           ///< bytes of a PNG of the frame, drawn under the heat map (optional)
+  std::size_t max_gantt = 24;      ///< Gantt charts for at most this many runs (the rest: table only)
   std::vector<RunSelector> gantt;  ///< draw the runs matching any of these (empty: the first runs)
 };
 
@@ -35,7 +35,8 @@ std::string html_report(const std::vector<nlohmann::json>& runs, const ReportOpt
 /// SVG pieces, each a complete <svg> element.
 std::string gantt_svg(const nlohmann::json& run);
 std::string heatmap_svg(const nlohmann::json& run, const std::string& image_png = {});
-std::string curves_svg(const std::vector<nlohmann::json>& runs, const std::string& metric);  ///< "speedup" or "efficiency"
+std::string curves_svg(const std::vector<nlohmann::json>& runs,
+                       const std::string& metric);  ///< "speedup" or "efficiency"
 
 /// The run's tasks as Chrome trace events: one track per worker, a slice per task with its
 /// rect and counters as args, instant events for splits, steals and shares.

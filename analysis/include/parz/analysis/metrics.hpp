@@ -16,10 +16,10 @@ struct WorkerMetrics {
 
 struct FrameMetrics {
   int threads = 0;
-  double frame_s = 0;      ///< wall time of the frame, preparation included
-  double prepare_s = 0;    ///< cost estimates and policy set-up before the workers start
-  double makespan_s = 0;   ///< first worker start to last worker end
-  double work_s = 0;       ///< sum of task times
+  double frame_s = 0;     ///< wall time of the frame, preparation included
+  double prepare_s = 0;   ///< cost estimates and policy set-up before the workers start
+  double makespan_s = 0;  ///< first worker start to last worker end
+  double work_s = 0;      ///< sum of task times
   double longest_task_s = 0;
   double lower_bound_s = 0;  ///< max(work / threads, longest indivisible task)
   double efficiency = 0;     ///< work / (threads * makespan)

@@ -26,9 +26,9 @@ struct LatencyModel {
 };
 
 struct RankSimResult {
-  sched::Trace trace;         ///< worker r * T + w for worker w of rank r; virtual seconds
-  double makespan_s = 0;      ///< last task's end (before the gather), as a real run's makespan
-  double frame_s = 0;         ///< with the gather of every rank's pixels and trace on rank 0
+  sched::Trace trace;     ///< worker r * T + w for worker w of rank r; virtual seconds
+  double makespan_s = 0;  ///< last task's end (before the gather), as a real run's makespan
+  double frame_s = 0;     ///< with the gather of every rank's pixels and trace on rank 0
   std::vector<double> rank_end_s, rank_busy_s;
   std::vector<std::uint64_t> rank_tiles, rank_messages, rank_bytes;
   std::uint64_t messages = 0, bytes = 0;

@@ -31,8 +31,8 @@ struct SyncCosts {
   /// When the workers' loops begin after the first's, at fractions 0, 1/8, .., 1 of them
   /// (increasing; empty: together)
   std::vector<double> start_s;
-  double wake_s = 0;        ///< the first woken waiter resumes this long after notify_all
-  double wake_step_s = 0;   ///< each further woken waiter this much later
+  double wake_s = 0;       ///< the first woken waiter resumes this long after notify_all
+  double wake_step_s = 0;  ///< each further woken waiter this much later
   /// Seconds after the frame's first worker that the k-th of `threads` workers begins: this
   /// curve read at k / (threads-1), linearly between its points.
   double start_offset_s(int threads, int k) const;

@@ -61,7 +61,7 @@ ErrorClass classify_error(const std::exception& e);
 }  // namespace parz
 
 /// An internal precondition: InternalError (exit 4) naming the condition and place when false.
-#define PARZ_CHECK(cond, message)                                              \
-  do {                                                                         \
-    if (!(cond)) ::parz::check_failed(#cond, __FILE__, __LINE__, (message));   \
+#define PARZ_CHECK(cond, message)                                            \
+  do {                                                                       \
+    if (!(cond)) ::parz::check_failed(#cond, __FILE__, __LINE__, (message)); \
   } while (false)

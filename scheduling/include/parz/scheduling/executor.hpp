@@ -39,8 +39,7 @@ class Executor {
   /// the renderer's exception is rethrown after all workers have stopped.
   void run(Policy& policy, TileRenderer& renderer, std::span<const Rect> tiles, Trace& trace,
            Observer* observer = nullptr);
-  Trace run(Policy& policy, TileRenderer& renderer, std::span<const Rect> tiles,
-            Observer* observer = nullptr);
+  Trace run(Policy& policy, TileRenderer& renderer, std::span<const Rect> tiles, Observer* observer = nullptr);
 
  private:
   struct Impl;

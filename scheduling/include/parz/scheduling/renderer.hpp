@@ -13,13 +13,16 @@ namespace parz::sched {
 
 /// Work counters of one rendered rect (design §3.4); a renderer fills what it can.
 struct Counters {
-  std::uint64_t points = 0;            ///< vertices swept
-  std::uint64_t faces = 0;             ///< faces projected
+  std::uint64_t points = 0;  ///< vertices swept
+  std::uint64_t faces = 0;   ///< faces projected
   std::uint64_t fragments = 0;
   std::uint64_t segments = 0;          ///< segments integrated
   std::uint64_t early_terminated = 0;  ///< pixels stopped by early termination
   Counters& operator+=(const Counters& o) {
-    points += o.points; faces += o.faces; fragments += o.fragments; segments += o.segments;
+    points += o.points;
+    faces += o.faces;
+    fragments += o.fragments;
+    segments += o.segments;
     early_terminated += o.early_terminated;
     return *this;
   }

@@ -15,13 +15,13 @@ namespace parz::sched {
 using Clock = std::chrono::steady_clock;
 
 struct TaskRecord {
-  std::uint64_t id = 0;   ///< unique within the frame, in start order per worker
-  int worker = 0;         ///< 0..threads-1
-  Rect rect;              ///< the rows actually rendered (a stopped task rendered a prefix)
-  Rect assigned;          ///< the rect the task was given
+  std::uint64_t id = 0;  ///< unique within the frame, in start order per worker
+  int worker = 0;        ///< 0..threads-1
+  Rect rect;             ///< the rows actually rendered (a stopped task rendered a prefix)
+  Rect assigned;         ///< the rect the task was given
   double start_s = 0, end_s = 0;
   Counters counters;
-  bool ok = true;         ///< false when the renderer threw or the frame was cancelled
+  bool ok = true;  ///< false when the renderer threw or the frame was cancelled
 };
 
 enum class EventKind { split, steal, share };
@@ -46,13 +46,13 @@ struct IdleSpan {
 struct Trace {
   std::string policy;
   int threads = 0;
-  double frame_s = 0;    ///< wall time of run(), preparation (cost estimates) included
-  double prepare_s = 0;  ///< of which: cost estimates and policy set-up before workers start
-  double work_begin_s = 0;  ///< workers started (= prepare_s)
-  double work_end_s = 0;    ///< last worker returned; makespan = work_end_s - work_begin_s
+  double frame_s = 0;             ///< wall time of run(), preparation (cost estimates) included
+  double prepare_s = 0;           ///< of which: cost estimates and policy set-up before workers start
+  double work_begin_s = 0;        ///< workers started (= prepare_s)
+  double work_end_s = 0;          ///< last worker returned; makespan = work_end_s - work_begin_s
   std::vector<TaskRecord> tasks;  ///< grouped by worker, in start order within a worker
   std::vector<Event> events;
-  std::vector<IdleSpan> idle;     ///< gaps on each worker between frame start, tasks, frame end
+  std::vector<IdleSpan> idle;  ///< gaps on each worker between frame start, tasks, frame end
   bool failed = false;
   double failure_s = 0;  ///< when the executor saw the failure (tasks never start later)
   std::string failure;   ///< what() of the exception that stopped the frame
@@ -76,9 +76,15 @@ std::vector<IdleSpan> idle_spans(const std::vector<TaskRecord>& tasks, int threa
 class Observer {
  public:
   virtual ~Observer() = default;
-  virtual void on_frame_begin(int threads, std::size_t tiles) { (void)threads; (void)tiles; }
+  virtual void on_frame_begin(int threads, std::size_t tiles) {
+    (void)threads;
+    (void)tiles;
+  }
   virtual void on_task_start(int worker, std::uint64_t id, const Rect& assigned, double t_s) {
-    (void)worker; (void)id; (void)assigned; (void)t_s;
+    (void)worker;
+    (void)id;
+    (void)assigned;
+    (void)t_s;
   }
   virtual void on_task_end(const TaskRecord& task) { (void)task; }
   virtual void on_event(const Event& event) { (void)event; }

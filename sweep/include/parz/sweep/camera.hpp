@@ -19,8 +19,8 @@ struct CameraSpec {
   bool perspective = false;
   double azimuth = 0, elevation = 0, roll = 0;  ///< degrees
   double zoom = 1;
-  double view_angle = 30;                       ///< degrees, vertical (perspective)
-  std::optional<double> distance;               ///< eye to focal point (perspective)
+  double view_angle = 30;          ///< degrees, vertical (perspective)
+  std::optional<double> distance;  ///< eye to focal point (perspective)
 };
 
 struct Ray {

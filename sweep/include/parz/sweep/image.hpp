@@ -22,9 +22,7 @@ struct Image {
   Image() = default;
   Image(int w, int h);
   float* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
-  const float* pixel(int x, int y) const {
-    return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4;
-  }
+  const float* pixel(int x, int y) const { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
 };
 
 /// How a PNG shows the premultiplied buffer. PNG stores straight (unassociated) alpha, so
@@ -59,11 +57,11 @@ unsigned char quantize8(float v);
 
 struct ImageDiff {
   bool same_size = false;
-  bool bitwise_equal = false;       ///< memcmp of the float buffers
-  std::size_t differing_pixels = 0; ///< pixels where any channel's bits differ
-  double max_abs = 0.0;             ///< over all channels
-  double rmse = 0.0;                ///< over all channels
-  double psnr = 0.0;                ///< 10 log10(1 / mse), peak 1; +inf when mse = 0
+  bool bitwise_equal = false;        ///< memcmp of the float buffers
+  std::size_t differing_pixels = 0;  ///< pixels where any channel's bits differ
+  double max_abs = 0.0;              ///< over all channels
+  double rmse = 0.0;                 ///< over all channels
+  double psnr = 0.0;                 ///< 10 log10(1 / mse), peak 1; +inf when mse = 0
 };
 ImageDiff compare(const Image& a, const Image& b);
 /// compare() over the colour channels only (alpha set aside): the error against an image

@@ -51,7 +51,7 @@ struct RenderSettings {
   /// leaves the remainder dark and transparent. Per pixel: both traversals and every tiling
   /// give the same bits either way.
   bool termination_fill = false;
-  bool skip_empty = true;           ///< exact empty-space skipping (no pixel changes)
+  bool skip_empty = true;                  ///< exact empty-space skipping (no pixel changes)
   Traversal traversal = Traversal::sweep;  ///< render.traversal: "sweep" | "rays"
   /// render.segment_samples: 1 = the scalar linear between a segment's two crossings (the
   /// thesis's model); n > 1 = the trilinear field sampled at n - 1 depths inside it (1..64)

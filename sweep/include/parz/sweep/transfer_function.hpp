@@ -13,8 +13,12 @@ namespace parz::sweep {
 
 class TransferFunction {
  public:
-  struct ColorPoint { double s, r, g, b; };
-  struct OpacityPoint { double s, alpha; };
+  struct ColorPoint {
+    double s, r, g, b;
+  };
+  struct OpacityPoint {
+    double s, alpha;
+  };
 
   TransferFunction() = default;
   /// Validates (finite values, alpha in [0,1], colours >= 0, unit_distance > 0, at least one

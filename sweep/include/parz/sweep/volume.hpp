@@ -40,9 +40,7 @@ struct Volume {
   std::int64_t ny() const { return dims[1]; }
   std::int64_t nz() const { return dims[2]; }
   std::int64_t count() const { return dims[0] * dims[1] * dims[2]; }
-  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return i + dims[0] * (j + dims[1] * k);
-  }
+  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + dims[0] * (j + dims[1] * k); }
   float at(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return samples[static_cast<std::size_t>(index(i, j, k))];
   }

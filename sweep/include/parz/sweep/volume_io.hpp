@@ -32,8 +32,7 @@ struct RawLayout {
 /// Parse a voxel type name: uint8/uchar, uint16/ushort, int16/short, float32/float (NRRD spellings too).
 std::optional<VoxelType> parse_voxel_type(std::string_view name);
 
-Volume read_raw(const std::filesystem::path& path, const RawLayout& layout = {},
-                const LoadOptions& options = {});
+Volume read_raw(const std::filesystem::path& path, const RawLayout& layout = {}, const LoadOptions& options = {});
 Volume read_nrrd(const std::filesystem::path& path, const LoadOptions& options = {});
 /// MetaImage: .mhd (header, data in ElementDataFile) or .mha (data attached); scalar 3-D,
 /// MET_UCHAR/USHORT/SHORT/FLOAT, raw or zlib-compressed, identity TransformMatrix.
@@ -55,13 +54,13 @@ void write_nrrd(const Volume& volume, const std::filesystem::path& path);
 /// Decode a sample buffer (file bytes) into a volume, with the same checks as the readers.
 /// `what` names the source in error messages.
 Volume decode_samples(const std::string& what, const unsigned char* data, std::size_t size,
-                      std::array<std::int64_t, 3> dims, VoxelType type, Endian endian,
-                      std::array<double, 3> spacing, const LoadOptions& options);
+                      std::array<std::int64_t, 3> dims, VoxelType type, Endian endian, std::array<double, 3> spacing,
+                      const LoadOptions& options);
 
 /// Checked nx*ny*nz and its float storage against options.max_bytes and the memory this
 /// process can allocate (with `file_voxel_bytes` per sample of file data held beside it);
 /// throws InputError.
-std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims,
-                                  const LoadOptions& options, std::size_t file_voxel_bytes = 0);
+std::int64_t checked_sample_count(const std::string& what, std::array<std::int64_t, 3> dims, const LoadOptions& options,
+                                  std::size_t file_voxel_bytes = 0);
 
 }  // namespace parz::sweep
