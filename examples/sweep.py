@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Sweep every policy x worker count on a scene in simulation (to 256 workers) and plot
 efficiency against P. Usage: python3 examples/sweep.py [SCENE.json] [--out efficiency.png] [--accept-model-error]"""
 import argparse

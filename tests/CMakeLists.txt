@@ -154,7 +154,7 @@ set_tests_properties(mpi_render PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TI
 if(TARGET _parzsweep)
   add_test(NAME python_tests COMMAND ${PARZ_PYTHON_EXE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_tests PROPERTIES TIMEOUT 600 LABELS "python"
-    ENVIRONMENT "PYTHONPATH=${PARZ_PYTHON_DIR};PARZSWEEP_CLI=$<TARGET_FILE:parzsweep>;PARZ_SOURCE_DIR=${PROJECT_SOURCE_DIR};${PARZ_SCRIPT_TEST_ENV}")
+    ENVIRONMENT "PYTHONPATH=${PARZ_PYTHON_DIR};PARZSWEEP_CLI=$<TARGET_FILE:parzsweep>;PARZ_SOURCE_DIR=${PROJECT_SOURCE_DIR};PARZ_BUILD_DIR=${PROJECT_BINARY_DIR};${PARZ_SCRIPT_TEST_ENV}")
 else()
   add_test(NAME python_tests COMMAND ${CMAKE_COMMAND} -E echo
            "SKIPPED: the Python module is not built here (a sanitizer build, or pybind11 not found: scripts/bootstrap installs pybind11-dev)")

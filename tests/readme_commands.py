@@ -75,6 +75,9 @@ def main():
             os.symlink(shared, os.path.join(top, "shared"))
         for kind, text, line in found:
             if kind == "output":
+                if last_output == "skipped":
+                    print(f"SKIPPED: README.md:{line}: the output of a block skipped above")
+                    continue
                 if last_output is None:
                     print(f"FAIL: README.md:{line}: an output block with no run block before it")
                     failed += 1
@@ -89,7 +92,7 @@ def main():
                 continue
             if "../shared" in text and not os.path.isdir(shared):
                 print(f"SKIPPED: README.md:{line}: needs {shared}, which is absent")
-                last_output = None
+                last_output = "skipped"
                 continue
             r = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", text], cwd=checkout, capture_output=True,
                                text=True, timeout=600)
@@ -102,6 +105,8 @@ def main():
                 print(f"README.md:{line}: ran ({len(text.splitlines())} lines)")
     if failed:
         sys.exit(1)
+    if ran == 0:
+        sys.exit("FAIL: no README block ran (every marked block needs ../shared?)")
     print(f"README commands: {ran} blocks ran as written, their outputs as shown")
 
 
