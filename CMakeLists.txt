@@ -179,3 +179,22 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/parzsweepConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/parzsweep)
+
+# --- a Debian package: cpack -G DEB (in the build tree) -> parzsweep_VERSION_ARCH.deb ------
+# Everything `cmake --install` puts in place, under /usr: the CLI and its man pages, the
+# libraries, headers and CMake package, the image plugin (LIBDIR/parzsweep) and the Python
+# module (lib/python3/dist-packages). Run-time dependencies from dpkg-shlibdeps; the -dev
+# packages a find_package user compiles against are recommended.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME parzsweep)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
+set(CPACK_PACKAGE_CONTACT "parzsweep developers <parzsweep-dev@localhost>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_STRIP_FILES ON)  # the binaries without their debug sections (the build tree keeps them)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "python3-numpy")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "libtbb-dev, nlohmann-json3-dev, libcerf-dev, libpugixml-dev, libnifti2-dev, zlib1g-dev")
+include(CPack)

@@ -26,6 +26,7 @@ foreach(f __init__.py __init__.pyi py.typed)  # the package, its type stubs and 
 endforeach()
 set(PARZ_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR} CACHE INTERNAL "where `import parzsweep` is built")
 set(PARZ_PYTHON_EXE ${Python_EXECUTABLE} CACHE INTERNAL "the interpreter the module is built for")
-install(TARGETS _parzsweep LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/parzsweep)
+# Debian's layout: PREFIX/lib/python3/dist-packages (never the multiarch LIBDIR), on sys.path for PREFIX=/usr
+install(TARGETS _parzsweep LIBRARY DESTINATION lib/python3/dist-packages/parzsweep)
 install(FILES parzsweep/__init__.py parzsweep/__init__.pyi parzsweep/py.typed
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/parzsweep)
+        DESTINATION lib/python3/dist-packages/parzsweep)

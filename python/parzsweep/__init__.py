@@ -7,11 +7,14 @@ defaults: the defaults every call shares with the CLI (policy, render_threads, t
 """
 import os as _os
 
-# An installed wheel carries the OpenImageIO plugin beside the extension (python/backend):
-# point the loader at it unless the caller named one
-_plugin = _os.path.join(_os.path.dirname(__file__), "parz_image_oiio.so")
-if _os.path.isfile(_plugin):
-    _os.environ.setdefault("PARZ_IMAGE_PLUGIN", _plugin)
+# The OpenImageIO plugin: beside the extension in a wheel (python/backend), or in
+# PREFIX/lib/parzsweep for an install under PREFIX/lib/python3/dist-packages (cmake --install,
+# the Debian package). Point the loader at it unless the caller named one.
+for _plugin in (_os.path.join(_os.path.dirname(__file__), "parz_image_oiio.so"),
+                _os.path.join(_os.path.dirname(__file__), "..", "..", "..", "parzsweep", "parz_image_oiio.so")):
+    if _os.path.isfile(_plugin):
+        _os.environ.setdefault("PARZ_IMAGE_PLUGIN", _os.path.normpath(_plugin))
+        break
 
 from ._parzsweep import __version__, defaults, policies, profile, read_image, render, simulate, sweep  # noqa: F401
 
