@@ -1191,3 +1191,22 @@ TEST_CASE("report: across tilings, each policy's best run is held to the study's
   std::vector<nlohmann::json> one(runs.begin(), runs.begin() + 4);
   CHECK_THAT(analysis::html_report(one), !Catch::Matchers::Contains("across"));
 }
+
+TEST_CASE("report: the heat map has a colour bar in microseconds per pixel, and the image beside it",
+          "[unit][analysis][report]") {
+  // a 4x2 image: the left 2x2 tile took 4 ms (1000 us a pixel), the right one 1 ms (250 us)
+  const nlohmann::json run = {{"image", {{"width", 4}, {"height", 2}}},
+                              {"makespan_s", 4e-3},
+                              {"threads", 2},
+                              {"tasks",
+                               {{{"rect", {0, 0, 2, 2}}, {"start_s", 0.0}, {"end_s", 4e-3}, {"worker", 0}},
+                                {{"rect", {2, 0, 4, 2}}, {"start_s", 0.0}, {"end_s", 1e-3}, {"worker", 1}}}}};
+  const std::string svg = analysis::heatmap_svg(run);
+  CHECK_THAT(svg, Catch::Contains("class=\"colourbar\""));
+  // the top of the bar is the costliest pixel; the square-root scale puts 1/4 of it at half height
+  CHECK_THAT(
+      svg, Catch::Contains(">1000.00 us/px<") && Catch::Contains(">250.00 us/px<") && Catch::Contains(">0.00 us/px<"));
+  CHECK_THAT(svg, !Catch::Contains("class=\"rendered\""));
+  const std::string with_image = analysis::heatmap_svg(run, std::string("\x89PNG fake", 9));
+  CHECK_THAT(with_image, Catch::Contains("class=\"rendered\"") && Catch::Contains("the rendered image on the right"));
+}

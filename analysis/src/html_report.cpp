@@ -104,7 +104,8 @@ std::string winners_html(const std::string& facet, const std::vector<const json*
     shown[label(*r)] =
         variants[r->value("policy", std::string("?"))].size() == 1 ? r->value("policy", std::string("?")) : label(*r);
   std::ostringstream s;
-  s << "<section class=\"facet\"><h3>" << esc(facet) << " (" << group.size() << " runs)</h3>";
+  s << "<section class=\"facet\"><h3>" << esc(facet) << " (" << group.size() << (group.size() == 1 ? " run" : " runs")
+    << ")</h3>";
   s << "<p>"
     << (bounded ? "Each cell: the rank at that P, then makespan over the tiling's common bound (1 would be "
                   "perfect; median over repeats, their range beside it); the best of each P in bold."
@@ -339,9 +340,11 @@ std::string heatmap_checked(const json& run, const std::string& png) {
       hi = std::max(hi, std::max(0.0, num(t, "end_s") - num(t, "start_s")) / area);  // a task without its end: 0
     }
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(w * scale + 20, 0)
-    << "\" height=\"" << fmt(h * scale + 30, 0) << "\" role=\"img\"><title>tile cost heat map: " << esc(label(run))
-    << "</title>";
+  // the heat map, its colour bar beside it, and the rendered image beside that (when given)
+  const double map_w = w * scale, bar_x = map_w + 16, image_x = bar_x + 96;
+  const double total_w = png.empty() ? bar_x + 96 : image_x + map_w;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"" << fmt(total_w, 0) << "\" height=\""
+    << fmt(h * scale + 30, 0) << "\" role=\"img\"><title>tile cost heat map: " << esc(label(run)) << "</title>";
   s << "<rect x=\"0\" y=\"0\" width=\"" << fmt(w * scale, 1) << "\" height=\"" << fmt(h * scale, 1)
     << "\" fill=\"#000\"/>";
   if (!png.empty())
@@ -359,8 +362,27 @@ std::string heatmap_checked(const json& run, const std::string& png) {
         << x0 << "," << y0 << "," << x1 << "," << y1 << "): " << fmt(1e3 * d) << " ms, worker " << t.value("worker", 0)
         << "</title></rect>";
     }
+  // the colour bar: the ramp bottom (0) to top (the costliest pixel), labelled in microseconds
+  // per pixel at the values the square-root scale puts at 0, 1/4, 1/2, 3/4 and the top
+  const double bar_h = std::max(60.0, h * scale - 10);
+  s << "<g class=\"colourbar\"><title>task time per pixel, microseconds (square-root scale)</title>";
+  constexpr int kSteps = 32;
+  for (int i = 0; i < kSteps; ++i)
+    s << "<rect x=\"" << fmt(bar_x, 1) << "\" y=\"" << fmt(5 + bar_h * (kSteps - 1 - i) / kSteps, 2)
+      << "\" width=\"14\" height=\"" << fmt(bar_h / kSteps + 0.5, 2) << "\" fill=\"" << ramp((i + 0.5) / kSteps)
+      << "\"/>";
+  for (double v : {0.0, 0.25, 0.5, 0.75, 1.0})
+    s << "<text x=\"" << fmt(bar_x + 18, 1) << "\" y=\"" << fmt(5 + bar_h * (1 - v) + 4, 1) << "\" font-size=\"10\">"
+      << fmt(1e6 * hi * v * v, 2) << " us/px</text>";
+  s << "</g>";
+  if (!png.empty())
+    s << "<image class=\"rendered\" x=\"" << fmt(image_x, 1) << "\" y=\"0\" width=\"" << fmt(map_w, 1) << "\" height=\""
+      << fmt(h * scale, 1) << "\" href=\"data:image/png;base64," << base64(png)
+      << "\"><title>the rendered image</title></image>";
   s << "<text x=\"0\" y=\"" << fmt(h * scale + 18, 0)
-    << "\" font-size=\"11\">colour: task time per pixel (square-root scale), yellow = costliest</text></svg>";
+    << "\" font-size=\"11\">colour: task time per pixel (square-root scale; the bar in microseconds per pixel), "
+       "yellow = costliest"
+    << (png.empty() ? "" : "; the rendered image on the right") << "</text></svg>";
   return s.str();
 }
 
@@ -535,8 +557,8 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
     << "th{background:#f3f3f3}td.l{text-align:left}h2{margin-top:28px}figure{margin:10px 0}</style></head><body>";
   h << "<h1>" << esc(o.title) << "</h1>";
   // the scene(s) and a reading guide
-  h << "<p>" << runs.size()
-    << " runs. makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
+  h << "<p>" << runs.size() << (runs.size() == 1 ? " run" : " runs")
+    << ". makespan/LB is the makespan over the run's own lower bound max(work / P, longest "
        "task), which moves with the policy's splitting and cannot rank policies; makespan/bound is over the common "
        "bound "
        "of the tiling: its whole tiles' work over P, or its costliest row, whichever is larger, the same for every "
