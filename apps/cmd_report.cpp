@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "parz/analysis/html_report.hpp"
+#include "parz/analysis/report.hpp"
 #include "parz/analysis/run_check.hpp"
 #include "parz/base/error.hpp"
 #include "parz/base/json_input.hpp"
@@ -95,7 +96,14 @@ int cmd_report(const ReportArgs& a) {
     traced = it == runs.end() ? nullptr : &*it;
     if (!traced && !a.trace.empty()) throw parz::InputError("report --trace: no run matches the --gantt selection");
   }
-  std::printf("%zu runs\n", runs.size());
+  std::printf("%zu run%s\n", runs.size(), runs.size() == 1 ? "" : "s");
+  for (const auto& key : analysis::report_keys()) {  // what the report would label "?"
+    const auto n = std::count_if(runs.begin(), runs.end(), [&](const json& r) { return !r.contains(key); });
+    if (n > 0)
+      std::fprintf(
+          stderr, "report: warning: %zu of %zu runs lack the key '%s' (labelled '?'; analysis::run_record writes it)\n",
+          static_cast<std::size_t>(n), runs.size(), key.c_str());
+  }
   if (!a.out.empty()) {
     write_text_file(analysis::html_report(runs, o), a.out);
     std::printf("wrote %s\n", a.out.c_str());

@@ -99,15 +99,7 @@ void check_model_trust(const analysis::Profile& profile, const std::string& name
 json simulated_run(const sched::Trace& trace, const sched::Policy& policy, const std::string& mode,
                    const std::string& source, const analysis::Profile& profile, const sched::TileSpec& tiles,
                    std::size_t tile_count, analysis::SyncCharge sync) {
-  json r = analysis::frame_json(trace, analysis::frame_metrics(trace));
-  r["mode"] = mode;
-  r["scene"] = source;
-  r["policy"] = policy.name();
-  r["params"] = policy.params();
-  r["threads"] = trace.threads;
-  r["tiles"] = tiles.str();
-  r["tile_count"] = tile_count;
-  r["image"] = {{"width", profile.width}, {"height", profile.height}};
+  json r = analysis::run_record(trace, policy, {mode, source, profile.width, profile.height, tiles, tile_count});
   // how far the numbers can be trusted: the model's fit on its calibration rects, its error
   // on tilings it was not fitted on (profile --validate), and the synchronisation charged
   json held_out = nullptr;

@@ -406,18 +406,10 @@ int cmd_render_mpi(const MpiRenderArgs& a, int argc, char** argv) {
   trace.frame_s = frame_s;
 
   const auto metrics = analysis::frame_metrics(trace);
-  json r = analysis::frame_json(trace, metrics);
-  r["mode"] = "real";
-  r["scene"] = scene.source;
-  r["policy"] = policy->name();
-  r["params"] = policy->params();
-  r["threads"] = trace.threads;
+  json r = analysis::run_record(trace, *policy, {"real", scene.source, W, H, a.opts.tiles, tiles.size()});
   r["threads_per_rank"] = T;
   r["ranks"] = ranks;
   r["distribute"] = strategy.spec();
-  r["tiles"] = a.opts.tiles.str();
-  r["tile_count"] = tiles.size();
-  r["image"] = {{"width", W}, {"height", H}};
   r["load_s"] = job->load_s();
   r["classify_s"] = job->classify_s();
   r["active_cells"] = job->classification().active_cells();

@@ -159,8 +159,8 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     const double setup_s = since(t0);
     adapter::KernelTileRenderer renderer(frame, image);
     const sched::Trace trace = executor.run(*policy, renderer, tiles);
-    const auto metrics = analysis::frame_metrics(trace);
-    json fj = analysis::frame_json(trace, metrics, setup_s);
+    json fj = analysis::run_record(
+        trace, *policy, {"real", scene_.source, scene_.width, scene_.height, o.tiles, tiles.size()}, setup_s);
     frames.push_back({{"frame_s", fj["frame_s"]}, {"makespan_s", fj["makespan_s"]}});
     frame_times.push_back(fj["frame_s"].get<double>());
     result.report = std::move(fj);  // the last frame's full record
@@ -175,15 +175,7 @@ RenderResult RenderJob::run(const RenderOptions& o) const {
     }
     result.image = std::move(image);
   }
-  json& r = result.report;
-  r["mode"] = "real";
-  r["scene"] = scene_.source;
-  r["policy"] = policy->name();
-  r["params"] = policy->params();
-  r["threads"] = o.threads;
-  r["tiles"] = o.tiles.str();
-  r["tile_count"] = tiles.size();
-  r["image"] = {{"width", scene_.width}, {"height", scene_.height}};
+  json& r = result.report;  // run_record's keys, the kernel's own beside them
   r["load_s"] = load_s_;
   r["classify_s"] = classify_s_;
   r["active_cells"] = cls_->active_cells();

@@ -20,15 +20,9 @@ using parz_example::Mandelbrot;
 
 nlohmann::json run_json(const parz::sched::Trace& trace, const parz::sched::Policy& policy, const char* mode, int w,
                         int h) {
-  auto j = parz::analysis::frame_json(trace, parz::analysis::frame_metrics(trace));
-  j["mode"] = mode;
-  j["scene"] = "mandelbrot";
-  j["policy"] = policy.name();
-  j["params"] = policy.params();
-  j["threads"] = trace.threads;
-  j["tiles"] = "8x8";
-  j["image"] = {{"width", w}, {"height", h}};
-  return j;
+  // every key the report groups and labels runs by (analysis::report_keys)
+  return parz::analysis::run_record(trace, policy,
+                                    {mode, "mandelbrot", w, h, parz::sched::TileSpec::by_count(8, 8), 64});
 }
 
 int main() {

@@ -1210,3 +1210,28 @@ TEST_CASE("report: the heat map has a colour bar in microseconds per pixel, and 
   const std::string with_image = analysis::heatmap_svg(run, std::string("\x89PNG fake", 9));
   CHECK_THAT(with_image, Catch::Contains("class=\"rendered\"") && Catch::Contains("the rendered image on the right"));
 }
+
+TEST_CASE("report: a run record holds every key the report places runs by, and one without is named",
+          "[unit][analysis][report]") {
+  const auto tiles = sched::make_tiles(32, 16, sched::TileSpec::by_count(4, 2));
+  std::vector<double> costs(32 * 16, 1e-6);
+  const auto profile = analysis::profile_from_costs(32, 16, costs, 1e-6);
+  auto fifo = policies::builtin_registry().create("fifo");
+  const auto trace = analysis::simulate(*fifo, profile, tiles, 2);
+  const auto rec =
+      analysis::run_record(trace, *fifo, {"simulated", "costs", 32, 16, sched::TileSpec::by_count(4, 2), 8});
+  for (const auto& key : analysis::report_keys()) CHECK(rec.contains(key));
+  CHECK(rec["threads"] == 2);
+  CHECK(rec["tiles"] == "4x2");
+  CHECK(rec["image"]["width"] == 32);
+  CHECK(rec["makespan_s"].get<double>() > 0);
+  CHECK_THAT(analysis::html_report({rec}), !Catch::Contains("Incomplete records"));
+  // a renderer's own record without the labels: drawn, and said, naming the keys
+  auto bare = analysis::frame_json(trace, analysis::frame_metrics(trace));
+  bare["policy"] = "fifo";
+  bare["threads"] = 2;  // (a record's workers must lie within its threads: the report checks that first)
+  const std::string html = analysis::html_report({rec, bare});
+  CHECK_THAT(html, Catch::Contains("Incomplete records") && Catch::Contains("1 lack 'tiles'") &&
+                       Catch::Contains("lack 'mode'") && Catch::Contains("lack 'image'") &&
+                       !Catch::Contains("lack 'threads'"));
+}

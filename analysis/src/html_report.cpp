@@ -2,6 +2,7 @@
 #include "parz/analysis/html_report.hpp"
 #include "parz/base/error.hpp"
 
+#include "parz/analysis/report.hpp"
 #include "parz/analysis/run_check.hpp"
 
 #include <algorithm>
@@ -598,6 +599,22 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
       << missed << " from one that missed the goal (median 10%, p90 25%), and " << unsynchronised
       << " simulated ones charge none of the executor's start and wake-up costs (a profile from before they were "
          "measured); the last column gives each run's errors (docs/simulator.md).</p>";
+  // records without a key the report places runs by: said, naming the key, not merged silently
+  std::string lacking;
+  for (const auto& key : report_keys()) {
+    std::size_t n = 0;
+    std::string example;
+    for (const auto& r : runs)
+      if (!r.contains(key)) {
+        if (n++ == 0) example = label(r);
+      }
+    if (n > 0)
+      lacking += (lacking.empty() ? "" : "; ") + std::to_string(n) + " lack '" + key + "' (e.g. " + example + ")";
+  }
+  if (!lacking.empty())
+    h << "<p class=\"warning\"><b>Incomplete records:</b> " << esc(lacking)
+      << ". They are drawn, with '?' where the key would go, and grouped with any others that lack it; "
+         "analysis::run_record writes every key the report reads.</p>";
   // the answer first: per group of comparable runs, who wins at each P, and the curves of that
   // group alone (runs of different scenes, sizes, tilings or modes are never merged)
   std::map<std::string, std::vector<const json*>> facets;

@@ -49,4 +49,23 @@ nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, doub
   return j;
 }
 
+nlohmann::json run_record(const sched::Trace& trace, const sched::Policy& policy, const RunContext& c,
+                          double extra_prepare_s) {
+  nlohmann::json j = frame_json(trace, frame_metrics(trace), extra_prepare_s);
+  j["mode"] = c.mode;
+  j["scene"] = c.scene;
+  j["policy"] = policy.name();
+  j["params"] = policy.params();
+  j["threads"] = trace.threads;
+  j["tiles"] = c.tiles.str();
+  j["tile_count"] = c.tile_count;
+  j["image"] = {{"width", c.width}, {"height", c.height}};
+  return j;
+}
+
+const std::vector<std::string>& report_keys() {
+  static const std::vector<std::string> keys = {"mode", "scene", "policy", "threads", "tiles", "image"};
+  return keys;
+}
+
 }  // namespace parz::analysis

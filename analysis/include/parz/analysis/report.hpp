@@ -1,9 +1,12 @@
-// run.json pieces built from a frame's trace and metrics (keys fixed by the CLI issue;
-// later analysis work extends, never renames them). Pure functions: thread-safe.
+// run.json built from a frame's trace and metrics: the record every command (render, simulate,
+// the MPI engine, sweeps), Python and any other renderer writes, and the report reads. Keys
+// are extended, never renamed. Pure functions: thread-safe.
 #pragma once
 #include <nlohmann/json.hpp>
 
 #include "parz/analysis/metrics.hpp"
+#include "parz/scheduling/policy.hpp"
+#include "parz/scheduling/rect.hpp"
 #include "parz/scheduling/trace.hpp"
 
 namespace parz::analysis {
@@ -15,5 +18,25 @@ namespace parz::analysis {
 nlohmann::json frame_json(const sched::Trace& trace, const FrameMetrics& m, double extra_prepare_s = 0);
 
 nlohmann::json counters_json(const sched::Counters& c);
+
+/// What a run was, beside its trace: the keys the report groups and labels runs by.
+struct RunContext {
+  std::string mode = "real";  ///< "real", "simulated" or "emulated"
+  std::string scene;          ///< what was rendered (a scene file, "mandelbrot", ...)
+  int width = 0, height = 0;  ///< the image
+  sched::TileSpec tiles;      ///< the tiling asked for
+  std::size_t tile_count = 0;
+};
+
+/// The run record: frame_json's keys and mode, scene, policy, params, threads (the trace's),
+/// tiles (TileSpec::str()), tile_count and image {width, height}: every key the report
+/// needs (report_keys) to group, label and compare a run.
+nlohmann::json run_record(const sched::Trace& trace, const sched::Policy& policy, const RunContext& context,
+                          double extra_prepare_s = 0);
+
+/// The keys a run record must have for the report to place it (run_record writes them all);
+/// a record without one is still drawn, but labelled "?" where the key would go, and the
+/// report says which key its runs lack.
+const std::vector<std::string>& report_keys();
 
 }  // namespace parz::analysis
