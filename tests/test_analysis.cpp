@@ -1235,3 +1235,27 @@ TEST_CASE("report: a run record holds every key the report places runs by, and o
                        Catch::Contains("lack 'mode'") && Catch::Contains("lack 'image'") &&
                        !Catch::Contains("lack 'threads'"));
 }
+
+TEST_CASE("report: the Gantt charts of one group share a time axis, with a legend", "[unit][analysis][report]") {
+  const auto tiles = sched::make_tiles(32, 16, sched::TileSpec::by_count(4, 2));
+  const auto profile = analysis::profile_from_costs(32, 16, std::vector<double>(32 * 16, 1e-6), 1e-6);
+  auto fifo = policies::builtin_registry().create("fifo");
+  const analysis::RunContext c{"simulated", "costs", 32, 16, sched::TileSpec::by_count(4, 2), 8};
+  const auto one = analysis::run_record(analysis::simulate(*fifo, profile, tiles, 1), *fifo, c);
+  const auto four = analysis::run_record(analysis::simulate(*fifo, profile, tiles, 4), *fifo, c);
+  REQUIRE(one["makespan_s"].get<double>() > 3 * four["makespan_s"].get<double>());
+  analysis::ReportOptions o;
+  o.gantt = {analysis::parse_run_selector("policy=fifo")};
+  const std::string html = analysis::html_report({one, four}, o);
+  // both charts end at the longer run's makespan
+  char end[64];
+  std::snprintf(end, sizeof end, ">%.3f ms</text>", 1e3 * one["makespan_s"].get<double>());
+  std::size_t n = 0;
+  for (auto at = html.find(end); at != std::string::npos; at = html.find(end, at + 1)) ++n;
+  CHECK(n == 2);
+  CHECK_THAT(html, Catch::Contains("shared by the charts of") && Catch::Contains("class=\"legend\"") &&
+                       Catch::Contains(">idle</text>") && Catch::Contains(">steal</text>"));
+  // drawn alone, a run's axis is its own makespan
+  std::snprintf(end, sizeof end, ">%.3f ms</text>", 1e3 * four["makespan_s"].get<double>());
+  CHECK_THAT(analysis::gantt_svg(four), Catch::Contains(end));
+}

@@ -274,9 +274,11 @@ std::string base64(const std::string& in) {
 namespace {
 // The drawings of a record already checked (check_run_record): the public functions check
 // first, html_report checks every run once and draws with these.
-std::string gantt_checked(const json& run) {
+/// `span_s`: the time the axis spans (a group's longest chosen run, so that its charts share
+/// one scale); at least the run's own makespan.
+std::string gantt_checked(const json& run, double span_s = 0) {
   const int workers = static_cast<int>(num(run, "threads", 1));
-  const double span = std::max(num(run, "makespan_s"), 1e-12);
+  const double span = std::max({num(run, "makespan_s"), span_s, 1e-12});
   const int lane = workers > 64 ? 3 : workers > 16 ? 8 : 18, left = 70, width = 760;
   const int height = lane * workers + 40;
   std::ostringstream s;
@@ -322,8 +324,24 @@ std::string gantt_checked(const json& run) {
   s << "<text x=\"" << left << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\">0</text>";
   s << "<text x=\"" << left + width << "\" y=\"" << lane * workers + 16 << "\" font-size=\"11\" text-anchor=\"end\">"
     << fmt(1e3 * span) << " ms</text>";
-  s << "<text x=\"" << left << "\" y=\"" << lane * workers + 32
-    << "\" font-size=\"11\">bars: tasks; grey: idle; marks: red split, black steal, green share</text></svg>";
+  // the legend: what a bar, the grey and each mark mean
+  const int ly = lane * workers + 24;
+  s << "<g class=\"legend\" font-size=\"11\"><rect x=\"" << left << "\" y=\"" << ly
+    << "\" width=\"12\" height=\"9\" fill=\"" << kPalette[0] << "\" stroke=\"#333\" stroke-width=\"0.3\"/><text x=\""
+    << left + 16 << "\" y=\"" << ly + 9
+    << "\">a task (colour: its tile, neighbours differ; hover: rect and time)</text><rect x=\"" << left + 390
+    << "\" y=\"" << ly
+    << "\" width=\"12\" height=\"9\" fill=\"#eeeeee\" stroke=\"#999\" stroke-width=\"0.3\"/><text x=\"" << left + 406
+    << "\" y=\"" << ly + 9 << "\">idle</text>";
+  const std::pair<const char*, const char*> marks[] = {
+      {"split", "#d62728"}, {"steal", "#111111"}, {"share", "#2ca02c"}};
+  int mx = left + 450;
+  for (const auto& [name, colour] : marks) {
+    s << "<path d=\"M" << mx + 6 << " " << ly + 9 << " l3 -8 l-6 0 z\" fill=\"" << colour << "\"/><text x=\"" << mx + 14
+      << "\" y=\"" << ly + 9 << "\">" << name << "</text>";
+    mx += 60;
+  }
+  s << "</g></svg>";
   return s.str();
 }
 
@@ -705,16 +723,25 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   for (const auto& r : runs)
     if (o.gantt.empty() || run_selected(o.gantt, r)) chosen.push_back(&r);
   if (!o.gantt.empty()) h << "<p>" << chosen.size() << " of " << runs.size() << " runs match the chosen selection.</p>";
-  std::size_t shown = 0;
+  const std::size_t matching = chosen.size();
+  if (chosen.size() > o.max_gantt) chosen.resize(o.max_gantt);
+  // the charts of one group of comparable runs share a time axis: their longest makespan
+  std::map<std::string, double> group_span;
+  for (const json* rp : chosen) {
+    double& g = group_span[facet_of(*rp)];
+    g = std::max(g, num(*rp, "makespan_s"));
+  }
   for (const json* rp : chosen) {
     const json& r = *rp;
-    if (shown++ >= o.max_gantt) break;
+    const std::string group = facet_of(r);
     h << "<h3>" << esc(label(r)) << " (" << esc(r.value("mode", "real")) << ", P = " << num(r, "threads", 1)
       << ", tiles " << esc(r.value("tiles", "")) << "): makespan " << fmt(1e3 * num(r, "makespan_s"))
-      << " ms, makespan/LB " << fmt(num(r, "makespan_over_lb")) << "</h3><figure>" << gantt_checked(r) << "</figure>";
+      << " ms, makespan/LB " << fmt(num(r, "makespan_over_lb")) << "</h3><p class=\"axis\">time axis 0.."
+      << fmt(1e3 * group_span[group]) << " ms, shared by the charts of " << esc(group) << "</p><figure>"
+      << gantt_checked(r, group_span[group]) << "</figure>";
   }
-  if (chosen.size() > o.max_gantt)
-    h << "<p>(" << chosen.size() - o.max_gantt << " more runs in the table only; --max-gantt draws more)</p>";
+  if (matching > o.max_gantt)
+    h << "<p>(" << matching - o.max_gantt << " more runs in the table only; --max-gantt draws more)</p>";
   h << "</body></html>\n";
   return h.str();
 }
