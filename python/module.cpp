@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstring>
@@ -365,6 +366,63 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
   return out;
 }
 
+/// A scratch directory removed with its files when the scope ends.
+struct ScratchDir {
+  fs::path path;
+  ScratchDir() {
+    static std::atomic<int> n{0};
+    path = fs::temp_directory_path() / ("parzsweep-py-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+    fs::create_directories(path);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+py::object report(const py::object& runs, const py::object& out, const py::object& trace,
+                  const std::vector<std::string>& gantt, int max_gantt, const std::string& title,
+                  const py::object& image) {
+  auto path_of = [](const py::object& o) { return py::str(o).cast<std::string>(); };
+  auto is_path = [](const py::object& o) { return py::isinstance<py::str>(o) || py::hasattr(o, "__fspath__"); };
+  if (max_gantt < 0 || max_gantt > 100000)
+    throw parz::UsageError("max_gantt: " + std::to_string(max_gantt) + " is not in 0..100000");
+  ScratchDir scratch;  // run dicts are written here as run.json files, and the page when out is None
+  app::ReportArgs a;
+  if (is_path(runs)) {
+    a.inputs.push_back(path_of(runs));
+  } else if (py::isinstance<py::list>(runs) || py::isinstance<py::tuple>(runs)) {
+    std::size_t i = 0;
+    for (const auto& item : runs) {
+      const auto o = py::reinterpret_borrow<py::object>(item);
+      if (is_path(o)) {
+        a.inputs.push_back(path_of(o));
+      } else if (py::isinstance<py::dict>(o)) {
+        char name[32];
+        std::snprintf(name, sizeof name, "run-%06zu.json", i);
+        parz::write_file_atomically(scratch.path / name, parz::dump_for_file(from_py(o)));
+        a.inputs.push_back((scratch.path / name).string());
+      } else {
+        throw parz::UsageError("runs[" + std::to_string(i) + "]: a run.json path or a run dict");
+      }
+      ++i;
+    }
+  } else {
+    throw parz::UsageError("runs: a run.json file or directory (a sweep's too), or a list of paths or run dicts");
+  }
+  const bool to_string = out.is_none();
+  a.out = to_string ? (scratch.path / "report.html").string() : path_of(out);
+  if (!trace.is_none()) a.trace = path_of(trace);
+  if (!image.is_none()) a.image = path_of(image);
+  a.title = title;
+  a.gantt = gantt;
+  a.max_gantt = max_gantt;
+  app::cmd_report(a);
+  if (!to_string) return py::none();
+  std::ifstream in(a.out, std::ios::binary);
+  return py::str(std::string(std::istreambuf_iterator<char>(in), {}));
+}
+
 py::array_t<float> read_image(const std::string& path) {
   const auto img = sweep::read_image(path);
   py::array_t<float> arr({img.height, img.width, 4});
@@ -438,5 +496,12 @@ PYBIND11_MODULE(_parzsweep, m) {
         "ValueError unless accept_model_error=True; returns run dicts.");
   m.def("sweep", &sweep_run, py::arg("spec"), py::arg("out_dir"), py::arg("resume") = false,
         "Run a sweep spec (path or dict) into out_dir; returns the results.jsonl records.");
+  m.def("report", &report, py::arg("runs"), py::arg("out") = py::none(), py::arg("trace") = py::none(),
+        py::arg("gantt") = std::vector<std::string>{}, py::arg("max_gantt") = 24,
+        py::arg("title") = "parzsweep load-balance report", py::arg("image") = py::none(),
+        "The HTML report of runs (a run.json file, a directory of them or a sweep's output directory, or a list "
+        "of paths or run dicts such as simulate returns), as `parzsweep report` writes it: to `out`, or returned as "
+        "a string when out is None; `trace` also writes the Chrome trace of the runs `gantt` selects "
+        "('policy=job-sharing,P=64', as the CLI's --gantt).");
   m.def("read_image", &read_image, py::arg("path"), "Read an image (EXR, PNG, ...) as float32 HxWx4.");
 }

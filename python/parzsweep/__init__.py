@@ -2,7 +2,7 @@
 
 render(scene, policy, threads, tiles, set={}) -> (image, run)
 policies() -> list of dicts;  profile(scene) -> dict;  simulate(scene_or_profile, policies, threads, tiles) -> [run]
-sweep(spec, out_dir, resume=False) -> [results.jsonl records];  read_image(path) -> array
+sweep(spec, out_dir, resume=False) -> [results.jsonl records];  report(runs, out=None) -> html;  read_image(path) -> array
 defaults: the defaults every call shares with the CLI (policy, render_threads, tiles, simulate_threads, ...)
 """
 import os as _os
@@ -16,6 +16,6 @@ for _plugin in (_os.path.join(_os.path.dirname(__file__), "parz_image_oiio.so"),
         _os.environ.setdefault("PARZ_IMAGE_PLUGIN", _os.path.normpath(_plugin))
         break
 
-from ._parzsweep import __version__, defaults, policies, profile, read_image, render, simulate, sweep  # noqa: F401
+from ._parzsweep import __version__, defaults, policies, profile, read_image, render, report, simulate, sweep  # noqa: F401
 
-__all__ = ["render", "policies", "profile", "simulate", "sweep", "read_image", "defaults", "__version__"]
+__all__ = ["render", "policies", "profile", "simulate", "sweep", "report", "read_image", "defaults", "__version__"]

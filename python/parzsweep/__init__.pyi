@@ -3,7 +3,7 @@
 # order, and the same defaults wherever a default is written here (`...` where it depends on
 # the machine, e.g. a thread per core).
 from os import PathLike
-from typing import Any, Mapping, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -44,6 +44,14 @@ def simulate(scene_or_profile: Union[Scene, npt.ArrayLike, Sequence[Union[str, P
 def sweep(spec: Union[str, PathLike[str], Mapping[str, Any]], out_dir: Union[str, PathLike[str]],
           resume: bool = False) -> list[dict[str, Any]]:
     """Run a sweep spec into out_dir; the results.jsonl records."""
+    ...
+
+def report(runs: Union[str, PathLike[str], Sequence[Union[str, PathLike[str], Mapping[str, Any]]]],
+           out: Optional[Union[str, PathLike[str]]] = None, trace: Optional[Union[str, PathLike[str]]] = None,
+           gantt: Sequence[str] = [], max_gantt: int = 24, title: str = "parzsweep load-balance report",
+           image: Optional[Union[str, PathLike[str]]] = None) -> Optional[str]:
+    """The HTML report of runs (paths, a directory, a sweep's output, or run dicts): written to
+    `out`, or returned as a string when out is None; `trace` writes the Chrome trace too."""
     ...
 
 def read_image(path: Union[str, PathLike[str]]) -> npt.NDArray[np.float32]:

@@ -171,6 +171,28 @@ def test_a_volume_file_renders_as_the_cli_renders_it(tmp_path):
     assert image.shape == (24, 32, 4) and image[..., 3].max() > 0 and np.array_equal(image, again)
 
 
+def test_report_of_run_dicts_and_of_files(tmp_path):
+    costs = np.full((16, 32), 1e-6)
+    runs = parzsweep.simulate(costs, policies="fifo,job-sharing", threads=[1, 4], tiles="4x2", task_cost_us=0)
+    page = parzsweep.report(runs, gantt=["policy=job-sharing"])
+    assert page.startswith("<!DOCTYPE html>") and "Which policy wins where" in page
+    assert "4 runs" in page and "shared by the charts of" in page
+    # to a file, with the Chrome trace of the chosen runs, from a directory of run.json files
+    (tmp_path / "runs").mkdir()
+    for i, run in enumerate(runs):
+        (tmp_path / "runs" / f"r{i}.json").write_text(json.dumps(run))
+    assert parzsweep.report(tmp_path / "runs", out=tmp_path / "r.html", trace=tmp_path / "t.json",
+                            gantt=["policy=fifo,P=4"]) is None
+    assert "Which policy wins where" in (tmp_path / "r.html").read_text()
+    assert json.loads((tmp_path / "t.json").read_text())["traceEvents"]
+    with pytest.raises(ValueError, match="runs"):
+        parzsweep.report(42)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no run.json records"):
+        parzsweep.report(tmp_path / "empty", out=tmp_path / "n.html")
+    assert not (tmp_path / "n.html").exists()
+
+
 def test_policies_lists_the_registry():
     names = [p["name"] for p in parzsweep.policies()]
     # the CLI's table (docs/policies.md's) in the same order: one registry, the list written nowhere
