@@ -182,36 +182,14 @@ std::vector<json> parse_results(std::string_view text, const std::string& name, 
 }
 
 const std::vector<std::string>& sweep_csv_columns() {
-  static const std::vector<std::string> c = {"key",
-                                             "scene",
-                                             "set",
-                                             "policy",
-                                             "params",
-                                             "threads",
-                                             "tiles",
-                                             "mode",
-                                             "repeat",
-                                             "frame_s",
-                                             "makespan_s",
-                                             "lower_bound_s",
-                                             "work_s",
-                                             "efficiency",
-                                             "makespan_over_lb",
-                                             "imbalance_max_over_mean",
-                                             "relative_imbalance",
-                                             "splits",
-                                             "steals",
-                                             "shares",
-                                             "points",
-                                             "faces",
-                                             "fragments",
-                                             "segments",
-                                             "identical",
-                                             "tiling_work_s",
-                                             "common_bound_s",
-                                             "bound_binds",
-                                             "makespan_over_common_bound",
-                                             "redundant_work_s"};
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> cols = {"key", "scene", "set", "policy", "params", "threads", "tiles", "mode", "repeat"};
+    cols.insert(cols.end(), std::begin(kResultMetrics), std::end(kResultMetrics));  // the metrics every line has
+    for (const char* k : {"points", "faces", "fragments", "segments", "identical", "tiling_work_s", "common_bound_s",
+                          "bound_binds", "makespan_over_common_bound", "redundant_work_s"})
+      cols.push_back(k);
+    return cols;
+  }();
   return c;
 }
 
