@@ -73,10 +73,7 @@ std::vector<json> read_runs(const std::vector<std::string>& inputs) {
   return runs;
 }
 
-int cmd_report(const ReportArgs& a) {
-  if (!a.out.empty()) check_output_path(a.out, {".html"});
-  if (!a.trace.empty()) check_output_path(a.trace, {".json"});
-  const auto runs = read_runs(a.inputs);
+analysis::ReportOptions report_options(const ReportArgs& a) {
   analysis::ReportOptions o;
   if (!a.title.empty()) o.title = a.title;
   o.max_gantt = static_cast<std::size_t>(a.max_gantt);
@@ -87,6 +84,20 @@ int cmd_report(const ReportArgs& a) {
     if (o.image_png.size() < 8 || o.image_png.compare(1, 3, "PNG") != 0)
       throw parz::InputError(a.image + ": not a PNG file");
   }
+  return o;
+}
+
+int cmd_report(const ReportArgs& a) {
+  if (!a.out.empty()) check_output_path(a.out, {".html"});
+  if (!a.trace.empty()) check_output_path(a.trace, {".json"});
+  return write_report(read_runs(a.inputs), a);
+}
+
+int write_report(const std::vector<json>& runs, const ReportArgs& a) {
+  if (runs.empty()) throw parz::InputError("report: no run.json records found in the inputs");
+  if (!a.out.empty()) check_output_path(a.out, {".html"});
+  if (!a.trace.empty()) check_output_path(a.trace, {".json"});
+  const analysis::ReportOptions o = report_options(a);
   // the run --trace exports: the first the --gantt selection names, else the first; found
   // before anything is written
   const json* traced = &runs.front();

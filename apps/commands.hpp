@@ -13,6 +13,7 @@
 #include "defaults.hpp"
 #include "parz/base/error.hpp"
 #include "parz/analysis/cost_model.hpp"
+#include "parz/analysis/html_report.hpp"
 #include "parz/scheduling/policy.hpp"
 #include "parz/scheduling/rect.hpp"
 
@@ -109,6 +110,12 @@ struct ReportArgs {
   int max_gantt = 24;
 };
 int cmd_report(const ReportArgs& a);
+/// The report's options from --title, --max-gantt, --gantt (a bad selector: UsageError) and
+/// --image (InputError unless a PNG).
+analysis::ReportOptions report_options(const ReportArgs& a);
+/// What cmd_report does once its inputs are read: a.out (HTML) and a.trace (the Chrome trace
+/// of the first run --gantt selects) from `runs` (the Python module passes run dicts too).
+int write_report(const std::vector<nlohmann::json>& runs, const ReportArgs& a);
 /// run.json records from files and directories (sorted by name within a directory).
 std::vector<nlohmann::json> read_runs(const std::vector<std::string>& inputs);
 /// Read a whole regular file of at most 1 GiB (throws parz::InputError naming it; `kind`

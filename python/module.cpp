@@ -7,7 +7,6 @@
 #include <pybind11/stl.h>
 
 #include <signal.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <cstring>
@@ -366,20 +365,6 @@ py::object sweep_run(const py::object& spec, const std::string& out_dir, bool re
   return out;
 }
 
-/// A scratch directory removed with its files when the scope ends.
-struct ScratchDir {
-  fs::path path;
-  ScratchDir() {
-    static std::atomic<int> n{0};
-    path = fs::temp_directory_path() / ("parzsweep-py-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
-    fs::create_directories(path);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
 py::object report(const py::object& runs, const py::object& out, const py::object& trace,
                   const std::vector<std::string>& gantt, int max_gantt, const std::string& title,
                   const py::object& image) {
@@ -387,21 +372,17 @@ py::object report(const py::object& runs, const py::object& out, const py::objec
   auto is_path = [](const py::object& o) { return py::isinstance<py::str>(o) || py::hasattr(o, "__fspath__"); };
   if (max_gantt < 0 || max_gantt > 100000)
     throw parz::UsageError("max_gantt: " + std::to_string(max_gantt) + " is not in 0..100000");
-  ScratchDir scratch;  // run dicts are written here as run.json files, and the page when out is None
-  app::ReportArgs a;
+  std::vector<json> records;  // in the order given: a path's records (a directory's sorted), a dict as it is
   if (is_path(runs)) {
-    a.inputs.push_back(path_of(runs));
+    records = app::read_runs({path_of(runs)});
   } else if (py::isinstance<py::list>(runs) || py::isinstance<py::tuple>(runs)) {
     std::size_t i = 0;
     for (const auto& item : runs) {
       const auto o = py::reinterpret_borrow<py::object>(item);
       if (is_path(o)) {
-        a.inputs.push_back(path_of(o));
+        for (auto& r : app::read_runs({path_of(o)})) records.push_back(std::move(r));
       } else if (py::isinstance<py::dict>(o)) {
-        char name[32];
-        std::snprintf(name, sizeof name, "run-%06zu.json", i);
-        parz::write_file_atomically(scratch.path / name, parz::dump_for_file(from_py(o)));
-        a.inputs.push_back((scratch.path / name).string());
+        records.push_back(from_py(o));
       } else {
         throw parz::UsageError("runs[" + std::to_string(i) + "]: a run.json path or a run dict");
       }
@@ -410,17 +391,16 @@ py::object report(const py::object& runs, const py::object& out, const py::objec
   } else {
     throw parz::UsageError("runs: a run.json file or directory (a sweep's too), or a list of paths or run dicts");
   }
-  const bool to_string = out.is_none();
-  a.out = to_string ? (scratch.path / "report.html").string() : path_of(out);
+  app::ReportArgs a;
+  if (!out.is_none()) a.out = path_of(out);
   if (!trace.is_none()) a.trace = path_of(trace);
   if (!image.is_none()) a.image = path_of(image);
   a.title = title;
   a.gantt = gantt;
   a.max_gantt = max_gantt;
-  app::cmd_report(a);
-  if (!to_string) return py::none();
-  std::ifstream in(a.out, std::ios::binary);
-  return py::str(std::string(std::istreambuf_iterator<char>(in), {}));
+  if (!a.out.empty() || !a.trace.empty()) app::write_report(records, a);
+  if (!out.is_none()) return py::none();
+  return py::str(analysis::html_report(records, app::report_options(a)));  // the page itself
 }
 
 py::array_t<float> read_image(const std::string& path) {

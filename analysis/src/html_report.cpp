@@ -620,14 +620,11 @@ std::string html_report(const std::vector<json>& runs, const ReportOptions& o) {
   // records without a key the report places runs by: said, naming the key, not merged silently
   std::string lacking;
   for (const auto& key : report_keys()) {
-    std::size_t n = 0;
-    std::string example;
-    for (const auto& r : runs)
-      if (!r.contains(key)) {
-        if (n++ == 0) example = label(r);
-      }
-    if (n > 0)
-      lacking += (lacking.empty() ? "" : "; ") + std::to_string(n) + " lack '" + key + "' (e.g. " + example + ")";
+    const auto lacks = [&](const json& r) { return !r.contains(key); };
+    const auto first = std::find_if(runs.begin(), runs.end(), lacks);
+    if (first != runs.end())
+      lacking += (lacking.empty() ? "" : "; ") + std::to_string(std::count_if(runs.begin(), runs.end(), lacks)) +
+                 " lack '" + key + "' (e.g. " + label(*first) + ")";
   }
   if (!lacking.empty())
     h << "<p class=\"warning\"><b>Incomplete records:</b> " << esc(lacking)
